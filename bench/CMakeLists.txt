@@ -1,0 +1,11 @@
+find_package(benchmark CONFIG REQUIRED)
+set(ISOPARAM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the real test volumes")
+file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+foreach(_src ${_benches})
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE isoparam::isoparam benchmark::benchmark
+    OpenVDB::openvdb Eigen3::Eigen TBB::tbb isoparam_warnings)
+  target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+  target_compile_definitions(${_name} PRIVATE ISOPARAM_SHARED_DATA="${ISOPARAM_SHARED_DATA}")
+endforeach()

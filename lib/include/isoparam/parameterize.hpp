@@ -1,0 +1,66 @@
+#pragma once
+// The paper's parameterization of a disk-shaped isosurface: boundary onto a circle or a
+// square by eq. (1), interior by system (6) over the 4*-network, solved by one of the
+// solvers below. This header is the contract between the solver stage and the callers
+// (flatten(), the CLI, benchmarks).
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/mesh_io.hpp"  // Vec2
+
+namespace isoparam {
+
+enum class BoundaryShape : std::uint8_t { Disk, Square };
+enum class SolverKind : std::uint8_t {
+  Auto,           ///< the fastest solver that reaches the requested tolerance
+  Direct,         ///< sparse LU of (6) (Eigen::SparseLU)
+  Sweep,          ///< the paper's line sweeps: tridiagonal solves along the lines, red/black parallel
+  Cgnr,           ///< conjugate gradients on the normal equations of (6) (Eigen LSCG)
+  LeastSquares5,  ///< least-squares solution of the over-determined system (5) (reference)
+};
+std::string to_string(SolverKind);
+/// "auto", "direct", "sweep", "cgnr", "lsq5"; throws InvalidInput listing the names.
+SolverKind parse_solver(const std::string&);
+
+struct ParamOptions {
+  double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
+  BoundaryShape boundary = BoundaryShape::Disk;
+  SolverKind solver = SolverKind::Auto;
+  double tolerance = 1e-10;      ///< stop at relative residual ||b - Ax|| / ||b|| <= tolerance
+  std::int64_t max_iterations = 1'000'000;
+  double max_seconds = 600.0;
+  /// Square boundary: indices (into the boundary loop, in loop order) of the four corners;
+  /// default rule documented in parameterize.cpp.
+  std::optional<std::array<std::uint32_t, 4>> square_corners{};
+  std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
+  void validate() const;
+};
+
+struct SolveReport {
+  std::string solver;
+  std::int64_t iterations = 0;
+  double relative_residual = 0.0;  ///< of system (6), u and v together
+  double setup_seconds = 0.0;
+  double solve_seconds = 0.0;
+  bool converged = false;
+  std::string status;  ///< "converged", "max_iterations", "max_seconds", "cancelled", "breakdown"
+  std::vector<double> residual_history;  ///< per iteration (sweep / cycle), where the solver has one
+};
+
+struct Parameterization {
+  std::vector<Vec2> uv;                 ///< one per mesh vertex
+  std::vector<std::uint32_t> boundary;  ///< the boundary loop, in order
+  SolveReport solve;
+  std::uint64_t unknowns = 0;           ///< interior edge vertices (rows of (6))
+};
+
+/// Parameterizes a disk (one component, one boundary loop, chi = 1). Throws TopologyError
+/// with what was found (components, boundary loops, genus) and what to do otherwise.
+Parameterization parameterize(const IsoSurface& surface, const ParamOptions& = {});
+
+}  // namespace isoparam

@@ -1,0 +1,40 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# Tests and benchmarks find the real volumes here; they skip with a message if absent.
+set(ISOPARAM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the real test volumes")
+
+add_library(isoparam_testing INTERFACE)
+target_include_directories(isoparam_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(isoparam_testing INTERFACE
+  ISOPARAM_SHARED_DATA="${ISOPARAM_SHARED_DATA}"
+  ISOPARAM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# tests/<stage>/*_test.cpp -> one executable per stage, each test discovered by ctest.
+file(GLOB _stages LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(_dir ${_stages})
+  if(IS_DIRECTORY ${_dir})
+    get_filename_component(_stage ${_dir} NAME)
+    file(GLOB _srcs CONFIGURE_DEPENDS ${_dir}/*_test.cpp)
+    if(_srcs)
+      set(_exe ${_stage}_tests)
+      add_executable(${_exe} ${_srcs})
+      target_link_libraries(${_exe} PRIVATE isoparam::isoparam isoparam_testing
+        GTest::gtest GTest::gtest_main GTest::gmock isoparam_warnings
+        Eigen3::Eigen OpenVDB::openvdb nlohmann_json::nlohmann_json TBB::tbb)
+      target_include_directories(${_exe} PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+      gtest_discover_tests(${_exe} TEST_PREFIX "${_stage}." DISCOVERY_TIMEOUT 60
+        PROPERTIES ENVIRONMENT "ISOPARAM_BIN_DIR=${PROJECT_BINARY_DIR}")
+    endif()
+  endif()
+endforeach()
+
+# The installed package works for a consumer: install to a prefix, build tests/install/consumer.
+add_test(NAME install.find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
+set_tests_properties(install.find_package PROPERTIES TIMEOUT 600)

@@ -1,0 +1,10 @@
+find_package(CLI11 CONFIG REQUIRED)
+file(GLOB ISOPARAM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+if(NOT ISOPARAM_CLI_SOURCES)
+  return()
+endif()
+add_executable(isoparam_cli ${ISOPARAM_CLI_SOURCES})
+set_target_properties(isoparam_cli PROPERTIES OUTPUT_NAME isoparam)
+target_link_libraries(isoparam_cli PRIVATE isoparam::isoparam CLI11::CLI11
+  nlohmann_json::nlohmann_json TBB::tbb isoparam_warnings)
+install(TARGETS isoparam_cli RUNTIME DESTINATION bin)
