@@ -99,8 +99,16 @@ void check_finite(const std::vector<float>& s, const Box& box, const ScalarField
   }
 }
 
+struct Scratch {
+  std::vector<float> samples;
+  std::vector<std::uint8_t> bits;
+  std::vector<std::uint32_t> local_ids;  // pass 2: own edge -> vertex id, by local point
+};
+
 void pass1(const ScalarField& field, double tau, double delta, const Geometry& g, BrickData& bd,
-           std::vector<float>& samples) {
+           Scratch& scratch) {
+  std::vector<float>& samples = scratch.samples;
+  std::vector<std::uint8_t>& bits = scratch.bits;
   const McTable& table = McTable::get();
   // Sample points [cells.lo, cells.hi] (one more layer than the cells), clipped.
   Box sbox{bd.cells.lo, {}};
@@ -113,52 +121,66 @@ void pass1(const ScalarField& field, double tau, double delta, const Geometry& g
   field.sample(sbox, samples);
   check_finite(samples, sbox, field);
   const std::int64_t sx = sbox.size(0), sy = sbox.size(1);
-  auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return static_cast<double>(samples[static_cast<std::size_t>(
-        (i - sbox.lo[0]) + sx * ((j - sbox.lo[1]) + sy * (k - sbox.lo[2])))]);
+  // Inside bits of every sampled point, so that the (mostly empty) cells and edges are
+  // classified with byte loads and the field values are read only where a surface is.
+  std::vector<std::uint8_t>& in = bits;
+  in.resize(samples.size());
+  for (std::size_t q = 0; q < samples.size(); ++q) in[q] = static_cast<double>(samples[q]) > tau;
+  const std::int64_t sxy = sx * sy;
+  auto lin = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (i - sbox.lo[0]) + sx * ((j - sbox.lo[1]) + sy * (k - sbox.lo[2]));
   };
+  const std::int64_t step[3] = {1, sx, sxy};
   // Owned edges, in key order (z, y, x, axis).
   const Box& pb = bd.points;
   for (std::int64_t k = pb.lo[2]; k < pb.hi[2]; ++k)
-    for (std::int64_t j = pb.lo[1]; j < pb.hi[1]; ++j)
+    for (std::int64_t j = pb.lo[1]; j < pb.hi[1]; ++j) {
+      const bool has[3] = {true, j + 1 < g.region.hi[1], k + 1 < g.region.hi[2]};
       for (std::int64_t i = pb.lo[0]; i < pb.hi[0]; ++i) {
-        const double f0 = at(i, j, k);
-        const bool in0 = f0 > tau;
-        const Index3 p{i, j, k};
+        const std::int64_t q0 = lin(i, j, k);
+        const bool in0 = in[static_cast<std::size_t>(q0)];
+        const bool hx = i + 1 < g.region.hi[0];
         for (int a = 0; a < 3; ++a) {
-          Index3 q = p;
-          ++q[a];
-          if (q[a] >= g.region.hi[a]) continue;
-          const double f1 = at(q[0], q[1], q[2]);
-          if ((f1 > tau) == in0) continue;
+          if (!(a == 0 ? hx : has[a])) continue;
+          const std::int64_t q1 = q0 + step[a];
+          if (static_cast<bool>(in[static_cast<std::size_t>(q1)]) == in0) continue;
+          const double f0 = static_cast<double>(samples[static_cast<std::size_t>(q0)]);
+          const double f1 = static_cast<double>(samples[static_cast<std::size_t>(q1)]);
           double t = (tau - f0) / (f1 - f0);
           t = std::clamp(t, delta, 1.0 - delta);
-          bd.keys.push_back(g.key(p, a));
+          bd.keys.push_back(g.key({i, j, k}, a));
           bd.t.push_back(t);
         }
       }
+    }
   // Active cells.
   const Box& cb = bd.cells;
   const std::int64_t cx = cb.size(0), cy = cb.size(1);
+  std::int64_t corner_step[8];
+  for (int c = 0; c < 8; ++c)
+    corner_step[c] = kCornerOffset[c][0] + sx * kCornerOffset[c][1] + sxy * kCornerOffset[c][2];
   for (std::int64_t k = cb.lo[2]; k < cb.hi[2]; ++k)
-    for (std::int64_t j = cb.lo[1]; j < cb.hi[1]; ++j)
-      for (std::int64_t i = cb.lo[0]; i < cb.hi[0]; ++i) {
-        double d[8];
+    for (std::int64_t j = cb.lo[1]; j < cb.hi[1]; ++j) {
+      const std::uint8_t* row = in.data() + lin(cb.lo[0], j, k);
+      for (std::int64_t i = cb.lo[0]; i < cb.hi[0]; ++i, ++row) {
         unsigned signs = 0;
-        for (int c = 0; c < 8; ++c) {
-          d[c] = at(i + kCornerOffset[c][0], j + kCornerOffset[c][1], k + kCornerOffset[c][2]) - tau;
-          signs |= unsigned(d[c] > 0.0) << c;
-        }
+        for (int c = 0; c < 8; ++c) signs |= unsigned(row[corner_step[c]]) << c;
         if (signs == 0 || signs == 255) continue;
         const unsigned amb = table.ambiguous_faces(signs);
         unsigned decisions = 0;
-        for (int f = 0; f < 6; ++f) {
-          if (!((amb >> f) & 1)) continue;
-          if (inside_pair_joined(d, f)) decisions |= 1u << f;
-          // Count each face once: at its lower cell, or at the region's upper boundary.
-          const int axis = f / 2;
-          const Index3 c{i, j, k};
-          if (f % 2 == 0 || c[axis] + 2 == g.region.hi[axis]) ++bd.ambiguous_faces;
+        if (amb) {
+          double d[8];
+          const std::int64_t q0 = lin(i, j, k);
+          for (int c = 0; c < 8; ++c)
+            d[c] = static_cast<double>(samples[static_cast<std::size_t>(q0 + corner_step[c])]) - tau;
+          for (int f = 0; f < 6; ++f) {
+            if (!((amb >> f) & 1)) continue;
+            if (inside_pair_joined(d, f)) decisions |= 1u << f;
+            // Count each face once: at its lower cell, or at the region's upper boundary.
+            const int axis = f / 2;
+            const Index3 c{i, j, k};
+            if (f % 2 == 0 || c[axis] + 2 == g.region.hi[axis]) ++bd.ambiguous_faces;
+          }
         }
         const std::uint16_t id = table.case_id(signs, decisions);
         const McCase& cs = table.by_id(id);
@@ -166,10 +188,11 @@ void pass1(const ScalarField& field, double tau, double delta, const Geometry& g
         bd.cell_vertices += cs.num_cell_vertices;
         bd.active.push_back({static_cast<std::uint32_t>((i - cb.lo[0]) + cx * ((j - cb.lo[1]) + cy * (k - cb.lo[2]))), id});
       }
+    }
 }
 
 void pass2(const Geometry& g, const Lattice& lat, std::vector<BrickData>& bricks, std::size_t self,
-           IsoSurface& out) {
+           IsoSurface& out, Scratch& scratch) {
   const McTable& table = McTable::get();
   BrickData& bd = bricks[self];
   if (bd.skipped) return;
@@ -189,8 +212,28 @@ void pass2(const Geometry& g, const Lattice& lat, std::vector<BrickData>& bricks
     tags[v] = VertexTag{static_cast<std::int32_t>(i), static_cast<std::int32_t>(j),
                         static_cast<std::int32_t>(k), static_cast<VertexKind>(axis)};
   }
-  // Lookup of the vertex on (point, axis): in this brick or a neighbour (binary search).
+  // Own edges: a dense map from (local point, axis) to the key's index. Only entries of
+  // existing edges are written and read, so the map needs no clearing between bricks.
+  const Box& pbx = bd.points;
+  const std::int64_t px = pbx.size(0), py = pbx.size(1);
+  auto& local = scratch.local_ids;
+  local.resize(static_cast<std::size_t>(pbx.count() * 3));
+  for (std::size_t n = 0; n < bd.keys.size(); ++n) {
+    const std::uint64_t key = bd.keys[n];
+    const auto l = static_cast<std::int64_t>(key / 3);
+    const std::int64_t i = l % g.dims[0], j = (l / g.dims[0]) % g.dims[1], k = l / (g.dims[0] * g.dims[1]);
+    local[static_cast<std::size_t>(((i - pbx.lo[0]) + px * ((j - pbx.lo[1]) + py * (k - pbx.lo[2]))) * 3 +
+                                   static_cast<std::int64_t>(key % 3))] = static_cast<std::uint32_t>(n);
+  }
+  // Lookup of the vertex on (point, axis): in this brick directly, in a neighbour by
+  // binary search in its sorted keys.
   auto find = [&](const Index3& p, int axis, double* t_out) -> std::uint32_t {
+    if (pbx.contains(p)) {
+      const std::size_t n = local[static_cast<std::size_t>(
+          ((p[0] - pbx.lo[0]) + px * ((p[1] - pbx.lo[1]) + py * (p[2] - pbx.lo[2]))) * 3 + axis)];
+      if (t_out) *t_out = bd.t[n];
+      return static_cast<std::uint32_t>(bd.vertex_offset + n);
+    }
     const std::uint64_t key = g.key(p, axis);
     const BrickData& owner = bricks[static_cast<std::size_t>(g.brick_of(p))];
     const auto it = std::lower_bound(owner.keys.begin(), owner.keys.end(), key);
@@ -284,7 +327,7 @@ IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOpti
 
   std::atomic<bool> cancelled{false};
   std::atomic<std::int64_t> done{0};
-  tbb::enumerable_thread_specific<std::vector<float>> scratch;
+  tbb::enumerable_thread_specific<Scratch> scratch;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bricks.size(), 1),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       auto& s = scratch.local();
@@ -324,7 +367,7 @@ IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOpti
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t q = r.begin(); q < r.end(); ++q) {
                         if (cancelled.load(std::memory_order_relaxed)) return;
-                        pass2(g, lat, bricks, q, out);
+                        pass2(g, lat, bricks, q, out, scratch.local());
                         const std::int64_t n = done.fetch_add(1) + 1;
                         if (opt.progress && !opt.progress(n, 2 * nb)) cancelled = true;
                       }
