@@ -7,6 +7,9 @@ file(GLOB_RECURSE ISOPARAM_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/network/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/param/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/quality/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/resample/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/multigrid/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 file(GLOB_RECURSE ISOPARAM_HEADERS CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/include/isoparam/*.hpp)
@@ -19,7 +22,7 @@ target_include_directories(isoparam
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(isoparam
   PUBLIC TBB::tbb
-  PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG nlohmann_json::nlohmann_json
+  PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF nlohmann_json::nlohmann_json
           $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb Threads::Threads
           $<BUILD_INTERFACE:isoparam_warnings>)
 set_target_properties(isoparam PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME isoparam)

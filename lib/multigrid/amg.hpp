@@ -1,0 +1,105 @@
+#pragma once
+// Smoothed-aggregation algebraic multigrid for system (6), u and v together, used as the
+// preconditioner of a two-column BiCGSTAB (see amg.cpp for why this design).
+//
+// Invariants:
+//  - deterministic: every reduction is over fixed blocks summed in order, every smoother
+//    is a fixed partition of rows (Gauss-Seidel inside a block, Jacobi across blocks),
+//    so results are bit-identical for any number of threads;
+//  - workspace for every level is allocated once in setup; a cycle allocates nothing;
+//  - the two right-hand sides (u, v) share every pass over a matrix.
+#include <Eigen/SparseCore>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace isoparam::detail {
+
+using SparseRowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+
+/// A vector of n (u, v) pairs, interleaved: x[2*i] is u_i, x[2*i+1] is v_i.
+using Pairs = std::vector<double>;
+
+/// The fine-level smoother can be swapped (the paper's line sweeps); it must improve the
+/// solution of A x = b for any b (not only the boundary right-hand side).
+class PairSmoother {
+ public:
+  virtual ~PairSmoother() = default;
+  /// One smoothing step on A x = b (pre-smoothing), in place.
+  virtual void pre(const double* b, double* x) const = 0;
+  /// One smoothing step for post-smoothing (e.g. the reverse order of pre()).
+  virtual void post(const double* b, double* x) const = 0;
+  virtual std::string name() const = 0;
+};
+
+struct AmgOptions {
+  double strength = 0.08;      ///< strong if |a_ij| >= strength * max_k |a_ik|
+  double prolongator_omega = 2.0 / 3.0;  ///< Jacobi smoothing of the tentative prolongator
+  std::int64_t coarse_size = 1500;  ///< direct solve at or below this many unknowns
+  int max_levels = 25;
+  int pre_sweeps = 1, post_sweeps = 1;
+  std::int64_t smoother_block = 2048;  ///< rows per Gauss-Seidel block (fixed: determinism)
+};
+
+struct AmgLevelInfo {
+  std::int64_t rows = 0, nonzeros = 0;
+};
+
+class Amg {
+ public:
+  /// `fine_smoother` (may be null: block Gauss-Seidel) is used on level 0 only.
+  Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const PairSmoother> fine_smoother);
+  ~Amg();
+  Amg(const Amg&) = delete;
+  Amg& operator=(const Amg&) = delete;
+
+  /// x = M^-1 b: one V-cycle from a zero initial guess (b, x of size 2 * rows()).
+  void apply(const double* b, double* x) const;
+  std::int64_t rows() const;
+  const std::vector<AmgLevelInfo>& levels() const { return info_; }
+  /// Bytes held by the hierarchy (matrices, transfer operators, workspace).
+  std::uint64_t bytes() const;
+  double operator_complexity() const;
+
+ private:
+  struct Level;
+  void cycle(std::size_t l, const double* b, double* x) const;
+  std::vector<std::unique_ptr<Level>> levels_;
+  std::vector<AmgLevelInfo> info_;
+  std::shared_ptr<const PairSmoother> fine_;
+  struct Coarse;
+  std::unique_ptr<Coarse> coarse_;
+  AmgOptions opt_;
+};
+
+/// y = A x for interleaved pairs, row-parallel (deterministic).
+void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y);
+/// r = b - A x.
+void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, double* r);
+/// Sums of squares of the u and v columns, over fixed blocks in order.
+std::array<double, 2> norms2_pairs(const double* x, std::int64_t n);
+
+struct KrylovReport {
+  std::int64_t iterations = 0;
+  double relative_residual = 0.0;
+  bool converged = false;
+  std::string status;
+  std::vector<double> history;
+};
+
+/// Preconditioned BiCGSTAB on both columns at once (each its own scalars; one SpMV and
+/// one preconditioner pass serve both). Stops when ||B - AX||_F / ||B||_F <= tol.
+/// `precond` == nullptr: unpreconditioned.
+KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                            std::int64_t max_iterations, double max_seconds, const Amg* precond,
+                            const std::function<bool(std::int64_t, double)>& progress = {});
+
+/// Stationary iteration x <- x + M^-1 (b - A x) with V-cycles.
+KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                           std::int64_t max_iterations, double max_seconds, const Amg& amg,
+                           const std::function<bool(std::int64_t, double)>& progress = {});
+
+}  // namespace isoparam::detail
