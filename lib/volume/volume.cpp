@@ -163,6 +163,30 @@ void ProceduralField::sample(const Box& box, std::span<float> out) const {
             f_(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
 }
 
+void ProceduralField::set_lipschitz(double bound) {
+  if (!(std::isfinite(bound) && bound > 0.0))
+    throw InvalidInput(name_ + ": Lipschitz bound must be finite and positive");
+  lipschitz_ = bound;
+}
+
+bool ProceduralField::may_cross(const Box& box, double tau) const {
+  if (!lipschitz_) return true;
+  double c[3], h2 = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    // Points lo..hi-1: centre and half extent in index units.
+    const double lo = static_cast<double>(box.lo[a]), hi = static_cast<double>(box.hi[a] - 1);
+    c[a] = 0.5 * (lo + hi);
+    h2 += 0.25 * (hi - lo) * (hi - lo);
+  }
+  const double fc = f_(c[0], c[1], c[2]);
+  if (!std::isfinite(fc)) return true;  // let sample() report it
+  // Samples are rounded to float: allow for that rounding on both sides of tau.
+  const double reach = *lipschitz_ * std::sqrt(h2);
+  const double slack =
+      4.0 * std::numeric_limits<float>::epsilon() * (std::abs(fc) + std::abs(tau) + reach) + 1e-30;
+  return std::abs(fc - tau) <= reach + slack;
+}
+
 Volume materialize(const ScalarField& field) {
   const Lattice& l = field.lattice();
   std::vector<float> v(static_cast<std::size_t>(l.points()));

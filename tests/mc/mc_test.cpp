@@ -291,3 +291,24 @@ TEST(MarchingCubes, RejectsBadInput) {
 
 }  // namespace
 }  // namespace isoparam
+
+namespace isoparam {
+namespace {
+
+TEST(MarchingCubes, LipschitzBoundSkipsEmptyBricksWithoutChangingTheSurface) {
+  const double c = 40.3;
+  auto plain = sphere_field(96, 20.0, {c, c, c});
+  auto bounded = sphere_field(96, 20.0, {c, c, c});
+  bounded.set_lipschitz(1.0);  // r - |p - c| is 1-Lipschitz
+  McOptions o;
+  o.brick = 8;
+  const auto a = extract_isosurface(plain, 0.0, o);
+  const auto b = extract_isosurface(bounded, 0.0, o);
+  EXPECT_EQ(a.mesh.positions, b.mesh.positions);
+  EXPECT_EQ(a.mesh.triangles, b.mesh.triangles);
+  EXPECT_EQ(a.stats.bricks_skipped, 0u);
+  EXPECT_GT(b.stats.bricks_skipped, b.stats.bricks / 2);
+}
+
+}  // namespace
+}  // namespace isoparam

@@ -95,6 +95,13 @@ class ProceduralField final : public ScalarField {
                   std::optional<ValueRange> range = std::nullopt);
   const Lattice& lattice() const override { return lattice_; }
   void sample(const Box& box, std::span<float> out) const override;
+  /// With a Lipschitz bound L (|f(p) - f(q)| <= L |p - q|, p and q in index coordinates),
+  /// a box whose centre value is farther than L * (half diagonal) from tau (plus float
+  /// rounding) cannot contain a crossing; without one, every box may cross. This is what
+  /// lets a 2000^3 procedural field be extracted without evaluating it everywhere.
+  bool may_cross(const Box& box, double tau) const override;
+  void set_lipschitz(double bound);
+  std::optional<double> lipschitz() const { return lipschitz_; }
   std::optional<ValueRange> range() const override { return range_; }
   std::string describe() const override { return name_; }
   double operator()(double i, double j, double k) const { return f_(i, j, k); }
@@ -104,6 +111,7 @@ class ProceduralField final : public ScalarField {
   Function f_;
   std::string name_;
   std::optional<ValueRange> range_;
+  std::optional<double> lipschitz_;
 };
 
 /// Samples any field into a dense float Volume (for tests and writers; not for big data).
