@@ -32,6 +32,6 @@ endif()
 if(ISOPARAM_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
-if(ISOPARAM_BUILD_FUZZ)
-  add_subdirectory(tests/fuzz)
+if(ISOPARAM_BUILD_FUZZ AND NOT ISOPARAM_BUILD_TESTS)
+  add_subdirectory(tests/fuzz)  # with tests on, tests/ includes it
 endif()

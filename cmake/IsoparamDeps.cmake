@@ -4,6 +4,7 @@ find_package(TBB CONFIG REQUIRED)
 find_package(Eigen3 3.3 NO_MODULE REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
+find_package(TIFF REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 # Debian's NIFTIConfig.cmake points at /usr/lib/libznz.so.* which the package does not
 # ship (it is under the multiarch dir), so find nifticlib by hand.

@@ -38,3 +38,4 @@ add_test(NAME install.find_package
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
 set_tests_properties(install.find_package PROPERTIES TIMEOUT 600)
+add_subdirectory(fuzz)

@@ -8,3 +8,4 @@ set_target_properties(isoparam_cli PROPERTIES OUTPUT_NAME isoparam)
 target_link_libraries(isoparam_cli PRIVATE isoparam::isoparam CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb isoparam_warnings)
 install(TARGETS isoparam_cli RUNTIME DESTINATION bin)
+target_compile_definitions(isoparam_cli PRIVATE ISOPARAM_VERSION="${PROJECT_VERSION}")

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,7 +18,8 @@ namespace isoparam {
 
 enum class BoundaryShape : std::uint8_t { Disk, Square };
 enum class SolverKind : std::uint8_t {
-  Auto,           ///< the fastest solver that reaches the requested tolerance
+  Auto,           ///< the fastest solver that reaches the requested tolerance (rule:
+                  ///< choose_solver() in solver.hpp)
   Direct,         ///< sparse LU of (6) (Eigen::SparseLU)
   Sweep,          ///< the paper's line sweeps: tridiagonal solves along the lines, red/black parallel
   Cgnr,           ///< conjugate gradients on the normal equations of (6) (Eigen LSCG)
@@ -35,9 +37,13 @@ struct ParamOptions {
   std::int64_t max_iterations = 1'000'000;
   double max_seconds = 600.0;
   /// Square boundary: indices (into the boundary loop, in loop order) of the four corners;
-  /// default rule documented in parameterize.cpp.
+  /// default rule: default_square_corners() in system.hpp (quarter points of eq. (1)).
   std::optional<std::array<std::uint32_t, 4>> square_corners{};
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
+  /// Sweep solver: residual check (and progress call) every this many sweeps, >= 1.
+  std::int64_t residual_every = 1;
+  /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
+  /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;
 };
 
@@ -50,6 +56,9 @@ struct SolveReport {
   bool converged = false;
   std::string status;  ///< "converged", "max_iterations", "max_seconds", "cancelled", "breakdown"
   std::vector<double> residual_history;  ///< per iteration (sweep / cycle), where the solver has one
+  /// Where the solver solves a system other than (6) (LeastSquares5: the normal equations
+  /// of (5)), that system's relative residual, which `converged` then refers to; NaN else.
+  double own_relative_residual = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Parameterization {

@@ -14,16 +14,30 @@ namespace isoparam {
 /// NRRD (NRRD0001..NRRD0005): attached or detached header (data file), raw or gzip
 /// encoding, little or big endian; types uint8/int16/uint16/float (int8 is widened to
 /// int16, losslessly); "space directions"/"spacings" and "space origin" honoured
-/// (axis-aligned directions only).
+/// (axis-aligned directions only; a negative direction is taken as its length).
+/// Only dimension 3. Raw data must fill the file exactly after the header (trailing bytes
+/// are an error); gzip data must inflate to exactly the declared size, bytes after the
+/// gzip stream are ignored. Headers are limited to 1 MiB, and the declared size is checked
+/// against the data before voxel memory is allocated.
 Volume read_nrrd(const std::string& path);
 /// Reads a NRRD from memory (attached header); `name` is used in messages. For fuzzing.
 Volume read_nrrd_memory(const void* data, std::size_t size, const std::string& name = "<memory>");
 
 struct NrrdWriteOptions {
   bool gzip = true;
-  bool detached = false;  ///< write header to path (.nhdr) and data to path + ".raw[.gz]"
+  /// Write the header to `path` (.nhdr) and the data beside it, to
+  /// nrrd_detached_data_path(path, gzip); the header names it relative to its folder.
+  bool detached = false;
+  int gzip_level = 6;  ///< 1 (fastest) .. 9 (smallest)
 };
+/// Writes a NRRD0004 with "space directions" and "space origin" that reproduce the lattice
+/// exactly (shortest round-trip decimal doubles), native endianness. Writes to a temporary
+/// "<file>.partial" and renames it, so a failure leaves neither a partial file nor a
+/// clobbered old one.
 void write_nrrd(const Volume& v, const std::string& path, const NrrdWriteOptions& = {});
+/// The data file of a detached header: "x.nhdr" -> "x.raw" / "x.raw.gz"; any other name
+/// gets ".raw" / ".raw.gz" appended.
+std::string nrrd_detached_data_path(const std::string& header_path, bool gzip);
 
 /// NIfTI-1 .nii / .nii.gz (through nifticlib). Scaling (scl_slope/inter) other than the
 /// identity is rejected with a message (it would change the isovalue's meaning).

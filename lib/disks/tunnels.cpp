@@ -1,0 +1,479 @@
+// Closing tunnels in a binary mask (disks.hpp: close_tunnels, mask_surface_euler).
+//
+// Local Euler characteristic. Marching cubes triangulates each loop of a cell without
+// interior vertices (m - 2 triangles, m - 3 diagonals) or with one (m triangles, m spokes),
+// so each loop contributes F - E_inside + V_inside = 1. The remaining vertices are the
+// crossed lattice edges and the remaining edges the face segments (one per face with two
+// crossed edges, two on an ambiguous face), each counted once in the lattice. Hence
+//   chi(surface) = sum over cells of loops - sum over faces of segments + crossed edges,
+// a sum of local terms. For a binary mask at 0.5 every ambiguous face has saddle value
+// 0.5 = iso, which joins the outside pair (each inside corner is cut off on its own), so the
+// loops of a cell depend on its 8 corner bits alone: a 256-entry table built here from the
+// face rule (tests compare the sum with analyze_topology on extracted surfaces).
+//
+// Distance transforms: exact squared Euclidean, separable (Felzenszwalb and Huttenlocher
+// 2012), in index units, parallel over lattice lines.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+
+#include "isoparam/disks.hpp"
+#include "isoparam/error.hpp"
+#include "isoparam/mesh_io.hpp"
+#include "isoparam/topology.hpp"
+
+namespace isoparam {
+
+void TunnelClosingOptions::validate() const {
+  if (!std::isfinite(iso)) throw InvalidInput("close tunnels: iso must be finite");
+  if (max_radius < 1 || max_radius > 64)
+    throw InvalidInput("close tunnels: max_radius must be in [1, 64] voxels, got " +
+                       std::to_string(max_radius));
+  if (!(max_changed_fraction >= 0.0 && max_changed_fraction <= 1.0))
+    throw InvalidInput("close tunnels: max_changed_fraction must be in [0, 1], got " +
+                       format_double(max_changed_fraction));
+  mc.validate();
+}
+
+namespace {
+
+using Bits = std::vector<std::uint8_t>;
+
+std::array<std::uint8_t, 256> build_loop_table() {
+  std::array<std::uint8_t, 256> table{};
+  // Cube edges: pairs of corners differing in one bit (corner b = x + 2 y + 4 z).
+  std::array<std::array<int, 2>, 12> edge{};
+  int ne = 0;
+  for (int c = 0; c < 8; ++c)
+    for (int a = 0; a < 3; ++a)
+      if (!(c & (1 << a))) edge[static_cast<std::size_t>(ne++)] = {c, c | (1 << a)};
+  auto edge_id = [&](int p, int q) {
+    for (int e = 0; e < 12; ++e) {
+      const auto& ed = edge[static_cast<std::size_t>(e)];
+      if ((ed[0] == p && ed[1] == q) || (ed[0] == q && ed[1] == p)) return e;
+    }
+    return -1;
+  };
+  for (int cfg = 0; cfg < 256; ++cfg) {
+    auto in = [&](int c) { return (cfg >> c) & 1; };
+    std::array<int, 12> parent{};
+    std::iota(parent.begin(), parent.end(), 0);
+    auto find = [&](int x) {
+      while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)];
+      return x;
+    };
+    auto unite = [&](int a, int b) { parent[static_cast<std::size_t>(find(a))] = find(b); };
+    for (int a = 0; a < 3; ++a)
+      for (int s = 0; s < 2; ++s) {
+        const int u = (a + 1) % 3, w = (a + 2) % 3;
+        const int base = s << a;
+        const int q[4] = {base, base | (1 << u), base | (1 << u) | (1 << w), base | (1 << w)};
+        int fe[4];
+        int crossed = 0;
+        for (int i = 0; i < 4; ++i) {
+          fe[i] = edge_id(q[i], q[(i + 1) % 4]);
+          crossed += in(q[i]) != in(q[(i + 1) % 4]) ? 1 : 0;
+        }
+        if (crossed == 2) {
+          int first = -1;
+          for (int i = 0; i < 4; ++i)
+            if (in(q[i]) != in(q[(i + 1) % 4])) {
+              if (first < 0) first = fe[i];
+              else unite(first, fe[i]);
+            }
+        } else if (crossed == 4) {
+          for (int i = 0; i < 4; ++i)
+            if (in(q[i])) unite(fe[(i + 3) % 4], fe[i]);  // cut off each inside corner
+        }
+      }
+    int loops = 0;
+    for (int e = 0; e < 12; ++e) {
+      const auto& ed = edge[static_cast<std::size_t>(e)];
+      if (in(ed[0]) != in(ed[1]) && find(e) == e) ++loops;
+    }
+    table[static_cast<std::size_t>(cfg)] = static_cast<std::uint8_t>(loops);
+  }
+  return table;
+}
+
+const std::array<std::uint8_t, 256>& loop_table() {
+  static const std::array<std::uint8_t, 256> table = build_loop_table();
+  return table;
+}
+
+Bits binarize(const Volume& v, double iso) {
+  Bits out(static_cast<std::size_t>(v.lattice().points()));
+  v.visit([&](auto data) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 1 << 16),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i < r.end(); ++i)
+                          out[i] = static_cast<double>(data[i]) > iso ? 1 : 0;
+                      });
+  });
+  return out;
+}
+
+/// The local terms of chi for the elements whose lowest corner is q, given an inside test.
+struct Dims {
+  std::int64_t nx, ny, nz;
+  std::int64_t at(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx * (j + ny * k); }
+};
+
+template <class In>
+std::int64_t cell_term(const Dims& d, std::int64_t i, std::int64_t j, std::int64_t k, const In& in) {
+  if (i + 1 >= d.nx || j + 1 >= d.ny || k + 1 >= d.nz) return 0;
+  int cfg = 0;
+  for (int c = 0; c < 8; ++c)
+    if (in(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1))) cfg |= 1 << c;
+  return loop_table()[static_cast<std::size_t>(cfg)];
+}
+
+/// Face with normal axis a and lowest corner (i, j, k): minus its segments.
+template <class In>
+std::int64_t face_term(const Dims& d, int a, std::int64_t i, std::int64_t j, std::int64_t k,
+                       const In& in) {
+  const std::int64_t n[3] = {d.nx, d.ny, d.nz};
+  const std::int64_t p[3] = {i, j, k};
+  const int u = (a + 1) % 3, w = (a + 2) % 3;
+  if (p[u] + 1 >= n[u] || p[w] + 1 >= n[w]) return 0;
+  bool c[4];
+  for (int m = 0; m < 4; ++m) {
+    std::int64_t q[3] = {i, j, k};
+    if (m == 1 || m == 2) ++q[u];
+    if (m == 2 || m == 3) ++q[w];
+    c[m] = in(q[0], q[1], q[2]);
+  }
+  int crossed = 0;
+  for (int m = 0; m < 4; ++m) crossed += c[m] != c[(m + 1) % 4] ? 1 : 0;
+  return -(crossed / 2);
+}
+
+/// Edge along axis a from (i, j, k): 1 if crossed.
+template <class In>
+std::int64_t edge_term(const Dims& d, int a, std::int64_t i, std::int64_t j, std::int64_t k,
+                       const In& in) {
+  std::int64_t q[3] = {i, j, k};
+  const std::int64_t n[3] = {d.nx, d.ny, d.nz};
+  if (q[a] + 1 >= n[a]) return 0;
+  const bool x = in(q[0], q[1], q[2]);
+  ++q[a];
+  return x != in(q[0], q[1], q[2]) ? 1 : 0;
+}
+
+template <class In>
+std::int64_t euler_sum(const Dims& d, const In& in) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::int64_t>(0, d.nz, 1), std::int64_t{0},
+      [&](const tbb::blocked_range<std::int64_t>& r, std::int64_t acc) {
+        for (std::int64_t k = r.begin(); k < r.end(); ++k)
+          for (std::int64_t j = 0; j < d.ny; ++j)
+            for (std::int64_t i = 0; i < d.nx; ++i) {
+              acc += cell_term(d, i, j, k, in);
+              for (int a = 0; a < 3; ++a) acc += face_term(d, a, i, j, k, in) + edge_term(d, a, i, j, k, in);
+            }
+        return acc;
+      },
+      [](std::int64_t a, std::int64_t b) { return a + b; });
+}
+
+/// Change of chi when the voxels `set` (linear indices) become inside. The elements
+/// touched are those with a corner in the set; each is counted once (by its key).
+std::int64_t euler_change(const Dims& d, const Bits& mask, const std::vector<std::int64_t>& set,
+                          const std::vector<std::int32_t>& label, std::int32_t id) {
+  std::vector<std::int64_t> cells, faces, edges;  // keys: linear * 3 + axis for faces/edges
+  for (const std::int64_t p : set) {
+    const std::int64_t i = p % d.nx, j = (p / d.nx) % d.ny, k = p / (d.nx * d.ny);
+    for (int c = 0; c < 8; ++c) {
+      const std::int64_t a = i - (c & 1), b = j - ((c >> 1) & 1), e = k - ((c >> 2) & 1);
+      if (a >= 0 && b >= 0 && e >= 0) cells.push_back(d.at(a, b, e));
+    }
+    const std::int64_t q[3] = {i, j, k};
+    for (int ax = 0; ax < 3; ++ax) {
+      const int u = (ax + 1) % 3, w = (ax + 2) % 3;
+      for (int m = 0; m < 4; ++m) {
+        std::int64_t r[3] = {q[0], q[1], q[2]};
+        r[u] -= m & 1;
+        r[w] -= (m >> 1) & 1;
+        if (r[0] >= 0 && r[1] >= 0 && r[2] >= 0) faces.push_back(d.at(r[0], r[1], r[2]) * 3 + ax);
+      }
+      std::int64_t r[3] = {q[0], q[1], q[2]};
+      edges.push_back(d.at(r[0], r[1], r[2]) * 3 + ax);
+      r[ax] -= 1;
+      if (r[ax] >= 0) edges.push_back(d.at(r[0], r[1], r[2]) * 3 + ax);
+    }
+  }
+  for (auto* v : {&cells, &faces, &edges}) {
+    std::sort(v->begin(), v->end());
+    v->erase(std::unique(v->begin(), v->end()), v->end());
+  }
+  auto before = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return mask[static_cast<std::size_t>(d.at(i, j, k))] != 0;
+  };
+  auto after = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    const auto p = static_cast<std::size_t>(d.at(i, j, k));
+    return mask[p] != 0 || label[p] == id;
+  };
+  std::int64_t delta = 0;
+  auto split = [&](std::int64_t lin, std::int64_t& i, std::int64_t& j, std::int64_t& k) {
+    i = lin % d.nx;
+    j = (lin / d.nx) % d.ny;
+    k = lin / (d.nx * d.ny);
+  };
+  std::int64_t i = 0, j = 0, k = 0;
+  for (const std::int64_t c : cells) {
+    split(c, i, j, k);
+    delta += cell_term(d, i, j, k, after) - cell_term(d, i, j, k, before);
+  }
+  for (const std::int64_t f : faces) {
+    split(f / 3, i, j, k);
+    const int ax = static_cast<int>(f % 3);
+    delta += face_term(d, ax, i, j, k, after) - face_term(d, ax, i, j, k, before);
+  }
+  for (const std::int64_t e : edges) {
+    split(e / 3, i, j, k);
+    const int ax = static_cast<int>(e % 3);
+    delta += edge_term(d, ax, i, j, k, after) - edge_term(d, ax, i, j, k, before);
+  }
+  return delta;
+}
+
+constexpr float kFar = 1e20f;
+
+/// In-place squared EDT of f (0 at features, kFar elsewhere) over the box `lo`..`hi` of the
+/// lattice `d`, one axis at a time.
+void edt(std::vector<float>& f, const Dims& d, const Index3& lo, const Index3& hi) {
+  const std::int64_t n[3] = {d.nx, d.ny, d.nz};
+  const std::int64_t stride[3] = {1, d.nx, d.nx * d.ny};
+  for (int a = 0; a < 3; ++a) {
+    const int u = (a + 1) % 3, w = (a + 2) % 3;
+    const std::int64_t len = hi[static_cast<std::size_t>(a)] - lo[static_cast<std::size_t>(a)];
+    const std::int64_t nu = hi[static_cast<std::size_t>(u)] - lo[static_cast<std::size_t>(u)];
+    const std::int64_t nw = hi[static_cast<std::size_t>(w)] - lo[static_cast<std::size_t>(w)];
+    (void)n;
+    tbb::parallel_for(
+        tbb::blocked_range<std::int64_t>(0, nu * nw, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+          std::vector<float> g(static_cast<std::size_t>(len)), z(static_cast<std::size_t>(len) + 1);
+          std::vector<std::int64_t> v(static_cast<std::size_t>(len));
+          for (std::int64_t line = r.begin(); line < r.end(); ++line) {
+            const std::int64_t cu = lo[static_cast<std::size_t>(u)] + line % nu;
+            const std::int64_t cw = lo[static_cast<std::size_t>(w)] + line / nu;
+            const std::int64_t base = cu * stride[u] + cw * stride[w] +
+                                      lo[static_cast<std::size_t>(a)] * stride[a];
+            for (std::int64_t q = 0; q < len; ++q)
+              g[static_cast<std::size_t>(q)] = f[static_cast<std::size_t>(base + q * stride[a])];
+            // Lower envelope of parabolas (skipping far points).
+            std::int64_t kk = -1;
+            for (std::int64_t q = 0; q < len; ++q) {
+              const float gq = g[static_cast<std::size_t>(q)];
+              if (gq >= kFar) continue;
+              const auto fq = static_cast<double>(gq) + static_cast<double>(q * q);
+              while (kk >= 0) {
+                const std::int64_t p = v[static_cast<std::size_t>(kk)];
+                const double fp = static_cast<double>(g[static_cast<std::size_t>(p)]) + static_cast<double>(p * p);
+                const double s = (fq - fp) / (2.0 * static_cast<double>(q - p));
+                if (s <= static_cast<double>(z[static_cast<std::size_t>(kk)])) {
+                  --kk;
+                } else {
+                  break;
+                }
+              }
+              ++kk;
+              v[static_cast<std::size_t>(kk)] = q;
+              if (kk == 0) {
+                z[0] = -kFar;
+              } else {
+                const std::int64_t p = v[static_cast<std::size_t>(kk - 1)];
+                const double fp = static_cast<double>(g[static_cast<std::size_t>(p)]) + static_cast<double>(p * p);
+                z[static_cast<std::size_t>(kk)] = static_cast<float>((fq - fp) / (2.0 * static_cast<double>(q - p)));
+              }
+            }
+            if (kk < 0) continue;  // no feature on this line: all stay far
+            std::int64_t m = 0;
+            for (std::int64_t q = 0; q < len; ++q) {
+              while (m < kk && static_cast<double>(z[static_cast<std::size_t>(m + 1)]) < static_cast<double>(q)) ++m;
+              const std::int64_t p = v[static_cast<std::size_t>(m)];
+              const double dq = static_cast<double>(q - p);
+              f[static_cast<std::size_t>(base + q * stride[a])] =
+                  static_cast<float>(dq * dq + static_cast<double>(g[static_cast<std::size_t>(p)]));
+            }
+          }
+        });
+  }
+}
+
+std::int64_t genus_of(const Bits& mask, const Lattice& lat, const McOptions& mc,
+                      std::uint32_t component, bool& exists) {
+  Volume v(lat, Volume::Storage(mask), "tunnel-closing mask");
+  const IsoSurface s = extract_isosurface(v, 0.5, mc);
+  const Topology t = analyze_topology(s.mesh);
+  exists = component < t.components.size();
+  return exists ? t.components[component].genus : 0;
+}
+
+}  // namespace
+
+std::int64_t mask_surface_euler(const Volume& mask, double iso) {
+  if (!std::isfinite(iso)) throw InvalidInput("mask euler: iso must be finite");
+  const Bits bits = binarize(mask, iso);
+  const Lattice& lat = mask.lattice();
+  const Dims d{lat.dims[0], lat.dims[1], lat.dims[2]};
+  return euler_sum(d, [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return bits[static_cast<std::size_t>(d.at(i, j, k))] != 0;
+  });
+}
+
+Volume close_tunnels(const Volume& mask, const TunnelClosingOptions& options,
+                     TunnelClosingReport* report) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Lattice& lat = mask.lattice();
+  const Dims d{lat.dims[0], lat.dims[1], lat.dims[2]};
+  const auto np = static_cast<std::size_t>(lat.points());
+  Bits bits = binarize(mask, options.iso);
+  TunnelClosingReport rep;
+  Index3 blo{d.nx, d.ny, d.nz}, bhi{0, 0, 0};
+  for (std::int64_t k = 0; k < d.nz; ++k)
+    for (std::int64_t j = 0; j < d.ny; ++j)
+      for (std::int64_t i = 0; i < d.nx; ++i)
+        if (bits[static_cast<std::size_t>(d.at(i, j, k))]) {
+          ++rep.inside_before;
+          const std::int64_t q[3] = {i, j, k};
+          for (std::size_t a = 0; a < 3; ++a) {
+            blo[a] = std::min(blo[a], q[a]);
+            bhi[a] = std::max(bhi[a], q[a] + 1);
+          }
+        }
+  if (rep.inside_before == 0)
+    throw InvalidInput("close tunnels: the mask " + mask.describe() + " has no voxel above " +
+                       format_double(options.iso));
+  bool exists = false;
+  rep.genus_before = genus_of(bits, lat, options.mc, options.component, exists);
+  if (!exists)
+    throw InvalidInput("close tunnels: component " + std::to_string(options.component) +
+                       " does not exist in the surface of " + mask.describe() + " at " +
+                       format_double(options.iso));
+  rep.genus_after = rep.genus_before;
+  std::uint64_t budget =
+      static_cast<std::uint64_t>(options.max_changed_fraction * static_cast<double>(rep.inside_before));
+  if (options.max_changed_voxels) budget = std::min(budget, options.max_changed_voxels);
+  rep.budget = budget;
+  Index3 clo{d.nx, d.ny, d.nz}, chi{0, 0, 0};
+
+  std::vector<float> f;
+  std::vector<std::int32_t> label(np, -1);
+  for (std::int32_t r = 1; r <= options.max_radius && rep.genus_after > 0; ++r) {
+    TunnelClosingStep step;
+    step.radius = r;
+    const double r2 = static_cast<double>(r) * r;
+    Index3 lo, hi;
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = std::max<std::int64_t>(0, blo[a] - r - 1);
+      hi[a] = std::min<std::int64_t>(lat.dims[a], bhi[a] + r + 1);
+    }
+    auto for_box = [&](auto&& fn) {
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(lo[2], hi[2], 1),
+                        [&](const tbb::blocked_range<std::int64_t>& rz) {
+                          for (std::int64_t k = rz.begin(); k < rz.end(); ++k)
+                            for (std::int64_t j = lo[1]; j < hi[1]; ++j)
+                              for (std::int64_t i = lo[0]; i < hi[0]; ++i)
+                                fn(static_cast<std::size_t>(d.at(i, j, k)));
+                        });
+    };
+    // Dilation: within r of an inside voxel. Erosion of it: more than r from a voxel
+    // outside the dilation.
+    f.assign(np, kFar);
+    for_box([&](std::size_t p) { f[p] = bits[p] ? 0.0f : kFar; });
+    edt(f, d, lo, hi);
+    std::vector<std::uint8_t> dil(np, 0);
+    for_box([&](std::size_t p) { dil[p] = static_cast<double>(f[p]) <= r2 ? 1 : 0; });
+    for_box([&](std::size_t p) { f[p] = dil[p] ? kFar : 0.0f; });
+    edt(f, d, lo, hi);
+    // Candidates: closed but not inside; 26-connected sets, labelled in raster order.
+    std::vector<std::vector<std::int64_t>> sets;
+    std::fill(label.begin(), label.end(), -1);
+    std::vector<std::int64_t> stack;
+    auto candidate = [&](std::size_t p) {
+      return dil[p] && static_cast<double>(f[p]) > r2 && !bits[p];
+    };
+    for (std::int64_t k = lo[2]; k < hi[2]; ++k)
+      for (std::int64_t j = lo[1]; j < hi[1]; ++j)
+        for (std::int64_t i = lo[0]; i < hi[0]; ++i) {
+          const auto p = static_cast<std::size_t>(d.at(i, j, k));
+          if (label[p] >= 0 || !candidate(p)) continue;
+          const auto id = static_cast<std::int32_t>(sets.size());
+          sets.emplace_back();
+          label[p] = id;
+          stack.assign(1, static_cast<std::int64_t>(p));
+          while (!stack.empty()) {
+            const std::int64_t q = stack.back();
+            stack.pop_back();
+            sets.back().push_back(q);
+            const std::int64_t qi = q % d.nx, qj = (q / d.nx) % d.ny, qk = q / (d.nx * d.ny);
+            for (std::int64_t dz = -1; dz <= 1; ++dz)
+              for (std::int64_t dy = -1; dy <= 1; ++dy)
+                for (std::int64_t dx = -1; dx <= 1; ++dx) {
+                  const std::int64_t x = qi + dx, y = qj + dy, z = qk + dz;
+                  if (x < lo[0] || y < lo[1] || z < lo[2] || x >= hi[0] || y >= hi[1] || z >= hi[2])
+                    continue;
+                  const auto s = static_cast<std::size_t>(d.at(x, y, z));
+                  if (label[s] >= 0 || !candidate(s)) continue;
+                  label[s] = id;
+                  stack.push_back(static_cast<std::int64_t>(s));
+                }
+          }
+          std::sort(sets.back().begin(), sets.back().end());
+        }
+    step.candidates = sets.size();
+    std::vector<std::int64_t> delta(sets.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sets.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& rr) {
+                        for (std::size_t s = rr.begin(); s < rr.end(); ++s)
+                          delta[s] = euler_change(d, bits, sets[s], label, static_cast<std::int32_t>(s));
+                      });
+    // Smallest first (ties by first voxel), within the budget.
+    std::vector<std::size_t> order;
+    for (std::size_t s = 0; s < sets.size(); ++s)
+      if (delta[s] > 0) order.push_back(s);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return sets[a].size() != sets[b].size() ? sets[a].size() < sets[b].size()
+                                              : sets[a].front() < sets[b].front();
+    });
+    for (const std::size_t s : order) {
+      if (rep.changed_voxels + sets[s].size() > budget) {
+        rep.budget_exhausted = true;
+        break;
+      }
+      ++step.accepted;
+      step.voxels += sets[s].size();
+      rep.changed_voxels += sets[s].size();
+      for (const std::int64_t p : sets[s]) {
+        bits[static_cast<std::size_t>(p)] = 1;
+        const std::int64_t q[3] = {p % d.nx, (p / d.nx) % d.ny, p / (d.nx * d.ny)};
+        for (std::size_t a = 0; a < 3; ++a) {
+          clo[a] = std::min(clo[a], q[a]);
+          chi[a] = std::max(chi[a], q[a] + 1);
+          blo[a] = std::min(blo[a], q[a]);
+          bhi[a] = std::max(bhi[a], q[a] + 1);
+        }
+      }
+    }
+    if (step.accepted > 0) rep.genus_after = genus_of(bits, lat, options.mc, options.component, exists);
+    step.genus_after = rep.genus_after;
+    rep.steps.push_back(step);
+    if (rep.budget_exhausted) break;
+  }
+  if (rep.changed_voxels > 0) rep.changed_box = Box{clo, chi};
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (report) *report = rep;
+  return Volume(lat, Volume::Storage(std::move(bits)), mask.source() + " (tunnels closed)");
+}
+
+}  // namespace isoparam

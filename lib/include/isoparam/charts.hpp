@@ -1,0 +1,158 @@
+#pragma once
+// Several disks of one surface, parameterized and written out together, and the whole chain
+// from a volume to those disks.
+//
+// flatten_disks(field, iso, options):
+//   [close tunnels in the mask] -> extract (crop) -> [shroud smoothing] -> topology
+//   -> choose components -> per component: [plane cuts] -> pieces (components of the cut)
+//   -> small pieces dropped -> closed spheres cut in two along a lattice plane (auto)
+//   -> cut graph (handles, extra boundary loops) -> one disk per piece
+//   -> parameterize each disk -> quality each -> pack the charts into the unit square.
+// Every step is recorded in the result's `steps`, in order.
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "isoparam/disks.hpp"
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/parameterize.hpp"
+#include "isoparam/quality.hpp"
+#include "isoparam/render.hpp"
+#include "isoparam/shroud.hpp"
+#include "isoparam/topology.hpp"
+#include "isoparam/volume.hpp"
+
+namespace isoparam {
+
+/// One parameterized disk.
+struct Chart {
+  std::string name;  ///< where it came from: "component 0, x = 90 side 1, piece 0"
+  IsoSurface surface;
+  std::vector<Vec2> uv;                 ///< in the chart's own domain (unit disk or square)
+  std::vector<std::uint32_t> boundary;  ///< the boundary loop, in order
+  std::uint64_t unknowns = 0;
+  SolveReport solve;
+  QualityReport quality;
+  std::uint32_t boundary_loops = 0;
+  std::int64_t euler = 0;
+  double area = 0.0;  ///< 3-D area
+};
+
+struct PackOptions {
+  /// Gap between charts and around them, as a fraction of the unit square's side; [0, 0.2).
+  double gap = 0.01;
+  /// Scale each chart's uv by sqrt(3-D area / uv area), so all charts get about the same
+  /// texel density; otherwise every chart keeps its own uv scale.
+  bool equal_density = true;
+  void validate() const;
+};
+
+/// Where a chart's uv went: packed = offset + scale * (uv - uv_min).
+struct ChartPlacement {
+  double scale = 1.0;
+  Vec2 uv_min{0, 0};
+  Vec2 offset{0, 0};
+  Vec2 size{0, 0};  ///< of its box in the unit square
+};
+
+/// All charts as one mesh, with per-vertex uv packed into [0, 1]^2 without overlap.
+struct PackedCharts {
+  TriMesh mesh;
+  std::vector<VertexTag> tags;
+  std::vector<Vec2> uv;
+  std::vector<std::uint32_t> vertex_offset;    ///< chart c: vertices [off[c], off[c+1])
+  std::vector<std::uint32_t> triangle_offset;  ///< chart c: triangles [off[c], off[c+1])
+  std::vector<ChartPlacement> placements;
+  double fill = 0.0;  ///< sum of the chart boxes' areas / unit square
+};
+
+/// Shelf packing of the charts' uv bounding boxes (tallest first, several shelf widths tried,
+/// the layout with the smallest side kept), scaled as a whole to fit the unit square. Uniform
+/// scale and translation only, so each chart's flipped triangles and distortion are
+/// unchanged. Throws InvalidInput for no charts or a chart whose uv does not match it.
+PackedCharts pack_charts(std::span<const Chart> charts, const PackOptions& options = {});
+
+/// The packed mesh as OBJ (v, one vt per v, f) or PLY (with tags and uv), by extension.
+void write_charts_mesh(const PackedCharts& packed, const std::string& path, bool binary_ply = true);
+
+/// The packed domain as a picture (.svg or .png by extension): each chart's triangulation,
+/// 4*-network lines and flipped triangles, as write_domain_svg / write_domain_png draw them.
+void write_charts_picture(const PackedCharts& packed, const std::string& path,
+                          const DomainPictureOptions& options = {});
+
+/// A step of the chain, for the report.
+struct DisksStep {
+  std::string action;  ///< "close_tunnels", "extract", "smooth", "components", "cut_plane",
+                       ///< "drop_piece", "auto_cut", "cut_graph", "disk", "parameterize"
+  std::string target;  ///< what it acted on ("component 0", "component 0, x = 90 side 1")
+  std::string detail;  ///< one line, what it did
+  std::vector<std::pair<std::string, double>> numbers;  ///< its figures, by name
+};
+
+struct DisksOptions {
+  Box crop{};     ///< half-open lattice box to extract from (empty: the whole lattice)
+  McOptions mc{};  ///< mc.region must stay empty (use crop)
+  bool close_tunnels = false;
+  TunnelClosingOptions tunnels{};  ///< tunnels.iso is set to the chain's iso
+  bool smooth = false;
+  ShroudOptions shroud{};
+  ComponentChoice components{};
+  std::vector<PlaneCut> cuts{};  ///< applied in order to every chosen component
+  /// Pieces (after the cuts) with less than this fraction of their component's area are
+  /// dropped (reported); in [0, 1).
+  double min_piece_fraction = 0.002;
+  /// A closed genus-0 piece is cut in two along the lattice plane through the middle of its
+  /// bounding box across its shortest side (the two halves are the shallowest); if false,
+  /// such a piece is an error.
+  bool auto_cut_closed = true;
+  /// Cut handles and join extra boundary loops with a cut graph; if false, a piece that is
+  /// not a disk is an error.
+  bool cut_handles = true;
+  CutGraphOptions cut_graph{};
+  ParamOptions param{};
+  QualityOptions quality{};
+  PackOptions pack{};
+  void validate() const;
+};
+
+/// Seconds (steady clock). parameterize is the wall time of the chart phase (all charts in
+/// parallel, each parameterized and measured); quality is the sum of the charts' quality
+/// times inside it.
+struct DisksTimings {
+  double close_tunnels = 0, extract = 0, smooth = 0, topology = 0, cut = 0, parameterize = 0,
+         quality = 0, pack = 0, total = 0;
+};
+
+struct DisksResult {
+  std::vector<Chart> charts;
+  PackedCharts packed;
+  Topology topology;  ///< of the whole extraction
+  std::vector<std::uint32_t> components;  ///< chosen, as numbered in `topology`
+  std::vector<DisksStep> steps;
+  TunnelClosingReport tunnels;  ///< if options.close_tunnels
+  ShroudReport shroud;          ///< if options.smooth
+  DisksTimings timings;
+  std::string input_description;
+  Lattice input_lattice;
+  double iso = 0.0;
+  DisksOptions options;
+
+  /// The run as JSON: input {description, dims, spacing, origin, iso, crop},
+  /// topology {vertices, triangles, components, boundary_loops, euler, chosen},
+  /// steps [{action, target, detail, <numbers>}], charts [{name, vertices, triangles,
+  /// boundary_loops, euler, area, unknowns, placement {scale, offset, size},
+  /// solve {solver, iterations, relative_residual, converged, status, seconds},
+  /// quality {flipped, ... as to_json(QualityReport)}}], pack {fill, gap},
+  /// totals {charts, vertices, triangles, flipped}, timings {...}.
+  std::string report_json() const;
+};
+
+/// Runs the chain. Throws InvalidInput for bad options or an empty surface, TopologyError
+/// naming the component (and piece) and what blocks it when a piece cannot be made a disk
+/// (non-manifold, or a closed sphere with auto_cut_closed off, or handles with cut_handles
+/// off), Cancelled if a progress hook asked to stop. Solver non-convergence is a status in
+/// each chart's solve report, not an error.
+DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptions& options = {});
+
+}  // namespace isoparam

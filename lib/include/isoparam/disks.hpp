@@ -1,0 +1,265 @@
+#pragma once
+// From any isosurface to topological disks: component selection, cuts along lattice planes
+// and general planes, cut graphs for handles and extra boundary loops, and (volume side)
+// closing tunnels in a binary mask before extraction. The one-call chain that ends in
+// parameterized, packed charts is in charts.hpp (flatten_disks).
+//
+// Every cut here runs along existing mesh edges and adds no new positions: the vertices on
+// the cut are duplicated, each copy keeping its position and its VertexTag, and becomes a
+// boundary vertex (a Dirichlet vertex of system (6)). Cuts run along 4*-network edges (mesh
+// edges lying in a lattice plane), which keeps the network valid after the cut: every copy
+// of a cut vertex keeps at least one network neighbour in each of its two planes, and every
+// vertex off the cut keeps all of its neighbours (splitting is per wedge of triangles around
+// a vertex, so no edge is ever re-attached across the cut).
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/network.hpp"  // LatticePlane
+#include "isoparam/topology.hpp"
+#include "isoparam/volume.hpp"
+
+namespace isoparam {
+
+// ---------------------------------------------------------------------------------------
+// Components.
+
+/// How to choose components. Topology numbers components by triangle count, largest
+/// first; `Rank` orders them by 3-D area instead (largest first, ties by index).
+enum class ComponentRule : std::uint8_t {
+  Largest,  ///< index 0 (the most triangles)
+  Index,    ///< `index`, as numbered by analyze_topology
+  Rank,     ///< the `index`-th largest by area
+  Seed,     ///< the component around the lattice point `seed` (see select_by_seed)
+  All,      ///< every component with at least min_area_fraction of the largest one's area
+};
+
+struct ComponentChoice {
+  ComponentRule rule = ComponentRule::Largest;
+  std::uint32_t index = 0;
+  Index3 seed{0, 0, 0};
+  double min_area_fraction = 0.01;  ///< All: in [0, 1]
+  void validate() const;
+  /// "largest", "index 3", "rank 1", "seed 90,108,90", "all (>= 1% of the largest)".
+  std::string describe() const;
+};
+
+/// Parses the CLI form: "largest", "all", "K" (index), "rank:K", "seed:I,J,K"; throws
+/// InvalidInput naming the text and the accepted forms.
+ComponentChoice parse_component_choice(const std::string& text);
+
+/// The component the lattice point `seed` belongs to: among the closed components whose
+/// inside contains the point (odd number of crossings of a ray from its world position in a
+/// fixed generic direction), the one with a vertex nearest to it (the innermost surface
+/// around it); if no closed component contains it, the component with the nearest vertex.
+/// Ties go to the smaller index. `how` (if given) gets "inside" or "nearest". Throws
+/// InvalidInput if the surface has no component or topo does not describe it.
+std::uint32_t select_by_seed(const IsoSurface& surface, const Topology& topo, const Index3& seed,
+                             std::string* how = nullptr);
+
+/// The component of rank `rank` by 3-D area (0: largest); throws InvalidInput naming the
+/// number of components if there is no such rank.
+std::uint32_t component_by_area_rank(const Topology& topo, std::uint32_t rank);
+
+/// The components `choice` picks, as indices into topo.components (increasing for All).
+/// Throws InvalidInput for an index or rank that does not exist.
+std::vector<std::uint32_t> choose_components(const IsoSurface& surface, const Topology& topo,
+                                             const ComponentChoice& choice);
+
+// ---------------------------------------------------------------------------------------
+// Cutting along mesh edges.
+
+/// A surface cut open along a set of its mesh edges.
+struct CutSurface {
+  IsoSurface surface;  ///< the cut surface (possibly several components)
+  /// For each vertex of `surface`, the vertex of the input it copies (copies of one input
+  /// vertex have its position and tag). The first copy of every input vertex keeps its
+  /// index, so original_vertex[v] == v for v < input vertices.
+  std::vector<std::uint32_t> original_vertex;
+  std::uint64_t cut_edges = 0;          ///< distinct input edges the split separated
+  std::uint32_t duplicated_vertices = 0;  ///< vertices added (copies beyond the first)
+  double cut_length = 0.0;              ///< sum of the cut edges' world lengths
+  Vec3 cut_bbox_min{0, 0, 0}, cut_bbox_max{0, 0, 0};  ///< of the cut edges' end points
+};
+
+/// Splits the surface along `edges` (pairs of vertex indices of mesh edges; order and
+/// repetitions do not matter). Around each vertex, the triangles are grouped into wedges:
+/// two triangles sharing an edge at the vertex stay together unless that edge is cut (or
+/// is not shared by exactly two triangles); each wedge gets its own copy of the vertex, the
+/// wedge holding the vertex's lowest triangle corner keeps the original index, the others
+/// get new indices in increasing (vertex, wedge) order. Triangles keep their order. A cut
+/// edge used by one triangle (already boundary) changes nothing, nor does a cut edge whose
+/// two ends keep one wedge each (a slit with no end on the boundary); cut_edges and
+/// cut_length count only the edges the split separated. Deterministic.
+/// Throws InvalidInput if a pair is not a mesh edge, or tags do not match the mesh.
+CutSurface cut_along_edges(const IsoSurface& surface,
+                           std::span<const std::array<std::uint32_t, 2>> edges);
+
+/// Cuts along the lattice plane x = i (family 0), y = j (1) or z = k (2). The cut curve is
+/// the plane's 4*-network lines: every mesh edge whose two end points are edge vertices on
+/// the plane. No triangle lies in a lattice plane and every triangle lies in one cell, so
+/// each triangle lies on one side; the vertices on the curve are duplicated per side. The
+/// result has one component per piece (its components are those of analyze_topology).
+CutSurface cut_along_lattice_plane(const IsoSurface& surface, const LatticePlane& plane);
+
+/// Cuts near the general plane n . p = d (world coordinates; n need not be unit, must be
+/// finite and non-zero). A plane in general position meets the mesh inside triangles, and a
+/// cut there would need new vertices; instead the cut is snapped to the 4*-network: the
+/// surface is split into its cell patches (the triangles of one cell's loop, joined across
+/// their non-network edges), each patch goes to the side of its area-weighted centroid
+/// (n . c > d or not), and the cut runs along the network edges between patches of
+/// different sides. This is the staircase of network edges nearest the plane; it is the
+/// exact lattice-plane cut when the plane is a lattice plane shifted by less than half a
+/// cell.
+CutSurface cut_along_plane(const IsoSurface& surface, const Vec3& normal, double offset);
+
+/// A plane cut as the CLI spells it: "x=90" (lattice plane), or "n=a,b,c:d" (general
+/// plane a x + b y + c z = d, world units).
+struct PlaneCut {
+  bool lattice = true;
+  LatticePlane plane{};
+  Vec3 normal{1, 0, 0};
+  double offset = 0.0;
+  std::string describe() const;  ///< "x = 90", "plane (1, 0, 0) . p = 90.5"
+};
+/// Parses "x=I", "y=J", "z=K" (integers) or "n=A,B,C:D"; throws InvalidInput naming the text.
+PlaneCut parse_plane_cut(const std::string& text);
+/// Applies a parsed cut (the lattice-plane or the general-plane function).
+CutSurface apply_plane_cut(const IsoSurface& surface, const PlaneCut& cut);
+
+// ---------------------------------------------------------------------------------------
+// Cut graphs: handles and extra boundary loops.
+
+struct CutGraphOptions {
+  /// Interior base points tried per round (see compute_cut_graph); a closed surface needs
+  /// at least one. >= 1.
+  std::uint32_t root_candidates = 6;
+  /// Rounds of adding a base point; each round keeps the best candidate if it shortens the
+  /// cut. >= 1.
+  std::uint32_t max_base_points = 3;
+  void validate() const;
+};
+
+/// One arc of a cut graph: the path closed by one edge left over by the tree-cotree split,
+/// from one root to another (a boundary vertex or a base point), through that edge.
+struct CutArc {
+  double length = 0.0;                      ///< world units, of the whole arc
+  std::array<std::uint32_t, 2> ends{0, 0};  ///< the roots it ends at (input vertices)
+};
+
+struct CutGraph {
+  /// Edges to cut (vertex pairs of the input, a < b, sorted).
+  std::vector<std::array<std::uint32_t, 2>> edges;
+  std::vector<CutArc> arcs;   ///< shortest first
+  double length = 0.0;        ///< total world length of `edges` (shared stretches once)
+  std::uint32_t genus = 0;    ///< handles of the input
+  std::uint32_t boundary_loops = 0;  ///< of the input
+  /// Interior roots used (input vertices), in the order they were added; pruning may leave
+  /// one off the cut. arcs.size() == 2 genus + boundary_loops + base_points.size() - 1.
+  std::vector<std::uint32_t> base_points;
+  std::uint32_t candidates_tried = 0;
+  /// True when the cut runs along 4*-network edges only (always, unless some cell patch is
+  /// not a disk, e.g. a mesh that did not come from marching cubes: then along mesh edges).
+  bool network_only = true;
+  Vec3 bbox_min{0, 0, 0}, bbox_max{0, 0, 0};  ///< of the cut edges' end points
+};
+
+/// A cut graph that opens a connected, manifold, oriented surface into a disk. The rule
+/// (tree-cotree, Eppstein 2003, with the greedy choice of Erickson and Whittlesey 2005):
+///   - faces are the cell patches (the triangles of one cell's loop), the primal graph is
+///     the 4*-network (network edges, world lengths); so the cut runs along network edges;
+///   - roots: all boundary vertices and the base points, at distance 0; T is the
+///     shortest-path forest from the roots (Dijkstra, ties by vertex index);
+///   - every edge e = (u, v) not in T closes an arc of length d(u) + |e| + d(v); a maximum
+///     spanning tree of the dual graph (patches joined across the edges not in T) is built
+///     with these lengths (Kruskal, ties by edge), and the edges left over (2 genus +
+///     boundary_loops + base points - 1 of them) close the shortest arcs that keep the
+///     patches glued along a tree;
+///   - the cut is the union of those arcs, pruned of dangling ends (an interior vertex with
+///     one cut edge). Cutting along it leaves one disk: the patches stay glued along the
+///     dual tree, and pruning only zips slits shut.
+/// Base points: a closed surface needs one; with a boundary, arcs may all end on it. Each
+/// round evaluates, in parallel, the current roots plus one candidate and keeps the
+/// shortest cut if it is shorter than the current one. Candidates: the far ends of the
+/// current arcs (the end points of their left-over edges, where the arcs cross the
+/// handles); on a closed surface, in the first round, the farthest-point samples of the
+/// network from its lowest vertex. So a handle far from the boundary ends up cut by two
+/// short loops through a point on it plus one path to the boundary. Deterministic.
+/// Throws TopologyError for a surface that is not one connected, manifold, oriented
+/// component, or a closed sphere (no cut graph opens it without a slit: cut it along a
+/// plane); the message says what was found. Returns an empty graph for a disk.
+CutGraph compute_cut_graph(const IsoSurface& surface, const CutGraphOptions& options = {});
+
+struct DiskCut {
+  IsoSurface disk;
+  CutGraph graph;
+  std::uint64_t cut_edges = 0;
+  std::uint32_t duplicated_vertices = 0;
+  /// For each disk vertex, the input vertex it copies.
+  std::vector<std::uint32_t> original_vertex;
+};
+
+/// compute_cut_graph, then cut_along_edges, then a check that the result is a disk (a
+/// TopologyError otherwise, with what was found).
+DiskCut cut_to_disk(const IsoSurface& surface, const CutGraphOptions& options = {});
+
+// ---------------------------------------------------------------------------------------
+// Closing tunnels in a binary mask (volume side).
+
+struct TunnelClosingOptions {
+  double iso = 0.5;  ///< the mask is F > iso
+  /// Radii (voxels, a Euclidean ball in index units) tried in turn, 1, 2, ... max_radius.
+  std::int32_t max_radius = 4;
+  /// The most voxels it may change in all, as a fraction of the inside voxels and as an
+  /// absolute count; the smaller bound applies (0 = no absolute bound).
+  double max_changed_fraction = 0.01;
+  std::uint64_t max_changed_voxels = 0;
+  /// The component whose handles are counted (as numbered by analyze_topology of the
+  /// mask's surface at 0.5, largest first); 0 is the largest.
+  std::uint32_t component = 0;
+  McOptions mc{};  ///< for the extractions that count handles
+  void validate() const;
+};
+
+struct TunnelClosingStep {
+  std::int32_t radius = 0;
+  std::uint64_t candidates = 0;  ///< connected sets the closing adds at this radius
+  std::uint64_t accepted = 0;    ///< of those, the ones that remove a handle, within budget
+  std::uint64_t voxels = 0;      ///< voxels added at this radius
+  std::int64_t genus_after = 0;  ///< of the chosen component after this radius
+};
+
+struct TunnelClosingReport {
+  std::int64_t genus_before = 0, genus_after = 0;
+  std::uint64_t inside_before = 0;  ///< inside voxels of the mask
+  std::uint64_t changed_voxels = 0;
+  std::uint64_t budget = 0;
+  bool budget_exhausted = false;  ///< a candidate was left out because of the budget
+  Box changed_box{};              ///< bounding box of the changed voxels (empty if none)
+  std::vector<TunnelClosingStep> steps;
+  double seconds = 0.0;
+};
+
+/// Closes tunnels of the solid F > iso by adding voxels only. For r = 1, 2, ..., max_radius
+/// (until the chosen component's genus is 0): the morphological closing of the current mask
+/// by a ball of radius r (exact Euclidean distance transforms) proposes the voxels it
+/// would add; they are split into 26-connected sets, and a set is kept only if adding it
+/// raises the Euler characteristic of the extracted surface (computed locally: loops per
+/// cell - segments per face + crossed edges, as the marching cubes of a binary mask at 0.5
+/// triangulates it), i.e. it plugs a handle rather than filling a fold; sets are taken
+/// smallest first while the budget lasts. Returns the new mask as uint8 {0, 1} (1 inside;
+/// extract it at 0.5) on the same lattice. Non-binary input is binarized at iso. The report
+/// (if given) says what changed. Throws InvalidInput for invalid options.
+Volume close_tunnels(const Volume& mask, const TunnelClosingOptions& options = {},
+                     TunnelClosingReport* report = nullptr);
+
+/// Euler characteristic of the marching cubes surface of the binary mask F > iso (what
+/// analyze_topology(extract_isosurface(binarized mask, 0.5)).euler gives), from local
+/// counts alone. For tests and for close_tunnels.
+std::int64_t mask_surface_euler(const Volume& mask, double iso = 0.5);
+
+}  // namespace isoparam

@@ -1,0 +1,128 @@
+#pragma once
+// Solvers of system (6) (system.hpp). Each is a class whose constructor does the setup
+// (plan, factorization) and whose solve() iterates from the values in x to the tolerance;
+// solve() returns a SolveReport: iterations, the relative residual of (6) computed by
+// relative_residual() for every solver, setup and solve seconds, converged + status.
+// Non-convergence (iteration or time cap, cancellation, breakdown) is a status, never an
+// exception. The library runs in the caller's tbb::task_arena; results are bit-identical
+// for any number of threads.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+
+#include "isoparam/network.hpp"
+#include "isoparam/parameterize.hpp"
+#include "isoparam/system.hpp"
+
+namespace isoparam {
+
+struct SolveControl {
+  double tolerance = 1e-10;  ///< stop at relative residual <= tolerance
+  std::int64_t max_iterations = 1'000'000;
+  double max_seconds = 600.0;
+  /// Sweep: compute the residual (and call progress) every this many sweeps; the report's
+  /// residual_history then has one entry per check. Must be >= 1.
+  std::int64_t residual_every = 1;
+  std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
+  void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
+};
+SolveControl solve_control(const ParamOptions& options);
+
+/// The paper's method (section 3): sweeps of tridiagonal solves along the 4*-network's
+/// lines. One sweep is six phases, X-even, X-odd, Y-even, Y-odd, Z-even, Z-odd; in a phase
+/// the lines of one family in planes of one parity are independent (a line in x = i reads
+/// only lines in x = i +- 1 and vertices on x-edges) and are solved concurrently. A line
+/// touching the boundary is cut at its boundary vertices into open pieces (Dirichlet ends);
+/// a closed line that never touches it is one periodic piece (Sherman-Morrison). The row
+/// of vertex j on a piece is 2 x_j - w-_j x_{j-1} - w+_j x_{j+1} = (the vertex's other-plane
+/// combination at the current values): (6) times two. All factorizations are computed once
+/// here; all solver memory is allocated here.
+class LineSweepSolver {
+ public:
+  LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network);
+  ~LineSweepSolver();
+  LineSweepSolver(LineSweepSolver&&) noexcept;
+  LineSweepSolver& operator=(LineSweepSolver&&) noexcept;
+
+  /// x: one value per unknown, the start on entry (any values), the result on return.
+  SolveReport solve(std::span<Vec2> x, const SolveControl& control);
+  /// One sweep on x (no residual, no report), for tests and contraction measurements.
+  void sweep(std::span<Vec2> x);
+
+  double setup_seconds() const;
+  std::size_t pieces() const;           ///< tridiagonal systems per sweep
+  std::size_t periodic_pieces() const;  ///< of those, periodic ones
+  std::size_t rows() const;             ///< line rows per sweep (twice the unknowns)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Sparse LU of (6) (Eigen::SparseLU, COLAMD ordering), both right-hand sides at once;
+/// up to three steps of iterative refinement if the residual is above the tolerance.
+class DirectSolver {
+ public:
+  explicit DirectSolver(const ConvexSystem& system);
+  ~DirectSolver();
+  DirectSolver(DirectSolver&&) noexcept;
+  DirectSolver& operator=(DirectSolver&&) noexcept;
+  SolveReport solve(std::span<Vec2> x, const SolveControl& control);
+  double setup_seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Conjugate gradients on the normal equations of (6) (Eigen's
+/// LeastSquaresConjugateGradient, diagonal preconditioner), u and v as two solves.
+/// Eigen stops on ||A^T r|| / ||A^T b||, not on (6)'s relative residual; so it runs in
+/// chunks, each from the last iterate, tightening its inner tolerance until
+/// relative_residual() reaches the tolerance (restarts cost a little convergence, and are
+/// counted in the iterations). Iterations are CG iterations, the larger of u's and v's.
+class CgnrSolver {
+ public:
+  explicit CgnrSolver(const ConvexSystem& system);
+  ~CgnrSolver();
+  CgnrSolver(CgnrSolver&&) noexcept;
+  CgnrSolver& operator=(CgnrSolver&&) noexcept;
+  SolveReport solve(std::span<Vec2> x, const SolveControl& control);
+  double setup_seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The least-squares solution of the over-determined system (5): two equations per
+/// interior edge vertex (one per plane: x = w- x_{P-} + w+ x_{P+}), fixed boundary, solved
+/// through the normal equations (Eigen::SimplicialLDLT). A reference: the paper's Theorem 3
+/// says it equals the solution of (6); it does not in general (the normal equations of (5)
+/// couple second neighbours along the lines, (6) does not), so the report's
+/// relative_residual, that of (6) at this solution as for every solver, is not small on a
+/// curved surface; own_relative_residual is that of the normal equations solved, and
+/// `converged` refers to it.
+class LeastSquares5Solver {
+ public:
+  explicit LeastSquares5Solver(const ConvexSystem& system);
+  ~LeastSquares5Solver();
+  LeastSquares5Solver(LeastSquares5Solver&&) noexcept;
+  LeastSquares5Solver& operator=(LeastSquares5Solver&&) noexcept;
+  SolveReport solve(std::span<Vec2> x, const SolveControl& control);
+  double setup_seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// What SolverKind::Auto runs for a system of this size (rule in solver.cpp).
+SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control);
+
+/// Setup + solve with the named solver (Auto: choose_solver); setup_seconds in the report.
+SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& network,
+                         SolverKind kind, std::span<Vec2> x, const SolveControl& control);
+
+}  // namespace isoparam

@@ -1,0 +1,171 @@
+#include "mesh/format.hpp"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+
+#include "isoparam/error.hpp"
+
+namespace isoparam::detail {
+
+namespace {
+
+std::string errno_text(int e) {
+  return e != 0 ? std::error_code(e, std::generic_category()).message() : "unknown error";
+}
+
+}  // namespace
+
+OutputFile::OutputFile(std::string path, std::size_t capacity)
+    : path_(std::move(path)), capacity_(std::max<std::size_t>(capacity, 4096)) {
+  buf_.reset(new char[capacity_]);  // before the file exists: nothing to clean up if it throws
+  errno = 0;
+  file_ = std::fopen(path_.c_str(), "wb");
+  if (!file_)
+    throw IoError("cannot create '" + path_ + "': " + errno_text(errno) +
+                  "; check that its folder exists and is writable");
+  // Our buffer is the only one: no copy through stdio's.
+  std::setvbuf(file_, nullptr, _IONBF, 0);
+}
+
+OutputFile::~OutputFile() {
+  if (file_) {
+    std::fclose(file_);
+    std::remove(path_.c_str());
+  }
+}
+
+void OutputFile::fail(const std::string& what) {
+  const int e = errno;
+  std::fclose(file_);
+  file_ = nullptr;
+  std::remove(path_.c_str());
+  throw IoError("cannot write '" + path_ + "': " + what + ": " + errno_text(e) +
+                " (the partial file was removed)");
+}
+
+void OutputFile::flush() {
+  if (used_ == 0 || !file_) return;
+  errno = 0;
+  if (std::fwrite(buf_.get(), 1, used_, file_) != used_) fail("write failed");
+  used_ = 0;
+}
+
+void OutputFile::write_direct(const char* p, std::size_t n) {
+  if (!file_) return;  // failed already (the pipeline is being cancelled)
+  errno = 0;
+  if (std::fwrite(p, 1, n, file_) != n) fail("write failed");
+}
+
+void OutputFile::write(std::string_view s) {
+  while (!s.empty()) {
+    const std::size_t n = std::min(s.size(), capacity_);
+    char* p = reserve(n);
+    std::memcpy(p, s.data(), n);
+    advance(p + n);
+    s.remove_prefix(n);
+  }
+}
+
+void OutputFile::finish() {
+  flush();
+  errno = 0;
+  std::FILE* f = file_;
+  file_ = nullptr;
+  if (std::fclose(f) != 0) {
+    const int e = errno;
+    std::remove(path_.c_str());
+    throw IoError("cannot write '" + path_ + "': closing failed: " + errno_text(e) +
+                  " (the partial file was removed)");
+  }
+}
+
+InputFile::InputFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw IoError("cannot read '" + path + "': it is a folder, not a file");
+  errno = 0;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError("cannot open '" + path + "': " + errno_text(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    // Mapped pages come straight from the page cache: no copy, no zeroed buffer.
+    void* m = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ,
+                     MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    if (m != MAP_FAILED) {
+      map_ = m;
+      data_ = static_cast<const char*>(m);
+      size_ = static_cast<std::size_t>(st.st_size);
+      ::close(fd);
+      return;
+    }
+  }
+  // Not mappable (empty, a pipe, ...): read it.
+  char chunk[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, chunk, sizeof chunk);
+    if (n == 0) break;
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      throw IoError("cannot read '" + path + "': " + errno_text(e));
+    }
+    copy_.insert(copy_.end(), chunk, chunk + n);
+  }
+  ::close(fd);
+  data_ = copy_.data();
+  size_ = copy_.size();
+}
+
+InputFile::~InputFile() {
+  if (map_) ::munmap(map_, size_);
+}
+
+std::string extension_of(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  std::string out;
+  out.reserve(ext.size());
+  for (const char c : ext)
+    out.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+  return out;
+}
+
+void validate_for_write(const TriMesh& mesh, const MeshWriteOptions& opt, const std::string& path) {
+  const std::size_t nv = mesh.num_vertices();
+  if (nv >= std::size_t{0xffffffffu})
+    throw InvalidInput(path + ": " + std::to_string(nv) +
+                       " vertices; mesh files hold at most 2^32 - 2");
+  if (!opt.tags.empty() && opt.tags.size() != nv)
+    throw InvalidInput(path + ": " + std::to_string(opt.tags.size()) + " vertex tags for " +
+                       std::to_string(nv) + " vertices; pass one tag per vertex or none");
+  if (!opt.uv.empty() && opt.uv.size() != nv)
+    throw InvalidInput(path + ": " + std::to_string(opt.uv.size()) + " uv pairs for " +
+                       std::to_string(nv) + " vertices; pass one per vertex or none");
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Vec3& p = mesh.positions[v];
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+      throw InvalidInput(path + ": vertex " + std::to_string(v) +
+                         " has a non-finite position; nothing was written");
+  }
+  for (std::size_t v = 0; v < opt.uv.size(); ++v)
+    if (!std::isfinite(opt.uv[v][0]) || !std::isfinite(opt.uv[v][1]))
+      throw InvalidInput(path + ": vertex " + std::to_string(v) +
+                         " has a non-finite uv; nothing was written");
+  for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+    const Triangle& tri = mesh.triangles[t];
+    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv)
+      throw InvalidInput(path + ": triangle " + std::to_string(t) +
+                         " refers to a vertex >= the vertex count " + std::to_string(nv) +
+                         "; nothing was written");
+  }
+}
+
+}  // namespace isoparam::detail

@@ -1,0 +1,163 @@
+#pragma once
+// Internals shared by the mesh readers and writers: a large-buffer output file that
+// removes itself unless finished, whole-file input, number formatting and parsing.
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <bit>
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "isoparam/mesh_io.hpp"
+
+namespace isoparam::detail {
+
+/// Writes through a buffer of `capacity` bytes. Any failure throws IoError naming the path
+/// and removes the file; so does destruction before finish() (e.g. during unwinding).
+class OutputFile {
+ public:
+  static constexpr std::size_t kDefaultCapacity = std::size_t{4} << 20;
+
+  explicit OutputFile(std::string path, std::size_t capacity = kDefaultCapacity);
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  /// A pointer to at least n (<= capacity) writable bytes; advance(p) marks them written.
+  char* reserve(std::size_t n) {
+    if (capacity_ - used_ < n) flush();
+    return buf_.get() + used_;
+  }
+  void advance(char* end) { used_ = static_cast<std::size_t>(end - buf_.get()); }
+
+  void write(std::string_view s);
+  void write_double(double x) {
+    char* p = reserve(32);
+    advance(std::to_chars(p, p + 32, x).ptr);
+  }
+  void write_uint(std::uint64_t x) {
+    char* p = reserve(24);
+    advance(std::to_chars(p, p + 24, x).ptr);
+  }
+  void put(char c) {
+    char* p = reserve(1);
+    *p = c;
+    advance(p + 1);
+  }
+  template <class T>
+  void write_le(T x) {  // little-endian binary
+    char* p = reserve(sizeof(T));
+    store_le(p, x);
+    advance(p + sizeof(T));
+  }
+  template <class T>
+  static void store_le(char* p, T x) {
+    char b[sizeof(T)];
+    std::memcpy(b, &x, sizeof(T));
+    if constexpr (std::endian::native == std::endian::big)
+      for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
+    std::memcpy(p, b, sizeof(T));
+  }
+
+  /// Writes items [0, n) in order, each formatted by `format(i, p)` into at most
+  /// `max_item` bytes at p (returning the end). Chunks of items are formatted in parallel
+  /// and written in order, so the bytes are those of a serial loop.
+  template <class F>
+  void write_items(std::size_t n, std::size_t max_item, F&& format);
+
+  /// Flushes and closes; throws IoError (and removes the file) on failure.
+  void finish();
+  const std::string& path() const { return path_; }
+
+ private:
+  void flush();
+  void write_direct(const char* p, std::size_t n);  // bypasses the buffer (flushed first)
+  [[noreturn]] void fail(const std::string& what);
+
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::unique_ptr<char[]> buf_;  // not zeroed: pages are touched only as used
+  std::size_t capacity_;
+  std::size_t used_ = 0;
+};
+
+template <class F>
+void OutputFile::write_items(std::size_t n, std::size_t max_item, F&& format) {
+  constexpr std::size_t kChunk = 8192;  // items per parallel piece (~0.5 MB of text)
+  const std::size_t nchunks = (n + kChunk - 1) / kChunk;
+  if (nchunks <= 2 || max_item > capacity_ / kChunk) {
+    for (std::size_t i = 0; i < n; ++i) advance(format(i, reserve(max_item)));
+    return;
+  }
+  flush();
+  // At most `tokens` pieces are in flight and they finish in order, so piece c can use
+  // buffer c % tokens: piece c + tokens starts only after piece c was written.
+  const std::size_t tokens =
+      2 * static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()) + 2;
+  std::vector<std::unique_ptr<char[]>> bufs(tokens);
+  struct Piece {
+    std::size_t chunk;
+    char* end;
+  };
+  std::size_t next = 0;
+  tbb::parallel_pipeline(
+      tokens,
+      tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
+                                          [&](tbb::flow_control& fc) -> std::size_t {
+                                            if (next >= nchunks) {
+                                              fc.stop();
+                                              return 0;
+                                            }
+                                            return next++;
+                                          }) &
+          tbb::make_filter<std::size_t, Piece>(tbb::filter_mode::parallel,
+                                               [&](std::size_t c) {
+                                                 auto& b = bufs[c % tokens];
+                                                 if (!b) b.reset(new char[kChunk * max_item]);
+                                                 char* p = b.get();
+                                                 const std::size_t i1 =
+                                                     std::min(n, (c + 1) * kChunk);
+                                                 for (std::size_t i = c * kChunk; i < i1; ++i)
+                                                   p = format(i, p);
+                                                 return Piece{c, p};
+                                               }) &
+          tbb::make_filter<Piece, void>(tbb::filter_mode::serial_in_order, [&](const Piece& pc) {
+            const char* b = bufs[pc.chunk % tokens].get();
+            write_direct(b, static_cast<std::size_t>(pc.end - b));
+          }));
+}
+
+/// A whole file's bytes, memory-mapped (read with stdio where it cannot be mapped);
+/// throws IoError naming the path if it cannot be read.
+class InputFile {
+ public:
+  explicit InputFile(const std::string& path);
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+  std::string_view bytes() const { return {data_, size_}; }
+
+ private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  void* map_ = nullptr;
+  std::vector<char> copy_;
+};
+
+/// Lower-case extension including the dot ("" if none).
+std::string extension_of(const std::string& path);
+
+/// Throws InvalidInput if options do not fit the mesh (sizes, indices, non-finite values).
+void validate_for_write(const TriMesh& mesh, const MeshWriteOptions& opt, const std::string& path);
+
+MeshWithUv read_ply(const std::string& path);
+MeshWithUv read_obj(const std::string& path);
+
+}  // namespace isoparam::detail

@@ -1,0 +1,435 @@
+// The 4*-network builder and its Theorem 2 check (network.hpp).
+//
+// Build: one pass over the triangles emits every mesh edge whose two end points are edge
+// vertices on a common lattice plane (a key per edge occurrence); a sort groups the
+// occurrences, so each distinct network edge is seen once with its triangle count (one:
+// a boundary edge). The edges fill a two-slot adjacency per vertex and plane; walking it
+// gives the lines. Everything is ordered by vertex ids, so the result does not depend on
+// the number of threads (the sort is the only parallel step and sorts plain integers).
+#include "isoparam/network.hpp"
+
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "isoparam/error.hpp"
+
+namespace isoparam {
+
+namespace {
+
+constexpr std::uint32_t kNone = kNoVertex;
+
+const char* kind_name(VertexKind k) {
+  switch (k) {
+    case VertexKind::XEdge: return "x-edge";
+    case VertexKind::YEdge: return "y-edge";
+    case VertexKind::ZEdge: return "z-edge";
+    case VertexKind::Cell: return "cell";
+  }
+  return "?";
+}
+
+std::string describe_vertex(std::uint32_t v, const VertexTag& t) {
+  std::ostringstream s;
+  s << "vertex " << v << " (" << kind_name(t.kind) << " at " << t.i << "," << t.j << ","
+    << t.k << ")";
+  return s.str();
+}
+
+const char* family_name(int f) { return f == 0 ? "x" : f == 1 ? "y" : "z"; }
+
+/// Slot of plane family `family` in the vertex planes of an edge vertex with edge `axis`.
+inline int slot_of(int axis, int family) { return family > axis ? family - 1 : family; }
+
+inline std::int32_t tag_index(const VertexTag& t, int family) {
+  return family == 0 ? t.i : family == 1 ? t.j : t.k;
+}
+
+/// Number of common planes of two edge vertices; the first one's family in `family`.
+inline int common_planes(const VertexTag& a, const VertexTag& b, int& family) {
+  int n = 0;
+  for (int f = 0; f < 3; ++f) {
+    if (f == a.axis() || f == b.axis()) continue;
+    if (tag_index(a, f) == tag_index(b, f)) {
+      if (n == 0) family = f;
+      ++n;
+    }
+  }
+  return n;
+}
+
+inline std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (std::uint64_t{a} << 32) | b;
+}
+
+}  // namespace
+
+std::array<LatticePlane, 2> vertex_planes(const VertexTag& t) {
+  switch (t.kind) {
+    case VertexKind::XEdge: return {LatticePlane{1, t.j}, LatticePlane{2, t.k}};
+    case VertexKind::YEdge: return {LatticePlane{0, t.i}, LatticePlane{2, t.k}};
+    case VertexKind::ZEdge: return {LatticePlane{0, t.i}, LatticePlane{1, t.j}};
+    case VertexKind::Cell: break;
+  }
+  throw InvalidInput("vertex_planes: a cell vertex (cell " + std::to_string(t.i) + "," +
+                     std::to_string(t.j) + "," + std::to_string(t.k) +
+                     ") lies on no lattice plane");
+}
+
+FourStarNetwork build_network(const IsoSurface& surface) {
+  const TriMesh& mesh = surface.mesh;
+  const auto& tags = surface.tags;
+  if (tags.size() != mesh.num_vertices())
+    throw InvalidInput("build_network: the surface has " + std::to_string(mesh.num_vertices()) +
+                       " vertices but " + std::to_string(tags.size()) +
+                       " vertex tags; the tags must come from the same extraction");
+  if (mesh.num_vertices() >= kNone)
+    throw InvalidInput("build_network: more than 2^32 - 2 vertices");
+  const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
+
+  // 1. Network edge occurrences, one key per (triangle, edge in a plane).
+  std::vector<std::uint64_t> keys;
+  keys.reserve(mesh.num_triangles() * 2);
+  for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+    const Triangle& tri = mesh.triangles[t];
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
+      if (a >= nv || b >= nv)
+        throw InvalidInput("build_network: triangle " + std::to_string(t) +
+                           " refers to vertex " + std::to_string(std::max(a, b)) + " of " +
+                           std::to_string(nv));
+      if (a == b || !tags[a].on_edge() || !tags[b].on_edge()) continue;
+      int family = 0;
+      const int n = common_planes(tags[a], tags[b], family);
+      if (n == 0) continue;
+      if (n == 2)
+        throw InvalidInput("build_network: the mesh edge from " + describe_vertex(a, tags[a]) +
+                           " to " + describe_vertex(b, tags[b]) +
+                           " joins two vertices of one lattice line; marching cubes never "
+                           "produces such an edge (the tags do not match the mesh?)");
+      keys.push_back(edge_key(a, b));
+    }
+  }
+  tbb::parallel_sort(keys.begin(), keys.end());
+
+  // 2. Distinct edges -> two-slot adjacency per (vertex, plane slot).
+  FourStarNetwork net;
+  net.num_vertices = nv;
+  std::vector<std::array<std::uint32_t, 4>> adj(nv, {kNone, kNone, kNone, kNone});
+  net.on_boundary.assign(nv, 0);
+  auto add = [&](std::uint32_t v, int slot, std::uint32_t w, int family) {
+    auto& a = adj[v];
+    if (a[2 * slot] == kNone) {
+      a[2 * slot] = w;
+    } else if (a[2 * slot + 1] == kNone) {
+      a[2 * slot + 1] = w;
+    } else {
+      throw InvalidInput("build_network: " + describe_vertex(v, tags[v]) +
+                         " has more than two network neighbours in the plane " +
+                         family_name(family) + " = " + std::to_string(tag_index(tags[v], family)) +
+                         " (" + std::to_string(a[2 * slot]) + ", " +
+                         std::to_string(a[2 * slot + 1]) + ", " + std::to_string(w) +
+                         "); the surface is not a marching cubes surface with the 4*-network "
+                         "property (non-manifold, or an edge lying in a voxel face)");
+    }
+  };
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i + 1;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    const auto a = static_cast<std::uint32_t>(keys[i] >> 32);
+    const auto b = static_cast<std::uint32_t>(keys[i] & 0xffffffffu);
+    int family = 0;
+    common_planes(tags[a], tags[b], family);
+    add(a, slot_of(tags[a].axis(), family), b, family);
+    add(b, slot_of(tags[b].axis(), family), a, family);
+    ++net.network_edges;
+    if (j - i == 1) {
+      ++net.boundary_edges;
+      net.on_boundary[a] = 1;
+      net.on_boundary[b] = 1;
+    }
+    i = j;
+  }
+  keys.clear();
+  keys.shrink_to_fit();
+
+  // 3. Walk the lines: open ones from their ends first, then the closed ones.
+  struct LineRec {
+    std::uint8_t family;
+    std::int32_t plane;
+    std::uint8_t closed;
+    std::uint32_t begin, size;
+  };
+  std::vector<LineRec> recs;
+  std::vector<std::uint32_t> verts;
+  verts.reserve(std::size_t{nv} * 2);
+  std::vector<std::uint8_t> visited(std::size_t{nv} * 2, 0);
+  auto degree = [&](std::uint32_t v, int s) {
+    return (adj[v][2 * s] != kNone ? 1 : 0) + (adj[v][2 * s + 1] != kNone ? 1 : 0);
+  };
+  auto walk = [&](std::uint32_t start, int start_slot, bool closed) {
+    const int family = vertex_planes(tags[start])[start_slot].family;
+    LineRec r{static_cast<std::uint8_t>(family), tag_index(tags[start], family),
+              static_cast<std::uint8_t>(closed), static_cast<std::uint32_t>(verts.size()), 0};
+    std::uint32_t prev = kNone, cur = start;
+    int slot = start_slot;
+    for (;;) {
+      verts.push_back(cur);
+      visited[std::size_t{cur} * 2 + slot] = 1;
+      const auto& a = adj[cur];
+      std::uint32_t next;
+      if (prev == kNone) {
+        // The first step: an open line has one neighbour; a closed one heads to the
+        // smaller of its two.
+        next = closed ? std::min(a[2 * slot], a[2 * slot + 1]) : a[2 * slot];
+      } else {
+        next = a[2 * slot] == prev ? a[2 * slot + 1] : a[2 * slot];
+      }
+      if (next == kNone || next == start) break;
+      prev = cur;
+      cur = next;
+      slot = slot_of(tags[cur].axis(), family);
+      if (visited[std::size_t{cur} * 2 + slot]) break;  // defensive: malformed adjacency
+    }
+    r.size = static_cast<std::uint32_t>(verts.size()) - r.begin;
+    recs.push_back(r);
+  };
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (!tags[v].on_edge()) continue;
+    for (int s = 0; s < 2; ++s)
+      if (!visited[std::size_t{v} * 2 + s] && degree(v, s) == 1) walk(v, s, false);
+  }
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (!tags[v].on_edge()) continue;
+    for (int s = 0; s < 2; ++s)
+      if (!visited[std::size_t{v} * 2 + s] && degree(v, s) == 2) walk(v, s, true);
+  }
+
+  // 4. Order the lines by (family, plane, first vertex) and lay them out as CSR.
+  std::vector<std::uint32_t> order(recs.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) {
+    const auto& a = recs[x];
+    const auto& b = recs[y];
+    if (a.family != b.family) return a.family < b.family;
+    if (a.plane != b.plane) return a.plane < b.plane;
+    return verts[a.begin] < verts[b.begin];
+  });
+  const std::size_t nl = recs.size();
+  net.line_offsets.assign(nl + 1, 0);
+  net.line_vertices.resize(verts.size());
+  net.line_family.resize(nl);
+  net.line_plane.resize(nl);
+  net.line_closed.resize(nl);
+  net.line_colour.resize(nl);
+  net.neighbour.assign(nv, {kNone, kNone, kNone, kNone});
+  net.line_of.assign(nv, {kNoLine, kNoLine});
+  net.pos_in_line.assign(nv, {0, 0});
+  std::uint32_t off = 0;
+  for (std::size_t l = 0; l < nl; ++l) {
+    const LineRec& r = recs[order[l]];
+    net.line_family[l] = r.family;
+    net.line_plane[l] = r.plane;
+    net.line_closed[l] = r.closed;
+    net.line_colour[l] = static_cast<std::uint8_t>(r.plane & 1);
+    std::copy_n(verts.begin() + r.begin, r.size, net.line_vertices.begin() + off);
+    for (std::uint32_t p = 0; p < r.size; ++p) {
+      const std::uint32_t v = verts[r.begin + p];
+      const int s = slot_of(tags[v].axis(), r.family);
+      std::uint32_t prev = p > 0 ? verts[r.begin + p - 1] : kNone;
+      std::uint32_t next = p + 1 < r.size ? verts[r.begin + p + 1] : kNone;
+      if (r.closed) {
+        if (p == 0) prev = verts[r.begin + r.size - 1];
+        if (p + 1 == r.size) next = verts[r.begin];
+      }
+      net.neighbour[v][2 * s] = prev;
+      net.neighbour[v][2 * s + 1] = next;
+      net.line_of[v][s] = static_cast<std::uint32_t>(l);
+      net.pos_in_line[v][s] = p;
+    }
+    off += r.size;
+    net.line_offsets[l + 1] = off;
+  }
+  return net;
+}
+
+// ---------------------------------------------------------------------------------------
+// Theorem 2 check.
+
+std::string NetworkReport::summary() const {
+  std::ostringstream s;
+  s << edge_vertices << " edge vertices (" << interior_edge_vertices << " interior, "
+    << boundary_vertices << " on the boundary), " << cell_vertices << " cell vertices, "
+    << lines << " lines (" << open_lines << " open, " << closed_lines << " closed, sizes "
+    << min_line << ".." << max_line << "), " << network_edges << " network edges ("
+    << boundary_edges << " on the boundary)";
+  if (ok()) {
+    s << "; Theorem 2 holds";
+  } else {
+    s << "; Theorem 2 violated: " << bad_valence << " interior vertices without valence 4, "
+      << bad_boundary << " bad boundary vertices, " << off_plane << " vertices off their planes, "
+      << cell_on_network << " cell vertices on the network, " << not_mesh_edge
+      << " line edges that are not mesh edges, " << missing_edges
+      << " in-plane mesh edges missing, " << open_line_bad_end << " open lines ending inside";
+    for (const auto& e : examples) s << "; " << e;
+  }
+  return s.str();
+}
+
+NetworkReport validate_network(const FourStarNetwork& net, const IsoSurface& surface) {
+  const TriMesh& mesh = surface.mesh;
+  const auto& tags = surface.tags;
+  const Lattice& lat = surface.lattice;
+  NetworkReport r;
+  const std::size_t nv = mesh.num_vertices();
+  auto note = [&](std::uint64_t& counter, const std::string& what) {
+    ++counter;
+    if (r.examples.size() < 8) r.examples.push_back(what);
+  };
+  if (net.num_vertices != nv || tags.size() != nv || net.neighbour.size() != nv ||
+      net.line_of.size() != nv || net.on_boundary.size() != nv) {
+    note(r.off_plane, "network and surface sizes differ (" + std::to_string(net.num_vertices) +
+                          " vs " + std::to_string(nv) + " vertices)");
+    return r;
+  }
+
+  // All mesh edges with their triangle counts, from the triangles alone.
+  std::vector<std::uint64_t> occ;
+  occ.reserve(mesh.num_triangles() * 3);
+  for (const Triangle& t : mesh.triangles)
+    for (int e = 0; e < 3; ++e)
+      if (t[e] != t[(e + 1) % 3]) occ.push_back(edge_key(t[e], t[(e + 1) % 3]));
+  tbb::parallel_sort(occ.begin(), occ.end());
+  std::vector<std::uint64_t> edges;
+  std::vector<std::uint32_t> count;
+  for (std::size_t i = 0; i < occ.size();) {
+    std::size_t j = i + 1;
+    while (j < occ.size() && occ[j] == occ[i]) ++j;
+    edges.push_back(occ[i]);
+    count.push_back(static_cast<std::uint32_t>(j - i));
+    i = j;
+  }
+  occ = {};
+  std::vector<std::uint8_t> boundary(nv, 0);
+  for (std::size_t e = 0; e < edges.size(); ++e)
+    if (count[e] == 1) {
+      boundary[edges[e] >> 32] = 1;
+      boundary[edges[e] & 0xffffffffu] = 1;
+    }
+
+  // Per vertex: planes from positions, lines, valence.
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    const VertexTag& t = tags[v];
+    const auto& nb = net.neighbour[v];
+    if (!t.on_edge()) {
+      ++r.cell_vertices;
+      if (net.line_of[v][0] != kNoLine || net.line_of[v][1] != kNoLine ||
+          nb != std::array<std::uint32_t, 4>{kNone, kNone, kNone, kNone})
+        note(r.cell_on_network, describe_vertex(v, t) + " is on the network");
+      continue;
+    }
+    ++r.edge_vertices;
+    // Position: on the two planes of its tag and strictly inside its lattice edge.
+    const Vec3& p = mesh.positions[v];
+    const Index3 ijk{t.i, t.j, t.k};
+    const int axis = t.axis();
+    bool on = true;
+    for (int f = 0; f < 3; ++f) {
+      const double plane = lat.origin[f] + lat.spacing[f] * static_cast<double>(ijk[f]);
+      const double tol = 1e-9 * (std::abs(plane) + lat.spacing[f]);
+      if (f == axis) {
+        const double next = lat.origin[f] + lat.spacing[f] * static_cast<double>(ijk[f] + 1);
+        if (!(p[f] > plane && p[f] < next)) on = false;
+      } else if (!(std::abs(p[f] - plane) <= tol)) {
+        on = false;
+      }
+    }
+    const auto planes = vertex_planes(t);
+    for (int s = 0; s < 2 && on; ++s) {
+      const std::uint32_t l = net.line_of[v][s];
+      if (l == kNoLine || l >= net.num_lines() || net.line_family[l] != planes[s].family ||
+          net.line_plane[l] != planes[s].index || net.pos_in_line[v][s] >= net.line_size(l) ||
+          net.line_begin(l)[net.pos_in_line[v][s]] != v)
+        on = false;
+    }
+    if (!on)
+      note(r.off_plane, describe_vertex(v, t) + " is not on its two lattice planes and lines");
+    int deg[2];
+    for (int s = 0; s < 2; ++s)
+      deg[s] = (nb[2 * s] != kNone ? 1 : 0) + (nb[2 * s + 1] != kNone ? 1 : 0);
+    if (boundary[v] != net.on_boundary[v]) {
+      note(r.bad_boundary, describe_vertex(v, t) + " boundary flag disagrees with the mesh");
+    } else if (boundary[v]) {
+      ++r.boundary_vertices;
+      if (deg[0] == 0 || deg[1] == 0)
+        note(r.bad_boundary, describe_vertex(v, t) + " on the boundary has no neighbour in "
+                                                     "one of its planes");
+    } else {
+      ++r.interior_edge_vertices;
+      if (deg[0] != 2 || deg[1] != 2)
+        note(r.bad_valence, describe_vertex(v, t) + " is interior with valence " +
+                                std::to_string(deg[0] + deg[1]) + " (" +
+                                std::to_string(deg[0]) + " + " + std::to_string(deg[1]) + ")");
+    }
+  }
+
+  // Lines: consecutive vertices are mesh edges (each used once), open lines end on the
+  // boundary; then every in-plane mesh edge must have been used.
+  std::vector<std::uint8_t> used(edges.size(), 0);
+  r.lines = net.num_lines();
+  r.min_line = r.lines ? 0xffffffffu : 0;
+  auto check_edge = [&](std::uint32_t a, std::uint32_t b, std::size_t l) {
+    const auto it = std::lower_bound(edges.begin(), edges.end(), edge_key(a, b));
+    if (it == edges.end() || *it != edge_key(a, b)) {
+      note(r.not_mesh_edge, "line " + std::to_string(l) + " joins " + std::to_string(a) +
+                                " and " + std::to_string(b) + ", not a mesh edge");
+      return;
+    }
+    auto& u = used[static_cast<std::size_t>(it - edges.begin())];
+    if (u)
+      note(r.not_mesh_edge, "mesh edge " + std::to_string(a) + "-" + std::to_string(b) +
+                                " appears twice in the lines");
+    u = 1;
+    ++r.network_edges;
+    if (count[static_cast<std::size_t>(it - edges.begin())] == 1) ++r.boundary_edges;
+  };
+  for (std::size_t l = 0; l < net.num_lines(); ++l) {
+    const std::uint32_t n = net.line_size(l);
+    const std::uint32_t* lv = net.line_begin(l);
+    r.min_line = std::min(r.min_line, n);
+    r.max_line = std::max(r.max_line, n);
+    if (net.line_closed[l]) {
+      ++r.closed_lines;
+      if (n < 3) note(r.not_mesh_edge, "closed line " + std::to_string(l) + " has " +
+                                           std::to_string(n) + " vertices");
+    } else {
+      ++r.open_lines;
+      if (n == 0 || !boundary[lv[0]] || !boundary[lv[n - 1]])
+        note(r.open_line_bad_end, "open line " + std::to_string(l) + " (" +
+                                      family_name(net.line_family[l]) + " = " +
+                                      std::to_string(net.line_plane[l]) +
+                                      ") ends at a vertex not on the boundary");
+    }
+    for (std::uint32_t p = 0; p + 1 < n; ++p) check_edge(lv[p], lv[p + 1], l);
+    if (net.line_closed[l] && n >= 3) check_edge(lv[n - 1], lv[0], l);
+  }
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    if (used[e]) continue;
+    const auto a = static_cast<std::uint32_t>(edges[e] >> 32);
+    const auto b = static_cast<std::uint32_t>(edges[e] & 0xffffffffu);
+    int family = 0;
+    if (tags[a].on_edge() && tags[b].on_edge() && common_planes(tags[a], tags[b], family) > 0)
+      note(r.missing_edges, "mesh edge " + std::to_string(a) + "-" + std::to_string(b) +
+                                " lies in the plane " + family_name(family) + " = " +
+                                std::to_string(tag_index(tags[a], family)) +
+                                " but is on no line");
+  }
+  return r;
+}
+
+}  // namespace isoparam

@@ -1,0 +1,122 @@
+// parameterize(): the paper's pipeline from a tagged disk to uv (parameterize.hpp).
+//
+//   topology check -> 4*-network (+ Theorem 2 check) -> boundary map (eq. 1) -> system (6)
+//   -> solve -> cell vertices (means) -> uv per vertex.
+//
+// Start values of the iterative solvers: every unknown at the centroid of the boundary's
+// uv (the disk's centre, the square's middle); (6) has a unique solution, so the start
+// changes only the iteration count.
+#include <cmath>
+#include <sstream>
+
+#include "isoparam/error.hpp"
+#include "isoparam/network.hpp"
+#include "isoparam/parameterize.hpp"
+#include "isoparam/solver.hpp"
+#include "isoparam/system.hpp"
+#include "isoparam/topology.hpp"
+
+namespace isoparam {
+
+std::string to_string(SolverKind k) {
+  switch (k) {
+    case SolverKind::Auto: return "auto";
+    case SolverKind::Direct: return "direct";
+    case SolverKind::Sweep: return "sweep";
+    case SolverKind::Cgnr: return "cgnr";
+    case SolverKind::LeastSquares5: return "lsq5";
+  }
+  return "auto";
+}
+
+SolverKind parse_solver(const std::string& name) {
+  for (SolverKind k : {SolverKind::Auto, SolverKind::Direct, SolverKind::Sweep, SolverKind::Cgnr,
+                       SolverKind::LeastSquares5})
+    if (name == to_string(k)) return k;
+  throw InvalidInput("unknown solver '" + name +
+                     "'; expected one of: auto, direct, sweep, cgnr, lsq5");
+}
+
+void ParamOptions::validate() const {
+  if (!std::isfinite(alpha)) {
+    std::ostringstream s;
+    s << "alpha = " << alpha
+      << " is not a finite number; pass a finite real (the paper uses -0.25, 0, 0.5, 0.75, 1, 2)";
+    throw InvalidInput(s.str());
+  }
+  if (!(std::isfinite(tolerance) && tolerance >= 0.0))
+    throw InvalidInput("tolerance must be a finite number >= 0 (got " +
+                       std::to_string(tolerance) + ")");
+  if (max_iterations < 0) throw InvalidInput("max_iterations must be >= 0");
+  if (!(max_seconds > 0.0)) throw InvalidInput("max_seconds must be > 0");
+  if (residual_every < 1) throw InvalidInput("residual_every must be >= 1");
+}
+
+Parameterization parameterize(const IsoSurface& surface, const ParamOptions& options) {
+  options.validate();
+  const TriMesh& mesh = surface.mesh;
+  if (mesh.num_triangles() == 0) {
+    std::ostringstream s;
+    s << "parameterize: the surface is empty (" << mesh.num_vertices() << " vertices, no "
+      << "triangles); is the isovalue " << surface.iso << " outside the data range?";
+    throw InvalidInput(s.str());
+  }
+  if (surface.tags.size() != mesh.num_vertices())
+    throw InvalidInput("parameterize: " + std::to_string(surface.tags.size()) + " tags for " +
+                       std::to_string(mesh.num_vertices()) + " vertices");
+
+  const Topology topo = analyze_topology(mesh);
+  if (!topo.is_disk()) {
+    std::ostringstream s;
+    const std::int64_t genus =
+        topo.components.size() == 1 ? topo.components.front().genus : 0;
+    s << "parameterize: the surface is not a topological disk (one component, one boundary "
+      << "loop, Euler characteristic 1, manifold): found components: " << topo.components.size()
+      << ", boundary loops: " << topo.boundary_loops.size() << ", euler characteristic: "
+      << topo.euler << ", genus: ";
+    if (topo.components.size() == 1) {
+      s << genus;
+    } else {
+      s << "per component";
+      for (std::size_t c = 0; c < topo.components.size() && c < 4; ++c)
+        s << (c ? "," : " ") << topo.components[c].genus;
+      if (topo.components.size() > 4) s << ",...";
+    }
+    if (!topo.is_manifold())
+      s << ", non-manifold edges: " << topo.nonmanifold_edges
+        << ", non-manifold vertices: " << topo.nonmanifold_vertices;
+    s << ". Pick a component with --component K or crop the volume with "
+      << "--crop x0:x1,y0:y1,z0:z1 so the surface leaves it";
+    throw TopologyError(s.str());
+  }
+
+  const FourStarNetwork net = build_network(surface);
+  const NetworkReport check = validate_network(net, surface);
+  if (!check.ok())
+    throw InvalidInput("parameterize: the surface's 4*-network is broken: " + check.summary() +
+                       " (the surface must come from this project's marching cubes, with "
+                       "its vertex tags)");
+
+  const auto& loop = topo.boundary_loops.front();
+  const BoundaryMap bmap =
+      map_boundary(mesh, loop, options.alpha, options.boundary, options.square_corners);
+  const ConvexSystem sys = assemble_system(surface, net, bmap, options.alpha);
+
+  Vec2 centre{0.0, 0.0};
+  for (const Vec2& p : bmap.uv) {
+    centre[0] += p[0];
+    centre[1] += p[1];
+  }
+  centre[0] /= static_cast<double>(bmap.uv.size());
+  centre[1] /= static_cast<double>(bmap.uv.size());
+  std::vector<Vec2> x(sys.unknowns(), centre);
+
+  Parameterization out;
+  out.solve = solve_system(sys, net, options.solver, x, solve_control(options));
+  out.uv = compose_uv(sys, x);
+  out.boundary = bmap.loop;
+  out.unknowns = sys.unknowns();
+  return out;
+}
+
+}  // namespace isoparam

@@ -1,0 +1,359 @@
+// The paper's line-sweep solver (solver.hpp, LineSweepSolver).
+//
+// Layout. The solver keeps one state array: the unknowns' values (0..n-1) followed by the
+// boundary vertices' fixed uv (n..n+nb-1), u and v interleaved, so a line row gathers its
+// other-plane neighbours from one array whether they are unknown or fixed. Every line
+// piece (a tridiagonal system) is a contiguous run of Row records in phase order; a Row
+// holds everything the row needs in one 56-byte record: its own state index, its two
+// other-plane neighbours and their weights, and its Thomas factors. Pieces of one phase are
+// grouped into chunks of at least kChunkRows rows, the unit of parallel work.
+//
+// Determinism. Within a phase no piece reads a value another piece of the phase writes
+// (lines of one family and plane parity never share a vertex, and their rows read only
+// vertices of other families or of the neighbouring planes), so every piece computes the
+// same bits however the chunks are scheduled. The residual is the blocked deterministic
+// one of residual.hpp.
+//
+// Stability. Each piece's matrix is diag 2 against off-diagonals -w-, -w+ with
+// w- + w+ = 1: strictly diagonally dominant, so Thomas needs no pivoting and the periodic
+// Sherman-Morrison variant (tridiagonal.hpp) is stable too.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "isoparam/error.hpp"
+#include "isoparam/solver.hpp"
+#include "param/residual.hpp"
+#include "param/tridiagonal.hpp"
+
+namespace isoparam {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+constexpr std::uint32_t kNone = kNoVertex;
+constexpr std::uint32_t kChunkRows = 2048;
+
+struct Row {
+  std::uint32_t self;    // state index of this row's vertex
+  std::uint32_t o0, o1;  // state indices of its neighbours in its other plane
+  std::uint32_t pad;
+  double lower;          // coefficient of x_{j-1} (-w-_j); unused in a piece's row 0
+  double inv_d, g;       // Thomas factors
+  double ow0, ow1;       // weights of o0, o1
+};
+
+struct Piece {
+  std::uint32_t begin, end;   // rows
+  std::uint32_t left, right;  // Dirichlet ends (state indices); periodic: row 0's vertex
+  double wl, wr;              // their weights (0 for periodic pieces)
+  double sm, v_last;          // Sherman-Morrison scalars (periodic)
+  bool periodic;
+};
+
+}  // namespace
+
+struct LineSweepSolver::Impl {
+  const ConvexSystem* sys = nullptr;
+  std::vector<Row> rows;
+  std::vector<double> z;  // Sherman-Morrison vector, per row (periodic pieces only)
+  std::vector<Piece> pieces;
+  std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
+  std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
+  std::vector<Vec2> state;                       // unknowns, then fixed boundary values
+  std::vector<double> partial;                   // residual scratch
+  std::size_t periodic = 0;
+  double setup_seconds = 0.0;
+
+  void solve_piece(const Piece& p) {
+    Vec2* x = state.data();
+    const Row* r = rows.data() + p.begin;
+    const std::uint32_t m = p.end - p.begin;
+    double yu = 0.0, yv = 0.0;
+    for (std::uint32_t j = 0; j < m; ++j) {
+      const Row& q = r[j];
+      double bu = q.ow0 * x[q.o0][0] + q.ow1 * x[q.o1][0];
+      double bv = q.ow0 * x[q.o0][1] + q.ow1 * x[q.o1][1];
+      if (j == 0) {
+        bu += p.wl * x[p.left][0];
+        bv += p.wl * x[p.left][1];
+      }
+      if (j + 1 == m) {
+        bu += p.wr * x[p.right][0];
+        bv += p.wr * x[p.right][1];
+      }
+      yu = (bu - q.lower * yu) * q.inv_d;
+      yv = (bv - q.lower * yv) * q.inv_d;
+      x[q.self] = {yu, yv};
+    }
+    for (std::uint32_t j = m - 1; j-- > 0;) {
+      Vec2& xj = x[r[j].self];
+      const Vec2& xn = x[r[j + 1].self];
+      xj[0] -= r[j].g * xn[0];
+      xj[1] -= r[j].g * xn[1];
+    }
+    if (p.periodic) {
+      const Vec2& x0 = x[r[0].self];
+      const Vec2& xl = x[r[m - 1].self];
+      const double su = (x0[0] + p.v_last * xl[0]) * p.sm;
+      const double sv = (x0[1] + p.v_last * xl[1]) * p.sm;
+      const double* zz = z.data() + p.begin;
+      for (std::uint32_t j = 0; j < m; ++j) {
+        Vec2& xj = x[r[j].self];
+        xj[0] -= su * zz[j];
+        xj[1] -= sv * zz[j];
+      }
+    }
+  }
+
+  void sweep() {
+    for (int phase = 0; phase < 6; ++phase) {
+      const std::uint32_t c0 = phase_chunk[static_cast<std::size_t>(phase)];
+      const std::uint32_t c1 = phase_chunk[static_cast<std::size_t>(phase) + 1];
+      if (c0 == c1) continue;
+      tbb::parallel_for(
+          tbb::blocked_range<std::uint32_t>(c0, c1, 1),
+          [&](const tbb::blocked_range<std::uint32_t>& range) {
+            for (std::uint32_t c = range.begin(); c < range.end(); ++c)
+              for (std::uint32_t p = chunk_begin[c]; p < chunk_begin[c + 1]; ++p)
+                solve_piece(pieces[p]);
+          },
+          tbb::simple_partitioner());
+    }
+  }
+
+  double residual() {
+    return detail::relative_residual(*sys, std::span<const Vec2>(state.data(), sys->unknowns()),
+                                     partial);
+  }
+};
+
+LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork& net)
+    : impl_(std::make_unique<Impl>()) {
+  const auto t0 = Clock::now();
+  Impl& s = *impl_;
+  s.sys = &sys;
+  const std::size_t n = sys.unknowns();
+  if (net.num_vertices != sys.num_vertices)
+    throw InvalidInput("line sweep: the network and the system come from different surfaces");
+  // State index of every vertex on the network: unknowns first, then boundary vertices.
+  auto state_index = [&](std::uint32_t v) -> std::uint32_t {
+    if (sys.vertex_unknown[v] != kNone) return sys.vertex_unknown[v];
+    if (sys.vertex_boundary[v] != kNone)
+      return static_cast<std::uint32_t>(n) + sys.vertex_boundary[v];
+    throw InvalidInput("line sweep: network vertex " + std::to_string(v) +
+                       " is neither an unknown nor a boundary vertex of the system");
+  };
+  s.state.assign(n + sys.boundary.size(), Vec2{0.0, 0.0});
+  for (std::size_t i = 0; i < sys.boundary.size(); ++i) s.state[n + i] = sys.boundary_uv[i];
+  s.partial.assign(detail::residual_blocks(sys), 0.0);
+
+  // Lines are sorted by family then plane; gather them per phase = 2 * family + colour.
+  std::array<std::vector<std::uint32_t>, 6> phase_lines;
+  for (std::size_t l = 0; l < net.num_lines(); ++l)
+    phase_lines[2u * net.line_family[l] + net.line_colour[l]].push_back(
+        static_cast<std::uint32_t>(l));
+
+  std::vector<double> lower, diag, upper, inv_d, g, zz;
+  // Emits one piece: the unknown vertices seq[0..m) of line l in order, with Dirichlet ends
+  // (mesh vertex ids; kNone for a periodic piece).
+  auto emit = [&](const std::vector<std::uint32_t>& seq, int family, std::uint32_t left,
+                  std::uint32_t right) {
+    const std::size_t m = seq.size();
+    const bool periodic = left == kNone;
+    Piece p{};
+    p.begin = static_cast<std::uint32_t>(s.rows.size());
+    p.end = p.begin + static_cast<std::uint32_t>(m);
+    p.periodic = periodic;
+    lower.assign(m, 0.0);
+    diag.assign(m, 2.0);
+    upper.assign(m, 0.0);
+    inv_d.assign(m, 0.0);
+    g.assign(m, 0.0);
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::uint32_t v = seq[j];
+      const std::uint32_t r = sys.vertex_unknown[v];
+      // The slot of this line's plane in the vertex (its planes are in increasing family).
+      const std::size_t slot =
+          (net.line_of[v][0] != kNoLine && net.line_family[net.line_of[v][0]] == family) ? 0
+                                                                                          : 1;
+      const std::size_t other = 1 - slot;
+      const auto& w = sys.weights[r];
+      const auto& nb = sys.neighbours[r];
+      lower[j] = -w[2 * slot];
+      upper[j] = -w[2 * slot + 1];
+      Row row{};
+      row.self = r;
+      row.o0 = state_index(nb[2 * other]);
+      row.o1 = state_index(nb[2 * other + 1]);
+      row.ow0 = w[2 * other];
+      row.ow1 = w[2 * other + 1];
+      row.lower = lower[j];
+      s.rows.push_back(row);
+      if (j == 0 && !periodic) p.wl = w[2 * slot];
+      if (j + 1 == m && !periodic) p.wr = w[2 * slot + 1];
+    }
+    bool ok;
+    if (periodic) {
+      zz.assign(m, 0.0);
+      ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
+      p.left = p.right = s.rows[p.begin].self;
+      ++s.periodic;
+    } else {
+      zz.assign(m, 0.0);
+      ok = detail::factor_tridiagonal(lower, diag, upper, inv_d, g);
+      p.left = state_index(left);
+      p.right = state_index(right);
+    }
+    if (!ok)
+      throw InvalidInput("line sweep: the tridiagonal system of a line through vertex " +
+                         std::to_string(seq[0]) + " is singular (non-finite weights?)");
+    for (std::size_t j = 0; j < m; ++j) {
+      s.rows[p.begin + j].inv_d = inv_d[j];
+      s.rows[p.begin + j].g = g[j];
+    }
+    s.z.insert(s.z.end(), zz.begin(), zz.end());
+    s.pieces.push_back(p);
+  };
+
+  std::vector<std::uint32_t> seq;
+  for (int phase = 0; phase < 6; ++phase) {
+    const int family = phase / 2;
+    const std::size_t first_piece = s.pieces.size();
+    for (std::uint32_t l : phase_lines[static_cast<std::size_t>(phase)]) {
+      const std::uint32_t m = net.line_size(l);
+      const std::uint32_t* lv = net.line_begin(l);
+      auto fixed = [&](std::uint32_t v) { return sys.vertex_unknown[v] == kNone; };
+      std::uint32_t start = 0;  // a fixed vertex to start from, if any
+      bool any_fixed = false;
+      for (std::uint32_t p = 0; p < m; ++p)
+        if (fixed(lv[p])) {
+          start = p;
+          any_fixed = true;
+          break;
+        }
+      if (!any_fixed) {
+        if (!net.line_closed[l])
+          throw InvalidInput("line sweep: open line " + std::to_string(l) +
+                             " has no boundary vertex at its ends (Theorem 2 violated)");
+        seq.assign(lv, lv + m);
+        emit(seq, family, kNone, kNone);
+        continue;
+      }
+      // Cut at the fixed vertices: runs of unknowns between consecutive fixed vertices,
+      // cyclically for a closed line.
+      const std::uint32_t count = net.line_closed[l] ? m : m - start;
+      std::uint32_t left = lv[start];
+      seq.clear();
+      for (std::uint32_t k = 1; k <= count; ++k) {
+        if (!net.line_closed[l] && start + k >= m) break;
+        const std::uint32_t v = lv[(start + k) % m];
+        if (fixed(v)) {
+          if (!seq.empty()) emit(seq, family, left, v);
+          seq.clear();
+          left = v;
+        } else {
+          seq.push_back(v);
+        }
+      }
+      if (!seq.empty())
+        throw InvalidInput("line sweep: open line " + std::to_string(l) +
+                           " ends at an interior vertex (Theorem 2 violated)");
+    }
+    // Chunks of this phase.
+    s.phase_chunk[static_cast<std::size_t>(phase)] =
+        static_cast<std::uint32_t>(s.chunk_begin.size());
+    std::uint32_t rows_in_chunk = kChunkRows;
+    for (std::size_t p = first_piece; p < s.pieces.size(); ++p) {
+      if (rows_in_chunk >= kChunkRows) {
+        s.chunk_begin.push_back(static_cast<std::uint32_t>(p));
+        rows_in_chunk = 0;
+      }
+      rows_in_chunk += s.pieces[p].end - s.pieces[p].begin;
+    }
+  }
+  s.phase_chunk[6] = static_cast<std::uint32_t>(s.chunk_begin.size());
+  s.chunk_begin.push_back(static_cast<std::uint32_t>(s.pieces.size()));
+  s.setup_seconds = seconds_since(t0);
+}
+
+LineSweepSolver::~LineSweepSolver() = default;
+LineSweepSolver::LineSweepSolver(LineSweepSolver&&) noexcept = default;
+LineSweepSolver& LineSweepSolver::operator=(LineSweepSolver&&) noexcept = default;
+
+double LineSweepSolver::setup_seconds() const { return impl_->setup_seconds; }
+std::size_t LineSweepSolver::pieces() const { return impl_->pieces.size(); }
+std::size_t LineSweepSolver::periodic_pieces() const { return impl_->periodic; }
+std::size_t LineSweepSolver::rows() const { return impl_->rows.size(); }
+
+void LineSweepSolver::sweep(std::span<Vec2> x) {
+  Impl& s = *impl_;
+  const std::size_t n = s.sys->unknowns();
+  if (x.size() != n)
+    throw InvalidInput("line sweep: " + std::to_string(x.size()) + " values for " +
+                       std::to_string(n) + " unknowns");
+  std::copy(x.begin(), x.end(), s.state.begin());
+  s.sweep();
+  std::copy(s.state.begin(), s.state.begin() + static_cast<std::ptrdiff_t>(n), x.begin());
+}
+
+SolveReport LineSweepSolver::solve(std::span<Vec2> x, const SolveControl& control) {
+  control.validate();
+  Impl& s = *impl_;
+  const std::size_t n = s.sys->unknowns();
+  if (x.size() != n)
+    throw InvalidInput("line sweep: " + std::to_string(x.size()) + " values for " +
+                       std::to_string(n) + " unknowns");
+  SolveReport rep;
+  rep.solver = "sweep";
+  rep.setup_seconds = s.setup_seconds;
+  const auto t0 = Clock::now();
+  std::copy(x.begin(), x.end(), s.state.begin());
+  double res = s.residual();
+  rep.status = "max_iterations";
+  if (res <= control.tolerance) {
+    rep.status = "converged";
+    rep.converged = true;
+  }
+  std::int64_t it = 0;
+  while (!rep.converged && it < control.max_iterations) {
+    s.sweep();
+    ++it;
+    const bool out_of_time = seconds_since(t0) > control.max_seconds;
+    if (it % control.residual_every == 0 || it == control.max_iterations || out_of_time) {
+      res = s.residual();
+      rep.residual_history.push_back(res);
+      if (res <= control.tolerance) {
+        rep.status = "converged";
+        rep.converged = true;
+        break;
+      }
+      if (!std::isfinite(res)) {
+        rep.status = "breakdown";
+        break;
+      }
+      if (control.progress && !control.progress(it, res)) {
+        rep.status = "cancelled";
+        break;
+      }
+    }
+    if (out_of_time) {
+      rep.status = "max_seconds";
+      break;
+    }
+  }
+  std::copy(s.state.begin(), s.state.begin() + static_cast<std::ptrdiff_t>(n), x.begin());
+  rep.iterations = it;
+  rep.relative_residual = res;
+  rep.solve_seconds = seconds_since(t0);
+  return rep;
+}
+
+}  // namespace isoparam

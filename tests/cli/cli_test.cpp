@@ -1,0 +1,374 @@
+// Runs the built `isoparam` program as scripts do and checks what it prints, writes and
+// returns: outputs against direct library calls, exit statuses 0/1/2, one-line errors.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/mesh_io.hpp"
+#include "isoparam/synthetic.hpp"
+#include "isoparam/topology.hpp"
+#include "isoparam/volume_io.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace isoparam {
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) {
+    if (c == '\'')
+      q += "'\\''";
+    else
+      q += c;
+  }
+  return q + "'";
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const char* bin_dir = std::getenv("ISOPARAM_BIN_DIR");
+    if (bin_dir == nullptr)
+      GTEST_SKIP() << "ISOPARAM_BIN_DIR is not set (run the tests through ctest)";
+    bin_ = fs::path(bin_dir) / "tools" / "isoparam";
+    ASSERT_TRUE(fs::exists(bin_)) << bin_
+                                  << " was not built (configure with ISOPARAM_BUILD_TOOLS=ON)";
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(ISOPARAM_TEST_TMP) / (std::string("cli_") + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+
+  /// Runs `isoparam ARGS` in the test's folder; stdout and stderr are captured apart.
+  Result run(const std::string& args) const {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd = "cd " + quote(dir_.string()) + " && " + quote(bin_.string()) + " " +
+                            args + " >" + quote(out.string()) + " 2>" + quote(err.string());
+    const int raw = std::system(cmd.c_str());
+    Result r;
+    r.status = (raw != -1 && WIFEXITED(raw)) ? WEXITSTATUS(raw) : -1;
+    r.out = read_text(out);
+    r.err = read_text(err);
+    return r;
+  }
+
+  /// Bad usage: status 2, nothing on stdout, one line on stderr in the documented form.
+  void expect_usage_error(const std::string& args, const std::string& mention) const {
+    const Result r = run(args);
+    EXPECT_EQ(r.status, 2) << args << "\nstderr: " << r.err;
+    EXPECT_TRUE(r.out.empty()) << args << "\nstdout: " << r.out;
+    EXPECT_EQ(r.err.rfind("isoparam: error: ", 0), 0u) << args << "\nstderr: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\nstderr: " << r.err;
+    EXPECT_NE(r.err.find(mention), std::string::npos) << args << "\nstderr: " << r.err;
+  }
+
+  fs::path path(const std::string& name) const { return dir_ / name; }
+
+  fs::path bin_, dir_;
+};
+
+// A small anisotropic uint16 volume with an off-centre blob and a non-zero origin, so world
+// coordinates differ from indices on every axis.
+Volume blob_volume() {
+  Lattice lat;
+  lat.dims = {17, 13, 11};
+  lat.spacing = {0.5, 1.25, 2.0};
+  lat.origin = {-3.0, 10.0, 100.5};
+  std::vector<std::uint16_t> v(static_cast<std::size_t>(lat.points()));
+  for (std::int64_t k = 0; k < lat.dims[2]; ++k)
+    for (std::int64_t j = 0; j < lat.dims[1]; ++j)
+      for (std::int64_t i = 0; i < lat.dims[0]; ++i) {
+        const double x = static_cast<double>(i) - 7.3, y = static_cast<double>(j) - 6.1,
+                     z = static_cast<double>(k) - 5.2;
+        const double f =
+            1000.0 * std::exp(-(x * x + y * y + z * z) / 18.0) + 7.0 * static_cast<double>(i % 3);
+        v[static_cast<std::size_t>(lat.linear(i, j, k))] =
+            static_cast<std::uint16_t>(std::lround(f));
+      }
+  return Volume(lat, std::move(v), "cli test blob");
+}
+
+std::size_t count_prefix(const std::string& text, const std::string& prefix) {
+  std::size_t n = 0;
+  std::istringstream s(text);
+  std::string line;
+  while (std::getline(s, line))
+    if (line.rfind(prefix, 0) == 0) ++n;
+  return n;
+}
+
+TEST_F(CliTest, HelpOnEveryCommandExitsZero) {
+  for (const std::string args : {"--help", "info --help", "extract --help"}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.status, 0) << args;
+    EXPECT_TRUE(r.err.empty()) << args << ": " << r.err;
+    EXPECT_NE(r.out.find("synthetic:example1"), std::string::npos) << args << ":\n" << r.out;
+  }
+  const Result root = run("--help");
+  EXPECT_NE(root.out.find("info"), std::string::npos);
+  EXPECT_NE(root.out.find("extract"), std::string::npos);
+  EXPECT_NE(run("extract --help").out.find("--crop"), std::string::npos);
+  EXPECT_NE(run("info --help").out.find("--iso"), std::string::npos);
+  const Result v = run("--version");
+  EXPECT_EQ(v.status, 0);
+  EXPECT_EQ(v.out.rfind("isoparam ", 0), 0u) << v.out;
+}
+
+TEST_F(CliTest, InfoOnNrrdReportsHeaderRangeHistogramAndPercentiles) {
+  const Volume vol = blob_volume();
+  write_nrrd(vol, path("blob.nrrd").string());
+  const Result r = run("info blob.nrrd --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["type"], "uint16");
+  EXPECT_EQ(j["dims"], json::array({17, 13, 11}));
+  EXPECT_EQ(j["spacing"], json::array({0.5, 1.25, 2.0}));
+  EXPECT_EQ(j["origin"], json::array({-3.0, 10.0, 100.5}));
+  std::vector<std::uint16_t> sorted(vol.data<std::uint16_t>().begin(),
+                                    vol.data<std::uint16_t>().end());
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(j["range"]["min"].get<double>(), sorted.front());
+  EXPECT_EQ(j["range"]["max"].get<double>(), sorted.back());
+  // Nearest rank: the ceil(p n)-th smallest value.
+  const auto n = static_cast<double>(sorted.size());
+  auto nearest_rank = [&](double p) {
+    return static_cast<double>(sorted[static_cast<std::size_t>(std::ceil(p * n)) - 1]);
+  };
+  EXPECT_EQ(j["percentiles"]["p1"].get<double>(), nearest_rank(0.01));
+  EXPECT_EQ(j["percentiles"]["p50"].get<double>(), nearest_rank(0.50));
+  EXPECT_EQ(j["percentiles"]["p99"].get<double>(), nearest_rank(0.99));
+  const auto counts = j["histogram"]["counts"].get<std::vector<std::uint64_t>>();
+  ASSERT_EQ(counts.size(), 16u);
+  std::uint64_t total = 0;
+  for (auto c : counts) total += c;
+  EXPECT_EQ(total, sorted.size());
+  EXPECT_GT(counts.front(), 0u);  // the minimum lies in the first bin, the maximum in the last
+  EXPECT_GT(counts.back(), 0u);
+  EXPECT_FALSE(j.contains("surface"));
+
+  // The text form says the same things.
+  const Result t = run("info blob.nrrd");
+  ASSERT_EQ(t.status, 0) << t.err;
+  EXPECT_NE(t.out.find("17 x 13 x 11"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("uint16"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("p50"), std::string::npos) << t.out;
+}
+
+TEST_F(CliTest, InfoWithIsoMatchesLibraryTopology) {
+  const Volume vol = blob_volume();
+  write_nrrd(vol, path("blob.nrrd").string());
+  const double iso = 300.0;
+  const IsoSurface s = extract_isosurface(vol, iso);
+  const Topology t = analyze_topology(s.mesh);
+  ASSERT_GT(s.mesh.num_triangles(), 0u);
+  const Result r = run("info blob.nrrd --iso 300 --json --threads 2");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json surf = json::parse(r.out)["surface"];
+  EXPECT_EQ(surf["vertices"].get<std::size_t>(), s.mesh.num_vertices());
+  EXPECT_EQ(surf["triangles"].get<std::size_t>(), s.mesh.num_triangles());
+  EXPECT_EQ(surf["components"].get<std::size_t>(), t.components.size());
+  EXPECT_EQ(surf["boundary_loops"].get<std::size_t>(), t.boundary_loops.size());
+  EXPECT_EQ(surf["euler"].get<std::int64_t>(), t.euler);
+  EXPECT_EQ(surf["threads"].get<int>(), 2);
+  std::size_t inside = 0;
+  for (auto v : vol.data<std::uint16_t>()) inside += v > iso ? 1 : 0;
+  EXPECT_EQ(surf["inside_points"].get<std::size_t>(), inside);
+}
+
+TEST_F(CliTest, InfoOnSyntheticShapesGivesTheirTopology) {
+  const Result sphere = run("info synthetic:sphere:24 --iso 0 --json");
+  ASSERT_EQ(sphere.status, 0) << sphere.err;
+  const json sj = json::parse(sphere.out);
+  EXPECT_EQ(sj["dims"], json::array({24, 24, 24}));
+  EXPECT_EQ(sj["type"], "float32");
+  EXPECT_EQ(sj["default_iso"], 0.0);
+  const json s = sj["surface"];
+  EXPECT_EQ(s["euler"], 2);
+  EXPECT_EQ(s["components"], 1);
+  EXPECT_EQ(s["closed"], true);
+  EXPECT_EQ(s["largest_components"][0]["genus"], 0);
+
+  const Result torus = run("info synthetic:torus:40 --iso 0 --json");
+  ASSERT_EQ(torus.status, 0) << torus.err;
+  const json t = json::parse(torus.out)["surface"];
+  EXPECT_EQ(t["euler"], 0);
+  EXPECT_EQ(t["largest_components"][0]["genus"], 1);
+
+  // The embedded default is a disk; text output names the counts.
+  const Result ex = run("info synthetic:example1 --iso 0");
+  ASSERT_EQ(ex.status, 0) << ex.err;
+  EXPECT_NE(ex.out.find("boundary loops  1"), std::string::npos) << ex.out;
+  EXPECT_NE(ex.out.find("euler           1"), std::string::npos) << ex.out;
+  EXPECT_NE(ex.out.find("disk yes"), std::string::npos) << ex.out;
+}
+
+TEST_F(CliTest, ExtractObjHasTheLibraryVertexAndTriangleCounts) {
+  const auto field = synthetic::sphere(24, 7.5);
+  const IsoSurface s = extract_isosurface(*field, synthetic::sphere_iso);
+  const Result r = run("extract synthetic:sphere:24:7.5 -o sphere.obj");
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(path("sphere.obj")));
+  const std::string obj = read_text(path("sphere.obj"));
+  EXPECT_EQ(count_prefix(obj, "v "), s.mesh.num_vertices());
+  EXPECT_EQ(count_prefix(obj, "f "), s.mesh.num_triangles());
+  EXPECT_NE(r.out.find(std::to_string(s.mesh.num_vertices()) + " vertices"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(std::to_string(s.mesh.num_triangles()) + " triangles"), std::string::npos)
+      << r.out;
+}
+
+TEST_F(CliTest, ExtractPlyCarriesWorldPositionsAndEdgeTags) {
+  const Volume vol = blob_volume();
+  write_nrrd(vol, path("blob.nrrd").string());
+  const IsoSurface s = extract_isosurface(vol, 300.0);
+  const Result r = run("extract blob.nrrd --iso 300 -o blob.ply");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string head = read_text(path("blob.ply")).substr(0, 400);
+  EXPECT_EQ(head.rfind("ply\nformat binary_little_endian", 0), 0u) << head;
+  const MeshWithUv m = read_mesh(path("blob.ply").string());
+  ASSERT_EQ(m.mesh.num_vertices(), s.mesh.num_vertices());
+  EXPECT_EQ(m.mesh.triangles, s.mesh.triangles);
+  EXPECT_EQ(m.mesh.positions, s.mesh.positions);
+  ASSERT_EQ(m.tags, s.tags);
+  // World coordinates: on the two lattice planes of its edge, a vertex sits exactly at
+  // origin + spacing * index; along the edge, strictly between its end points.
+  const Lattice& lat = vol.lattice();
+  for (std::size_t v = 0; v < m.tags.size(); ++v) {
+    const VertexTag& tag = m.tags[v];
+    if (!tag.on_edge()) continue;
+    const Vec3 lo = lat.world(tag.i, tag.j, tag.k);
+    for (int a = 0; a < 3; ++a) {
+      const double p = m.mesh.positions[v][static_cast<std::size_t>(a)];
+      const double l = lo[static_cast<std::size_t>(a)];
+      if (a == tag.axis()) {
+        EXPECT_GT(p, l);
+        EXPECT_LT(p, l + lat.spacing[static_cast<std::size_t>(a)]);
+      } else {
+        EXPECT_EQ(p, l);
+      }
+    }
+  }
+
+  const Result ascii = run("extract blob.nrrd --iso 300 --ascii -o blob_ascii.ply");
+  ASSERT_EQ(ascii.status, 0) << ascii.err;
+  EXPECT_EQ(read_text(path("blob_ascii.ply")).rfind("ply\nformat ascii", 0), 0u);
+  EXPECT_EQ(read_mesh(path("blob_ascii.ply").string()).mesh.positions, s.mesh.positions);
+}
+
+TEST_F(CliTest, ExtractWithoutInputWritesExample1) {
+  const auto field = synthetic::example1();
+  const IsoSurface s = extract_isosurface(*field, synthetic::example1_iso);
+  const Result r = run("extract");
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(path("example1.ply")));
+  EXPECT_NE(r.out.find("example1.ply"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::to_string(s.mesh.num_vertices()) + " vertices"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(read_mesh(path("example1.ply").string()).mesh.num_vertices(), s.mesh.num_vertices());
+}
+
+TEST_F(CliTest, ExtractCropKeepsWorldCoordinatesAndMatchesTheLibrary) {
+  const Volume vol = blob_volume();
+  write_nrrd(vol, path("blob.nrrd").string());
+  McOptions opt;
+  opt.region = Box{{2, 3, 1}, {12, 10, 9}};
+  const IsoSurface s = extract_isosurface(vol, 300.0, opt);
+  const Result r = run("extract blob.nrrd --iso 300 --crop 2:12,3:10,1:9 --json -o crop.ply");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["vertices"].get<std::size_t>(), s.mesh.num_vertices());
+  EXPECT_EQ(j["region"], "2:12,3:10,1:9");
+  const MeshWithUv m = read_mesh(path("crop.ply").string());
+  EXPECT_EQ(m.mesh.positions, s.mesh.positions);
+  const Vec3 lo = vol.lattice().world(2, 3, 1), hi = vol.lattice().world(11, 9, 8);
+  for (const Vec3& p : m.mesh.positions)
+    for (std::size_t a = 0; a < 3; ++a) {
+      EXPECT_GE(p[a], lo[a]);
+      EXPECT_LE(p[a], hi[a]);
+    }
+}
+
+TEST_F(CliTest, OutputIsIdenticalForOneAndTwoThreads) {
+  ASSERT_EQ(run("extract synthetic:gyroid:40 --threads 1 -o g1.ply").status, 0);
+  ASSERT_EQ(run("extract synthetic:gyroid:40 --threads 2 -o g2.ply").status, 0);
+  const std::string a = read_text(path("g1.ply")), b = read_text(path("g2.ply"));
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == b) << "binary PLY differs between 1 and 2 threads";
+}
+
+TEST_F(CliTest, BadUsageAndBadInputExitTwoWithOneLine) {
+  expect_usage_error("info missing.nrrd", "missing.nrrd");
+  expect_usage_error("extract missing.nrrd --iso 1 -o a.ply", "missing.nrrd");
+  expect_usage_error("extract synthetic:sphere:24 --iso abc -o a.ply", "--iso");
+  expect_usage_error("extract synthetic:sphere:24 --iso nan -o a.ply", "--iso");
+  expect_usage_error("extract synthetic:sphere:24 --crop 0:x -o a.ply", "--crop");
+  expect_usage_error("extract synthetic:sphere:24 --crop 0:30,0:10,0:10 -o a.ply", "--crop");
+  expect_usage_error("extract synthetic:sphere:24 --crop 3:4,0:10,0:10 -o a.ply", "--crop");
+  expect_usage_error("extract synthetic:sphere:24 --bogus -o a.ply", "--bogus");
+  expect_usage_error("extract synthetic:sphere:24 --threads 0 -o a.ply", "--threads");
+  expect_usage_error("extract synthetic:sphere:24 -o a.stl", "a.stl");
+  expect_usage_error("extract synthetic:sphere:24", "-o");
+  expect_usage_error("extract synthetic:cube:8 -o a.ply", "cube");
+  expect_usage_error("info synthetic:sphere:abc", "abc");
+  expect_usage_error("frobnicate", "frobnicate");
+  expect_usage_error("", "no command given");
+  // A file input needs --iso; a file that is not a volume is bad input.
+  write_nrrd(blob_volume(), path("blob.nrrd").string());
+  expect_usage_error("extract blob.nrrd -o a.ply", "--iso");
+  {
+    std::ofstream f(path("junk.nrrd"), std::ios::binary);
+    f << "this is not a NRRD file\n";
+  }
+  expect_usage_error("info junk.nrrd", "junk.nrrd");
+  EXPECT_FALSE(fs::exists(path("a.ply")));
+}
+
+TEST_F(CliTest, UnwritableOutputExitsOne) {
+  const Result r = run("extract synthetic:sphere:24 -o no_such_dir/a.ply");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.err.rfind("isoparam: error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("no_such_dir/a.ply"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, RawInputNeedsItsSpec) {
+  const Volume vol = blob_volume();
+  {
+    std::ofstream f(path("blob.raw"), std::ios::binary);
+    const auto d = vol.data<std::uint16_t>();
+    f.write(reinterpret_cast<const char*>(d.data()), static_cast<std::streamsize>(d.size_bytes()));
+  }
+  const Result r = run("info blob.raw --raw 17x13x11:uint16 --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["range"]["max"].get<double>(), vol.range()->max);
+  expect_usage_error("info blob.raw --raw 17x13x12:uint16", "blob.raw");  // size mismatch
+  expect_usage_error("info synthetic:sphere:24 --raw 17x13x11:uint16", "--raw");
+}
+
+}  // namespace
+}  // namespace isoparam

@@ -1,0 +1,178 @@
+// The disk-chain flags of `isoparam flatten` and their run (cmd_disks_support.hpp).
+#include "cmd_disks_support.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <sstream>
+
+#include "common.hpp"
+#include "isoparam/error.hpp"
+
+namespace isoparam::cli {
+
+void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
+  const std::string group = "Disks (any surface to parameterized charts)";
+  cmd.add_option("--disks", out.disks,
+                 "'auto': run the whole chain: choose components (--component), cut along "
+                 "--cut-plane planes, cut closed genus-0 pieces in two at the middle lattice "
+                 "plane across their shortest side, cut handles and join extra boundary loops "
+                 "with a shortest cut graph of 4*-network edges, parameterize every disk, pack "
+                 "all charts into one OBJ (vt in the unit square, one vt per v) and report "
+                 "each chart (vertices, boundary_loops, euler, quality) and every step")
+      ->check(CLI::IsMember({"auto"}))
+      ->group(group);
+  if (!cmd.get_option_no_throw("--component")) {
+    cmd.add_option_function<std::string>(
+           "--component",
+           [&out](const std::string& v) {
+             out.component = v;
+             out.component_given = true;
+           },
+           "Which components: K (index, largest first by triangles), 'largest' (default), "
+           "'rank:K' (K-th largest by area), 'seed:I,J,K' (the surface around that lattice "
+           "point), 'all' (every component with >= 1% of the largest's area)")
+        ->group(group);
+  }
+  cmd.add_option("--cut-plane", out.cut_planes,
+                 "Cut along a plane (repeatable, applied in order): x=I, y=J or z=K cuts along "
+                 "that lattice plane's 4*-network lines (two hemispheres: --cut-plane x=90 on "
+                 "the brain mask); n=A,B,C:D cuts along the network edges nearest the plane "
+                 "A x + B y + C z = D (world units)")
+      ->group(group);
+  cmd.add_flag("--close-tunnels", out.close_tunnels,
+               "Before extraction, close tunnels of the mask F > iso: morphological closings "
+               "by balls of radius 1.."
+               "--close-radius propose voxels; only connected sets that remove a handle are "
+               "added, smallest first, within --close-budget; the mask is then extracted at 0.5")
+      ->group(group);
+  cmd.add_option("--close-radius", out.close_radius, "Largest closing radius in voxels (default 4)")
+      ->check(CLI::Range(1, 64))
+      ->group(group);
+  cmd.add_option("--close-budget", out.close_fraction,
+                 "Most voxels --close-tunnels may add, as a fraction of the inside voxels "
+                 "(default 0.01)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(group);
+  cmd.add_flag("--smooth", out.smooth,
+               "Shroud smoothing: move each vertex along its own lattice edge (tags kept) to "
+               "lower a smoothness energy; for binary masks at 0.5, whose vertices all sit at "
+               "edge midpoints")
+      ->group(group);
+  cmd.add_option("--smooth-energy", out.smooth_energy,
+                 "membrane (sum of squared edge lengths, default) or umbrella (sum of squared "
+                 "umbrella vectors)")
+      ->check(CLI::IsMember({"membrane", "umbrella"}))
+      ->group(group);
+  cmd.add_option("--smooth-iterations", out.smooth_iterations,
+                 "Most smoothing iterations (default 100)")
+      ->check(CLI::Range(0, 100000))
+      ->group(group);
+  cmd.add_option("--min-piece", out.min_piece,
+                 "Drop pieces below this fraction of their component's area after the cuts "
+                 "(default 0.002)")
+      ->check(CLI::Range(0.0, 0.999))
+      ->group(group);
+  cmd.add_flag("--no-auto-cut", out.no_auto_cut,
+               "Do not cut closed genus-0 pieces at their middle plane (they are then an error)")
+      ->group(group);
+  cmd.add_flag("--no-cut-graph", out.no_cut_graph,
+               "Do not cut handles or join boundary loops (a piece that is not a disk is an "
+               "error)")
+      ->group(group);
+  cmd.add_option("--charts-picture", out.picture,
+                 "Write the packed parameter domain of all charts as .svg or .png")
+      ->group(group);
+}
+
+bool disk_chain_requested(const DiskCliOptions& o) {
+  return o.disks == "auto" || !o.cut_planes.empty() || o.close_tunnels || o.smooth;
+}
+
+DisksOptions make_disks_options(const DiskCliOptions& o, const Box& crop, const ParamOptions& param,
+                                const McOptions& mc) {
+  DisksOptions d;
+  d.crop = crop;
+  d.mc = mc;
+  d.mc.region = Box{};
+  d.param = param;
+  try {
+    d.components = parse_component_choice(o.component);
+    for (const std::string& c : o.cut_planes) d.cuts.push_back(parse_plane_cut(c));
+  } catch (const InvalidInput& e) {
+    throw UsageError(e.what());
+  }
+  d.close_tunnels = o.close_tunnels;
+  d.tunnels.max_radius = o.close_radius;
+  d.tunnels.max_changed_fraction = o.close_fraction;
+  d.smooth = o.smooth;
+  if (o.smooth_energy == "membrane")
+    d.shroud.energy = ShroudEnergy::Membrane;
+  else if (o.smooth_energy == "umbrella")
+    d.shroud.energy = ShroudEnergy::Umbrella;
+  else
+    throw UsageError("--smooth-energy '" + o.smooth_energy + "': expected membrane or umbrella");
+  d.shroud.max_iterations = o.smooth_iterations;
+  d.min_piece_fraction = o.min_piece;
+  d.auto_cut_closed = !o.no_auto_cut;
+  d.cut_handles = !o.no_cut_graph;
+  return d;
+}
+
+int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
+              const DiskCliOptions& cli, const std::string& mesh_path,
+              const std::string& report_path, std::ostream& log) {
+  const Stopwatch total;
+  const DisksResult r = flatten_disks(field, iso, options);
+  double write_seconds = 0;
+  const Stopwatch tw;
+  if (!mesh_path.empty()) write_charts_mesh(r.packed, mesh_path);
+  if (!cli.picture.empty()) write_charts_picture(r.packed, cli.picture);
+  if (!report_path.empty()) {
+    const std::string tmp = report_path + ".partial";
+    {
+      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+      if (!f) throw IoError("cannot write the report '" + report_path + "'");
+      f << r.report_json() << '\n';
+      f.flush();
+      if (!f) {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        throw IoError("cannot write the report '" + report_path + "'");
+      }
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, report_path, ec);
+    if (ec) {
+      std::filesystem::remove(tmp, ec);
+      throw IoError("cannot write the report '" + report_path + "': " + ec.message());
+    }
+  }
+  write_seconds = tw.seconds();
+
+  std::ostringstream o;
+  o << "isoparam flatten (disks): " << field.describe() << " at iso " << num(iso) << "\n";
+  for (const DisksStep& s : r.steps)
+    if (s.action != "parameterize") o << "  " << s.action << "  " << s.target << ": " << s.detail << "\n";
+  std::uint64_t flipped = 0;
+  for (const Chart& c : r.charts) {
+    flipped += c.quality.flipped;
+    o << "  chart     " << c.name << ": " << c.surface.mesh.num_vertices() << " vertices, "
+      << c.boundary_loops << " boundary loop, euler " << c.euler << ", " << c.solve.solver << ' '
+      << c.solve.status << " (" << c.solve.iterations << " iterations), " << c.quality.flipped
+      << " flipped\n";
+  }
+  o << "  charts    " << r.charts.size() << " charts packed into the unit square (fill "
+    << num(r.packed.fill) << "), " << flipped << " flipped triangles in all\n";
+  o << "  time      " << seconds_text(r.timings.total) << " (extract "
+    << seconds_text(r.timings.extract) << ", cut " << seconds_text(r.timings.cut)
+    << ", parameterize " << seconds_text(r.timings.parameterize) << "), writing "
+    << seconds_text(write_seconds) << ", total " << seconds_text(total.seconds()) << "\n";
+  if (!mesh_path.empty()) o << "  wrote     " << mesh_path << "\n";
+  if (!cli.picture.empty()) o << "  wrote     " << cli.picture << "\n";
+  if (!report_path.empty()) o << "  wrote     " << report_path << "\n";
+  log << o.str() << std::flush;
+  return kExitOk;
+}
+
+}  // namespace isoparam::cli

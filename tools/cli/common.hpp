@@ -1,0 +1,112 @@
+#pragma once
+// Shared pieces of the isoparam command-line program: the subcommand interface, input
+// loading (files and synthetic fields), the thread limit, timing and error reporting.
+// The program is thin over the library: everything that computes lives in lib/.
+#include <tbb/global_control.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "isoparam/lattice.hpp"
+#include "isoparam/volume.hpp"
+
+namespace isoparam::cli {
+
+/// Bad usage found after argument parsing (a missing file, a missing --iso, a crop outside
+/// the lattice). Reported like a parse error: exit status 2.
+class UsageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+/// Exit statuses (a stable contract for scripts).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  ///< I/O and other failures
+inline constexpr int kExitUsage = 2;    ///< bad usage or bad input
+
+/// A subcommand: its parser (owned by the parent app) and what to run once parsing is done.
+struct Subcommand {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+Subcommand add_info_command(CLI::App& root);
+Subcommand add_extract_command(CLI::App& root);
+
+/// The INPUT forms, for --help footers.
+std::string input_forms_help();
+
+/// A loaded scalar field and what is known about where it came from.
+struct Input {
+  std::unique_ptr<ScalarField> field;
+  std::string spec;  ///< INPUT as given
+  bool synthetic = false;
+  std::optional<double> default_iso;  ///< synthetic fields: their documented isovalue
+  double load_seconds = 0.0;
+};
+
+/// Loads INPUT: "synthetic:NAME[:ARGS]" or a file (.nrrd/.nhdr, .nii/.nii.gz, .vdb, or any
+/// file with `raw_spec` = "NXxNYxNZ:type[:be]"). Throws UsageError for a missing file or a
+/// --raw given with a synthetic input, InvalidInput for a bad synthetic spec, and whatever
+/// the readers throw.
+Input load_input(const std::string& spec, const std::string& raw_spec);
+
+/// The isovalue to use: `iso` if given (must be finite), else the input's documented one;
+/// throws UsageError naming `command` when neither exists.
+double resolve_iso(const Input& input, const std::optional<double>& iso,
+                   const std::string& command);
+
+/// Parses --crop and checks that it lies inside the lattice with at least two points per
+/// axis; throws UsageError naming the lattice's valid range otherwise.
+Box resolve_crop(const std::string& text, const Lattice& lattice);
+
+/// Limits TBB's parallelism for the lifetime of this object (the library never does).
+/// threads == 0 leaves TBB's default (all cores).
+class ThreadLimit {
+ public:
+  explicit ThreadLimit(int threads);
+  /// The parallelism in effect.
+  int threads() const;
+
+ private:
+  std::optional<tbb::global_control> control_;
+};
+
+class Stopwatch {
+ public:
+  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+/// Shortest text that reads back to the same double.
+std::string num(double x);
+/// A voxel value: the shortest text of the float when the value is one (float volumes),
+/// else of the double.
+std::string value_text(double x);
+/// "1.42 s", "23.6 ms"
+std::string seconds_text(double seconds);
+/// "301 x 370 x 316"
+std::string dims_text(const Index3& d);
+/// "1.5 MiB"
+std::string bytes_text(std::uintmax_t bytes);
+/// The text with line breaks and tabs folded into single spaces (error messages are one line).
+std::string one_line(const std::string& text);
+
+/// Prints "isoparam: error: <what>" on stderr (one line) and returns the exit status for
+/// the exception: 2 for InvalidInput, TopologyError, UsageError and CLI11 errors, 1 for
+/// everything else.
+int report_error(const std::exception_ptr& error);
+
+}  // namespace isoparam::cli

@@ -1,0 +1,68 @@
+// isoparam: the command-line program. Each subcommand lives in its own file (cmd_*.cpp)
+// and registers itself on the root parser; this file parses, dispatches and maps errors
+// to exit statuses (0 success, 2 bad usage or bad input, 1 other failures).
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <vector>
+
+#include "common.hpp"
+
+#ifndef ISOPARAM_VERSION
+#define ISOPARAM_VERSION "unknown"
+#endif
+
+int main(int argc, char** argv) {
+  using namespace isoparam::cli;
+  CLI::App app{
+      "isoparam: isosurfaces of 3-D scalar volumes, extracted by a face-consistent marching "
+      "cubes whose vertices lie on lattice edges (the first stage of Nielson, Lee & Zhang "
+      "2004, 'Lifting curve parameterization methods to isosurfaces')."};
+  app.name("isoparam");
+  app.set_version_flag("--version", "isoparam " ISOPARAM_VERSION);
+  app.require_subcommand(1);
+  app.footer(
+      "Exit status: 0 success, 2 bad usage or bad input, 1 other failures (I/O, ...).\n"
+      "Errors are one line on stderr: 'isoparam: error: <what and where>'.\n"
+      "Run 'isoparam COMMAND --help' for a command's options.\n\n" +
+      input_forms_help());
+
+  std::vector<Subcommand> commands;
+  commands.push_back(add_info_command(app));
+  commands.push_back(add_extract_command(app));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string what = e.what();
+    std::string hint = " (see 'isoparam --help')";
+    bool any = false;
+    for (const Subcommand& c : commands)
+      if (c.app->parsed()) {
+        any = true;
+        hint = " (see 'isoparam " + c.app->get_name() + " --help')";
+      }
+    if (!any) {
+      std::string names;
+      for (const Subcommand& c : commands) names += (names.empty() ? "" : ", ") + c.app->get_name();
+      const std::vector<std::string> rest = app.remaining();
+      if (!rest.empty() && rest.front().rfind('-', 0) != 0)
+        what = "unknown command '" + rest.front() + "'; the commands are " + names;
+      else if (rest.empty())
+        what = "no command given; the commands are " + names;
+    }
+    std::cerr << "isoparam: error: " << one_line(what) << hint << '\n';
+    return kExitUsage;
+  }
+
+  try {
+    for (const Subcommand& c : commands)
+      if (c.app->parsed()) return c.run();
+    std::cerr << "isoparam: error: no command given (see 'isoparam --help')\n";
+    return kExitUsage;
+  } catch (...) {
+    return report_error(std::current_exception());
+  }
+}
