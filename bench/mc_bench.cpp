@@ -20,6 +20,9 @@
 // positions 24 + tags 16 per vertex + 12 per triangle; OpenVDB points 12 per vertex + 16
 // per quad + 12 per triangle).
 //
+// Time is wall-clock time (UseRealTime); CPU is the whole process's CPU time in the timed
+// region (MeasureProcessCPUTime), all worker threads included.
+//
 // Run: build-dir/bench/mc_bench --benchmark_out=mc.json --benchmark_out_format=json
 #include <benchmark/benchmark.h>
 #include <openvdb/openvdb.h>
@@ -218,7 +221,8 @@ int main(int argc, char** argv) {
       auto* b = benchmark::RegisterBenchmark(
           ("mc/" + std::string(impl) + "/" + c.name).c_str(),
           [c, ours](benchmark::State& s) { ours ? bm_isoparam(s, c) : bm_openvdb(s, c); });
-      b->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+      b->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+      b->UseRealTime()->MeasureProcessCPUTime();
       b->MinTime(min_time);
     }
   }

@@ -46,8 +46,11 @@ Surface make_hemisphere(std::uint32_t rings, std::uint32_t segments) {
       s.uv.push_back({r * std::cos(t), r * std::sin(t)});
     }
   }
-  const auto id = [&](std::uint32_t k, std::uint32_t j) { return 1 + (k - 1) * segments + j % segments; };
-  for (std::uint32_t j = 0; j < segments; ++j) s.mesh.triangles.push_back({0, id(1, j), id(1, j + 1)});
+  const auto id = [&](std::uint32_t k, std::uint32_t j) {
+    return 1 + (k - 1) * segments + j % segments;
+  };
+  for (std::uint32_t j = 0; j < segments; ++j)
+    s.mesh.triangles.push_back({0, id(1, j), id(1, j + 1)});
   for (std::uint32_t k = 1; k < rings; ++k)
     for (std::uint32_t j = 0; j < segments; ++j) {
       s.mesh.triangles.push_back({id(k, j), id(k + 1, j), id(k + 1, j + 1)});
@@ -93,7 +96,8 @@ void BM_Resample(benchmark::State& state) {
     query_s += g.stats.query_seconds;
   }
   const double points = static_cast<double>(opt.rows) * opt.cols;
-  state.counters["points/s"] = benchmark::Counter(points, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["points/s"] =
+      benchmark::Counter(points, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["index_s"] = index_s / static_cast<double>(state.iterations());
   state.counters["query_s"] = query_s / static_cast<double>(state.iterations());
   state.counters["triangles"] = static_cast<double>(s.mesh.num_triangles());
@@ -109,8 +113,8 @@ void BM_TreeBuild(benchmark::State& state) {
       benchmark::DoNotOptimize(tree.nodes());
     });
   }
-  state.counters["triangles/s"] =
-      benchmark::Counter(static_cast<double>(s.mesh.num_triangles()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["triangles/s"] = benchmark::Counter(static_cast<double>(s.mesh.num_triangles()),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_TreeBuild)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -126,8 +130,8 @@ void BM_DistanceQueries(benchmark::State& state) {
     for (double x : d) worst = std::max(worst, x);
     benchmark::DoNotOptimize(worst);
   }
-  state.counters["queries/s"] =
-      benchmark::Counter(static_cast<double>(pts.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["queries/s"] = benchmark::Counter(static_cast<double>(pts.size()),
+                                                   benchmark::Counter::kIsIterationInvariantRate);
   state.counters["max_distance"] = worst;
 }
 BENCHMARK(BM_DistanceQueries)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -139,16 +143,22 @@ void BM_SurfaceDistance(benchmark::State& state) {
   opt.domain = GridDomain::UnitDisk;
   const TriMesh grid = grid_mesh(resample(s.mesh, s.uv, opt));
   tbb::task_arena arena(static_cast<int>(state.range(0)));
-  DistanceReport r;
   std::uint64_t samples = 0;
+  double hausdorff = 0.0, rms = 0.0;
   for (auto _ : state) {
-    arena.execute([&] { r = surface_distance(grid, s.mesh); });
-    samples = r.a_to_b.samples + r.b_to_a.samples;
-    benchmark::DoNotOptimize(r.hausdorff);
+    arena.execute([&] {
+      const DistanceReport r = surface_distance(grid, s.mesh);
+      samples = r.a_to_b.samples + r.b_to_a.samples;
+      hausdorff = r.hausdorff;
+      rms = r.rms;
+    });
+    benchmark::DoNotOptimize(samples);
+    benchmark::ClobberMemory();
   }
-  state.counters["queries/s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["hausdorff"] = r.hausdorff;
-  state.counters["rms"] = r.rms;
+  state.counters["queries/s"] = benchmark::Counter(static_cast<double>(samples),
+                                                   benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["hausdorff"] = hausdorff;
+  state.counters["rms"] = rms;
 }
 BENCHMARK(BM_SurfaceDistance)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -302,14 +302,21 @@ GraphResult cut_graph_mode(const IsoSurface& surface, const detail::EdgeTable& t
       }
     return next;
   };
-  std::vector<std::uint32_t> cands;
+  const std::vector<std::uint32_t> samples = farthest_points(cx, options.root_candidates);
+  // Candidates: the far ends of the current arcs, then the samples not yet used.
+  auto candidates = [&](const Evaluation& ev) {
+    std::vector<std::uint32_t> c = far_ends(ev);
+    for (const std::uint32_t x : samples)
+      if (std::find(ev.points.begin(), ev.points.end(), x) == ev.points.end() &&
+          std::find(c.begin(), c.end(), x) == c.end())
+        c.push_back(x);
+    return c;
+  };
   if (loops > 0) {
     best = evaluate(cx, nullptr, kNil, base - 1);
     if (!best.ok) return res;
-    cands = far_ends(best);
-  } else {
-    cands = farthest_points(cx, options.root_candidates);
   }
+  std::vector<std::uint32_t> cands = candidates(best);
   for (std::uint32_t round = 0; round < options.max_base_points && !cands.empty(); ++round) {
     std::vector<Evaluation> evs(cands.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size(), 1),
@@ -329,7 +336,7 @@ GraphResult cut_graph_mode(const IsoSurface& surface, const detail::EdgeTable& t
     // Keep it only if it is clearly shorter (a dangling base point is pruned to the same cut).
     if (best.ok && !(evs[pick].length < best.length * (1.0 - 1e-9))) break;
     best = std::move(evs[pick]);
-    cands = far_ends(best);
+    cands = candidates(best);
   }
   if (!best.ok) return res;
 

@@ -247,6 +247,9 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
         emit(seq, family, kNone, kNone);
         continue;
       }
+      if (!net.line_closed[l] && start != 0)
+        throw InvalidInput("line sweep: open line " + std::to_string(l) +
+                           " starts at an interior vertex (Theorem 2 violated)");
       // Cut at the fixed vertices: runs of unknowns between consecutive fixed vertices,
       // cyclically for a closed line.
       const std::uint32_t count = net.line_closed[l] ? m : m - start;

@@ -6,6 +6,7 @@ namespace isoparam::detail {
 
 namespace {
 
+// clang-format off
 constexpr const char* kGlyphs[95] = {
     // space
     "....."
@@ -768,6 +769,7 @@ constexpr const char* kGlyphs[95] = {
     "....."
     ".....",
 };
+// clang-format on
 
 }  // namespace
 

@@ -57,8 +57,8 @@ void write_png_rgb8(const std::string& path, std::uint32_t width, std::uint32_t 
     throw InvalidInput(what + " '" + path + "': image of " + std::to_string(width) + " x " +
                        std::to_string(height) + " pixels has " + std::to_string(pixels.size()) +
                        " bytes; expected 3 per pixel");
-  write_png(path, width, height, PNG_FORMAT_RGB, pixels.data(),
-            static_cast<png_int_32>(width * 3), what);
+  write_png(path, width, height, PNG_FORMAT_RGB, pixels.data(), static_cast<png_int_32>(width * 3),
+            what);
 }
 
 void write_png_rgba16(const std::string& path, std::uint32_t width, std::uint32_t height,

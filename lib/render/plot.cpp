@@ -1,5 +1,7 @@
 // Line plots and histograms, laid out once as a scene (render/detail/scene.hpp) and drawn
 // as SVG or raster from it.
+#include "isoparam/plot.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -7,7 +9,6 @@
 #include <string>
 
 #include "isoparam/error.hpp"
-#include "isoparam/plot.hpp"
 #include "render/detail/image_io.hpp"
 #include "render/detail/scene.hpp"
 
@@ -65,7 +66,8 @@ std::string tick_label(double v, double step) {
   if (av != 0.0 && (av >= 1e5 || av < 1e-3)) {
     std::snprintf(buf, sizeof buf, "%.3g", v);
   } else {
-    const int decimals = step > 0.0 ? std::clamp(static_cast<int>(-std::floor(std::log10(step) + 1e-9)), 0, 8) : 0;
+    const int decimals =
+        step > 0.0 ? std::clamp(static_cast<int>(-std::floor(std::log10(step) + 1e-9)), 0, 8) : 0;
     std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   }
   std::string s = buf;
@@ -111,11 +113,13 @@ Frame make_frame(Scene& scene, const PlotOptions& o, double x0, double x1, doubl
   const std::vector<double> yt = nice_ticks(y0, y1, 6);
   const double ystep = yt.size() > 1 ? yt[1] - yt[0] : std::abs(y1 - y0);
   double label_w = 0.0;
-  for (double t : yt) label_w = std::max(label_w, detail::text_width(tick_label(t, ystep), o.font_scale));
+  for (double t : yt)
+    label_w = std::max(label_w, detail::text_width(tick_label(t, ystep), o.font_scale));
   fr.left = 14.0 + (yl.empty() ? 0.0 : cell + 10.0) + label_w + 10.0;
   fr.right = static_cast<double>(o.width) - 24.0;
   fr.top = 14.0 + (title.empty() ? 0.0 : cell + 14.0);
-  fr.bottom = static_cast<double>(o.height) - (14.0 + (xl.empty() ? 0.0 : cell + 10.0) + cell + 12.0);
+  fr.bottom =
+      static_cast<double>(o.height) - (14.0 + (xl.empty() ? 0.0 : cell + 10.0) + cell + 12.0);
   const std::vector<double> xt = nice_ticks(x0, x1, 8);
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : std::abs(x1 - x0);
 
@@ -126,24 +130,26 @@ Frame make_frame(Scene& scene, const PlotOptions& o, double x0, double x1, doubl
   scene.items.push_back(SceneLine{fr.left, fr.bottom, fr.right, fr.bottom, 1.5, o.axis_color});
   scene.items.push_back(SceneLine{fr.left, fr.top, fr.left, fr.bottom, 1.5, o.axis_color});
   for (double t : xt) {
-    scene.items.push_back(SceneLine{fr.px(t), fr.bottom, fr.px(t), fr.bottom + 6.0, 1.5, o.axis_color});
-    scene.items.push_back(SceneText{fr.px(t), fr.bottom + 10.0 + 0.5 * cell, tick_label(t, xstep), o.axis_color, 0,
-                                    false, o.font_scale});
+    scene.items.push_back(
+        SceneLine{fr.px(t), fr.bottom, fr.px(t), fr.bottom + 6.0, 1.5, o.axis_color});
+    scene.items.push_back(SceneText{fr.px(t), fr.bottom + 10.0 + 0.5 * cell, tick_label(t, xstep),
+                                    o.axis_color, 0, false, o.font_scale});
   }
   for (double t : yt) {
     scene.items.push_back(SceneLine{fr.left - 6.0, fr.py(t), fr.left, fr.py(t), 1.5, o.axis_color});
-    scene.items.push_back(SceneText{fr.left - 10.0, fr.py(t), tick_label(t, ystep), o.axis_color, 1, false,
-                                    o.font_scale});
+    scene.items.push_back(SceneText{fr.left - 10.0, fr.py(t), tick_label(t, ystep), o.axis_color, 1,
+                                    false, o.font_scale});
   }
   if (!title.empty())
-    scene.items.push_back(SceneText{0.5 * (fr.left + fr.right), 14.0 + 0.5 * cell, title, o.axis_color, 0, false,
-                                    o.font_scale});
+    scene.items.push_back(SceneText{0.5 * (fr.left + fr.right), 14.0 + 0.5 * cell, title,
+                                    o.axis_color, 0, false, o.font_scale});
   if (!xl.empty())
-    scene.items.push_back(SceneText{0.5 * (fr.left + fr.right), static_cast<double>(o.height) - 14.0 - 0.5 * cell,
-                                    xl, o.axis_color, 0, false, o.font_scale});
+    scene.items.push_back(SceneText{0.5 * (fr.left + fr.right),
+                                    static_cast<double>(o.height) - 14.0 - 0.5 * cell, xl,
+                                    o.axis_color, 0, false, o.font_scale});
   if (!yl.empty())
-    scene.items.push_back(SceneText{14.0 + 0.5 * cell, 0.5 * (fr.top + fr.bottom), yl, o.axis_color, 0, true,
-                                    o.font_scale});
+    scene.items.push_back(SceneText{14.0 + 0.5 * cell, 0.5 * (fr.top + fr.bottom), yl, o.axis_color,
+                                    0, true, o.font_scale});
   return fr;
 }
 
@@ -151,8 +157,8 @@ Scene line_plot_scene(std::span<const double> x, std::span<const double> y, cons
                       std::int64_t highlight) {
   o.validate();
   if (x.size() != y.size())
-    throw InvalidInput("line plot: " + std::to_string(x.size()) + " x values but " + std::to_string(y.size()) +
-                       " y values; pass one y per x");
+    throw InvalidInput("line plot: " + std::to_string(x.size()) + " x values but " +
+                       std::to_string(y.size()) + " y values; pass one y per x");
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   std::size_t finite = 0;
   for (std::size_t i = 0; i < x.size(); ++i)
@@ -164,7 +170,8 @@ Scene line_plot_scene(std::span<const double> x, std::span<const double> y, cons
       y1 = std::max(y1, y[i]);
     }
   if (finite == 0)
-    throw InvalidInput("line plot: no point with finite coordinates among " + std::to_string(x.size()));
+    throw InvalidInput("line plot: no point with finite coordinates among " +
+                       std::to_string(x.size()));
   pad_range(x0, x1, 0.03);
   pad_range(y0, y1, 0.08);
   Scene scene{o.width, o.height, o.background, {}};
@@ -173,8 +180,8 @@ Scene line_plot_scene(std::span<const double> x, std::span<const double> y, cons
     const bool a = std::isfinite(x[i - 1]) && std::isfinite(y[i - 1]);
     const bool b = std::isfinite(x[i]) && std::isfinite(y[i]);
     if (a && b)
-      scene.items.push_back(
-          SceneLine{fr.px(x[i - 1]), fr.py(y[i - 1]), fr.px(x[i]), fr.py(y[i]), o.line_width, o.line_color});
+      scene.items.push_back(SceneLine{fr.px(x[i - 1]), fr.py(y[i - 1]), fr.px(x[i]), fr.py(y[i]),
+                                      o.line_width, o.line_color});
   }
   if (o.point_radius > 0.0)
     for (std::size_t i = 0; i < x.size(); ++i)
@@ -193,9 +200,10 @@ Scene line_plot_scene(std::span<const double> x, std::span<const double> y, cons
       const double w = detail::text_width(label, o.font_scale);
       // Keep the label inside the plot area.
       const bool right_side = cx + 12.0 + w <= fr.right;
-      const double ly = cy - 7.0 * o.font_scale - 6.0 < fr.top ? cy + 7.0 * o.font_scale + 6.0 : cy - 7.0 * o.font_scale;
-      scene.items.push_back(SceneText{right_side ? cx + 10.0 : cx - 10.0, ly, label, o.highlight_color,
-                                      right_side ? -1 : 1, false, o.font_scale});
+      const double ly = cy - 7.0 * o.font_scale - 6.0 < fr.top ? cy + 7.0 * o.font_scale + 6.0
+                                                               : cy - 7.0 * o.font_scale;
+      scene.items.push_back(SceneText{right_side ? cx + 10.0 : cx - 10.0, ly, label,
+                                      o.highlight_color, right_side ? -1 : 1, false, o.font_scale});
     }
   }
   return scene;
@@ -219,16 +227,17 @@ Scene histogram_scene(const Histogram& h, const PlotOptions& o) {
   const double bw = (h.hi - h.lo) / static_cast<double>(h.counts.size());
   for (std::size_t b = 0; b < h.counts.size(); ++b) {
     if (h.counts[b] == 0) continue;
-    const double xa = fr.px(h.lo + bw * static_cast<double>(b)), xb = fr.px(h.lo + bw * static_cast<double>(b + 1));
+    const double xa = fr.px(h.lo + bw * static_cast<double>(b)),
+                 xb = fr.px(h.lo + bw * static_cast<double>(b + 1));
     const double gap = xb - xa > 4.0 ? 1.0 : 0.0;
-    scene.items.push_back(
-        SceneRect{xa + gap, fr.py(static_cast<double>(h.counts[b])), xb - gap, fr.bottom, o.line_color});
+    scene.items.push_back(SceneRect{xa + gap, fr.py(static_cast<double>(h.counts[b])), xb - gap,
+                                    fr.bottom, o.line_color});
   }
-  const std::string note = "total " + std::to_string(total) + ", below " + std::to_string(h.below) + ", above " +
-                           std::to_string(h.above);
+  const std::string note = "total " + std::to_string(total) + ", below " + std::to_string(h.below) +
+                           ", above " + std::to_string(h.above);
   scene.items.push_back(SceneText{fr.right - 4.0, fr.top + 4.0 + 3.5 * o.font_scale, note,
-                                  (h.below + h.above) > 0 ? o.highlight_color : o.axis_color, 1, false,
-                                  o.font_scale});
+                                  (h.below + h.above) > 0 ? o.highlight_color : o.axis_color, 1,
+                                  false, o.font_scale});
   return scene;
 }
 
@@ -238,19 +247,21 @@ void write_rgb_png(const RgbImage& image, const std::string& path) {
   detail::write_png_rgb8(path, image.width, image.height, image.pixels, "PNG");
 }
 
-void write_line_plot_svg(std::span<const double> x, std::span<const double> y, const std::string& path,
-                         const PlotOptions& options, std::int64_t highlight) {
+void write_line_plot_svg(std::span<const double> x, std::span<const double> y,
+                         const std::string& path, const PlotOptions& options,
+                         std::int64_t highlight) {
   const Scene scene = line_plot_scene(x, y, options, highlight);
   detail::write_whole_file(path, detail::scene_svg(scene), "plot SVG");
 }
 
-RgbImage render_line_plot(std::span<const double> x, std::span<const double> y, const PlotOptions& options,
-                          std::int64_t highlight) {
+RgbImage render_line_plot(std::span<const double> x, std::span<const double> y,
+                          const PlotOptions& options, std::int64_t highlight) {
   return detail::scene_raster(line_plot_scene(x, y, options, highlight));
 }
 
-void write_line_plot_png(std::span<const double> x, std::span<const double> y, const std::string& path,
-                         const PlotOptions& options, std::int64_t highlight) {
+void write_line_plot_png(std::span<const double> x, std::span<const double> y,
+                         const std::string& path, const PlotOptions& options,
+                         std::int64_t highlight) {
   const RgbImage img = render_line_plot(x, y, options, highlight);
   detail::write_png_rgb8(path, img.width, img.height, img.pixels, "plot PNG");
 }
@@ -280,21 +291,24 @@ Histogram make_histogram(std::span<const double> values, std::uint32_t bins, dou
   return h;
 }
 
-void write_histogram_svg(const Histogram& histogram, const std::string& path, const PlotOptions& options) {
-  detail::write_whole_file(path, detail::scene_svg(histogram_scene(histogram, options)), "histogram SVG");
+void write_histogram_svg(const Histogram& histogram, const std::string& path,
+                         const PlotOptions& options) {
+  detail::write_whole_file(path, detail::scene_svg(histogram_scene(histogram, options)),
+                           "histogram SVG");
 }
 
 RgbImage render_histogram(const Histogram& histogram, const PlotOptions& options) {
   return detail::scene_raster(histogram_scene(histogram, options));
 }
 
-void write_histogram_png(const Histogram& histogram, const std::string& path, const PlotOptions& options) {
+void write_histogram_png(const Histogram& histogram, const std::string& path,
+                         const PlotOptions& options) {
   const RgbImage img = render_histogram(histogram, options);
   detail::write_png_rgb8(path, img.width, img.height, img.pixels, "histogram PNG");
 }
 
-std::vector<std::string> write_quality_histograms(const QualityReport& report, const std::string& prefix,
-                                                  bool png) {
+std::vector<std::string> write_quality_histograms(const QualityReport& report,
+                                                  const std::string& prefix, bool png) {
   const std::string ext = png ? ".png" : ".svg";
   PlotOptions a;
   a.title = "angle distortion (" + std::to_string(report.valid) + " triangles)";

@@ -3,6 +3,8 @@
 // per-sample (triangle, barycentric) buffer, shade every sample, then average the s x s
 // samples of each pixel. Each band owns its rows and visits its triangles in index order,
 // so the picture does not depend on the number of threads.
+#include "isoparam/render3d.hpp"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -14,7 +16,6 @@
 #include <vector>
 
 #include "isoparam/error.hpp"
-#include "isoparam/render3d.hpp"
 #include "render/detail/image_io.hpp"
 
 namespace isoparam {
@@ -36,19 +37,22 @@ Vec3 normalized(const Vec3& a) {
   const double n = norm(a);
   return n > 0.0 ? scale(a, 1.0 / n) : Vec3{0.0, 0.0, 0.0};
 }
-bool finite3(const Vec3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+bool finite3(const Vec3& p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
 
 void check_inputs(const TriMesh& mesh, std::span<const Vec2> uv, const std::string& what) {
   const std::size_t nv = mesh.num_vertices();
   if (uv.size() != nv)
-    throw InvalidInput(what + ": " + std::to_string(uv.size()) + " uv points for " + std::to_string(nv) +
-                       " mesh vertices; pass one uv point per vertex");
+    throw InvalidInput(what + ": " + std::to_string(uv.size()) + " uv points for " +
+                       std::to_string(nv) + " mesh vertices; pass one uv point per vertex");
   if (mesh.triangles.empty()) throw InvalidInput(what + ": the mesh has no triangle to draw");
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (std::uint32_t v : mesh.triangles[t])
       if (v >= nv)
-        throw InvalidInput(what + ": triangle " + std::to_string(t) + " refers to vertex " + std::to_string(v) +
-                           " but the mesh has " + std::to_string(nv) + " vertices");
+        throw InvalidInput(what + ": triangle " + std::to_string(t) + " refers to vertex " +
+                           std::to_string(v) + " but the mesh has " + std::to_string(nv) +
+                           " vertices");
   for (std::size_t v = 0; v < nv; ++v) {
     if (!finite3(mesh.positions[v]))
       throw InvalidInput(what + ": position of vertex " + std::to_string(v) + " is not finite");
@@ -65,7 +69,8 @@ struct Checker {
   std::array<double, 3> light{}, dark{};
 
   Checker(std::span<const Vec2> uv, const CheckerStyle& st) : k(st.checks) {
-    double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    double lo[2] = {std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::infinity()};
     double hi[2] = {-lo[0], -lo[1]};
     for (const Vec2& p : uv)
       for (int a = 0; a < 2; ++a) {
@@ -85,7 +90,8 @@ struct Checker {
   const std::array<double, 3>& at(double u, double v) const {
     const auto cell = [&](double x) {
       const double f = std::floor(x * inv);
-      return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::isfinite(f) ? f : 0.0), 0, k - 1);
+      return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::isfinite(f) ? f : 0.0), 0,
+                                      k - 1);
     };
     return (cell(u - u0) + cell(v - v0)) % 2 == 0 ? light : dark;
   }
@@ -98,8 +104,9 @@ void normals(const TriMesh& mesh, std::vector<Vec3>& vertex, std::vector<Vec3>& 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face.size(), 8192), [&](const auto& r) {
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       const Triangle& tri = mesh.triangles[t];
-      face[t] = cross(sub(mesh.positions[tri[1]], mesh.positions[tri[0]]),
-                      sub(mesh.positions[tri[2]], mesh.positions[tri[0]]));  // length: twice the area
+      face[t] =
+          cross(sub(mesh.positions[tri[1]], mesh.positions[tri[0]]),
+                sub(mesh.positions[tri[2]], mesh.positions[tri[0]]));  // length: twice the area
     }
   });
   for (std::size_t t = 0; t < face.size(); ++t)
@@ -147,7 +154,8 @@ Samples rasterize(const TriMesh& mesh, const std::vector<double>& sx, const std:
   });
   std::vector<std::size_t> start(bands + 1, 0);
   for (std::size_t t = 0; t < nt; ++t)
-    for (std::int64_t b = band_lo[t]; b <= band_hi[t]; ++b) ++start[static_cast<std::size_t>(b) + 1];
+    for (std::int64_t b = band_lo[t]; b <= band_hi[t]; ++b)
+      ++start[static_cast<std::size_t>(b) + 1];
   for (std::uint32_t b = 0; b < bands; ++b) start[b + 1] += start[b];
   std::vector<std::uint32_t> list(start[bands]);
   {
@@ -163,15 +171,16 @@ Samples rasterize(const TriMesh& mesh, const std::vector<double>& sx, const std:
       for (std::size_t e = start[band]; e < start[band + 1]; ++e) {
         const std::uint32_t t = list[e];
         const Triangle& tri = mesh.triangles[t];
-        const double x0 = sx[tri[0]], y0 = sy[tri[0]], x1 = sx[tri[1]], y1 = sy[tri[1]], x2 = sx[tri[2]],
-                     y2 = sy[tri[2]];
+        const double x0 = sx[tri[0]], y0 = sy[tri[0]], x1 = sx[tri[1]], y1 = sy[tri[1]],
+                     x2 = sx[tri[2]], y2 = sy[tri[2]];
         const double area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
         if (!(std::abs(area) > 0.0)) continue;
         const double inv_area = 1.0 / area;
         const double ya = std::max(std::ceil(std::min({y0, y1, y2}) - 0.5), row_lo);
         const double yb = std::min(std::floor(std::max({y0, y1, y2}) - 0.5), row_hi);
         const double xa = std::max(std::ceil(std::min({x0, x1, x2}) - 0.5), 0.0);
-        const double xb = std::min(std::floor(std::max({x0, x1, x2}) - 0.5), static_cast<double>(W) - 1.0);
+        const double xb =
+            std::min(std::floor(std::max({x0, x1, x2}) - 0.5), static_cast<double>(W) - 1.0);
         if (!(ya <= yb && xa <= xb)) continue;
         const double z0 = sz[tri[0]], z1 = sz[tri[1]], z2 = sz[tri[2]];
         for (double py = ya; py <= yb; py += 1.0) {
@@ -209,7 +218,8 @@ Samples rasterize(const TriMesh& mesh, const std::vector<double>& sx, const std:
 }
 
 /// Averages s x s blocks of a float RGB sample buffer into an 8-bit image.
-RgbImage downsample(const std::vector<float>& rgb, std::uint32_t W, std::uint32_t H, std::uint32_t ss) {
+RgbImage downsample(const std::vector<float>& rgb, std::uint32_t W, std::uint32_t H,
+                    std::uint32_t ss) {
   RgbImage img;
   img.width = W;
   img.height = H;
@@ -223,7 +233,10 @@ RgbImage downsample(const std::vector<float>& rgb, std::uint32_t W, std::uint32_
           double sum = 0.0;
           for (std::uint32_t dy = 0; dy < ss; ++dy)
             for (std::uint32_t dx = 0; dx < ss; ++dx)
-              sum += rgb[((static_cast<std::size_t>(y) * ss + dy) * sw + static_cast<std::size_t>(x) * ss + dx) * 3 + c];
+              sum += rgb[((static_cast<std::size_t>(y) * ss + dy) * sw +
+                          static_cast<std::size_t>(x) * ss + dx) *
+                             3 +
+                         c];
           img.pixels[(static_cast<std::size_t>(y) * W + x) * 3 + c] =
               static_cast<std::uint8_t>(std::lround(std::clamp(sum * inv, 0.0, 255.0)));
         }
@@ -250,12 +263,13 @@ void CheckerStyle::validate() const {
 
 void SurfaceRenderOptions::validate() const {
   if (width < 16 || width > 16384 || height < 16 || height > 16384)
-    throw InvalidInput("surface render: size " + std::to_string(width) + " x " + std::to_string(height) +
-                       " must be in [16, 16384] pixels each");
+    throw InvalidInput("surface render: size " + std::to_string(width) + " x " +
+                       std::to_string(height) + " must be in [16, 16384] pixels each");
   if (!finite3(view_direction) || !(norm(view_direction) > 0.0))
     throw InvalidInput("surface render: view_direction must be a finite non-zero vector");
   if (!finite3(up)) throw InvalidInput("surface render: up must be finite");
-  if (!finite3(light_direction)) throw InvalidInput("surface render: light_direction must be finite");
+  if (!finite3(light_direction))
+    throw InvalidInput("surface render: light_direction must be finite");
   if (!(field_of_view_deg >= 1.0 && field_of_view_deg <= 150.0))
     throw InvalidInput("surface render: field_of_view_deg " + format_double(field_of_view_deg) +
                        " must be in [1, 150]");
@@ -264,30 +278,38 @@ void SurfaceRenderOptions::validate() const {
   if (!(ambient >= 0.0 && ambient <= 1.0))
     throw InvalidInput("surface render: ambient " + format_double(ambient) + " must be in [0, 1]");
   if (supersample < 1 || supersample > 8)
-    throw InvalidInput("surface render: supersample " + std::to_string(supersample) + " must be in [1, 8]");
-  if (static_cast<std::uint64_t>(width) * height * supersample * supersample > (std::uint64_t{1} << 30))
-    throw InvalidInput("surface render: " + std::to_string(width) + " x " + std::to_string(height) + " at " +
-                       std::to_string(supersample) + "x" + std::to_string(supersample) +
+    throw InvalidInput("surface render: supersample " + std::to_string(supersample) +
+                       " must be in [1, 8]");
+  if (static_cast<std::uint64_t>(width) * height * supersample * supersample >
+      (std::uint64_t{1} << 30))
+    throw InvalidInput("surface render: " + std::to_string(width) + " x " + std::to_string(height) +
+                       " at " + std::to_string(supersample) + "x" + std::to_string(supersample) +
                        " samples is more than 2^30 samples; lower the size or the supersampling");
   check_style(checker);
 }
 
 void DomainCheckerOptions::validate() const {
   if (size < 16 || size > 16384)
-    throw InvalidInput("domain checker: size " + std::to_string(size) + " must be in [16, 16384] pixels");
+    throw InvalidInput("domain checker: size " + std::to_string(size) +
+                       " must be in [16, 16384] pixels");
   if (2 * static_cast<std::uint64_t>(margin) + 8 > size)
-    throw InvalidInput("domain checker: margin " + std::to_string(margin) + " leaves less than 8 pixels of a " +
-                       std::to_string(size) + "-pixel picture; use a smaller margin");
+    throw InvalidInput("domain checker: margin " + std::to_string(margin) +
+                       " leaves less than 8 pixels of a " + std::to_string(size) +
+                       "-pixel picture; use a smaller margin");
   if (!(ambient >= 0.0 && ambient <= 1.0))
     throw InvalidInput("domain checker: ambient " + format_double(ambient) + " must be in [0, 1]");
   if (supersample < 1 || supersample > 8)
-    throw InvalidInput("domain checker: supersample " + std::to_string(supersample) + " must be in [1, 8]");
-  if (static_cast<std::uint64_t>(size) * size * supersample * supersample > (std::uint64_t{1} << 30))
-    throw InvalidInput("domain checker: more than 2^30 samples; lower the size or the supersampling");
+    throw InvalidInput("domain checker: supersample " + std::to_string(supersample) +
+                       " must be in [1, 8]");
+  if (static_cast<std::uint64_t>(size) * size * supersample * supersample >
+      (std::uint64_t{1} << 30))
+    throw InvalidInput(
+        "domain checker: more than 2^30 samples; lower the size or the supersampling");
   check_style(checker);
 }
 
-RgbImage render_surface(const TriMesh& mesh, std::span<const Vec2> uv, const SurfaceRenderOptions& o) {
+RgbImage render_surface(const TriMesh& mesh, std::span<const Vec2> uv,
+                        const SurfaceRenderOptions& o) {
   o.validate();
   check_inputs(mesh, uv, "surface render");
   const std::uint32_t ss = o.supersample;
@@ -346,7 +368,8 @@ RgbImage render_surface(const TriMesh& mesh, std::span<const Vec2> uv, const Sur
     }
   const double m = o.margin * static_cast<double>(std::min(W, H));
   const double ea = std::max(a1 - a0, 1e-300), eb = std::max(b1 - b0, 1e-300);
-  const double s = std::min((static_cast<double>(W) - 2.0 * m) / ea, (static_cast<double>(H) - 2.0 * m) / eb);
+  const double s =
+      std::min((static_cast<double>(W) - 2.0 * m) / ea, (static_cast<double>(H) - 2.0 * m) / eb);
   const double ac = 0.5 * (a0 + a1), bc = 0.5 * (b0 + b1);
   std::vector<double> sx(nv), sy(nv);
   for (std::size_t v = 0; v < nv; ++v) {
@@ -359,7 +382,8 @@ RgbImage render_surface(const TriMesh& mesh, std::span<const Vec2> uv, const Sur
   std::vector<Vec3> vn, fn;
   if (o.shading != Shading::None) normals(mesh, vn, fn);
   Vec3 light = normalized(o.light_direction);
-  if (norm(o.light_direction) == 0.0) light = normalized(add(d, add(scale(up, -0.35), scale(right, 0.35))));
+  if (norm(o.light_direction) == 0.0)
+    light = normalized(add(d, add(scale(up, -0.35), scale(right, 0.35))));
   const Checker checker(uv, o.checker);
   std::vector<float> rgb(static_cast<std::size_t>(W) * H * 3);
   tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, H, 16), [&](const auto& r) {
@@ -381,7 +405,8 @@ RgbImage render_surface(const TriMesh& mesh, std::span<const Vec2> uv, const Sur
         if (o.shading != Shading::None) {
           Vec3 n = fn[t];
           if (o.shading == Shading::Smooth) {
-            const Vec3 sn = add(add(scale(vn[tri[0]], w0), scale(vn[tri[1]], w1)), scale(vn[tri[2]], w2));
+            const Vec3 sn =
+                add(add(scale(vn[tri[0]], w0), scale(vn[tri[1]], w1)), scale(vn[tri[2]], w2));
             if (norm(sn) > 0.0) n = normalized(sn);
           }
           shade = o.ambient + (1.0 - o.ambient) * std::abs(dot(n, light));
@@ -398,7 +423,8 @@ void write_surface_png(const TriMesh& mesh, std::span<const Vec2> uv, const std:
   detail::write_png_rgb8(path, img.width, img.height, img.pixels, "surface PNG");
 }
 
-RgbImage render_domain_checker(const TriMesh& mesh, std::span<const Vec2> uv, const DomainCheckerOptions& o) {
+RgbImage render_domain_checker(const TriMesh& mesh, std::span<const Vec2> uv,
+                               const DomainCheckerOptions& o) {
   o.validate();
   check_inputs(mesh, uv, "domain checker");
   const std::uint32_t ss = o.supersample;
@@ -459,8 +485,8 @@ RgbImage render_domain_checker(const TriMesh& mesh, std::span<const Vec2> uv, co
   return downsample(rgb, o.size, o.size, ss);
 }
 
-void write_domain_checker_png(const TriMesh& mesh, std::span<const Vec2> uv, const std::string& path,
-                              const DomainCheckerOptions& options) {
+void write_domain_checker_png(const TriMesh& mesh, std::span<const Vec2> uv,
+                              const std::string& path, const DomainCheckerOptions& options) {
   const RgbImage img = render_domain_checker(mesh, uv, options);
   detail::write_png_rgb8(path, img.width, img.height, img.pixels, "domain checker PNG");
 }

@@ -12,11 +12,16 @@ namespace isoparam {
 
 std::string to_string(AlphaCriterion c) {
   switch (c) {
-    case AlphaCriterion::ResampleHausdorff: return "hausdorff";
-    case AlphaCriterion::ResampleRms: return "rms";
-    case AlphaCriterion::StretchL2: return "stretch";
-    case AlphaCriterion::AngleDistortion: return "angle";
-    case AlphaCriterion::AreaDistortion: return "area";
+    case AlphaCriterion::ResampleHausdorff:
+      return "hausdorff";
+    case AlphaCriterion::ResampleRms:
+      return "rms";
+    case AlphaCriterion::StretchL2:
+      return "stretch";
+    case AlphaCriterion::AngleDistortion:
+      return "angle";
+    case AlphaCriterion::AreaDistortion:
+      return "area";
   }
   return "unknown";
 }
@@ -32,7 +37,8 @@ AlphaCriterion parse_alpha_criterion(const std::string& name) {
                      "angle (area-weighted sigma1/sigma2), area (RMS log area ratio)");
 }
 
-AlphaObjective make_alpha_objective(const IsoSurface& surface, const AlphaObjectiveOptions& options) {
+AlphaObjective make_alpha_objective(const IsoSurface& surface,
+                                    const AlphaObjectiveOptions& options) {
   options.param.validate();
   options.resample.validate();
   options.distance.validate();
@@ -55,7 +61,8 @@ AlphaObjective make_alpha_objective(const IsoSurface& surface, const AlphaObject
     const Parameterization par = parameterize(*surf, p);
     if (o.require_converged && !par.solve.converged)
       throw AlphaEvaluationFailed("alpha " + format_double(alpha) + ": the " + par.solve.solver +
-                                  " solve stopped with status " + par.solve.status + " at relative residual " +
+                                  " solve stopped with status " + par.solve.status +
+                                  " at relative residual " +
                                   format_double(par.solve.relative_residual));
     double value = std::numeric_limits<double>::quiet_NaN();
     switch (o.criterion) {
@@ -64,12 +71,13 @@ AlphaObjective make_alpha_objective(const IsoSurface& surface, const AlphaObject
         const ResampledGrid grid = resample(surf->mesh, par.uv, o.resample);
         const TriMesh gm = grid_mesh(grid);
         if (gm.triangles.empty())
-          throw AlphaEvaluationFailed("alpha " + format_double(alpha) + ": no cell of the " +
-                                      std::to_string(grid.rows) + " x " + std::to_string(grid.cols) +
-                                      " grid lies inside the parameter domain");
+          throw AlphaEvaluationFailed(
+              "alpha " + format_double(alpha) + ": no cell of the " + std::to_string(grid.rows) +
+              " x " + std::to_string(grid.cols) + " grid lies inside the parameter domain");
         const DistanceReport d = surface_distance(gm, surf->mesh, o.distance);
         value = o.criterion == AlphaCriterion::ResampleHausdorff ? d.hausdorff : d.rms;
-        if (o.relative) value = diagonal > 0.0 ? value / diagonal : std::numeric_limits<double>::quiet_NaN();
+        if (o.relative)
+          value = diagonal > 0.0 ? value / diagonal : std::numeric_limits<double>::quiet_NaN();
         break;
       }
       case AlphaCriterion::StretchL2:
@@ -83,7 +91,8 @@ AlphaObjective make_alpha_objective(const IsoSurface& surface, const AlphaObject
       }
     }
     if (std::isnan(value))
-      throw AlphaEvaluationFailed("alpha " + format_double(alpha) + ": the " + to_string(o.criterion) +
+      throw AlphaEvaluationFailed("alpha " + format_double(alpha) + ": the " +
+                                  to_string(o.criterion) +
                                   " criterion is undefined (no valid triangle?)");
     return value;
   };

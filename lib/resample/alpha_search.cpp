@@ -1,14 +1,14 @@
 // The alpha search (scan, then golden section), its JSON and its plot.
-#include <nlohmann/json.hpp>
+#include "isoparam/alpha_search.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <string>
 
-#include "isoparam/alpha_search.hpp"
 #include "isoparam/error.hpp"
 
 namespace isoparam {
@@ -18,9 +18,11 @@ void AlphaSearchOptions::validate() const {
     throw InvalidInput("alpha search: interval [" + format_double(lo) + ", " + format_double(hi) +
                        "] must be finite with lo < hi");
   if (!(std::isfinite(tolerance) && tolerance > 0.0))
-    throw InvalidInput("alpha search: tolerance " + format_double(tolerance) + " must be finite and > 0");
+    throw InvalidInput("alpha search: tolerance " + format_double(tolerance) +
+                       " must be finite and > 0");
   if (scan_points < 3 || scan_points > 1000)
-    throw InvalidInput("alpha search: scan_points " + std::to_string(scan_points) + " must be in [3, 1000]");
+    throw InvalidInput("alpha search: scan_points " + std::to_string(scan_points) +
+                       " must be in [3, 1000]");
   if (max_evaluations < scan_points + 2)
     throw InvalidInput("alpha search: max_evaluations " + std::to_string(max_evaluations) +
                        " must be at least scan_points + 2 = " + std::to_string(scan_points + 2));
@@ -68,7 +70,8 @@ AlphaSearchResult search_alpha(const AlphaObjective& objective, const AlphaSearc
   std::vector<double> xs(n), fs(n);
   for (std::uint32_t i = 0; i < n; ++i) {
     // (hi - lo) i / (n - 1) rounds once for the usual round intervals: -0.5 + 0.5 is 0.
-    xs[i] = i + 1 == n ? o.hi : o.lo + (o.hi - o.lo) * static_cast<double>(i) / static_cast<double>(n - 1);
+    xs[i] = i + 1 == n ? o.hi
+                       : o.lo + (o.hi - o.lo) * static_cast<double>(i) / static_cast<double>(n - 1);
     fs[i] = eval(xs[i]);
   }
   std::uint32_t bi = 0;
@@ -154,7 +157,8 @@ namespace {
 PlotOptions alpha_plot_options(const AlphaSearchResult& r, PlotOptions o) {
   if (o.title.empty()) {
     o.title = "alpha search: " + r.objective;
-    if (!std::isnan(r.best_alpha)) o.title += " (best alpha " + format_double(std::round(r.best_alpha * 1e4) / 1e4) + ")";
+    if (!std::isnan(r.best_alpha))
+      o.title += " (best alpha " + format_double(std::round(r.best_alpha * 1e4) / 1e4) + ")";
   }
   if (o.x_label.empty()) o.x_label = "alpha";
   if (o.y_label.empty()) o.y_label = r.objective;
@@ -165,7 +169,8 @@ void curve_arrays(const AlphaSearchResult& r, std::vector<double>& x, std::vecto
                   std::int64_t& highlight) {
   highlight = -1;
   for (const AlphaSample& s : r.curve) {
-    if (s.alpha == r.best_alpha && !std::isnan(r.best_alpha)) highlight = static_cast<std::int64_t>(x.size());
+    if (s.alpha == r.best_alpha && !std::isnan(r.best_alpha))
+      highlight = static_cast<std::int64_t>(x.size());
     x.push_back(s.alpha);
     y.push_back(s.objective);
   }
@@ -173,7 +178,8 @@ void curve_arrays(const AlphaSearchResult& r, std::vector<double>& x, std::vecto
 
 }  // namespace
 
-void write_alpha_plot_svg(const AlphaSearchResult& result, const std::string& path, const PlotOptions& options) {
+void write_alpha_plot_svg(const AlphaSearchResult& result, const std::string& path,
+                          const PlotOptions& options) {
   std::vector<double> x, y;
   std::int64_t h = -1;
   curve_arrays(result, x, y, h);
@@ -187,7 +193,8 @@ RgbImage render_alpha_plot(const AlphaSearchResult& result, const PlotOptions& o
   return render_line_plot(x, y, alpha_plot_options(result, options), h);
 }
 
-void write_alpha_plot_png(const AlphaSearchResult& result, const std::string& path, const PlotOptions& options) {
+void write_alpha_plot_png(const AlphaSearchResult& result, const std::string& path,
+                          const PlotOptions& options) {
   std::vector<double> x, y;
   std::int64_t h = -1;
   curve_arrays(result, x, y, h);

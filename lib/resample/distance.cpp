@@ -8,7 +8,8 @@
 // triangle index), on the left: a total order, so the partition is unique. Both halves are
 // built concurrently into disjoint parts of the arrays: the same tree for any number of
 // threads.
-#include <nlohmann/json.hpp>
+#include "isoparam/distance.hpp"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
@@ -18,9 +19,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 
-#include "isoparam/distance.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"  // format_double
 
@@ -29,16 +30,22 @@ namespace isoparam {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 axpy(const Vec3& a, double s, const Vec3& d) { return {a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]}; }
+Vec3 axpy(const Vec3& a, double s, const Vec3& d) {
+  return {a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]};
+}
 double dist2(const Vec3& a, const Vec3& b) {
   const Vec3 d = sub(a, b);
   return dot(d, d);
 }
-bool finite3(const Vec3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+bool finite3(const Vec3& p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
 
 Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   const Vec3 ab = sub(b, a);
@@ -51,7 +58,8 @@ Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
 /// Number of nodes of a subtree over n >= 1 triangles and of one over n + 1.
 std::pair<std::uint64_t, std::uint64_t> subtree_nodes_pair(std::uint64_t n, std::uint64_t leaf) {
   if (n + 1 <= leaf) return {1, 1};
-  const auto [x, y] = n / 2 >= 1 ? subtree_nodes_pair(n / 2, leaf) : std::pair<std::uint64_t, std::uint64_t>{1, 1};
+  const auto [x, y] =
+      n / 2 >= 1 ? subtree_nodes_pair(n / 2, leaf) : std::pair<std::uint64_t, std::uint64_t>{1, 1};
   // n splits into (n/2, n - n/2), n + 1 into ((n+1)/2, n + 1 - (n+1)/2); all halves are
   // n/2 or n/2 + 1, whose sizes are x and y.
   const std::uint64_t a = n <= leaf ? 1 : (n % 2 == 0 ? 1 + 2 * x : 1 + x + y);
@@ -83,7 +91,8 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
   // edges and the face, tested in that order.
   const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
   // A degenerate triangle (zero area against its edges) has no face region.
-  const Vec3 n{ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2], ab[0] * ac[1] - ab[1] * ac[0]};
+  const Vec3 n{ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+               ab[0] * ac[1] - ab[1] * ac[0]};
   const double n2 = dot(n, n);
   if (!(n2 > 1e-30 * dot(ab, ab) * dot(ac, ac))) {
     const Vec3 q0 = closest_on_segment(p, a, b), q1 = closest_on_segment(p, b, c),
@@ -114,7 +123,8 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
 
 TriangleTree::TriangleTree(const TriMesh& mesh, std::uint32_t leaf_size) : leaf_size_(leaf_size) {
   if (leaf_size < 1 || leaf_size > 64)
-    throw InvalidInput("triangle tree: leaf_size " + std::to_string(leaf_size) + " must be in [1, 64]");
+    throw InvalidInput("triangle tree: leaf_size " + std::to_string(leaf_size) +
+                       " must be in [1, 64]");
   const std::size_t nv = mesh.num_vertices(), nt = mesh.num_triangles();
   if (nt >= std::numeric_limits<std::uint32_t>::max())
     throw InvalidInput("triangle tree: more than 2^32 - 2 triangles");
@@ -122,7 +132,8 @@ TriangleTree::TriangleTree(const TriMesh& mesh, std::uint32_t leaf_size) : leaf_
     for (std::uint32_t v : mesh.triangles[t]) {
       if (v >= nv)
         throw InvalidInput("triangle tree: triangle " + std::to_string(t) + " refers to vertex " +
-                           std::to_string(v) + " but the mesh has " + std::to_string(nv) + " vertices");
+                           std::to_string(v) + " but the mesh has " + std::to_string(nv) +
+                           " vertices");
       if (!finite3(mesh.positions[v]))
         throw InvalidInput("triangle tree: position of vertex " + std::to_string(v) +
                            " (in triangle " + std::to_string(t) + ") is not finite");
@@ -134,7 +145,8 @@ TriangleTree::TriangleTree(const TriMesh& mesh, std::uint32_t leaf_size) : leaf_
       const Triangle& tri = mesh.triangles[t];
       for (std::size_t a = 0; a < 3; ++a)
         centroids[3 * t + a] = static_cast<float>(
-            (mesh.positions[tri[0]][a] + mesh.positions[tri[1]][a] + mesh.positions[tri[2]][a]) / 3.0);
+            (mesh.positions[tri[0]][a] + mesh.positions[tri[1]][a] + mesh.positions[tri[2]][a]) /
+            3.0);
     }
   });
   std::vector<std::uint32_t> order(nt);
@@ -155,7 +167,8 @@ TriangleTree::TriangleTree(const TriMesh& mesh, std::uint32_t leaf_size) : leaf_
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       Node& node = nodes_[i];
       if (node.count == 0) continue;
-      double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+      double lo[3] = {std::numeric_limits<double>::infinity(),
+                      std::numeric_limits<double>::infinity(),
                       std::numeric_limits<double>::infinity()};
       double hi[3] = {-lo[0], -lo[1], -lo[2]};
       for (std::uint32_t s = node.first; s < node.first + node.count; ++s)
@@ -185,8 +198,8 @@ TriangleTree::TriangleTree(const TriMesh& mesh, std::uint32_t leaf_size) : leaf_
 }
 
 void TriangleTree::build_range(std::uint32_t node, std::uint32_t lo, std::uint32_t hi,
-                               std::vector<std::uint32_t>& order, const std::vector<float>& centroids,
-                               int depth) {
+                               std::vector<std::uint32_t>& order,
+                               const std::vector<float>& centroids, int depth) {
   const std::uint32_t n = hi - lo;
   if (n <= leaf_size_) {
     nodes_[node].first = lo;
@@ -251,7 +264,8 @@ TriangleTree::Hit TriangleTree::closest(const Vec3& p) const {
     const Node& nd = nodes_[e.node];
     if (nd.count > 0) {
       for (std::uint32_t s = nd.first; s < nd.first + nd.count; ++s) {
-        const Vec3 q = closest_point_on_triangle(p, corners_[3 * s], corners_[3 * s + 1], corners_[3 * s + 2]);
+        const Vec3 q =
+            closest_point_on_triangle(p, corners_[3 * s], corners_[3 * s + 1], corners_[3 * s + 2]);
         const double d2 = dist2(p, q);
         if (d2 < best) {
           best = d2;
@@ -313,7 +327,8 @@ std::vector<double> distances_to_surface(const TriangleTree& tree, std::span<con
   const bool sorted = n >= 4096 && n < std::numeric_limits<std::uint32_t>::max();
   if (sorted) {
     double scale[3];
-    for (std::size_t a = 0; a < 3; ++a) scale[a] = hi[a] > lo[a] ? 2097151.0 / (hi[a] - lo[a]) : 0.0;
+    for (std::size_t a = 0; a < 3; ++a)
+      scale[a] = hi[a] > lo[a] ? 2097151.0 / (hi[a] - lo[a]) : 0.0;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& range) {
       for (std::size_t i = range.begin(); i != range.end(); ++i) {
         std::uint64_t code = 0;
@@ -353,7 +368,8 @@ std::vector<Vec3> surface_samples(const TriMesh& mesh, const DistanceOptions& op
     for (std::uint32_t v : mesh.triangles[t]) {
       if (v >= nv)
         throw InvalidInput("surface samples: triangle " + std::to_string(t) + " refers to vertex " +
-                           std::to_string(v) + " but the mesh has " + std::to_string(nv) + " vertices");
+                           std::to_string(v) + " but the mesh has " + std::to_string(nv) +
+                           " vertices");
       used[v] = 1;
     }
   std::vector<Vec3> out;
@@ -369,19 +385,23 @@ std::vector<Vec3> surface_samples(const TriMesh& mesh, const DistanceOptions& op
   const double s = 1.0 / (3.0 * static_cast<double>(k));
   for (std::size_t i = 0; i < k; ++i)
     for (std::size_t j = 0; i + j + 1 <= k; ++j) {
-      bary.push_back({(3.0 * static_cast<double>(i) + 1.0) * s, (3.0 * static_cast<double>(j) + 1.0) * s});
+      bary.push_back(
+          {(3.0 * static_cast<double>(i) + 1.0) * s, (3.0 * static_cast<double>(j) + 1.0) * s});
       if (i + j + 2 <= k)
-        bary.push_back({(3.0 * static_cast<double>(i) + 2.0) * s, (3.0 * static_cast<double>(j) + 2.0) * s});
+        bary.push_back(
+            {(3.0 * static_cast<double>(i) + 2.0) * s, (3.0 * static_cast<double>(j) + 2.0) * s});
     }
   const std::size_t base = out.size();
   out.resize(base + nt * bary.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 2048), [&](const auto& range) {
     for (std::size_t t = range.begin(); t != range.end(); ++t) {
       const Triangle& tri = mesh.triangles[t];
-      const Vec3 &a = mesh.positions[tri[0]], &b = mesh.positions[tri[1]], &c = mesh.positions[tri[2]];
+      const Vec3 &a = mesh.positions[tri[0]], &b = mesh.positions[tri[1]],
+                 &c = mesh.positions[tri[2]];
       for (std::size_t q = 0; q < bary.size(); ++q) {
         const double wb = bary[q][0], wc = bary[q][1], wa = 1.0 - wb - wc;
-        out[base + t * bary.size() + q] = {wa * a[0] + wb * b[0] + wc * c[0], wa * a[1] + wb * b[1] + wc * c[1],
+        out[base + t * bary.size() + q] = {wa * a[0] + wb * b[0] + wc * c[0],
+                                           wa * a[1] + wb * b[1] + wc * c[1],
                                            wa * a[2] + wb * b[2] + wc * c[2]};
       }
     }
@@ -428,17 +448,20 @@ double bbox_diagonal(const TriMesh& a, const TriMesh& b) {
 
 }  // namespace
 
-OneSidedDistance one_sided_distance(const TriMesh& from, const TriangleTree& to, const DistanceOptions& options) {
+OneSidedDistance one_sided_distance(const TriMesh& from, const TriangleTree& to,
+                                    const DistanceOptions& options) {
   const std::vector<Vec3> samples = surface_samples(from, options);
   const std::vector<double> d = distances_to_surface(to, samples);
   return summarize(samples, d);
 }
 
-DistanceReport surface_distance(const TriMesh& a, const TriMesh& b, const DistanceOptions& options) {
+DistanceReport surface_distance(const TriMesh& a, const TriMesh& b,
+                                const DistanceOptions& options) {
   options.validate();
   if (a.num_triangles() == 0 || b.num_triangles() == 0)
-    throw InvalidInput("surface distance: a surface has no triangle (" + std::to_string(a.num_triangles()) +
-                       " and " + std::to_string(b.num_triangles()) +
+    throw InvalidInput("surface distance: a surface has no triangle (" +
+                       std::to_string(a.num_triangles()) + " and " +
+                       std::to_string(b.num_triangles()) +
                        " triangles); was the grid entirely outside the domain?");
   DistanceReport r;
   const auto t_build = Clock::now();
@@ -456,9 +479,11 @@ DistanceReport surface_distance(const TriMesh& a, const TriMesh& b, const Distan
   r.query_seconds = since(t_query);
   r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
   const double n = static_cast<double>(r.a_to_b.samples + r.b_to_a.samples);
-  r.rms = n > 0.0 ? std::sqrt((r.a_to_b.rms * r.a_to_b.rms * static_cast<double>(r.a_to_b.samples) +
-                               r.b_to_a.rms * r.b_to_a.rms * static_cast<double>(r.b_to_a.samples)) / n)
-                  : 0.0;
+  r.rms = n > 0.0
+              ? std::sqrt((r.a_to_b.rms * r.a_to_b.rms * static_cast<double>(r.a_to_b.samples) +
+                           r.b_to_a.rms * r.b_to_a.rms * static_cast<double>(r.b_to_a.samples)) /
+                          n)
+              : 0.0;
   r.bbox_diagonal = bbox_diagonal(a, b);
   return r;
 }

@@ -2,14 +2,13 @@
 // TIFFOpenOptions, never through the process-wide handlers) and a 16-bit PNG preview.
 #include <tiffio.h>
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "isoparam/error.hpp"
@@ -25,8 +24,9 @@ constexpr std::uint32_t kRowsPerStrip = 64;
 void check_grid(const ResampledGrid& g, const std::string& what, const std::string& path) {
   const std::size_t np = static_cast<std::size_t>(g.rows) * g.cols;
   if (g.rows < 1 || g.cols < 1 || g.positions.size() != np || g.inside.size() != np)
-    throw InvalidInput(what + " '" + path + "': the grid is inconsistent (" + std::to_string(g.rows) +
-                       " x " + std::to_string(g.cols) + " with " + std::to_string(g.positions.size()) +
+    throw InvalidInput(what + " '" + path + "': the grid is inconsistent (" +
+                       std::to_string(g.rows) + " x " + std::to_string(g.cols) + " with " +
+                       std::to_string(g.positions.size()) +
                        " positions); pass resample()'s result");
 }
 
@@ -99,7 +99,8 @@ void write_geometry_image_tiff(const ResampledGrid& grid, const std::string& pat
     }
     TIFF* t = tif.get();
     bool ok = TIFFSetField(t, TIFFTAG_IMAGEWIDTH, W) && TIFFSetField(t, TIFFTAG_IMAGELENGTH, H) &&
-              TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 3) && TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 32) &&
+              TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 3) &&
+              TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 32) &&
               TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, SAMPLEFORMAT_IEEEFP) &&
               TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG) &&
               TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_RGB) &&
@@ -120,7 +121,8 @@ void write_geometry_image_tiff(const ResampledGrid& grid, const std::string& pat
         const std::size_t i = grid.index(r, c);
         for (int a = 0; a < 3; ++a)
           row[3 * static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] =
-              grid.inside[i] ? static_cast<float>(grid.positions[i][static_cast<std::size_t>(a)]) : nanf;
+              grid.inside[i] ? static_cast<float>(grid.positions[i][static_cast<std::size_t>(a)])
+                             : nanf;
       }
       ok = TIFFWriteScanline(t, row.data(), y, 0) == 1;
     }
@@ -170,8 +172,9 @@ GeometryImage read_geometry_image_tiff(const std::string& path) {
   img.xyz.resize(static_cast<std::size_t>(W) * H * 3);
   for (std::uint32_t y = 0; y < H; ++y)
     if (TIFFReadScanline(t, img.xyz.data() + static_cast<std::size_t>(y) * W * 3, y, 0) != 1)
-      throw InvalidInput("geometry image '" + path + "': " +
-                         reason(messages, "cannot read the pixels") + " (row " + std::to_string(y) + ")");
+      throw InvalidInput("geometry image '" + path +
+                         "': " + reason(messages, "cannot read the pixels") + " (row " +
+                         std::to_string(y) + ")");
   char* desc = nullptr;
   if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc) {
     const auto j = nlohmann::json::parse(desc, nullptr, false);

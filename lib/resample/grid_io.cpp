@@ -26,9 +26,10 @@ std::string lower_extension(const std::string& path) {
 void check_grid(const ResampledGrid& g, const std::string& what, const std::string& path) {
   const std::size_t np = static_cast<std::size_t>(g.rows) * g.cols;
   if (g.rows < 2 || g.cols < 2 || g.positions.size() != np || g.inside.size() != np)
-    throw InvalidInput(what + " '" + path + "': the grid is inconsistent (" + std::to_string(g.rows) +
-                       " x " + std::to_string(g.cols) + " with " + std::to_string(g.positions.size()) +
-                       " positions, " + std::to_string(g.inside.size()) + " flags); pass resample()'s result");
+    throw InvalidInput(what + " '" + path + "': the grid is inconsistent (" +
+                       std::to_string(g.rows) + " x " + std::to_string(g.cols) + " with " +
+                       std::to_string(g.positions.size()) + " positions, " +
+                       std::to_string(g.inside.size()) + " flags); pass resample()'s result");
 }
 
 void append(std::string& s, double x) { s += format_double(x); }
@@ -48,7 +49,8 @@ void put_le(std::string& s, T value) {
 
 }  // namespace
 
-void write_grid_mesh(const ResampledGrid& grid, const std::string& path, const GridWriteOptions& options) {
+void write_grid_mesh(const ResampledGrid& grid, const std::string& path,
+                     const GridWriteOptions& options) {
   const std::string ext = lower_extension(path);
   if (ext != ".obj" && ext != ".ply")
     throw InvalidInput("grid mesh '" + path + "': unknown extension '" + ext +
@@ -117,7 +119,8 @@ void write_grid_mesh(const ResampledGrid& grid, const std::string& path, const G
     s += "element vertex " + std::to_string(np) +
          "\nproperty double x\nproperty double y\nproperty double z\nproperty double u\n"
          "property double v\nproperty uchar inside\n";
-    s += "element face " + std::to_string(faces) + "\nproperty list uchar uint vertex_indices\n"
+    s += "element face " + std::to_string(faces) +
+         "\nproperty list uchar uint vertex_indices\n"
          "end_header\n";
     s.reserve(s.size() + np * 41 + faces * 17);
     for (std::size_t i = 0; i < np; ++i) {

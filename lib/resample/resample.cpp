@@ -6,6 +6,8 @@
 // widened by the inside tolerance, overlaps; bucket coordinates come from one monotone
 // formula for points and boxes, so a point's bucket always lists every triangle that may
 // hold it.
+#include "isoparam/resample.hpp"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -18,17 +20,20 @@
 #include <string>
 
 #include "isoparam/error.hpp"
-#include "isoparam/resample.hpp"
 
 namespace isoparam {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 bool finite2(const Vec2& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); }
-bool finite3(const Vec3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+bool finite3(const Vec3& p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
 
 double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
@@ -56,14 +61,15 @@ std::int64_t bucket_of(double x, double lo, double inv, std::int64_t n) {
 struct BucketIndex {
   std::int64_t cols = 1, rows = 1;
   double u0 = 0.0, v0 = 0.0, inv_du = 1.0, inv_dv = 1.0;
-  std::vector<std::uint64_t> start;     // cols * rows + 1
-  std::vector<std::uint32_t> entries;   // triangle ids, ascending within a bucket
+  std::vector<std::uint64_t> start;    // cols * rows + 1
+  std::vector<std::uint32_t> entries;  // triangle ids, ascending within a bucket
 };
 
 struct TriBuckets {
   std::int64_t bu0 = 0, bu1 = -1, bv0 = 0, bv1 = -1;  // inclusive; empty if bu1 < bu0
   std::uint64_t count() const {
-    return bu1 < bu0 || bv1 < bv0 ? 0 : static_cast<std::uint64_t>((bu1 - bu0 + 1) * (bv1 - bv0 + 1));
+    return bu1 < bu0 || bv1 < bv0 ? 0
+                                  : static_cast<std::uint64_t>((bu1 - bu0 + 1) * (bv1 - bv0 + 1));
   }
 };
 
@@ -88,10 +94,14 @@ void check_mesh_and_uv(const TriMesh& mesh, std::span<const Vec2> uv, const char
 
 std::string to_string(GridDomain d) {
   switch (d) {
-    case GridDomain::UvBounds: return "bounds";
-    case GridDomain::UnitSquare: return "square";
-    case GridDomain::UnitDisk: return "disk";
-    case GridDomain::Custom: return "custom";
+    case GridDomain::UvBounds:
+      return "bounds";
+    case GridDomain::UnitSquare:
+      return "square";
+    case GridDomain::UnitDisk:
+      return "disk";
+    case GridDomain::Custom:
+      return "custom";
   }
   return "unknown";
 }
@@ -130,10 +140,14 @@ void ResampleOptions::validate() const {
 UvBox grid_box(std::span<const Vec2> uv, const ResampleOptions& options) {
   options.validate();
   switch (options.domain) {
-    case GridDomain::UnitSquare: return {0.0, 0.0, 1.0, 1.0};
-    case GridDomain::UnitDisk: return {-1.0, -1.0, 1.0, 1.0};
-    case GridDomain::Custom: return options.box;
-    case GridDomain::UvBounds: break;
+    case GridDomain::UnitSquare:
+      return {0.0, 0.0, 1.0, 1.0};
+    case GridDomain::UnitDisk:
+      return {-1.0, -1.0, 1.0, 1.0};
+    case GridDomain::Custom:
+      return options.box;
+    case GridDomain::UvBounds:
+      break;
   }
   double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   double hi[2] = {-lo[0], -lo[1]};
@@ -151,7 +165,8 @@ UvBox grid_box(std::span<const Vec2> uv, const ResampleOptions& options) {
   return {lo[0], lo[1], hi[0], hi[1]};
 }
 
-ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv, const ResampleOptions& options,
+ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv,
+                       const ResampleOptions& options,
                        std::span<const std::span<const double>> attributes) {
   options.validate();
   check_mesh_and_uv(mesh, uv, "resample");
@@ -163,8 +178,8 @@ ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv, const Resa
                          std::to_string(nv) + " vertices; pass one value per vertex");
     for (std::size_t v = 0; v < nv; ++v)
       if (!std::isfinite(attributes[a][v]))
-        throw InvalidInput("resample: attribute " + std::to_string(a) + " is not finite at vertex " +
-                           std::to_string(v));
+        throw InvalidInput("resample: attribute " + std::to_string(a) +
+                           " is not finite at vertex " + std::to_string(v));
   }
   if (mesh.triangles.size() >= std::numeric_limits<std::uint32_t>::max())
     throw InvalidInput("resample: more than 2^32 - 2 triangles");
@@ -213,18 +228,20 @@ ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv, const Resa
         const double lo_v = std::min({a[1], b[1], c[1]}), hi_v = std::max({a[1], b[1], c[1]});
         const double pad = (2.0 * tol + 1e-12) * std::max(hi_u - lo_u, hi_v - lo_v) +
                            1e-13 * std::max(width, height);
-        if (hi_u + pad < box.u0 || lo_u - pad > box.u1 || hi_v + pad < box.v0 || lo_v - pad > box.v1)
+        if (hi_u + pad < box.u0 || lo_u - pad > box.u1 || hi_v + pad < box.v0 ||
+            lo_v - pad > box.v1)
           continue;
         touches[t] = 1;
       }
     });
     std::uint64_t indexed = 0;
     for (std::uint8_t x : touches) indexed += x;
-    const double target = std::clamp(static_cast<double>(indexed) * options.buckets_per_triangle, 1.0,
-                                     std::min(static_cast<double>(g.rows) * g.cols, 6.4e7));
+    const double target =
+        std::clamp(static_cast<double>(indexed) * options.buckets_per_triangle, 1.0,
+                   std::min(static_cast<double>(g.rows) * g.cols, 16777216.0));
     const double aspect = width / height;
-    index.cols = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil(std::sqrt(target * aspect))),
-                                          1, 65536);
+    index.cols = std::clamp<std::int64_t>(
+        static_cast<std::int64_t>(std::ceil(std::sqrt(target * aspect))), 1, 65536);
     index.rows = std::clamp<std::int64_t>(
         static_cast<std::int64_t>(std::ceil(target / static_cast<double>(index.cols))), 1, 65536);
     index.inv_du = static_cast<double>(index.cols) / width;
@@ -259,7 +276,8 @@ ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv, const Resa
         const TriBuckets& tb = cover[t];
         for (std::int64_t bv = tb.bv0; bv <= tb.bv1; ++bv)
           for (std::int64_t bu = tb.bu0; bu <= tb.bu1; ++bu)
-            counts[static_cast<std::size_t>(bv * index.cols + bu)].fetch_add(1, std::memory_order_relaxed);
+            counts[static_cast<std::size_t>(bv * index.cols + bu)].fetch_add(
+                1, std::memory_order_relaxed);
       }
     });
     index.start.assign(nb + 1, 0);
@@ -275,7 +293,8 @@ ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv, const Resa
         for (std::int64_t bv = tb.bv0; bv <= tb.bv1; ++bv)
           for (std::int64_t bu = tb.bu0; bu <= tb.bu1; ++bu) {
             const std::uint64_t slot =
-                counts[static_cast<std::size_t>(bv * index.cols + bu)].fetch_add(1, std::memory_order_relaxed);
+                counts[static_cast<std::size_t>(bv * index.cols + bu)].fetch_add(
+                    1, std::memory_order_relaxed);
             index.entries[slot] = static_cast<std::uint32_t>(t);
           }
       }
@@ -335,7 +354,8 @@ ResampledGrid resample(const TriMesh& mesh, std::span<const Vec2> uv, const Resa
         const double s = w[0] + w[1] + w[2];
         w = {w[0] / s, w[1] / s, w[2] / s};
         const Triangle& tri = mesh.triangles[best_t];
-        const Vec3 &P0 = mesh.positions[tri[0]], &P1 = mesh.positions[tri[1]], &P2 = mesh.positions[tri[2]];
+        const Vec3 &P0 = mesh.positions[tri[0]], &P1 = mesh.positions[tri[1]],
+                   &P2 = mesh.positions[tri[2]];
         const std::size_t i = g.index(r, c);
         g.positions[i] = {w[0] * P0[0] + w[1] * P1[0] + w[2] * P2[0],
                           w[0] * P0[1] + w[1] * P1[1] + w[2] * P2[1],
@@ -368,11 +388,12 @@ std::vector<double> interpolate_attribute(const ResampledGrid& grid, const TriMe
                                           std::span<const double> values) {
   const std::size_t nv = mesh.num_vertices();
   if (values.size() != nv)
-    throw InvalidInput("interpolate_attribute: " + std::to_string(values.size()) +
-                       " values for " + std::to_string(nv) + " vertices; pass one per vertex");
+    throw InvalidInput("interpolate_attribute: " + std::to_string(values.size()) + " values for " +
+                       std::to_string(nv) + " vertices; pass one per vertex");
   const std::size_t np = grid.triangle.size();
   if (grid.weights.size() != np)
-    throw InvalidInput("interpolate_attribute: the grid's triangle and weight arrays differ in size");
+    throw InvalidInput(
+        "interpolate_attribute: the grid's triangle and weight arrays differ in size");
   std::vector<double> out(np, std::numeric_limits<double>::quiet_NaN());
   std::atomic<bool> bad{false};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, np, 8192), [&](const auto& range) {
@@ -389,9 +410,11 @@ std::vector<double> interpolate_attribute(const ResampledGrid& grid, const TriMe
     }
   });
   if (bad.load())
-    throw InvalidInput("interpolate_attribute: the grid refers to triangles this mesh does not have "
-                       "(" + std::to_string(mesh.triangles.size()) +
-                       " triangles); pass the mesh the grid was resampled from");
+    throw InvalidInput(
+        "interpolate_attribute: the grid refers to triangles this mesh does not have "
+        "(" +
+        std::to_string(mesh.triangles.size()) +
+        " triangles); pass the mesh the grid was resampled from");
   return out;
 }
 
@@ -454,7 +477,8 @@ TriMesh grid_mesh(const ResampledGrid& grid) {
   m.triangles.reserve(2 * quads.size());
   const auto d2 = [&](std::uint32_t a, std::uint32_t b) {
     const Vec3 &p = grid.positions[a], &q = grid.positions[b];
-    return (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
+    return (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+           (p[2] - q[2]) * (p[2] - q[2]);
   };
   for (const auto& q : quads) {
     if (d2(q[0], q[2]) <= d2(q[1], q[3])) {

@@ -21,8 +21,8 @@ if(ISOPARAM_BUILD_TESTS)
     add_executable(${_exe} fuzz_${_fmt}.cpp smoke_main.cpp)
     target_compile_definitions(${_exe} PRIVATE ISOPARAM_FUZZ_FORMAT="${_fmt}")
     target_include_directories(${_exe} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-    target_link_libraries(${_exe} PRIVATE isoparam::isoparam isoparam_nifti TBB::tbb
-                                          isoparam_warnings)
+    target_link_libraries(${_exe} PRIVATE isoparam::isoparam isoparam_nifti OpenVDB::openvdb
+                                          TBB::tbb isoparam_warnings)
     add_test(NAME fuzz.${_fmt}_smoke
              COMMAND ${_exe} --iterations ${_smoke_iterations_${_fmt}}
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

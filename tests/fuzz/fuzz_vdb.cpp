@@ -1,5 +1,9 @@
 // Fuzz target: OpenVDB. The bytes go to a scratch .vdb file. An accepted grid must sample
 // without error, and may_cross() must never deny a crossing that its samples show.
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/LevelSetSphere.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -63,6 +67,52 @@ std::vector<std::string> seeds() {
   d[17] = 4;
   write_vdb(Volume(a, d), tmp.path(), 0.0, "mask");
   out.push_back(read_file(tmp.path()));
+
+  // Files written by OpenVDB itself: a level set (inactive values +-background, selection
+  // masks) under each compression, saved as half floats, and a file whose first grid is
+  // not a float grid, with metadata of several types.
+  openvdb::initialize();
+  const auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+      4.0f, openvdb::Vec3f(1.5f, -2.0f, 0.5f), 0.5f, 2.0f);
+  ls->setName("ls");
+  const std::uint32_t compressions[] = {
+      openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK, openvdb::io::COMPRESS_NONE,
+      openvdb::io::COMPRESS_ACTIVE_MASK, openvdb::io::COMPRESS_BLOSC};
+  for (const std::uint32_t c : compressions) {
+    openvdb::io::File f(tmp.path());
+    f.setCompression(c);
+    f.write(openvdb::GridCPtrVec{ls});
+    f.close();
+    out.push_back(read_file(tmp.path()));
+  }
+  {
+    const auto half = ls->deepCopy();
+    half->setSaveFloatAsHalf(true);
+    openvdb::io::File f(tmp.path());
+    f.write(openvdb::GridCPtrVec{half});
+    f.close();
+    out.push_back(read_file(tmp.path()));
+  }
+  {
+    auto ints = openvdb::Int32Grid::create(0);
+    ints->setName("ints");
+    ints->tree().setValue(openvdb::Coord(1, 2, 3), 7);
+    auto g = openvdb::FloatGrid::create(1.0f);
+    g->setName("f");
+    g->tree().setValue(openvdb::Coord(-5, 9, 4000), 2.0f);
+    g->tree().addTile(1, openvdb::Coord(128, 0, 0), 3.0f, true);
+    g->insertMeta("note", openvdb::StringMetadata("x"));
+    g->insertMeta("k", openvdb::Int64Metadata(5));
+    g->insertMeta("v", openvdb::Vec3DMetadata(openvdb::Vec3d(1, 2, 3)));
+    g->insertMeta("on", openvdb::BoolMetadata(true));
+    openvdb::MetaMap file_meta;
+    file_meta.insertMeta("author", openvdb::StringMetadata("seed"));
+    file_meta.insertMeta("m", openvdb::Mat4DMetadata(openvdb::Mat4d::identity()));
+    openvdb::io::File f(tmp.path());
+    f.write(openvdb::GridCPtrVec{ints, g}, file_meta);
+    f.close();
+    out.push_back(read_file(tmp.path()));
+  }
   return out;
 }
 

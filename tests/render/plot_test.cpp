@@ -1,4 +1,6 @@
 // Plots: ticks, histograms, line plots, the font, and the quality histograms.
+#include "isoparam/plot.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <sstream>
 
 #include "isoparam/error.hpp"
-#include "isoparam/plot.hpp"
 #include "isoparam/quality.hpp"
 #include "render/detail/font.hpp"
 #include "resample/resample_test_util.hpp"
@@ -15,7 +16,9 @@
 namespace isoparam {
 namespace {
 
-std::string tmp(const std::string& name) { return std::string(ISOPARAM_TEST_TMP) + "/plot_" + name; }
+std::string tmp(const std::string& name) {
+  return std::string(ISOPARAM_TEST_TMP) + "/plot_" + name;
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -31,7 +34,8 @@ std::size_t count(const std::string& text, const std::string& what) {
 }
 
 TEST(Plot, NiceTicks) {
-  EXPECT_EQ(nice_ticks(0.0, 1.0, 5), (std::vector<double>{0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0}));
+  EXPECT_EQ(nice_ticks(0.0, 1.0, 5),
+            (std::vector<double>{0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0}));
   const std::vector<double> t = nice_ticks(-0.5, 2.5, 6);
   ASSERT_EQ(t.size(), 7u);
   EXPECT_EQ(t.front(), -0.5);
@@ -63,7 +67,8 @@ TEST(Plot, MakeHistogramCountsEveryValueOnce) {
 
 TEST(Plot, HistogramSvgAndRaster) {
   std::vector<double> v;
-  for (int i = 0; i < 1000; ++i) v.push_back(1.0 + 2.0 * std::pow(static_cast<double>(i) / 1000.0, 2.0));
+  for (int i = 0; i < 1000; ++i)
+    v.push_back(1.0 + 2.0 * std::pow(static_cast<double>(i) / 1000.0, 2.0));
   v.push_back(5.0);
   const Histogram h = make_histogram(v, 20, 1.0, 3.0);
   PlotOptions o;
@@ -106,7 +111,8 @@ TEST(Plot, FontCoversPrintableAscii) {
   for (int c = 33; c <= 126; ++c) {
     int ink = 0;
     for (int y = 0; y < detail::kGlyphHeight; ++y)
-      for (int x = 0; x < detail::kGlyphWidth; ++x) ink += detail::glyph_pixel(static_cast<char>(c), x, y);
+      for (int x = 0; x < detail::kGlyphWidth; ++x)
+        ink += detail::glyph_pixel(static_cast<char>(c), x, y);
     EXPECT_GT(ink, 0) << "character " << c;
   }
   for (int y = 0; y < detail::kGlyphHeight; ++y)
@@ -118,7 +124,8 @@ TEST(Plot, FontCoversPrintableAscii) {
       bool same = true;
       for (int y = 0; y < detail::kGlyphHeight; ++y)
         for (int x = 0; x < detail::kGlyphWidth; ++x)
-          same = same && detail::glyph_pixel(digits[i], x, y) == detail::glyph_pixel(digits[j], x, y);
+          same =
+              same && detail::glyph_pixel(digits[i], x, y) == detail::glyph_pixel(digits[j], x, y);
       EXPECT_FALSE(same) << digits[i] << " and " << digits[j];
     }
 }

@@ -1,5 +1,7 @@
 // The software rasterizer: image size, the checker pattern on the surface and in the domain,
 // the background, determinism and option checks.
+#include "isoparam/render3d.hpp"
+
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
@@ -8,19 +10,22 @@
 #include <string>
 
 #include "isoparam/error.hpp"
-#include "isoparam/render3d.hpp"
 #include "resample/resample_test_util.hpp"
 
 namespace isoparam {
 namespace {
 
-std::string tmp(const std::string& name) { return std::string(ISOPARAM_TEST_TMP) + "/render3d_" + name; }
+std::string tmp(const std::string& name) {
+  return std::string(ISOPARAM_TEST_TMP) + "/render3d_" + name;
+}
 
 /// Pixels of the two check colours, counted by hue so that shading does not matter: the
 /// dark colour is blue (b well above r), the light one grey.
 struct Census {
   std::size_t dark = 0, light = 0, background = 0, other = 0;
-  double dark_fraction() const { return static_cast<double>(dark) / static_cast<double>(dark + light); }
+  double dark_fraction() const {
+    return static_cast<double>(dark) / static_cast<double>(dark + light);
+  }
 };
 
 Census census(const RgbImage& img, const CheckerStyle& st, bool exact) {
@@ -70,7 +75,8 @@ TEST(Render3d, PlaneFacingTheCameraShowsAnExactCheckerboard) {
   EXPECT_NEAR(static_cast<double>(c.dark + c.light), 144.0 * 144.0, 2.0 * 145.0);
   EXPECT_NEAR(c.dark_fraction(), 0.5, 0.02);
   // Background around it.
-  for (const auto& [x, y] : {std::pair{0u, 0u}, {199u, 0u}, {0u, 159u}, {199u, 159u}, {20u, 80u}, {180u, 80u}})
+  for (const auto& [x, y] :
+       {std::pair{0u, 0u}, {199u, 0u}, {0u, 159u}, {199u, 159u}, {20u, 80u}, {180u, 80u}})
     EXPECT_EQ(img.at(x, y), o.checker.background);
   // Along the middle row the colour changes 7 times (8 checks); v grows upward, so the
   // bottom-left check (u, v in the first cell) is light.
@@ -165,7 +171,8 @@ TEST(Render3d, PngFilesHaveTheRequestedSize) {
   DomainCheckerOptions d;
   d.size = 90;
   write_domain_checker_png(m.mesh, m.uv, tmp("domain.png"), d);
-  for (const auto& [name, w, h] : {std::tuple{"surface.png", 123u, 77u}, {"domain.png", 90u, 90u}}) {
+  for (const auto& [name, w, h] :
+       {std::tuple{"surface.png", 123u, 77u}, {"domain.png", 90u, 90u}}) {
     std::ifstream in(tmp(name), std::ios::binary);
     unsigned char head[24] = {};
     in.read(reinterpret_cast<char*>(head), 24);

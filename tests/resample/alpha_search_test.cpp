@@ -1,19 +1,22 @@
 // The alpha search on planted objectives, its JSON and plot, and on the paper's surfaces.
+#include "isoparam/alpha_search.hpp"
+
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "isoparam/alpha_search.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/synthetic.hpp"
 
 namespace isoparam {
 namespace {
 
-std::string tmp(const std::string& name) { return std::string(ISOPARAM_TEST_TMP) + "/alpha_" + name; }
+std::string tmp(const std::string& name) {
+  return std::string(ISOPARAM_TEST_TMP) + "/alpha_" + name;
+}
 
 TEST(AlphaSearch, FindsAPlantedMinimum) {
   int calls = 0;
@@ -32,7 +35,8 @@ TEST(AlphaSearch, FindsAPlantedMinimum) {
   EXPECT_LE(r.evaluations, 30u);  // 7 scan points, then golden section from a width of 1
   EXPECT_EQ(r.objective, "planted");
   ASSERT_GE(r.curve.size(), 7u);
-  for (std::size_t i = 1; i < r.curve.size(); ++i) EXPECT_LT(r.curve[i - 1].alpha, r.curve[i].alpha);
+  for (std::size_t i = 1; i < r.curve.size(); ++i)
+    EXPECT_LT(r.curve[i - 1].alpha, r.curve[i].alpha);
   EXPECT_EQ(r.curve.front().alpha, -0.5);
   EXPECT_EQ(r.curve.back().alpha, 2.5);
   // A tighter tolerance goes further.
@@ -88,7 +92,8 @@ TEST(AlphaSearch, FailedEvaluationsAreRecordedNotFatal) {
 }
 
 TEST(AlphaSearch, JsonHasTheCurveAndTheBest) {
-  const AlphaSearchResult r = search_alpha([](double a) { return std::abs(a - 0.25) + 3.0; }, {}, "abs");
+  const AlphaSearchResult r =
+      search_alpha([](double a) { return std::abs(a - 0.25) + 3.0; }, {}, "abs");
   const auto j = nlohmann::json::parse(to_json(r));
   EXPECT_EQ(j["objective"], "abs");
   EXPECT_EQ(j["interval"][0].get<double>(), -0.5);
@@ -101,7 +106,8 @@ TEST(AlphaSearch, JsonHasTheCurveAndTheBest) {
 }
 
 TEST(AlphaSearch, PlotsShowTheCurve) {
-  const AlphaSearchResult r = search_alpha([](double a) { return (a - 0.7) * (a - 0.7) + 1.0; }, {}, "planted");
+  const AlphaSearchResult r =
+      search_alpha([](double a) { return (a - 0.7) * (a - 0.7) + 1.0; }, {}, "planted");
   PlotOptions o;
   o.width = 640;
   o.height = 400;
@@ -126,7 +132,9 @@ TEST(AlphaSearch, PlotsShowTheCurve) {
   ss << in.rdbuf();
   const std::string text = ss.str();
   std::size_t circles = 0;
-  for (std::size_t p = text.find("<circle"); p != std::string::npos; p = text.find("<circle", p + 1)) ++circles;
+  for (std::size_t p = text.find("<circle"); p != std::string::npos;
+       p = text.find("<circle", p + 1))
+    ++circles;
   EXPECT_EQ(circles, r.curve.size() + 1);  // every point plus the highlight
   EXPECT_NE(text.find(">alpha</text>"), std::string::npos);
   EXPECT_NE(text.find("alpha search: planted"), std::string::npos);
@@ -179,7 +187,8 @@ Paired search_both(const IsoSurface& s, BoundaryShape boundary, std::uint32_t gr
   p.angle = search_alpha(make_alpha_objective(s, ao), so, "angle");
   ao.criterion = AlphaCriterion::ResampleRms;
   ao.resample.rows = ao.resample.cols = grid;
-  ao.resample.domain = boundary == BoundaryShape::Disk ? GridDomain::UnitDisk : GridDomain::UnitSquare;
+  ao.resample.domain =
+      boundary == BoundaryShape::Disk ? GridDomain::UnitDisk : GridDomain::UnitSquare;
   ao.distance.triangle_samples = 1;
   p.resampling = search_alpha(make_alpha_objective(s, ao), so, "rms");
   return p;
@@ -192,8 +201,8 @@ TEST(AlphaSearchOnSurfaces, Example1BestAlphasForAnglesAndResamplingDiffer) {
   ASSERT_TRUE(p.angle.converged);
   ASSERT_TRUE(p.resampling.converged);
   std::cout << "example1 32^3, disk: best alpha for angle distortion " << p.angle.best_alpha << " ("
-            << p.angle.best_objective << "), for the 50x50 resampling RMS distance " << p.resampling.best_alpha
-            << " (" << p.resampling.best_objective << ")\n";
+            << p.angle.best_objective << "), for the 50x50 resampling RMS distance "
+            << p.resampling.best_alpha << " (" << p.resampling.best_objective << ")\n";
   EXPECT_GT(std::abs(p.angle.best_alpha - p.resampling.best_alpha), 0.2);
 }
 
@@ -203,9 +212,9 @@ TEST(AlphaSearchOnSurfaces, MoldBestAlphasForAnglesAndResamplingDiffer) {
   const Paired p = search_both(s, BoundaryShape::Square, 40);
   ASSERT_TRUE(p.angle.converged);
   ASSERT_TRUE(p.resampling.converged);
-  std::cout << "mold 15x60x80, square: best alpha for angle distortion " << p.angle.best_alpha << " ("
-            << p.angle.best_objective << "), for the 40x40 resampling RMS distance " << p.resampling.best_alpha
-            << " (" << p.resampling.best_objective << ")\n";
+  std::cout << "mold 15x60x80, square: best alpha for angle distortion " << p.angle.best_alpha
+            << " (" << p.angle.best_objective << "), for the 40x40 resampling RMS distance "
+            << p.resampling.best_alpha << " (" << p.resampling.best_objective << ")\n";
   EXPECT_GT(std::abs(p.angle.best_alpha - p.resampling.best_alpha), 0.2);
 }
 

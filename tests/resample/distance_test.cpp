@@ -1,15 +1,16 @@
 // Exact point-to-triangle distances, the triangle tree against brute force, and the
 // Hausdorff / RMS distances of known configurations.
+#include "isoparam/distance.hpp"
+
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <tbb/task_arena.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 
-#include "isoparam/distance.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/resample.hpp"
 #include "resample/resample_test_util.hpp"
@@ -17,17 +18,19 @@
 namespace isoparam {
 namespace {
 
-double dist(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
+double dist(const Vec3& a, const Vec3& b) {
+  return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+}
 
 TEST(Distance, ClosestPointInEveryRegion) {
   const Vec3 a{0, 0, 0}, b{2, 0, 0}, c{0, 2, 0};
   EXPECT_EQ(closest_point_on_triangle({0.5, 0.5, 3}, a, b, c), (Vec3{0.5, 0.5, 0}));  // face
-  EXPECT_EQ(closest_point_on_triangle({-1, -1, 1}, a, b, c), a);                      // vertex regions
+  EXPECT_EQ(closest_point_on_triangle({-1, -1, 1}, a, b, c), a);  // vertex regions
   EXPECT_EQ(closest_point_on_triangle({3, -1, 0}, a, b, c), b);
   EXPECT_EQ(closest_point_on_triangle({-1, 3, 0}, a, b, c), c);
-  EXPECT_EQ(closest_point_on_triangle({1, -2, 0}, a, b, c), (Vec3{1, 0, 0}));   // edge ab
-  EXPECT_EQ(closest_point_on_triangle({-2, 1, 5}, a, b, c), (Vec3{0, 1, 0}));   // edge ca
-  const Vec3 q = closest_point_on_triangle({2, 2, 0}, a, b, c);                  // edge bc
+  EXPECT_EQ(closest_point_on_triangle({1, -2, 0}, a, b, c), (Vec3{1, 0, 0}));  // edge ab
+  EXPECT_EQ(closest_point_on_triangle({-2, 1, 5}, a, b, c), (Vec3{0, 1, 0}));  // edge ca
+  const Vec3 q = closest_point_on_triangle({2, 2, 0}, a, b, c);                // edge bc
   EXPECT_NEAR(q[0], 1.0, 1e-15);
   EXPECT_NEAR(q[1], 1.0, 1e-15);
   // Degenerate triangles: collinear corners, and all three equal.
@@ -47,7 +50,8 @@ TEST(Distance, TreeMatchesBruteForce) {
         const Vec3 p{U(rng), U(rng), U(rng)};
         double best = std::numeric_limits<double>::infinity();
         for (const Triangle& t : m.mesh.triangles)
-          best = std::min(best, dist(p, closest_point_on_triangle(p, m.mesh.positions[t[0]], m.mesh.positions[t[1]],
+          best = std::min(best, dist(p, closest_point_on_triangle(p, m.mesh.positions[t[0]],
+                                                                  m.mesh.positions[t[1]],
                                                                   m.mesh.positions[t[2]])));
         const TriangleTree::Hit h = tree.closest(p);
         EXPECT_DOUBLE_EQ(h.distance, best) << "leaf " << leaf << " rings " << rings;
@@ -70,7 +74,8 @@ TEST(Distance, TreeMatchesBruteForce) {
         const Vec3 p{i + 0.3, 0.2, 5.0};
         double best = std::numeric_limits<double>::infinity();
         for (const Triangle& t : strip.triangles)
-          best = std::min(best, dist(p, closest_point_on_triangle(p, strip.positions[t[0]], strip.positions[t[1]],
+          best = std::min(best, dist(p, closest_point_on_triangle(p, strip.positions[t[0]],
+                                                                  strip.positions[t[1]],
                                                                   strip.positions[t[2]])));
         EXPECT_DOUBLE_EQ(tree.closest(p).distance, best) << n << ' ' << leaf;
       }
@@ -95,7 +100,8 @@ TEST(Distance, PointsOnTheSurfaceHaveDistanceZero) {
 TEST(Distance, PlaneOffsetByHHasDistanceH) {
   const double h = 0.375;
   const test::UvMesh a = test::plane_grid(7, 5, {0, 0, 0}, {2, 0, 0}, {0, 1.5, 0});
-  const test::UvMesh b = test::plane_grid(4, 9, {0, 0, h}, {2, 0, 0}, {0, 1.5, 0});  // another triangulation
+  const test::UvMesh b =
+      test::plane_grid(4, 9, {0, 0, h}, {2, 0, 0}, {0, 1.5, 0});  // another triangulation
   const DistanceReport r = surface_distance(a.mesh, b.mesh);
   EXPECT_NEAR(r.hausdorff, h, 1e-14);
   EXPECT_NEAR(r.rms, h, 1e-14);

@@ -17,7 +17,9 @@
 namespace isoparam {
 namespace {
 
-std::string tmp(const std::string& name) { return std::string(ISOPARAM_TEST_TMP) + "/resample_" + name; }
+std::string tmp(const std::string& name) {
+  return std::string(ISOPARAM_TEST_TMP) + "/resample_" + name;
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -78,7 +80,8 @@ TEST(GridIo, PlyBinaryAndAscii) {
     ASSERT_EQ(back.uv.size(), 9u * 14u);
     EXPECT_EQ(back.mesh.num_triangles(), 2 * grid_quads(g).size());
     for (std::size_t i = 0; i < back.uv.size(); ++i) {
-      EXPECT_EQ(back.uv[i], g.uv(static_cast<std::uint32_t>(i / 14), static_cast<std::uint32_t>(i % 14)));
+      EXPECT_EQ(back.uv[i],
+                g.uv(static_cast<std::uint32_t>(i / 14), static_cast<std::uint32_t>(i % 14)));
       if (g.inside[i]) {
         EXPECT_EQ(back.mesh.positions[i], g.positions[i]);
       }
@@ -123,10 +126,11 @@ TEST(GridIo, PreviewPngHeader) {
   const auto be32 = [&](std::size_t o) {
     return (std::uint32_t{static_cast<unsigned char>(png[o])} << 24) |
            (std::uint32_t{static_cast<unsigned char>(png[o + 1])} << 16) |
-           (std::uint32_t{static_cast<unsigned char>(png[o + 2])} << 8) | static_cast<unsigned char>(png[o + 3]);
+           (std::uint32_t{static_cast<unsigned char>(png[o + 2])} << 8) |
+           static_cast<unsigned char>(png[o + 3]);
   };
-  EXPECT_EQ(be32(16), 31u);  // width = columns
-  EXPECT_EQ(be32(20), 19u);  // height = rows
+  EXPECT_EQ(be32(16), 31u);                  // width = columns
+  EXPECT_EQ(be32(20), 19u);                  // height = rows
   EXPECT_EQ(static_cast<int>(png[24]), 16);  // bit depth
   EXPECT_EQ(static_cast<int>(png[25]), 6);   // RGBA
 }

@@ -1,5 +1,7 @@
 // The inverse map: reproduction of planes and cylinders, the domain mask, attributes,
 // orientation, determinism and option checks.
+#include "isoparam/resample.hpp"
+
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
@@ -9,7 +11,6 @@
 
 #include "isoparam/distance.hpp"
 #include "isoparam/error.hpp"
-#include "isoparam/resample.hpp"
 #include "resample/resample_test_util.hpp"
 
 namespace isoparam {
@@ -34,7 +35,8 @@ TEST(Resample, TiltedPlaneIsReproducedToRoundoff) {
   EXPECT_EQ(g.inside_count, 23u * 37u);  // the corners and edges of the box included
   EXPECT_EQ(g.outside_count, 0u);
   EXPECT_EQ(g.orientation, 1);
-  const Vec3 n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  const Vec3 n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+               e1[0] * e2[1] - e1[1] * e2[0]};
   const double scale = 10.0;  // |o| + extent
   for (std::uint32_t r = 0; r < g.rows; ++r)
     for (std::uint32_t c = 0; c < g.cols; ++c) {
@@ -172,7 +174,8 @@ TEST(Resample, SameResultForAnyThreadCount) {
   tbb::task_arena(1).execute([&] { g1 = resample(m.mesh, m.uv, opt); });
   tbb::task_arena(2).execute([&] { g2 = resample(m.mesh, m.uv, opt); });
   ASSERT_EQ(g1.positions.size(), g2.positions.size());
-  EXPECT_EQ(std::memcmp(g1.positions.data(), g2.positions.data(), g1.positions.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(
+      std::memcmp(g1.positions.data(), g2.positions.data(), g1.positions.size() * sizeof(Vec3)), 0);
   EXPECT_EQ(g1.triangle, g2.triangle);
   EXPECT_EQ(std::memcmp(g1.weights.data(), g2.weights.data(), g1.weights.size() * sizeof(Vec3)), 0);
   EXPECT_EQ(g1.stats.bucket_entries, g2.stats.bucket_entries);
@@ -212,8 +215,8 @@ TEST(Resample, GridMeshKeepsNumberingAndOrientation) {
     std::size_t full_cells = 0;
     for (std::uint32_t r = 0; r + 1 < g.rows; ++r)
       for (std::uint32_t c = 0; c + 1 < g.cols; ++c)
-        full_cells += g.inside[g.index(r, c)] && g.inside[g.index(r, c + 1)] && g.inside[g.index(r + 1, c)] &&
-                      g.inside[g.index(r + 1, c + 1)];
+        full_cells += g.inside[g.index(r, c)] && g.inside[g.index(r, c + 1)] &&
+                      g.inside[g.index(r + 1, c)] && g.inside[g.index(r + 1, c + 1)];
     EXPECT_EQ(quads.size(), full_cells);
     const TriMesh gm = grid_mesh(g);
     ASSERT_EQ(gm.num_vertices(), 25u * 21u);
@@ -223,10 +226,14 @@ TEST(Resample, GridMeshKeepsNumberingAndOrientation) {
     for (const Triangle& t : gm.triangles) {
       for (std::uint32_t v : t) EXPECT_EQ(g.inside[v], 1);
       const Vec3 &a = gm.positions[t[0]], &b = gm.positions[t[1]], &c = gm.positions[t[2]];
-      const Vec3 ab{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ac{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-      const Vec3 n{ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2], ab[0] * ac[1] - ab[1] * ac[0]};
-      const Vec3 centre{(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
-      EXPECT_GT(n[0] * centre[0] + n[1] * centre[1] + n[2] * centre[2], 0.0) << "faces point outward";
+      const Vec3 ab{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+          ac{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const Vec3 n{ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+                   ab[0] * ac[1] - ab[1] * ac[0]};
+      const Vec3 centre{(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3,
+                        (a[2] + b[2] + c[2]) / 3};
+      EXPECT_GT(n[0] * centre[0] + n[1] * centre[1] + n[2] * centre[2], 0.0)
+          << "faces point outward";
     }
     // Placeholders: an outside vertex takes the position of an inside one.
     const std::vector<Vec3> ph = placeholder_positions(g);
@@ -236,7 +243,8 @@ TEST(Resample, GridMeshKeepsNumberingAndOrientation) {
         continue;
       }
       bool found = false;
-      for (std::size_t j = 0; j < ph.size() && !found; ++j) found = g.inside[j] && g.positions[j] == ph[i];
+      for (std::size_t j = 0; j < ph.size() && !found; ++j)
+        found = g.inside[j] && g.positions[j] == ph[i];
       EXPECT_TRUE(found) << i;
     }
   }
@@ -250,14 +258,16 @@ TEST(Resample, FoldedMapsPickTheDeepestTriangle) {
   const auto base = static_cast<std::uint32_t>(a.mesh.num_vertices());
   a.mesh.positions.insert(a.mesh.positions.end(), b.mesh.positions.begin(), b.mesh.positions.end());
   a.uv.insert(a.uv.end(), b.uv.begin(), b.uv.end());
-  for (Triangle t : b.mesh.triangles) a.mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  for (Triangle t : b.mesh.triangles)
+    a.mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
   ResampleOptions opt;
   opt.rows = 10;
   opt.cols = 10;
   const ResampledGrid g = resample(a.mesh, a.uv, opt);
   EXPECT_EQ(g.inside_count, 100u);
   EXPECT_GT(g.stats.multiply_covered, 0u);
-  for (std::size_t i = 0; i < g.positions.size(); ++i) EXPECT_TRUE(g.positions[i][2] == 0.0 || g.positions[i][2] == 1.0);
+  for (std::size_t i = 0; i < g.positions.size(); ++i)
+    EXPECT_TRUE(g.positions[i][2] == 0.0 || g.positions[i][2] == 1.0);
 }
 
 TEST(Resample, DegenerateUvTrianglesAreSkipped) {

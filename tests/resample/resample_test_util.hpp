@@ -17,15 +17,16 @@ struct UvMesh {
 
 /// Vertices origin + x e1 + y e2 for x = lerp(x0, x1, i / (nx - 1)), y likewise, uv = (x, y);
 /// quads split along alternating diagonals; triangles counter-clockwise in uv.
-inline UvMesh plane_grid(std::uint32_t nx, std::uint32_t ny, Vec3 origin = {0, 0, 0}, Vec3 e1 = {1, 0, 0},
-                         Vec3 e2 = {0, 1, 0}, double x0 = 0.0, double x1 = 1.0, double y0 = 0.0,
-                         double y1 = 1.0) {
+inline UvMesh plane_grid(std::uint32_t nx, std::uint32_t ny, Vec3 origin = {0, 0, 0},
+                         Vec3 e1 = {1, 0, 0}, Vec3 e2 = {0, 1, 0}, double x0 = 0.0, double x1 = 1.0,
+                         double y0 = 0.0, double y1 = 1.0) {
   UvMesh m;
   for (std::uint32_t j = 0; j < ny; ++j)
     for (std::uint32_t i = 0; i < nx; ++i) {
       const double x = std::lerp(x0, x1, static_cast<double>(i) / (nx - 1));
       const double y = std::lerp(y0, y1, static_cast<double>(j) / (ny - 1));
-      m.mesh.positions.push_back({origin[0] + x * e1[0] + y * e2[0], origin[1] + x * e1[1] + y * e2[1],
+      m.mesh.positions.push_back({origin[0] + x * e1[0] + y * e2[0],
+                                  origin[1] + x * e1[1] + y * e2[1],
                                   origin[2] + x * e1[2] + y * e2[2]});
       m.uv.push_back({x, y});
     }
@@ -72,8 +73,11 @@ inline UvMesh hemisphere(double R, std::uint32_t rings, std::uint32_t segments) 
       m.uv.push_back({r * std::cos(t), r * std::sin(t)});
     }
   }
-  const auto id = [&](std::uint32_t k, std::uint32_t j) { return 1 + (k - 1) * segments + j % segments; };
-  for (std::uint32_t j = 0; j < segments; ++j) m.mesh.triangles.push_back({0, id(1, j), id(1, j + 1)});
+  const auto id = [&](std::uint32_t k, std::uint32_t j) {
+    return 1 + (k - 1) * segments + j % segments;
+  };
+  for (std::uint32_t j = 0; j < segments; ++j)
+    m.mesh.triangles.push_back({0, id(1, j), id(1, j + 1)});
   for (std::uint32_t k = 1; k < rings; ++k)
     for (std::uint32_t j = 0; j < segments; ++j) {
       m.mesh.triangles.push_back({id(k, j), id(k + 1, j), id(k + 1, j + 1)});

@@ -56,12 +56,13 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
       ->group(group);
   cmd.add_flag("--smooth", out.smooth,
                "Shroud smoothing: move each vertex along its own lattice edge (tags kept) to "
-               "lower a smoothness energy; for binary masks at 0.5, whose vertices all sit at "
-               "edge midpoints")
+               "lower a smoothness energy (exact coordinate steps over a colouring, parallel, "
+               "monotone; t kept in [0.1, 0.9]); for binary masks at 0.5, whose vertices all "
+               "sit at edge midpoints")
       ->group(group);
   cmd.add_option("--smooth-energy", out.smooth_energy,
-                 "membrane (sum of squared edge lengths, default) or umbrella (sum of squared "
-                 "umbrella vectors)")
+                 "umbrella (sum over vertices of |p - mean of its neighbours|^2, default) or "
+                 "membrane (sum of squared edge lengths)")
       ->check(CLI::IsMember({"membrane", "umbrella"}))
       ->group(group);
   cmd.add_option("--smooth-iterations", out.smooth_iterations,

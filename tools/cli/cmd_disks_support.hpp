@@ -30,7 +30,7 @@ struct DiskCliOptions {
   int close_radius = 4;
   double close_fraction = 0.01;
   bool smooth = false;
-  std::string smooth_energy = "membrane";
+  std::string smooth_energy = "umbrella";
   int smooth_iterations = 100;
   double min_piece = 0.002;
   bool no_auto_cut = false;

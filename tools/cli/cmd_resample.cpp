@@ -4,8 +4,6 @@
 // vertex r*M + c, its (u, v) in vt), optionally a geometry image, its preview, a point grid,
 // pictures, and a JSON report with the distance between the grid and the input surface
 // (`hausdorff`, `rms`, in world units).
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -13,6 +11,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
@@ -70,7 +69,8 @@ std::pair<std::uint32_t, std::uint32_t> parse_grid(const std::string& text) {
   return {one(text.substr(0, x)), one(text.substr(x + 1))};
 }
 
-void check_extension(const std::string& path, std::initializer_list<const char*> allowed, const char* what) {
+void check_extension(const std::string& path, std::initializer_list<const char*> allowed,
+                     const char* what) {
   const std::string ext = lower_extension(path);
   std::string list;
   for (const char* a : allowed) {
@@ -110,9 +110,12 @@ int run_resample(const ResampleArgs& a) {
   const double read_seconds = t_read.seconds();
   if (in.uv.size() != in.mesh.num_vertices())
     throw InvalidInput("resample: '" + a.input + "' has no texture coordinate per vertex (" +
-                       std::to_string(in.uv.size()) + " uv for " + std::to_string(in.mesh.num_vertices()) +
-                       " vertices); it must be a flattened mesh with one vt per v (isoparam flatten ... -o OUT.obj)");
-  if (in.mesh.num_triangles() == 0) throw InvalidInput("resample: '" + a.input + "' has no triangle");
+                       std::to_string(in.uv.size()) + " uv for " +
+                       std::to_string(in.mesh.num_vertices()) +
+                       " vertices); it must be a flattened mesh with one vt per v (isoparam "
+                       "flatten ... -o OUT.obj)");
+  if (in.mesh.num_triangles() == 0)
+    throw InvalidInput("resample: '" + a.input + "' has no triangle");
 
   const ResampledGrid grid = resample(in.mesh, in.uv, ro);
   const std::size_t quads = grid_quads(grid).size();
@@ -147,7 +150,8 @@ int run_resample(const ResampleArgs& a) {
     outputs["render"] = a.render;
   }
   if (!a.render_grid.empty()) {
-    if (quads == 0) throw InvalidInput("resample: --render-grid: no grid cell lies inside the domain");
+    if (quads == 0)
+      throw InvalidInput("resample: --render-grid: no grid cell lies inside the domain");
     SurfaceRenderOptions so;
     so.checker = style;
     write_surface_png(gm, grid_uv(grid), a.render_grid, so);
@@ -164,9 +168,10 @@ int run_resample(const ResampleArgs& a) {
   std::optional<DistanceReport> dist;
   if (!a.no_distance) {
     if (quads == 0)
-      throw InvalidInput("resample: no cell of the " + std::to_string(rows) + " x " + std::to_string(cols) +
-                         " grid has four corners inside the parameter domain, so there is no surface to "
-                         "measure; use a finer --grid, another --domain, or --no-distance");
+      throw InvalidInput(
+          "resample: no cell of the " + std::to_string(rows) + " x " + std::to_string(cols) +
+          " grid has four corners inside the parameter domain, so there is no surface to "
+          "measure; use a finer --grid, another --domain, or --no-distance");
     dist = surface_distance(gm, in.mesh, dopt);
   }
 
@@ -174,7 +179,10 @@ int run_resample(const ResampleArgs& a) {
   j["input"] = a.input;
   j["vertices"] = in.mesh.num_vertices();
   j["triangles"] = in.mesh.num_triangles();
-  j["grid"] = {{"rows", rows}, {"cols", cols}, {"domain", to_string(ro.domain)}, {"box", box_json(grid.box)}};
+  j["grid"] = {{"rows", rows},
+               {"cols", cols},
+               {"domain", to_string(ro.domain)},
+               {"box", box_json(grid.box)}};
   j["inside"] = grid.inside_count;
   j["outside"] = grid.outside_count;
   j["quads"] = quads;
@@ -218,13 +226,15 @@ int run_resample(const ResampleArgs& a) {
   }
   std::ostringstream o;
   o << "isoparam resample: " << a.input << " -> " << a.output << "\n";
-  o << "  input     " << in.mesh.num_vertices() << " vertices, " << in.mesh.num_triangles() << " triangles with uv"
+  o << "  input     " << in.mesh.num_vertices() << " vertices, " << in.mesh.num_triangles()
+    << " triangles with uv"
     << " (read in " << num(read_seconds) << " s)\n";
-  o << "  grid      " << rows << " x " << cols << " over u in [" << num(grid.box.u0) << ", " << num(grid.box.u1)
-    << "], v in [" << num(grid.box.v0) << ", " << num(grid.box.v1) << "] (" << to_string(ro.domain) << ")\n";
-  o << "  points    " << grid.inside_count << " inside, " << grid.outside_count << " outside the domain; " << quads
-    << " quads (index " << num(grid.stats.index_seconds) << " s, queries " << num(grid.stats.query_seconds)
-    << " s)\n";
+  o << "  grid      " << rows << " x " << cols << " over u in [" << num(grid.box.u0) << ", "
+    << num(grid.box.u1) << "], v in [" << num(grid.box.v0) << ", " << num(grid.box.v1) << "] ("
+    << to_string(ro.domain) << ")\n";
+  o << "  points    " << grid.inside_count << " inside, " << grid.outside_count
+    << " outside the domain; " << quads << " quads (index " << num(grid.stats.index_seconds)
+    << " s, queries " << num(grid.stats.query_seconds) << " s)\n";
   if (grid.stats.multiply_covered > 0)
     o << "  note      " << grid.stats.multiply_covered
       << " grid points are covered by more than one uv triangle (the map folds over)\n";
@@ -232,7 +242,8 @@ int run_resample(const ResampleArgs& a) {
     o << "  distance  hausdorff " << num(dist->hausdorff) << ", rms " << num(dist->rms)
       << " (world units; grid -> input max " << num(dist->a_to_b.max) << ", input -> grid max "
       << num(dist->b_to_a.max) << "; bbox diagonal " << num(dist->bbox_diagonal) << ")\n";
-  for (const auto& [key, value] : outputs.items()) o << "  wrote     " << value.get<std::string>() << " (" << key << ")\n";
+  for (const auto& [key, value] : outputs.items())
+    o << "  wrote     " << value.get<std::string>() << " (" << key << ")\n";
   if (!a.report.empty()) o << "  wrote     " << a.report << " (report)\n";
   std::cout << o.str() << std::flush;
   return kExitOk;
@@ -242,39 +253,55 @@ int run_resample(const ResampleArgs& a) {
 
 Subcommand add_resample_command(CLI::App& root) {
   auto args = std::make_shared<ResampleArgs>();
-  CLI::App* sub = root.add_subcommand(
-      "resample",
-      "Resample a flattened surface (OBJ or PLY with one uv per vertex) on a regular N x M grid of its "
-      "parameter domain: grid point (r, c) at u = u0 + c (u1 - u0) / (M - 1), v = v0 + r (v1 - v0) / (N - 1) "
-      "becomes vertex r*M + c of the output, with (u, v) in its vt. Points outside the domain keep their "
-      "number but are in no face and are counted in the report. The report gives the distance between "
-      "the grid and the input surface (hausdorff, rms, world units).");
-  sub->add_option("IN", args->input, "Flattened mesh: OBJ with one vt per v, or PLY with u, v")->required();
-  sub->add_option("--grid", args->grid, "Grid size NxM: N rows (along v) x M columns (along u); default 100x100");
-  sub->add_option("-o,--output", args->output, "Grid mesh GRID.obj or GRID.ply (quads)")->required();
+  CLI::App* sub =
+      root.add_subcommand("resample",
+                          "Resample a flattened surface (OBJ or PLY with one uv per vertex) on a "
+                          "regular N x M grid of its "
+                          "parameter domain: grid point (r, c) at u = u0 + c (u1 - u0) / (M - 1), "
+                          "v = v0 + r (v1 - v0) / (N - 1) "
+                          "becomes vertex r*M + c of the output, with (u, v) in its vt. Points "
+                          "outside the domain keep their "
+                          "number but are in no face and are counted in the report. The report "
+                          "gives the distance between "
+                          "the grid and the input surface (hausdorff, rms, world units).");
+  sub->add_option("IN", args->input, "Flattened mesh: OBJ with one vt per v, or PLY with u, v")
+      ->required();
+  sub->add_option("--grid", args->grid,
+                  "Grid size NxM: N rows (along v) x M columns (along u); default 100x100");
+  sub->add_option("-o,--output", args->output, "Grid mesh GRID.obj or GRID.ply (quads)")
+      ->required();
   sub->add_option("--domain", args->domain,
                   "Box the grid covers: bounds (the uv bounding box, default), square ([0,1]^2), "
                   "disk ([-1,1]^2)");
-  sub->add_option("--image", args->image,
-                  "Geometry image GI.tiff: 32-bit float x y z per pixel, NaN outside, top row v = v1");
+  sub->add_option(
+      "--image", args->image,
+      "Geometry image GI.tiff: 32-bit float x y z per pixel, NaN outside, top row v = v1");
   sub->add_option("--preview", args->preview,
                   "16-bit RGBA PNG of the geometry image: x y z normalized, alpha 0 outside");
-  sub->add_option("--points", args->points, "Point grid P.txt: 'N M', then N*M lines 'x y z valid'");
+  sub->add_option("--points", args->points,
+                  "Point grid P.txt: 'N M', then N*M lines 'x y z valid'");
   sub->add_option("--report", args->report, "Write the report (JSON) to R.json");
-  sub->add_option("--render", args->render, "Picture of the input surface with a checkerboard from its uv (PNG)");
-  sub->add_option("--render-grid", args->render_grid, "Picture of the grid mesh with the checkerboard (PNG)");
-  sub->add_option("--domain-picture", args->domain_picture,
-                  "Picture of the parameter domain with the checkerboard, shaded by the surface normal (PNG)");
-  sub->add_option("--checks", args->checks, "Checks along each side of the checkerboard (default 12)")
+  sub->add_option("--render", args->render,
+                  "Picture of the input surface with a checkerboard from its uv (PNG)");
+  sub->add_option("--render-grid", args->render_grid,
+                  "Picture of the grid mesh with the checkerboard (PNG)");
+  sub->add_option(
+      "--domain-picture", args->domain_picture,
+      "Picture of the parameter domain with the checkerboard, shaded by the surface normal (PNG)");
+  sub->add_option("--checks", args->checks,
+                  "Checks along each side of the checkerboard (default 12)")
       ->check(CLI::Range(1, 4096));
   sub->add_option("--samples", args->samples,
-                  "Distance samples inside each triangle: the k^2 sub-triangle centroids (default 2; 0: vertices "
+                  "Distance samples inside each triangle: the k^2 sub-triangle centroids (default "
+                  "2; 0: vertices "
                   "only)")
       ->check(CLI::Range(0, 64));
   sub->add_flag("--no-distance", args->no_distance, "Skip the distance computation");
-  sub->add_flag("--triangles", args->triangles, "Write each quad as the two triangles the distance uses");
+  sub->add_flag("--triangles", args->triangles,
+                "Write each quad as the two triangles the distance uses");
   sub->add_flag("--ascii", args->ascii, "Write ascii PLY instead of binary");
-  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1 << 16));
+  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1 << 16));
   sub->add_flag("--json", args->json, "Print the report as JSON instead of text");
   return {sub, [args] { return run_resample(*args); }};
 }

@@ -39,8 +39,8 @@ class AlphaEvaluationFailed : public std::runtime_error {
 };
 
 struct AlphaSearchOptions {
-  double lo = -0.5, hi = 2.5;  ///< the interval; finite, lo < hi
-  double tolerance = 1e-3;     ///< final bracket width, > 0
+  double lo = -0.5, hi = 2.5;           ///< the interval; finite, lo < hi
+  double tolerance = 1e-3;              ///< final bracket width, > 0
   std::uint32_t scan_points = 7;        ///< in [3, 1000]
   std::uint32_t max_evaluations = 100;  ///< >= scan_points + 2
   void validate() const;
@@ -54,10 +54,10 @@ struct AlphaSample {
 };
 
 struct AlphaSearchResult {
-  std::string objective;        ///< its name (as given)
-  double lo = 0.0, hi = 0.0;    ///< the interval searched
+  std::string objective;      ///< its name (as given)
+  double lo = 0.0, hi = 0.0;  ///< the interval searched
   double best_alpha = 0.0;
-  double best_objective = 0.0;  ///< NaN if every evaluation failed
+  double best_objective = 0.0;     ///< NaN if every evaluation failed
   std::vector<AlphaSample> curve;  ///< every evaluation, sorted by alpha (repeats removed)
   std::uint32_t evaluations = 0;   ///< calls of the objective
   /// The final bracket is narrower than the tolerance (false: max_evaluations reached, or
@@ -70,7 +70,8 @@ struct AlphaSearchResult {
 /// Searches [lo, hi] for the alpha that minimizes `objective` (see above). Throws
 /// InvalidInput for invalid options; exceptions of the objective other than the three named
 /// above propagate (Cancelled, IoError, std::bad_alloc, ...).
-AlphaSearchResult search_alpha(const AlphaObjective& objective, const AlphaSearchOptions& options = {},
+AlphaSearchResult search_alpha(const AlphaObjective& objective,
+                               const AlphaSearchOptions& options = {},
                                const std::string& name = "objective");
 
 /// {objective, interval: [lo, hi], best: {alpha, objective}, evaluations, converged,
@@ -117,6 +118,7 @@ struct AlphaObjectiveOptions {
 /// AlphaEvaluationFailed when the solve does not converge (with require_converged), when no
 /// grid cell lies inside the domain, or when the criterion is NaN. `surface` is copied once
 /// (shared by copies of the returned function). Throws InvalidInput for invalid options.
-AlphaObjective make_alpha_objective(const IsoSurface& surface, const AlphaObjectiveOptions& options = {});
+AlphaObjective make_alpha_objective(const IsoSurface& surface,
+                                    const AlphaObjectiveOptions& options = {});
 
 }  // namespace isoparam

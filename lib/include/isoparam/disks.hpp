@@ -186,9 +186,10 @@ struct CutGraph {
 /// round evaluates, in parallel, the current roots plus one candidate and keeps the
 /// shortest cut if it is shorter than the current one. Candidates: the far ends of the
 /// current arcs (the end points of their left-over edges, where the arcs cross the
-/// handles); on a closed surface, in the first round, the farthest-point samples of the
-/// network from its lowest vertex. So a handle far from the boundary ends up cut by two
-/// short loops through a point on it plus one path to the boundary. Deterministic.
+/// handles), then the root_candidates farthest-point samples of the network (from the
+/// boundary, or from the lowest network vertex when closed) not used yet. So a handle far
+/// from the boundary can end up cut by two short loops through a point on it plus one path
+/// to the boundary. Deterministic.
 /// Throws TopologyError for a surface that is not one connected, manifold, oriented
 /// component, or a closed sphere (no cut graph opens it without a slit: cut it along a
 /// plane); the message says what was found. Returns an empty graph for a disk.

@@ -33,9 +33,9 @@ class TriangleTree {
   explicit TriangleTree(const TriMesh& mesh, std::uint32_t leaf_size = 4);
 
   struct Hit {
-    double distance = 0.0;           ///< to the closest triangle (infinity if no triangle)
-    std::uint32_t triangle = 0;      ///< its index in the mesh (max uint32 if none)
-    Vec3 point{0.0, 0.0, 0.0};       ///< the closest point
+    double distance = 0.0;       ///< to the closest triangle (infinity if no triangle)
+    std::uint32_t triangle = 0;  ///< its index in the mesh (max uint32 if none)
+    Vec3 point{0.0, 0.0, 0.0};   ///< the closest point
   };
   /// The closest triangle to p (p must be finite). Among triangles at the same distance,
   /// the first found in the tree's fixed traversal order.
@@ -46,9 +46,9 @@ class TriangleTree {
 
  private:
   struct Node {
-    float lo[3], hi[3];            // box, rounded outward
-    std::uint32_t first = 0;       // leaf: first slot in order_; inner: right child
-    std::uint32_t count = 0;       // leaf: triangles; inner: 0
+    float lo[3], hi[3];       // box, rounded outward
+    std::uint32_t first = 0;  // leaf: first slot in order_; inner: right child
+    std::uint32_t count = 0;  // leaf: triangles; inner: 0
   };
   std::vector<Node> nodes_;
   std::vector<std::uint32_t> order_;  // triangle indices in leaf order
@@ -79,17 +79,17 @@ struct DistanceOptions {
 /// Distances from the samples of one surface to another surface.
 struct OneSidedDistance {
   std::uint64_t samples = 0;
-  double max = 0.0;   ///< one-sided Hausdorff distance (over the samples)
+  double max = 0.0;  ///< one-sided Hausdorff distance (over the samples)
   double mean = 0.0;
-  double rms = 0.0;   ///< sqrt(mean of squared distances)
+  double rms = 0.0;           ///< sqrt(mean of squared distances)
   Vec3 worst{0.0, 0.0, 0.0};  ///< the sample with the largest distance (first in order)
 };
 
 struct DistanceReport {
   OneSidedDistance a_to_b;  ///< samples of a against the triangles of b
   OneSidedDistance b_to_a;
-  double hausdorff = 0.0;   ///< max of the two one-sided maxima
-  double rms = 0.0;         ///< sqrt of the mean squared distance over both sample sets
+  double hausdorff = 0.0;      ///< max of the two one-sided maxima
+  double rms = 0.0;            ///< sqrt of the mean squared distance over both sample sets
   double bbox_diagonal = 0.0;  ///< of a and b together (for relative figures)
   double build_seconds = 0.0, query_seconds = 0.0;
 };

@@ -23,8 +23,8 @@ struct PlotOptions {
   Rgb line_color{31, 119, 180};
   Rgb point_color{31, 119, 180};
   Rgb highlight_color{214, 39, 40};  ///< the marked point / the out-of-range counts
-  double line_width = 2.0;   ///< pixels, in (0, 16]
-  double point_radius = 3.5; ///< pixels, in [0, 32]
+  double line_width = 2.0;           ///< pixels, in (0, 16]
+  double point_radius = 3.5;         ///< pixels, in [0, 32]
   /// Raster text scale (font pixels per screen pixel), in [1, 8].
   std::uint32_t font_scale = 2;
   void validate() const;

@@ -50,12 +50,12 @@ struct SurfaceRenderOptions {
   /// another axis is used).
   Vec3 up{0.0, 0.0, 1.0};
   double field_of_view_deg = 35.0;  ///< perspective: full angle, in [1, 150]
-  double margin = 0.05;  ///< free border, a fraction of the smaller side, in [0, 0.45]
+  double margin = 0.05;             ///< free border, a fraction of the smaller side, in [0, 0.45]
   Shading shading = Shading::Smooth;
   /// Direction the light travels (toward the surface); zero: a headlight from the camera,
   /// tilted a little from the upper left. Both faces are lit alike (two-sided).
   Vec3 light_direction{0.0, 0.0, 0.0};
-  double ambient = 0.25;  ///< in [0, 1]: shade = ambient + (1 - ambient) |n . l|
+  double ambient = 0.25;          ///< in [0, 1]: shade = ambient + (1 - ambient) |n . l|
   std::uint32_t supersample = 2;  ///< samples per pixel along each axis, in [1, 8]
   CheckerStyle checker{};
   void validate() const;
@@ -72,12 +72,12 @@ void write_surface_png(const TriMesh& mesh, std::span<const Vec2> uv, const std:
                        const SurfaceRenderOptions& options = {});
 
 struct DomainCheckerOptions {
-  std::uint32_t size = 800;    ///< width and height in pixels, in [16, 16384]
-  std::uint32_t margin = 16;   ///< pixels around the uv bounding box
+  std::uint32_t size = 800;   ///< width and height in pixels, in [16, 16384]
+  std::uint32_t margin = 16;  ///< pixels around the uv bounding box
   /// Shade each point by its 3-D normal (Lambert, light along the surface's mean normal),
   /// so the surface's relief shows in the domain; false: flat checker colours.
   bool shade = true;
-  double ambient = 0.35;       ///< in [0, 1]
+  double ambient = 0.35;          ///< in [0, 1]
   std::uint32_t supersample = 2;  ///< in [1, 8]
   CheckerStyle checker{};
   void validate() const;

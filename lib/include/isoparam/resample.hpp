@@ -70,11 +70,11 @@ struct ResampleOptions {
 inline constexpr std::uint32_t kNoTriangle = std::numeric_limits<std::uint32_t>::max();
 
 struct ResampleStats {
-  std::uint64_t uv_triangles = 0;          ///< triangles of the mesh
+  std::uint64_t uv_triangles = 0;             ///< triangles of the mesh
   std::uint64_t degenerate_uv_triangles = 0;  ///< zero or non-finite uv area: left out
   std::uint32_t bucket_cols = 0, bucket_rows = 0;
-  std::uint64_t bucket_entries = 0;        ///< (bucket, triangle) pairs in the index
-  std::uint64_t candidates_tested = 0;     ///< point-in-triangle tests of all queries
+  std::uint64_t bucket_entries = 0;     ///< (bucket, triangle) pairs in the index
+  std::uint64_t candidates_tested = 0;  ///< point-in-triangle tests of all queries
   /// Inside points covered by more than one triangle with a margin larger than the
   /// tolerance (the uv map folds over there).
   std::uint64_t multiply_covered = 0;
@@ -149,8 +149,8 @@ std::vector<Vec3> placeholder_positions(const ResampledGrid& grid);
 std::vector<Vec2> grid_uv(const ResampledGrid& grid);
 
 struct GridWriteOptions {
-  bool quads = true;    ///< faces as quads; false: the triangles of grid_mesh()
-  bool binary = true;   ///< PLY only: binary little endian, else ascii
+  bool quads = true;   ///< faces as quads; false: the triangles of grid_mesh()
+  bool binary = true;  ///< PLY only: binary little endian, else ascii
 };
 
 /// Writes the grid mesh by extension (.obj or .ply, any case; another extension throws

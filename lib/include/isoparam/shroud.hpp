@@ -32,12 +32,16 @@ namespace isoparam {
 enum class ShroudEnergy : std::uint8_t { Membrane, Umbrella };
 
 struct ShroudOptions {
-  ShroudEnergy energy = ShroudEnergy::Membrane;
+  /// Umbrella by default: on the brain mask (x = 90 hemispheres) it kept the charts'
+  /// area-weighted angle distortion at that of the unsmoothed surface and lowered the area
+  /// distortion, where Membrane (which pulls vertices into the corners of the staircase)
+  /// raised the angle distortion.
+  ShroudEnergy energy = ShroudEnergy::Umbrella;
   std::int64_t max_iterations = 100;  ///< >= 0
   double tolerance = 1e-5;            ///< relative decrease per iteration; >= 0
   /// delta: t stays in [delta, 1 - delta]; in [1e-3, 0.45]. Larger values keep the
   /// triangles further from degenerate where the surface passes close to a lattice point.
-  double edge_clamp = 0.02;
+  double edge_clamp = 0.1;
   /// Called after each iteration with (iteration, energy); return false to stop.
   std::function<bool(std::int64_t, double)> progress{};
   void validate() const;
@@ -64,10 +68,11 @@ double shroud_energy(const IsoSurface& surface, ShroudEnergy energy);
 ShroudReport smooth_shroud(IsoSurface& surface, const ShroudOptions& options = {});
 
 /// Pairs of triangles that intersect other than in the vertices and edges they share
-/// (exact orientation predicates on the double positions, simulation of simplicity not
-/// used: touching counts as intersecting). Every triangle of a marching cubes surface lies
-/// in its cell, so only triangles in the same or adjacent cells are compared. Stops counting
-/// at `max_count` (0 = all).
+/// (vertices at equal positions count as shared, so a cut surface does not meet itself along
+/// its cut). Orientation predicates in plain double arithmetic; touching counts as
+/// intersecting. Every triangle of a marching cubes surface lies in its cell, so only
+/// triangles whose centroids lie in the same or adjacent cells are compared. The count is
+/// capped at `max_count` (0 = no cap).
 std::uint64_t count_self_intersections(const IsoSurface& surface, std::uint64_t max_count = 0);
 
 }  // namespace isoparam
