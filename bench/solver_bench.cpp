@@ -37,7 +37,7 @@
 // Direct and CGNR are single-threaded (Eigen without OpenMP).
 //
 // Run: build-dir/bench/solver_bench --benchmark_out=solver.json --benchmark_out_format=json
-// (about 4 minutes of CPU on 2 cores, most of it the 1e6 LU, which needs ~4 GB).
+// (about 4 minutes on 2 cores, most of it the 1e6 LU; peak memory 3.4 GB).
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 

@@ -185,7 +185,8 @@ void write_charts_picture(const PackedCharts& packed, const std::string& path,
   std::string ext;
   const auto dot = path.find_last_of('.');
   if (dot != std::string::npos)
-    for (char c : path.substr(dot)) ext += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (char c : path.substr(dot))
+      ext += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext != ".svg" && ext != ".png")
     throw InvalidInput("charts picture '" + path + "': unknown extension; use .svg or .png");
   const DomainLines lines = domain_lines(packed.mesh, packed.tags);

@@ -21,9 +21,12 @@ void ComponentChoice::validate() const {
 
 std::string ComponentChoice::describe() const {
   switch (rule) {
-    case ComponentRule::Largest: return "largest";
-    case ComponentRule::Index: return "index " + std::to_string(index);
-    case ComponentRule::Rank: return "rank " + std::to_string(index) + " by area";
+    case ComponentRule::Largest:
+      return "largest";
+    case ComponentRule::Index:
+      return "index " + std::to_string(index);
+    case ComponentRule::Rank:
+      return "rank " + std::to_string(index) + " by area";
     case ComponentRule::Seed:
       return "seed " + std::to_string(seed[0]) + "," + std::to_string(seed[1]) + "," +
              std::to_string(seed[2]);
@@ -85,9 +88,9 @@ ComponentChoice parse_component_choice(const std::string& text) {
       const auto comma = rest.find(',', start);
       const bool last = i == 2;
       if (!last && comma == std::string::npos)
-        throw InvalidInput("component '" + text + "': the seed needs three integers I,J,K; " + forms);
-      const std::string part =
-          rest.substr(start, last ? std::string::npos : comma - start);
+        throw InvalidInput("component '" + text + "': the seed needs three integers I,J,K; " +
+                           forms);
+      const std::string part = rest.substr(start, last ? std::string::npos : comma - start);
       if (!parse_i64(part, c.seed[static_cast<std::size_t>(i)]))
         throw InvalidInput("component '" + text + "': '" + part + "' is not an integer; " + forms);
       start = comma + 1;
@@ -142,14 +145,16 @@ std::uint32_t select_by_seed(const IsoSurface& surface, const Topology& topo, co
     const Vec3& d = mesh.positions[tri[2]];
     // Moller-Trumbore.
     const Vec3 e1{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2{d[0] - a[0], d[1] - a[1], d[2] - a[2]};
-    const Vec3 h{r[1] * e2[2] - r[2] * e2[1], r[2] * e2[0] - r[0] * e2[2], r[0] * e2[1] - r[1] * e2[0]};
+    const Vec3 h{r[1] * e2[2] - r[2] * e2[1], r[2] * e2[0] - r[0] * e2[2],
+                 r[0] * e2[1] - r[1] * e2[0]};
     const double det = e1[0] * h[0] + e1[1] * h[1] + e1[2] * h[2];
     if (det == 0.0) continue;
     const double inv = 1.0 / det;
     const Vec3 s{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
     const double u = (s[0] * h[0] + s[1] * h[1] + s[2] * h[2]) * inv;
     if (u < 0.0 || u > 1.0) continue;
-    const Vec3 q{s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2], s[0] * e1[1] - s[1] * e1[0]};
+    const Vec3 q{s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2],
+                 s[0] * e1[1] - s[1] * e1[0]};
     const double v = (r[0] * q[0] + r[1] * q[1] + r[2] * q[2]) * inv;
     if (v < 0.0 || u + v > 1.0) continue;
     const double t = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) * inv;
@@ -175,15 +180,18 @@ std::vector<std::uint32_t> choose_components(const IsoSurface& surface, const To
   check_topology(surface, topo, "choose components");
   const std::size_t n = topo.components.size();
   switch (choice.rule) {
-    case ComponentRule::Largest: return {0};
+    case ComponentRule::Largest:
+      return {0};
     case ComponentRule::Index:
       if (choice.index >= n)
         throw InvalidInput("component " + std::to_string(choice.index) +
                            " does not exist: the surface has " + std::to_string(n) +
                            " components, numbered from 0, largest first (by triangles)");
       return {choice.index};
-    case ComponentRule::Rank: return {component_by_area_rank(topo, choice.index)};
-    case ComponentRule::Seed: return {select_by_seed(surface, topo, choice.seed)};
+    case ComponentRule::Rank:
+      return {component_by_area_rank(topo, choice.index)};
+    case ComponentRule::Seed:
+      return {select_by_seed(surface, topo, choice.seed)};
     case ComponentRule::All: {
       double largest = 0.0;
       for (const ComponentInfo& c : topo.components) largest = std::max(largest, c.area);

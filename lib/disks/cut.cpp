@@ -188,8 +188,8 @@ CutSurface cut_along_plane(const IsoSurface& surface, const Vec3& normal, double
   }
   std::vector<std::uint8_t> side(patches.count, 0);
   for (std::uint32_t p = 0; p < patches.count; ++p) {
-    const double s = (normal[0] * centre[p][0] + normal[1] * centre[p][1] +
-                      normal[2] * centre[p][2]) / area[p];
+    const double s =
+        (normal[0] * centre[p][0] + normal[1] * centre[p][1] + normal[2] * centre[p][2]) / area[p];
     side[p] = s > offset ? 1 : 0;
   }
   std::vector<std::array<std::uint32_t, 2>> edges;
@@ -232,8 +232,7 @@ PlaneCut parse_plane_cut(const std::string& text) {
   for (char ch : text)
     if (ch != ' ') t += ch;
   const auto eq = t.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InvalidInput("cut plane '" + text + "': " + forms);
+  if (eq == std::string::npos || eq == 0) throw InvalidInput("cut plane '" + text + "': " + forms);
   const std::string name = t.substr(0, eq), value = t.substr(eq + 1);
   PlaneCut c;
   if (name == "x" || name == "y" || name == "z") {
@@ -241,8 +240,8 @@ PlaneCut parse_plane_cut(const std::string& text) {
     const auto r = std::from_chars(value.data(), value.data() + value.size(), idx);
     if (value.empty() || r.ec != std::errc() || r.ptr != value.data() + value.size() ||
         idx < -2147483647LL || idx > 2147483647LL)
-      throw InvalidInput("cut plane '" + text + "': the index '" + value +
-                         "' is not an integer; " + forms);
+      throw InvalidInput("cut plane '" + text + "': the index '" + value + "' is not an integer; " +
+                         forms);
     c.lattice = true;
     c.plane.family = static_cast<std::uint8_t>(name == "x" ? 0 : name == "y" ? 1 : 2);
     c.plane.index = static_cast<std::int32_t>(idx);
@@ -256,9 +255,9 @@ PlaneCut parse_plane_cut(const std::string& text) {
     std::size_t start = 0;
     for (int i = 0; i < 3; ++i) {
       const auto comma = nums.find(',', start);
-      const std::string part =
-          nums.substr(start, i < 2 ? (comma == std::string::npos ? std::string::npos : comma - start)
-                                   : std::string::npos);
+      const std::string part = nums.substr(
+          start, i < 2 ? (comma == std::string::npos ? std::string::npos : comma - start)
+                       : std::string::npos);
       if ((i < 2 && comma == std::string::npos) || !parse_double(part, v[i]))
         throw InvalidInput("cut plane '" + text + "': the normal '" + nums +
                            "' is not three numbers A,B,C; " + forms);

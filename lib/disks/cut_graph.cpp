@@ -29,7 +29,8 @@ using detail::kNil;
 
 void CutGraphOptions::validate() const {
   if (root_candidates < 1)
-    throw InvalidInput("cut graph: root_candidates must be >= 1 (a closed surface needs a base point)");
+    throw InvalidInput(
+        "cut graph: root_candidates must be >= 1 (a closed surface needs a base point)");
   if (max_base_points < 1) throw InvalidInput("cut graph: max_base_points must be >= 1");
 }
 
@@ -44,14 +45,14 @@ struct Complex {
   std::vector<std::array<std::uint32_t, 2>> ends;
   std::vector<double> len;
   std::vector<std::array<std::uint32_t, 2>> faces;
-  std::vector<std::uint32_t> inc_offset, inc;  ///< vertex -> incident edges (CSR)
-  std::vector<std::uint8_t> boundary;          ///< vertex on a boundary edge
-  std::vector<std::uint8_t> in_graph;          ///< vertex on some primal edge
+  std::vector<std::uint32_t> inc_offset, inc;    ///< vertex -> incident edges (CSR)
+  std::vector<std::uint8_t> boundary;            ///< vertex on a boundary edge
+  std::vector<std::uint8_t> in_graph;            ///< vertex on some primal edge
   std::vector<std::uint32_t> boundary_vertices;  ///< increasing
 };
 
-Complex build_complex(const IsoSurface& surface, const detail::EdgeTable& table,
-                      bool mesh_mode, bool& ok) {
+Complex build_complex(const IsoSurface& surface, const detail::EdgeTable& table, bool mesh_mode,
+                      bool& ok) {
   const TriMesh& mesh = surface.mesh;
   ok = true;
   std::vector<std::uint32_t> face_of_triangle(mesh.num_triangles());
@@ -142,7 +143,7 @@ void dijkstra(const Complex& cx, std::span<const std::uint32_t> sources, Forest&
 
 struct Evaluation {
   bool ok = false;
-  Forest forest;  ///< shortest-path forest from the boundary and `points`
+  Forest forest;                        ///< shortest-path forest from the boundary and `points`
   std::vector<std::uint32_t> points;    ///< base points
   std::vector<std::uint32_t> cut;       ///< primal edge ids, increasing
   std::vector<std::uint32_t> leftover;  ///< primal edge ids, shortest arc first
@@ -269,9 +270,7 @@ std::vector<std::uint32_t> farthest_points(const Complex& cx, std::uint32_t coun
   return out;
 }
 
-std::string found(const Topology& topo) {
-  return topo.summary();
-}
+std::string found(const Topology& topo) { return topo.summary(); }
 
 struct GraphResult {
   bool ok = false;
@@ -279,8 +278,8 @@ struct GraphResult {
 };
 
 GraphResult cut_graph_mode(const IsoSurface& surface, const detail::EdgeTable& table,
-                           const CutGraphOptions& options, std::uint32_t genus,
-                           std::uint32_t loops, bool mesh_mode) {
+                           const CutGraphOptions& options, std::uint32_t genus, std::uint32_t loops,
+                           bool mesh_mode) {
   GraphResult res;
   bool ok = true;
   const Complex cx = build_complex(surface, table, mesh_mode, ok);
@@ -387,7 +386,8 @@ Checked check_surface(const IsoSurface& surface, Topology topo, const char* what
   if (!t.is_manifold() || !t.is_oriented())
     throw TopologyError(std::string(what) +
                         ": the surface is not an oriented manifold, so no cut graph is "
-                        "defined: " + found(t));
+                        "defined: " +
+                        found(t));
   if (t.isolated_vertices != 0)
     throw TopologyError(std::string(what) + ": the surface has " +
                         std::to_string(t.isolated_vertices) +
@@ -399,7 +399,8 @@ Checked check_surface(const IsoSurface& surface, Topology topo, const char* what
     throw TopologyError(std::string(what) +
                         ": the surface is closed with genus 0 (a sphere): no cut graph opens "
                         "it into a disk without a slit; cut it along a plane first (e.g. "
-                        "--cut-plane x=I through its middle): " + found(t));
+                        "--cut-plane x=I through its middle): " +
+                        found(t));
   return c;
 }
 

@@ -5,15 +5,14 @@
 
 #include <algorithm>
 #include <chrono>
-#include <exception>
 #include <cmath>
 #include <deque>
+#include <exception>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 #include "isoparam/charts.hpp"
 #include "isoparam/error.hpp"
@@ -49,7 +48,9 @@ void DisksOptions::validate() const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 std::string describe(const ComponentInfo& c) {
   std::string s = std::to_string(c.triangles) + " triangles, ";
@@ -129,7 +130,8 @@ std::string num(double x) { return format_double(x); }
 }  // namespace
 
 DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptions& options) {
-  if (!std::isfinite(iso)) throw InvalidInput("disks: the isovalue must be finite, got " + num(iso));
+  if (!std::isfinite(iso))
+    throw InvalidInput("disks: the isovalue must be finite, got " + num(iso));
   options.validate();
   const Clock::time_point t_start = Clock::now();
   DisksResult res;
@@ -253,9 +255,10 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
                           ", so it cannot be cut into disks; choose another component "
                           "(--component K) or another isovalue");
     std::vector<Piece> pieces;
-    pieces.push_back({cname, topo.components.size() == 1 && topo.isolated_vertices == 0
-                                 ? surface
-                                 : select_component(surface, topo, c),
+    pieces.push_back({cname,
+                      topo.components.size() == 1 && topo.isolated_vertices == 0
+                          ? surface
+                          : select_component(surface, topo, c),
                       false});
     for (const PlaneCut& cut : options.cuts) {
       std::vector<Piece> next;
@@ -268,15 +271,15 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
         }
         Topology t;
         std::vector<IsoSurface> parts = split_components(cs.surface, t);
-        res.steps.push_back(step(
-            "cut_plane", p.name,
-            cut.describe() + ": " + std::to_string(cs.cut_edges) + " network edges (length " +
-                num(cs.cut_length) + ") cut, " + std::to_string(cs.duplicated_vertices) +
-                " vertices duplicated, " + std::to_string(parts.size()) + " pieces",
-            {{"cut_edges", static_cast<double>(cs.cut_edges)},
-             {"cut_length", cs.cut_length},
-             {"duplicated_vertices", static_cast<double>(cs.duplicated_vertices)},
-             {"pieces", static_cast<double>(parts.size())}}));
+        res.steps.push_back(
+            step("cut_plane", p.name,
+                 cut.describe() + ": " + std::to_string(cs.cut_edges) + " network edges (length " +
+                     num(cs.cut_length) + ") cut, " + std::to_string(cs.duplicated_vertices) +
+                     " vertices duplicated, " + std::to_string(parts.size()) + " pieces",
+                 {{"cut_edges", static_cast<double>(cs.cut_edges)},
+                  {"cut_length", cs.cut_length},
+                  {"duplicated_vertices", static_cast<double>(cs.duplicated_vertices)},
+                  {"pieces", static_cast<double>(parts.size())}}));
         std::vector<std::string> names;
         for (IsoSurface& part : parts) {
           std::string nm = p.name + ", " + side_name(part, cut);
@@ -304,12 +307,11 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
       }
       const double a = t.components.front().area;
       if (a < options.min_piece_fraction * info.area) {
-        res.steps.push_back(step("drop_piece", p.name,
-                                 "dropped: area " + num(a) + " is below " +
-                                     num(options.min_piece_fraction * 100.0) + "% of " + cname +
-                                     "'s " + num(info.area),
-                                 {{"area", a},
-                                  {"vertices", static_cast<double>(p.surface.mesh.num_vertices())}}));
+        res.steps.push_back(step(
+            "drop_piece", p.name,
+            "dropped: area " + num(a) + " is below " + num(options.min_piece_fraction * 100.0) +
+                "% of " + cname + "'s " + num(info.area),
+            {{"area", a}, {"vertices", static_cast<double>(p.surface.mesh.num_vertices())}}));
         continue;
       }
       const ComponentInfo& pi = t.components.front();
@@ -334,15 +336,15 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
         CutSurface cs = cut_along_lattice_plane(p.surface, plane);
         Topology tt;
         std::vector<IsoSurface> parts = split_components(cs.surface, tt);
-        res.steps.push_back(step(
-            "auto_cut", p.name,
-            "closed genus-0 piece cut at " + cut.describe() +
-                " (the middle of its shortest side): " + std::to_string(cs.cut_edges) +
-                " network edges (length " + num(cs.cut_length) + "), " +
-                std::to_string(parts.size()) + " pieces",
-            {{"cut_edges", static_cast<double>(cs.cut_edges)},
-             {"cut_length", cs.cut_length},
-             {"pieces", static_cast<double>(parts.size())}}));
+        res.steps.push_back(
+            step("auto_cut", p.name,
+                 "closed genus-0 piece cut at " + cut.describe() +
+                     " (the middle of its shortest side): " + std::to_string(cs.cut_edges) +
+                     " network edges (length " + num(cs.cut_length) + "), " +
+                     std::to_string(parts.size()) + " pieces",
+                 {{"cut_edges", static_cast<double>(cs.cut_edges)},
+                  {"cut_length", cs.cut_length},
+                  {"pieces", static_cast<double>(parts.size())}}));
         if (cs.cut_edges == 0)
           throw TopologyError("disks: " + p.name + " is closed with genus 0 and the middle plane " +
                               cut.describe() + " does not cross it; pass --cut-plane");
@@ -357,26 +359,26 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
         continue;
       }
       if (!options.cut_handles)
-        throw TopologyError("disks: " + p.name + " is not a disk (" + describe(pi) +
-                            "): it has " +
-                            (pi.genus > 0 ? std::to_string(pi.genus) + " handle(s)" : std::string()) +
-                            (pi.genus > 0 && pi.boundary_loops > 1 ? " and " : "") +
-                            (pi.boundary_loops > 1
-                                 ? std::to_string(pi.boundary_loops) + " boundary loops"
-                                 : std::string()) +
-                            "; allow cut graphs (--disks auto, DisksOptions::cut_handles) or close "
-                            "the tunnels in the mask (--close-tunnels)");
+        throw TopologyError(
+            "disks: " + p.name + " is not a disk (" + describe(pi) + "): it has " +
+            (pi.genus > 0 ? std::to_string(pi.genus) + " handle(s)" : std::string()) +
+            (pi.genus > 0 && pi.boundary_loops > 1 ? " and " : "") +
+            (pi.boundary_loops > 1 ? std::to_string(pi.boundary_loops) + " boundary loops"
+                                   : std::string()) +
+            "; allow cut graphs (--disks auto, DisksOptions::cut_handles) or close "
+            "the tunnels in the mask (--close-tunnels)");
       DiskCut dc = cut_to_disk(p.surface, options.cut_graph);
       const CutGraph& g = dc.graph;
-      auto v3 = [](const Vec3& v) { return "(" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + ")"; };
+      auto v3 = [](const Vec3& v) {
+        return "(" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + ")";
+      };
       res.steps.push_back(step(
           "cut_graph", p.name,
           "genus " + std::to_string(g.genus) + ", " + std::to_string(g.boundary_loops) +
               " boundary loops: " + std::to_string(dc.cut_edges) + " " +
-              (g.network_only ? "network" : "mesh") + " edges cut (length " + num(g.length) +
-              ", " + std::to_string(g.arcs.size()) + " arcs, " +
-              std::to_string(g.base_points.size()) + " base points) within " + v3(g.bbox_min) +
-              " - " + v3(g.bbox_max),
+              (g.network_only ? "network" : "mesh") + " edges cut (length " + num(g.length) + ", " +
+              std::to_string(g.arcs.size()) + " arcs, " + std::to_string(g.base_points.size()) +
+              " base points) within " + v3(g.bbox_min) + " - " + v3(g.bbox_max),
           {{"genus", static_cast<double>(g.genus)},
            {"boundary_loops", static_cast<double>(g.boundary_loops)},
            {"handles_removed", static_cast<double>(g.genus)},
@@ -389,8 +391,9 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
   }
   res.timings.cut = since(t0);
   if (disks.empty())
-    throw TopologyError("disks: no piece is left to flatten (every piece was below "
-                        "min_piece_fraction); lower it or choose other components");
+    throw TopologyError(
+        "disks: no piece is left to flatten (every piece was below "
+        "min_piece_fraction); lower it or choose other components");
 
   // Parameterize and measure each disk, the charts in parallel (each is independent; an
   // error is reported for the first failing chart in chart order).
@@ -400,50 +403,49 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
   std::vector<double> quality_seconds(disks.size(), 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, disks.size(), 1),
                     [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t i = range.begin(); i < range.end(); ++i) {
-      try {
-        Chart& ch = res.charts[i];
-        ch.name = disks[i].name;
-        ch.surface = std::move(disks[i].surface);
-        Parameterization pz;
-        try {
-          pz = parameterize(ch.surface, options.param);
-        } catch (const TopologyError& e) {
-          throw TopologyError("disks: " + ch.name + ": " + e.what());
-        } catch (const InvalidInput& e) {
-          throw InvalidInput("disks: " + ch.name + ": " + e.what());
-        }
-        ch.uv = std::move(pz.uv);
-        ch.boundary = std::move(pz.boundary);
-        ch.unknowns = pz.unknowns;
-        ch.solve = std::move(pz.solve);
-        const Clock::time_point tq = Clock::now();
-        ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
-        quality_seconds[i] = since(tq);
-        const Topology t = analyze_topology(ch.surface.mesh);
-        ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
-        ch.euler = t.euler;
-        ch.area = t.components.empty() ? 0.0 : t.components.front().area;
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    }
-  });
+                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                        try {
+                          Chart& ch = res.charts[i];
+                          ch.name = disks[i].name;
+                          ch.surface = std::move(disks[i].surface);
+                          Parameterization pz;
+                          try {
+                            pz = parameterize(ch.surface, options.param);
+                          } catch (const TopologyError& e) {
+                            throw TopologyError("disks: " + ch.name + ": " + e.what());
+                          } catch (const InvalidInput& e) {
+                            throw InvalidInput("disks: " + ch.name + ": " + e.what());
+                          }
+                          ch.uv = std::move(pz.uv);
+                          ch.boundary = std::move(pz.boundary);
+                          ch.unknowns = pz.unknowns;
+                          ch.solve = std::move(pz.solve);
+                          const Clock::time_point tq = Clock::now();
+                          ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
+                          quality_seconds[i] = since(tq);
+                          const Topology t = analyze_topology(ch.surface.mesh);
+                          ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
+                          ch.euler = t.euler;
+                          ch.area = t.components.empty() ? 0.0 : t.components.front().area;
+                        } catch (...) {
+                          errors[i] = std::current_exception();
+                        }
+                      }
+                    });
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
   res.timings.parameterize = since(t0);
   for (const double q : quality_seconds) res.timings.quality += q;
   for (const Chart& ch : res.charts)
-    res.steps.push_back(step(
-        "parameterize", ch.name,
-        std::to_string(ch.unknowns) + " unknowns, " + ch.solve.solver + " " + ch.solve.status +
-            " in " + std::to_string(ch.solve.iterations) + " iterations (residual " +
-            num(ch.solve.relative_residual) + "), " + std::to_string(ch.quality.flipped) +
-            " flipped triangles",
-        {{"unknowns", static_cast<double>(ch.unknowns)},
-         {"iterations", static_cast<double>(ch.solve.iterations)},
-         {"seconds", ch.solve.setup_seconds + ch.solve.solve_seconds},
-         {"flipped", static_cast<double>(ch.quality.flipped)}}));
+    res.steps.push_back(step("parameterize", ch.name,
+                             std::to_string(ch.unknowns) + " unknowns, " + ch.solve.solver + " " +
+                                 ch.solve.status + " in " + std::to_string(ch.solve.iterations) +
+                                 " iterations (residual " + num(ch.solve.relative_residual) +
+                                 "), " + std::to_string(ch.quality.flipped) + " flipped triangles",
+                             {{"unknowns", static_cast<double>(ch.unknowns)},
+                              {"iterations", static_cast<double>(ch.solve.iterations)},
+                              {"seconds", ch.solve.setup_seconds + ch.solve.solve_seconds},
+                              {"flipped", static_cast<double>(ch.quality.flipped)}}));
   t0 = Clock::now();
   res.packed = pack_charts(res.charts, options.pack);
   res.timings.pack = since(t0);
@@ -464,12 +466,26 @@ std::string DisksResult::report_json() const {
                 {"crop", options.crop.empty() ? json() : json(options.crop.to_string())}};
   json chosen = json::array();
   for (std::uint32_t c : components) chosen.push_back(c);
+  json list = json::array();
+  for (std::size_t c = 0; c < topology.components.size() && c < 32; ++c) {
+    const ComponentInfo& ci = topology.components[c];
+    list.push_back({{"index", c},
+                    {"vertices", ci.vertices},
+                    {"triangles", ci.triangles},
+                    {"area", number(ci.area)},
+                    {"boundary_loops", ci.boundary_loops},
+                    {"euler", ci.euler},
+                    {"genus", ci.genus},
+                    {"bbox_min", arr3(ci.bbox_min)},
+                    {"bbox_max", arr3(ci.bbox_max)}});
+  }
   j["topology"] = {{"vertices", topology.vertices},
                    {"triangles", topology.triangles},
                    {"components", topology.components.size()},
                    {"boundary_loops", topology.boundary_loops.size()},
                    {"euler", topology.euler},
-                   {"chosen", chosen}};
+                   {"chosen", chosen},
+                   {"largest_components", list}};
   json steps_j = json::array();
   for (const DisksStep& s : steps) {
     json o = {{"action", s.action}, {"target", s.target}, {"detail", s.detail}};
@@ -511,10 +527,8 @@ std::string DisksResult::report_json() const {
   }
   j["charts"] = std::move(charts_j);
   j["pack"] = {{"fill", number(packed.fill)}, {"gap", number(options.pack.gap)}};
-  j["totals"] = {{"charts", charts.size()},
-                 {"vertices", nv},
-                 {"triangles", nt},
-                 {"flipped", flipped}};
+  j["totals"] = {
+      {"charts", charts.size()}, {"vertices", nv}, {"triangles", nt}, {"flipped", flipped}};
   j["timings"] = {{"close_tunnels", number(timings.close_tunnels)},
                   {"extract", number(timings.extract)},
                   {"smooth", number(timings.smooth)},

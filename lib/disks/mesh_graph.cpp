@@ -38,8 +38,8 @@ EdgeTable build_edge_table(const TriMesh& mesh, const char* what) {
         throw InvalidInput(std::string(what) + ": triangle " + std::to_string(t) +
                            " has a repeated vertex (" + std::to_string(a) +
                            "); remove degenerate triangles first");
-      occ[t * 3 + static_cast<std::size_t>(c)] = {edge_key(a, b),
-                                                  static_cast<std::uint32_t>(t * 3 + static_cast<std::size_t>(c))};
+      occ[t * 3 + static_cast<std::size_t>(c)] = {
+          edge_key(a, b), static_cast<std::uint32_t>(t * 3 + static_cast<std::size_t>(c))};
     }
   }
   tbb::parallel_sort(occ.begin(), occ.end());

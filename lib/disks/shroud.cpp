@@ -165,8 +165,11 @@ ShroudReport smooth_shroud(IsoSurface& surface, const ShroudOptions& options) {
                            std::to_string(t.k) + ", axis " + std::to_string(t.axis()) +
                            "); the surface must come from marching cubes with its tags");
     }
-    ec.lo[v] = lat.origin[ax] + lat.spacing[ax] * (static_cast<double>(detail::tag_coord(t, t.axis())) + delta);
-    ec.hi[v] = lat.origin[ax] + lat.spacing[ax] * (static_cast<double>(detail::tag_coord(t, t.axis())) + 1.0 - delta);
+    ec.lo[v] = lat.origin[ax] +
+               lat.spacing[ax] * (static_cast<double>(detail::tag_coord(t, t.axis())) + delta);
+    ec.hi[v] =
+        lat.origin[ax] +
+        lat.spacing[ax] * (static_cast<double>(detail::tag_coord(t, t.axis())) + 1.0 - delta);
   }
   const std::vector<Vec3> start = mesh.positions;
 
@@ -337,8 +340,10 @@ bool triangles_intersect(const std::array<Vec3, 3>& A, const std::array<Vec3, 3>
       if (ia[k] >= 0) ka = k;
       if (ib[k] >= 0) kb = k;
     }
-    const auto a1 = static_cast<std::size_t>((ka + 1) % 3), a2 = static_cast<std::size_t>((ka + 2) % 3);
-    const auto b1 = static_cast<std::size_t>((kb + 1) % 3), b2 = static_cast<std::size_t>((kb + 2) % 3);
+    const auto a1 = static_cast<std::size_t>((ka + 1) % 3),
+               a2 = static_cast<std::size_t>((ka + 2) % 3);
+    const auto b1 = static_cast<std::size_t>((kb + 1) % 3),
+               b2 = static_cast<std::size_t>((kb + 2) % 3);
     return segment_hits_triangle(A[a1], A[a2], B[0], B[1], B[2]) ||
            segment_hits_triangle(B[b1], B[b2], A[0], A[1], A[2]);
   }
@@ -375,8 +380,8 @@ std::uint64_t count_self_intersections(const IsoSurface& surface, std::uint64_t 
     const Triangle& tri = mesh.triangles[t];
     std::int64_t c[3];
     for (std::size_t f = 0; f < 3; ++f) {
-      const double x = (mesh.positions[tri[0]][f] + mesh.positions[tri[1]][f] +
-                        mesh.positions[tri[2]][f]) / 3.0;
+      const double x =
+          (mesh.positions[tri[0]][f] + mesh.positions[tri[1]][f] + mesh.positions[tri[2]][f]) / 3.0;
       const double idx = std::floor((x - lat.origin[f]) / lat.spacing[f]);
       c[f] = std::clamp<std::int64_t>(static_cast<std::int64_t>(idx), -1, lat.dims[f]) + 1;
     }
@@ -389,14 +394,16 @@ std::uint64_t count_self_intersections(const IsoSurface& surface, std::uint64_t 
   starts.push_back(nt);
   const std::size_t ncells = starts.size() - 1;
   auto cell_range = [&](std::int64_t key, std::size_t& b, std::size_t& e) {
-    const auto it = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(key, std::uint32_t{0}));
+    const auto it =
+        std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(key, std::uint32_t{0}));
     b = static_cast<std::size_t>(it - keyed.begin());
     e = b;
     while (e < nt && keyed[e].first == key) ++e;
   };
   auto tri_points = [&](std::uint32_t t) {
     const Triangle& tri = mesh.triangles[t];
-    return std::array<Vec3, 3>{mesh.positions[tri[0]], mesh.positions[tri[1]], mesh.positions[tri[2]]};
+    return std::array<Vec3, 3>{mesh.positions[tri[0]], mesh.positions[tri[1]],
+                               mesh.positions[tri[2]]};
   };
   const std::uint64_t total = tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, ncells, 64), std::uint64_t{0},

@@ -86,8 +86,10 @@ std::array<std::uint8_t, 256> build_loop_table() {
           int first = -1;
           for (int i = 0; i < 4; ++i)
             if (in(q[i]) != in(q[(i + 1) % 4])) {
-              if (first < 0) first = fe[i];
-              else unite(first, fe[i]);
+              if (first < 0)
+                first = fe[i];
+              else
+                unite(first, fe[i]);
             }
         } else if (crossed == 4) {
           for (int i = 0; i < 4; ++i)
@@ -124,11 +126,14 @@ Bits binarize(const Volume& v, double iso) {
 /// The local terms of chi for the elements whose lowest corner is q, given an inside test.
 struct Dims {
   std::int64_t nx, ny, nz;
-  std::int64_t at(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx * (j + ny * k); }
+  std::int64_t at(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return i + nx * (j + ny * k);
+  }
 };
 
 template <class In>
-std::int64_t cell_term(const Dims& d, std::int64_t i, std::int64_t j, std::int64_t k, const In& in) {
+std::int64_t cell_term(const Dims& d, std::int64_t i, std::int64_t j, std::int64_t k,
+                       const In& in) {
   if (i + 1 >= d.nx || j + 1 >= d.ny || k + 1 >= d.nz) return 0;
   int cfg = 0;
   for (int c = 0; c < 8; ++c)
@@ -177,7 +182,8 @@ std::int64_t euler_sum(const Dims& d, const In& in) {
           for (std::int64_t j = 0; j < d.ny; ++j)
             for (std::int64_t i = 0; i < d.nx; ++i) {
               acc += cell_term(d, i, j, k, in);
-              for (int a = 0; a < 3; ++a) acc += face_term(d, a, i, j, k, in) + edge_term(d, a, i, j, k, in);
+              for (int a = 0; a < 3; ++a)
+                acc += face_term(d, a, i, j, k, in) + edge_term(d, a, i, j, k, in);
             }
         return acc;
       },
@@ -250,23 +256,22 @@ constexpr float kFar = 1e20f;
 /// In-place squared EDT of f (0 at features, kFar elsewhere) over the box `lo`..`hi` of the
 /// lattice `d`, one axis at a time.
 void edt(std::vector<float>& f, const Dims& d, const Index3& lo, const Index3& hi) {
-  const std::int64_t n[3] = {d.nx, d.ny, d.nz};
   const std::int64_t stride[3] = {1, d.nx, d.nx * d.ny};
   for (int a = 0; a < 3; ++a) {
     const int u = (a + 1) % 3, w = (a + 2) % 3;
     const std::int64_t len = hi[static_cast<std::size_t>(a)] - lo[static_cast<std::size_t>(a)];
     const std::int64_t nu = hi[static_cast<std::size_t>(u)] - lo[static_cast<std::size_t>(u)];
     const std::int64_t nw = hi[static_cast<std::size_t>(w)] - lo[static_cast<std::size_t>(w)];
-    (void)n;
     tbb::parallel_for(
-        tbb::blocked_range<std::int64_t>(0, nu * nw, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+        tbb::blocked_range<std::int64_t>(0, nu * nw, 64),
+        [&](const tbb::blocked_range<std::int64_t>& r) {
           std::vector<float> g(static_cast<std::size_t>(len)), z(static_cast<std::size_t>(len) + 1);
           std::vector<std::int64_t> v(static_cast<std::size_t>(len));
           for (std::int64_t line = r.begin(); line < r.end(); ++line) {
             const std::int64_t cu = lo[static_cast<std::size_t>(u)] + line % nu;
             const std::int64_t cw = lo[static_cast<std::size_t>(w)] + line / nu;
-            const std::int64_t base = cu * stride[u] + cw * stride[w] +
-                                      lo[static_cast<std::size_t>(a)] * stride[a];
+            const std::int64_t base =
+                cu * stride[u] + cw * stride[w] + lo[static_cast<std::size_t>(a)] * stride[a];
             for (std::int64_t q = 0; q < len; ++q)
               g[static_cast<std::size_t>(q)] = f[static_cast<std::size_t>(base + q * stride[a])];
             // Lower envelope of parabolas (skipping far points).
@@ -277,7 +282,8 @@ void edt(std::vector<float>& f, const Dims& d, const Index3& lo, const Index3& h
               const auto fq = static_cast<double>(gq) + static_cast<double>(q * q);
               while (kk >= 0) {
                 const std::int64_t p = v[static_cast<std::size_t>(kk)];
-                const double fp = static_cast<double>(g[static_cast<std::size_t>(p)]) + static_cast<double>(p * p);
+                const double fp = static_cast<double>(g[static_cast<std::size_t>(p)]) +
+                                  static_cast<double>(p * p);
                 const double s = (fq - fp) / (2.0 * static_cast<double>(q - p));
                 if (s <= static_cast<double>(z[static_cast<std::size_t>(kk)])) {
                   --kk;
@@ -291,14 +297,18 @@ void edt(std::vector<float>& f, const Dims& d, const Index3& lo, const Index3& h
                 z[0] = -kFar;
               } else {
                 const std::int64_t p = v[static_cast<std::size_t>(kk - 1)];
-                const double fp = static_cast<double>(g[static_cast<std::size_t>(p)]) + static_cast<double>(p * p);
-                z[static_cast<std::size_t>(kk)] = static_cast<float>((fq - fp) / (2.0 * static_cast<double>(q - p)));
+                const double fp = static_cast<double>(g[static_cast<std::size_t>(p)]) +
+                                  static_cast<double>(p * p);
+                z[static_cast<std::size_t>(kk)] =
+                    static_cast<float>((fq - fp) / (2.0 * static_cast<double>(q - p)));
               }
             }
             if (kk < 0) continue;  // no feature on this line: all stay far
             std::int64_t m = 0;
             for (std::int64_t q = 0; q < len; ++q) {
-              while (m < kk && static_cast<double>(z[static_cast<std::size_t>(m + 1)]) < static_cast<double>(q)) ++m;
+              while (m < kk && static_cast<double>(z[static_cast<std::size_t>(m + 1)]) <
+                                   static_cast<double>(q))
+                ++m;
               const std::int64_t p = v[static_cast<std::size_t>(m)];
               const double dq = static_cast<double>(q - p);
               f[static_cast<std::size_t>(base + q * stride[a])] =
@@ -361,8 +371,8 @@ Volume close_tunnels(const Volume& mask, const TunnelClosingOptions& options,
                        " does not exist in the surface of " + mask.describe() + " at " +
                        format_double(options.iso));
   rep.genus_after = rep.genus_before;
-  std::uint64_t budget =
-      static_cast<std::uint64_t>(options.max_changed_fraction * static_cast<double>(rep.inside_before));
+  std::uint64_t budget = static_cast<std::uint64_t>(options.max_changed_fraction *
+                                                    static_cast<double>(rep.inside_before));
   if (options.max_changed_voxels) budget = std::min(budget, options.max_changed_voxels);
   rep.budget = budget;
   Index3 clo{d.nx, d.ny, d.nz}, chi{0, 0, 0};
@@ -436,7 +446,8 @@ Volume close_tunnels(const Volume& mask, const TunnelClosingOptions& options,
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sets.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& rr) {
                         for (std::size_t s = rr.begin(); s < rr.end(); ++s)
-                          delta[s] = euler_change(d, bits, sets[s], label, static_cast<std::int32_t>(s));
+                          delta[s] =
+                              euler_change(d, bits, sets[s], label, static_cast<std::int32_t>(s));
                       });
     // Smallest first (ties by first voxel), within the budget.
     std::vector<std::size_t> order;
@@ -465,7 +476,8 @@ Volume close_tunnels(const Volume& mask, const TunnelClosingOptions& options,
         }
       }
     }
-    if (step.accepted > 0) rep.genus_after = genus_of(bits, lat, options.mc, options.component, exists);
+    if (step.accepted > 0)
+      rep.genus_after = genus_of(bits, lat, options.mc, options.component, exists);
     step.genus_after = rep.genus_after;
     rep.steps.push_back(step);
     if (rep.budget_exhausted) break;

@@ -25,13 +25,14 @@ std::string to_string(SolverKind k) {
     case SolverKind::Sweep: return "sweep";
     case SolverKind::Cgnr: return "cgnr";
     case SolverKind::LeastSquares5: return "lsq5";
+    case SolverKind::Multigrid: return "multigrid";
   }
   return "auto";
 }
 
 SolverKind parse_solver(const std::string& name) {
   for (SolverKind k : {SolverKind::Auto, SolverKind::Direct, SolverKind::Sweep, SolverKind::Cgnr,
-                       SolverKind::LeastSquares5})
+                       SolverKind::LeastSquares5, SolverKind::Multigrid})
     if (name == to_string(k)) return k;
   throw InvalidInput("unknown solver '" + name +
                      "'; expected one of: auto, direct, sweep, cgnr, lsq5");

@@ -370,21 +370,56 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
 
 // ---------------------------------------------------------------------------------------
 
+namespace {
+constexpr std::size_t kAutoMultigridUnknowns = 20'000;
+constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
+}  // namespace
+
 SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control) {
-  // The rule, from bench/solver_bench.cpp (README): sparse LU reaches 1e-10 fastest at
-  // every size measured (1e4 to 1e6 unknowns; the sweeps need O(unknowns) sweeps and CGNR
-  // O(unknowns) iterations). Beyond Eigen's 32-bit indices the sweep is the only solver.
+  // The rule, from bench/solver_bench.cpp on Example 1 at alpha 0.5 to relative residual
+  // 1e-10 (process CPU seconds, 2-core VM; 1e5 and 1e6 iterative counts projected):
+  //   unknowns   direct (LU)   sweep (paper)         CGNR
+  //   3.5e3      0.011         0.33   (5.5e3 sweeps) 0.38  (5.3e3 iterations)
+  //   1.1e4      0.058         3.2    (1.6e4)        3.8   (1.7e4)
+  //   1.1e5      1.5           ~1e3   (~1.5e5)       ~1e3  (~1.9e5)
+  //   1.1e6      46            ~1e5   (~1.4e6)       ~1e5  (~2.1e6)
+  // The sweep count grows like unknowns^0.96 and CGNR's like unknowns^1.04, so sparse LU
+  // (which grows like unknowns^1.5 here) is the fastest at every size measured, by 30x at
+  // 1e4 and over 1000x at 1e6, and at any tolerance (it is exact up to round-off). Auto is
+  // therefore the direct solve; the sweep only where Eigen's 32-bit indices cannot hold
+  // the system.
+  // Multigrid (lib/multigrid: BiCGSTAB + smoothed aggregation) is linear in the unknowns
+  // and overtakes the LU at a few 1e4 unknowns (bench/multigrid_bench.cpp); below that the
+  // LU is faster and exact. solve_system falls back to the LU if multigrid stops early.
   (void)control;
   if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
     return SolverKind::Sweep;
+  if (system.unknowns() > kAutoMultigridUnknowns) return SolverKind::Multigrid;
   return SolverKind::Direct;
 }
 
 SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& network,
                          SolverKind kind, std::span<Vec2> x, const SolveControl& control) {
   control.validate();
-  if (kind == SolverKind::Auto) kind = choose_solver(system, control);
+  const bool automatic = kind == SolverKind::Auto;
+  if (automatic) kind = choose_solver(system, control);
   switch (kind) {
+    case SolverKind::Multigrid: {
+      SolveReport rep;
+      {
+        MultigridSolver s(system);
+        rep = s.solve(x, control);
+      }
+      if (rep.converged || !automatic || rep.status == "cancelled" ||
+          system.unknowns() > kAutoDirectFallbackUnknowns)
+        return rep;
+      // Auto promised the tolerance: finish with the exact solve.
+      DirectSolver d(system);
+      SolveReport dr = d.solve(x, control);
+      dr.setup_seconds += rep.setup_seconds + rep.solve_seconds;
+      dr.status += " (after multigrid: " + rep.status + ")";
+      return dr;
+    }
     case SolverKind::Sweep: {
       LineSweepSolver s(system, network);
       return s.solve(x, control);

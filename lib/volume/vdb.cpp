@@ -18,6 +18,7 @@
 //   the box: a node-sized tile or an absent node contributes one value.
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
+#include <openvdb/points/StreamCompression.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/blocked_range.h>
@@ -244,12 +245,26 @@ openvdb::Vec3d check_transform(const openvdb::math::Transform& xf, const std::st
   return s;
 }
 
+/// Decodes a blosc chunk with OpenVDB's own decoder (the one its reader will use).
+bool decode_blosc(const unsigned char* chunk, std::size_t n, std::span<unsigned char> out) {
+  try {
+    // bloscDecompress needs room for blosc's overhead past the decoded bytes; the caller's
+    // buffer has it.
+    openvdb::compression::bloscDecompress(reinterpret_cast<char*>(out.data()), out.size(),
+                                          out.size() + 16, reinterpret_cast<const char*>(chunk));
+    (void)n;
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 std::unique_ptr<ScalarField> read_vdb_impl(const std::string& path, const std::string& name) {
   // Check the file's structure first: OpenVDB trusts the sizes stored in it.
   std::string chosen;
   {
     const detail::vdb::MappedBytes bytes(path);
-    chosen = detail::vdb::check_file(bytes.data(), bytes.size(), path, name);
+    chosen = detail::vdb::check_file(bytes.data(), bytes.size(), path, name, decode_blosc);
   }
   openvdb::io::File file(path);
   file.open(/*delayLoad=*/false);

@@ -1,21 +1,24 @@
 // Packing charts, the multi-chart outputs, and the whole chain flatten_disks.
-#include <gtest/gtest.h>
+#include "isoparam/charts.hpp"
 
-#include <nlohmann/json.hpp>
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <chrono>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "disks_test_util.hpp"
-#include "isoparam/charts.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
 
 namespace isoparam {
 namespace {
 
-std::string tmp(const std::string& name) { return std::string(ISOPARAM_TEST_TMP) + "/disks_" + name; }
+std::string tmp(const std::string& name) {
+  return std::string(ISOPARAM_TEST_TMP) + "/disks_" + name;
+}
 
 void expect_packed_ok(const DisksResult& r) {
   const PackedCharts& p = r.packed;
@@ -37,10 +40,9 @@ void expect_packed_ok(const DisksResult& r) {
       }
     for (std::size_t b = a + 1; b < r.charts.size(); ++b) {
       const ChartPlacement& B = p.placements[b];
-      const bool apart = A.offset[0] + A.size[0] <= B.offset[0] ||
-                         B.offset[0] + B.size[0] <= A.offset[0] ||
-                         A.offset[1] + A.size[1] <= B.offset[1] ||
-                         B.offset[1] + B.size[1] <= A.offset[1];
+      const bool apart =
+          A.offset[0] + A.size[0] <= B.offset[0] || B.offset[0] + B.size[0] <= A.offset[0] ||
+          A.offset[1] + A.size[1] <= B.offset[1] || B.offset[1] + B.size[1] <= A.offset[1];
       EXPECT_TRUE(apart) << a << " and " << b;
     }
   }
@@ -143,6 +145,36 @@ TEST(FlattenDisks, SmoothedMaskWithComponentChoice) {
   expect_packed_ok(r);
 }
 
+TEST(FlattenDisks, CropAndThreadCounts) {
+  // The crop x < 12 of a sphere is already a disk: no cut at all.
+  DisksOptions o;
+  o.crop = Box{{0, 0, 0}, {12, 24, 24}};
+  const DisksResult c = flatten_disks(*synthetic::sphere(24, 8.0), 0.0, o);
+  ASSERT_EQ(c.charts.size(), 1u);
+  for (const DisksStep& s : c.steps) {
+    EXPECT_NE(s.action, "cut_graph");
+    EXPECT_NE(s.action, "auto_cut");
+  }
+  EXPECT_EQ(c.charts[0].quality.flipped, 0u);
+  // The same charts for one thread and for all.
+  o = {};
+  o.smooth = true;
+  const Volume mask = testing::binary_mask(*synthetic::double_torus(32), 0.0);
+  DisksResult one;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = flatten_disks(mask, 0.5, o);
+  }
+  const DisksResult all = flatten_disks(mask, 0.5, o);
+  ASSERT_EQ(one.charts.size(), all.charts.size());
+  for (std::size_t k = 0; k < one.charts.size(); ++k) {
+    EXPECT_EQ(one.charts[k].surface.mesh.triangles, all.charts[k].surface.mesh.triangles);
+    EXPECT_EQ(one.charts[k].surface.mesh.positions, all.charts[k].surface.mesh.positions);
+    EXPECT_EQ(one.charts[k].uv, all.charts[k].uv);
+  }
+  EXPECT_EQ(one.packed.uv, all.packed.uv);
+}
+
 TEST(FlattenDisks, ErrorsNameTheComponent) {
   DisksOptions o;
   o.auto_cut_closed = false;
@@ -173,7 +205,8 @@ TEST(FlattenDisks, BrainMaskTwoHemispheres) {
     GTEST_SKIP() << "brain mask not found in " << ISOPARAM_SHARED_DATA;
   const auto t0 = std::chrono::steady_clock::now();
   const Volume v = read_nrrd(testing::shared_file("mricron_ch2_brainmask_181x217x181.nrrd"));
-  const double t_read = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double t_read =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   DisksOptions o;
   o.cuts = {parse_plane_cut("x=90")};
   const DisksResult r = flatten_disks(v, 0.5, o);
@@ -191,8 +224,8 @@ TEST(FlattenDisks, BrainMaskTwoHemispheres) {
     EXPECT_EQ(c.euler, 1);
     EXPECT_EQ(c.quality.flipped, 0u) << c.name;
     std::cout << "[ brain    ] " << c.name << ": " << c.surface.mesh.num_vertices()
-              << " vertices, flipped " << c.quality.flipped << ", solve " << c.solve.status
-              << " (" << c.solve.iterations << " iterations)\n";
+              << " vertices, flipped " << c.quality.flipped << ", solve " << c.solve.status << " ("
+              << c.solve.iterations << " iterations)\n";
   }
   expect_packed_ok(r);
   std::cout << "[ brain    ] read " << t_read << " s, chain " << r.timings.total << " s (extract "

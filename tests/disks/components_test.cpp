@@ -77,7 +77,8 @@ TEST(Components, ParseForms) {
   EXPECT_EQ(c.rule, ComponentRule::Seed);
   EXPECT_EQ(c.seed, (Index3{90, -3, 4}));
   EXPECT_EQ(c.describe(), "seed 90,-3,4");
-  for (const char* bad : {"", "-1", "x", "rank:", "rank:a", "seed:1,2", "seed:1,2,3,4", "seed:a,b,c"})
+  for (const char* bad :
+       {"", "-1", "x", "rank:", "rank:a", "seed:1,2", "seed:1,2,3,4", "seed:a,b,c"})
     EXPECT_THROW(parse_component_choice(bad), InvalidInput) << bad;
 }
 

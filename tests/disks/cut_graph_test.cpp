@@ -1,6 +1,5 @@
 // Cut graphs: handles and extra boundary loops cut open along the 4*-network.
 #include <gtest/gtest.h>
-
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -120,8 +119,7 @@ TEST(CutGraph, DiskNeedsNoCutAndSphereIsAnError) {
     EXPECT_NE(std::string(e.what()).find("genus 0"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("plane"), std::string::npos) << e.what();
   }
-  const IsoSurface disk =
-      extract_isosurface(*synthetic::example1(24), synthetic::example1_iso);
+  const IsoSurface disk = extract_isosurface(*synthetic::example1(24), synthetic::example1_iso);
   const CutGraph g = compute_cut_graph(disk);
   EXPECT_TRUE(g.edges.empty());
   const DiskCut dc = cut_to_disk(disk);

@@ -154,8 +154,8 @@ TEST(PlaneCutParse, FormsAndErrors) {
   EXPECT_FALSE(c.lattice);
   EXPECT_EQ(c.normal, (Vec3{1, 0.5, -2}));
   EXPECT_EQ(c.offset, 10.25);
-  for (const char* bad : {"", "x", "x=", "x=1.5", "w=3", "n=1,2:3", "n=0,0,0:1", "n=1,2,3",
-                          "n=1,2,3:z"})
+  for (const char* bad :
+       {"", "x", "x=", "x=1.5", "w=3", "n=1,2:3", "n=0,0,0:1", "n=1,2,3", "n=1,2,3:z"})
     EXPECT_THROW(parse_plane_cut(bad), InvalidInput) << bad;
 }
 

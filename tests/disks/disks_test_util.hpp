@@ -20,7 +20,8 @@ inline Volume binary_mask(const ScalarField& f, double iso) {
   const Volume dense = materialize(f);
   std::vector<std::uint8_t> bits(static_cast<std::size_t>(dense.lattice().points()));
   const auto data = dense.data<float>();
-  for (std::size_t i = 0; i < bits.size(); ++i) bits[i] = static_cast<double>(data[i]) > iso ? 1 : 0;
+  for (std::size_t i = 0; i < bits.size(); ++i)
+    bits[i] = static_cast<double>(data[i]) > iso ? 1 : 0;
   return Volume(dense.lattice(), Volume::Storage(std::move(bits)), "mask of " + f.describe());
 }
 

@@ -1,14 +1,14 @@
 // Shroud smoothing of binary-mask surfaces: the energy goes down, vertices stay on their
 // edges, the topology and the network are unchanged, no self-intersection.
-#include <gtest/gtest.h>
+#include "isoparam/shroud.hpp"
 
+#include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
 #include <chrono>
 
 #include "disks_test_util.hpp"
 #include "isoparam/error.hpp"
-#include "isoparam/shroud.hpp"
 
 namespace isoparam {
 namespace {
@@ -127,7 +127,7 @@ TEST(Shroud, ConvergesAndChecksItsInput) {
 TEST(SelfIntersections, FindsCrossingTriangles) {
   IsoSurface s;
   s.lattice.dims = {4, 4, 4};
-  s.mesh.positions = {{1, 1, 1.5}, {2, 1, 1.5}, {1.5, 2, 1.5},    // flat triangle
+  s.mesh.positions = {{1, 1, 1.5},   {2, 1, 1.5},   {1.5, 2, 1.5},     // flat triangle
                       {1.5, 1.4, 1}, {1.5, 1.4, 2}, {1.5, 1.9, 1.7}};  // pierces it
   s.mesh.triangles = {{0, 1, 2}, {3, 4, 5}};
   s.tags.resize(6);

@@ -69,8 +69,11 @@ TEST(CloseTunnels, TorusWithANarrowHoleBecomesASphere) {
   const Topology t = analyze_topology(extract_isosurface(closed, 0.5).mesh);
   EXPECT_EQ(t.components.front().genus, 0);
   EXPECT_EQ(t.components.front().boundary_loops, 0u);
-  // The plug is much smaller than what a plain closing adds (it fills only the hole).
+  // The plug is small: it fills the hole's throat only.
   EXPECT_LT(r.changed_voxels, 2000u);
+  std::cout << "[ tunnels  ] torus R 7 r 4.5: " << r.changed_voxels << " voxels added (budget "
+            << r.budget << "), genus " << r.genus_before << " -> " << r.genus_after << " at radius "
+            << r.steps.back().radius << ", box " << r.changed_box.to_string() << "\n";
 }
 
 TEST(CloseTunnels, BudgetIsABound) {

@@ -9,11 +9,12 @@
 #     build/tests/fuzz/fuzz_nrrd_smoke --iterations 0 --write-corpus corpus/nrrd
 #     build/tests/fuzz/fuzz_nrrd -max_total_time=60 -rss_limit_mb=2048 corpus/nrrd
 set(ISOPARAM_FUZZ_FORMATS nrrd nifti vdb raw)
-# Mutations per smoke run: each runs in about a second on one core (Release).
-set(_smoke_iterations_nrrd 4000)
-set(_smoke_iterations_nifti 3000)
-set(_smoke_iterations_vdb 1500)
-set(_smoke_iterations_raw 4000)
+# Mutations per smoke run: each run takes about a second on one core (Release), a few
+# in Debug.
+set(_smoke_iterations_nrrd 20000)
+set(_smoke_iterations_nifti 10000)
+set(_smoke_iterations_vdb 600)
+set(_smoke_iterations_raw 20000)
 
 if(ISOPARAM_BUILD_TESTS)
   foreach(_fmt ${ISOPARAM_FUZZ_FORMATS})

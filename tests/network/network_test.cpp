@@ -149,6 +149,8 @@ IsoSurface mold_full() {
   return testing::extract(*f, 0.0);
 }
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 class Theorem2 : public ::testing::TestWithParam<Case> {};
 
 TEST_P(Theorem2, HoldsOnSyntheticFields) {
@@ -201,6 +203,8 @@ struct RealCase {
   double iso;
   Box crop;  // extraction region (empty: all)
 };
+
+void PrintTo(const RealCase& c, std::ostream* os) { *os << c.name; }
 
 class Theorem2Real : public ::testing::TestWithParam<RealCase> {};
 

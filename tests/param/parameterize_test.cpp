@@ -108,6 +108,8 @@ struct RealDisk {
   std::uint32_t component;
 };
 
+void PrintTo(const RealDisk& c, std::ostream* os) { *os << c.name; }
+
 class RealDisks : public ::testing::TestWithParam<RealDisk> {};
 
 TEST_P(RealDisks, NoFlipsAndCellVerticesAreMeans) {

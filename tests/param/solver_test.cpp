@@ -173,6 +173,10 @@ struct SolverCase {
   bool sweep, cgnr;
 };
 
+void PrintTo(const SolverCase& c, std::ostream* os) {
+  *os << c.surface << " clamp " << c.clamp << " alpha " << c.alpha;
+}
+
 std::vector<SolverCase> solver_cases() {
   std::vector<SolverCase> v;
   for (const auto& name : testing::synthetic_disk_names())

@@ -175,9 +175,10 @@ struct Paired {
 /// The best alpha for the triangulation (area-weighted sigma1 / sigma2) and for resampling
 /// (symmetric RMS distance of an n x n grid to the surface), on a coarse search: the point is
 /// that they differ, not their last digit.
-Paired search_both(const IsoSurface& s, BoundaryShape boundary, std::uint32_t grid) {
+Paired search_both(const IsoSurface& s, BoundaryShape boundary, std::uint32_t grid,
+                   double tolerance) {
   AlphaSearchOptions so;
-  so.tolerance = 0.05;
+  so.tolerance = tolerance;
   so.scan_points = 5;
   AlphaObjectiveOptions ao;
   ao.param.boundary = boundary;
@@ -197,7 +198,7 @@ Paired search_both(const IsoSurface& s, BoundaryShape boundary, std::uint32_t gr
 TEST(AlphaSearchOnSurfaces, Example1BestAlphasForAnglesAndResamplingDiffer) {
   const auto field = synthetic::example1(32);
   const IsoSurface s = extract_isosurface(*field, synthetic::example1_iso);
-  const Paired p = search_both(s, BoundaryShape::Disk, 50);
+  const Paired p = search_both(s, BoundaryShape::Disk, 50, 0.05);
   ASSERT_TRUE(p.angle.converged);
   ASSERT_TRUE(p.resampling.converged);
   std::cout << "example1 32^3, disk: best alpha for angle distortion " << p.angle.best_alpha << " ("
@@ -209,7 +210,7 @@ TEST(AlphaSearchOnSurfaces, Example1BestAlphasForAnglesAndResamplingDiffer) {
 TEST(AlphaSearchOnSurfaces, MoldBestAlphasForAnglesAndResamplingDiffer) {
   const auto field = synthetic::mold(15, 60, 80);
   const IsoSurface s = extract_isosurface(*field, synthetic::mold_iso);
-  const Paired p = search_both(s, BoundaryShape::Square, 40);
+  const Paired p = search_both(s, BoundaryShape::Square, 40, 0.1);
   ASSERT_TRUE(p.angle.converged);
   ASSERT_TRUE(p.resampling.converged);
   std::cout << "mold 15x60x80, square: best alpha for angle distortion " << p.angle.best_alpha

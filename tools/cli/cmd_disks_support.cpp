@@ -82,7 +82,9 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
                "error)")
       ->group(group);
   cmd.add_option("--charts-picture", out.picture,
-                 "Write the packed parameter domain of all charts as .svg or .png")
+                 "Write the packed parameter domain of all charts as .svg or .png (the 4*-network "
+                 "lines of every chart, flipped triangles in red; above 20000 triangles without "
+                 "the triangulation, on a larger canvas)")
       ->group(group);
 }
 
@@ -128,7 +130,18 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
   double write_seconds = 0;
   const Stopwatch tw;
   if (!mesh_path.empty()) write_charts_mesh(r.packed, mesh_path);
-  if (!cli.picture.empty()) write_charts_picture(r.packed, cli.picture);
+  if (!cli.picture.empty()) {
+    // Dense meshes: the network lines alone, thinner, on a larger canvas (the triangulation
+    // would cover the picture).
+    DomainPictureOptions po;
+    const std::size_t nt = r.packed.mesh.num_triangles();
+    if (nt > 20000) {
+      po.draw_triangulation = false;
+      po.size = nt > 100000 ? 2048 : 1536;
+      po.line_width = 0.6;
+    }
+    write_charts_picture(r.packed, cli.picture, po);
+  }
   if (!report_path.empty()) {
     const std::string tmp = report_path + ".partial";
     {
@@ -154,7 +167,8 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
   std::ostringstream o;
   o << "isoparam flatten (disks): " << field.describe() << " at iso " << num(iso) << "\n";
   for (const DisksStep& s : r.steps)
-    if (s.action != "parameterize") o << "  " << s.action << "  " << s.target << ": " << s.detail << "\n";
+    if (s.action != "parameterize")
+      o << "  " << s.action << "  " << s.target << ": " << s.detail << "\n";
   std::uint64_t flipped = 0;
   for (const Chart& c : r.charts) {
     flipped += c.quality.flipped;

@@ -35,7 +35,7 @@ struct DiskCliOptions {
   double min_piece = 0.002;
   bool no_auto_cut = false;
   bool no_cut_graph = false;
-  std::string picture;  ///< packed domain picture (.svg or .png)
+  std::string picture;           ///< packed domain picture (.svg or .png)
   bool component_given = false;  ///< set by the parser when --component was passed
 };
 

@@ -39,6 +39,8 @@ struct Subcommand {
 
 Subcommand add_info_command(CLI::App& root);
 Subcommand add_extract_command(CLI::App& root);
+Subcommand add_flatten_command(CLI::App& root);
+Subcommand add_resample_command(CLI::App& root);
 
 /// The INPUT forms, for --help footers.
 std::string input_forms_help();

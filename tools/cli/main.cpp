@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   std::vector<Subcommand> commands;
   commands.push_back(add_info_command(app));
   commands.push_back(add_extract_command(app));
+  commands.push_back(add_flatten_command(app));
+  commands.push_back(add_resample_command(app));
 
   try {
     app.parse(argc, argv);

@@ -55,12 +55,17 @@ struct UnionFind {
     a = find(a);
     b = find(b);
     if (a == b) return false;
-    if (a < b) parent[b] = a; else parent[a] = b;
+    if (a < b)
+      parent[b] = a;
+    else
+      parent[a] = b;
     return true;
   }
 };
 
-inline std::int32_t tag_coord(const VertexTag& t, int f) { return f == 0 ? t.i : f == 1 ? t.j : t.k; }
+inline std::int32_t tag_coord(const VertexTag& t, int f) {
+  return f == 0 ? t.i : f == 1 ? t.j : t.k;
+}
 
 /// True if the two vertices are edge vertices on a common lattice plane (a network edge).
 inline bool on_common_plane(const VertexTag& a, const VertexTag& b) {

@@ -91,7 +91,7 @@ struct DisksStep {
 };
 
 struct DisksOptions {
-  Box crop{};     ///< half-open lattice box to extract from (empty: the whole lattice)
+  Box crop{};      ///< half-open lattice box to extract from (empty: the whole lattice)
   McOptions mc{};  ///< mc.region must stay empty (use crop)
   bool close_tunnels = false;
   TunnelClosingOptions tunnels{};  ///< tunnels.iso is set to the chain's iso
@@ -127,7 +127,7 @@ struct DisksTimings {
 struct DisksResult {
   std::vector<Chart> charts;
   PackedCharts packed;
-  Topology topology;  ///< of the whole extraction
+  Topology topology;                      ///< of the whole extraction
   std::vector<std::uint32_t> components;  ///< chosen, as numbered in `topology`
   std::vector<DisksStep> steps;
   TunnelClosingReport tunnels;  ///< if options.close_tunnels
@@ -139,7 +139,9 @@ struct DisksResult {
   DisksOptions options;
 
   /// The run as JSON: input {description, dims, spacing, origin, iso, crop},
-  /// topology {vertices, triangles, components, boundary_loops, euler, chosen},
+  /// topology {vertices, triangles, components, boundary_loops, euler, chosen,
+  /// largest_components [{index, vertices, triangles, area, boundary_loops, euler, genus,
+  /// bbox_min, bbox_max}] (the first 32)},
   /// steps [{action, target, detail, <numbers>}], charts [{name, vertices, triangles,
   /// boundary_loops, euler, area, unknowns, placement {scale, offset, size},
   /// solve {solver, iterations, relative_residual, converged, status, seconds},

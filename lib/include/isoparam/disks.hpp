@@ -80,9 +80,9 @@ struct CutSurface {
   /// vertex have its position and tag). The first copy of every input vertex keeps its
   /// index, so original_vertex[v] == v for v < input vertices.
   std::vector<std::uint32_t> original_vertex;
-  std::uint64_t cut_edges = 0;          ///< distinct input edges the split separated
-  std::uint32_t duplicated_vertices = 0;  ///< vertices added (copies beyond the first)
-  double cut_length = 0.0;              ///< sum of the cut edges' world lengths
+  std::uint64_t cut_edges = 0;                        ///< distinct input edges the split separated
+  std::uint32_t duplicated_vertices = 0;              ///< vertices added (copies beyond the first)
+  double cut_length = 0.0;                            ///< sum of the cut edges' world lengths
   Vec3 cut_bbox_min{0, 0, 0}, cut_bbox_max{0, 0, 0};  ///< of the cut edges' end points
 };
 
@@ -135,11 +135,11 @@ CutSurface apply_plane_cut(const IsoSurface& surface, const PlaneCut& cut);
 // Cut graphs: handles and extra boundary loops.
 
 struct CutGraphOptions {
-  /// Interior base points tried per round (see compute_cut_graph); a closed surface needs
-  /// at least one. >= 1.
+  /// Base-point candidates (see compute_cut_graph): up to this many far ends of arcs per
+  /// round, and this many farthest-point samples. >= 1 (a closed surface needs a base point).
   std::uint32_t root_candidates = 6;
-  /// Rounds of adding a base point; each round keeps the best candidate if it shortens the
-  /// cut. >= 1.
+  /// Rounds, each adding at most one base point (the best candidate, if it shortens the
+  /// cut): at most this many base points. >= 1.
   std::uint32_t max_base_points = 3;
   void validate() const;
 };
@@ -154,9 +154,9 @@ struct CutArc {
 struct CutGraph {
   /// Edges to cut (vertex pairs of the input, a < b, sorted).
   std::vector<std::array<std::uint32_t, 2>> edges;
-  std::vector<CutArc> arcs;   ///< shortest first
-  double length = 0.0;        ///< total world length of `edges` (shared stretches once)
-  std::uint32_t genus = 0;    ///< handles of the input
+  std::vector<CutArc> arcs;          ///< shortest first
+  double length = 0.0;               ///< total world length of `edges` (shared stretches once)
+  std::uint32_t genus = 0;           ///< handles of the input
   std::uint32_t boundary_loops = 0;  ///< of the input
   /// Interior roots used (input vertices), in the order they were added; pruning may leave
   /// one off the cut. arcs.size() == 2 genus + boundary_loops + base_points.size() - 1.

@@ -24,9 +24,10 @@ enum class SolverKind : std::uint8_t {
   Sweep,          ///< the paper's line sweeps: tridiagonal solves along the lines, red/black parallel
   Cgnr,           ///< conjugate gradients on the normal equations of (6) (Eigen LSCG)
   LeastSquares5,  ///< least-squares solution of the over-determined system (5) (reference)
+  Multigrid,      ///< BiCGSTAB preconditioned by smoothed-aggregation AMG: O(N) (lib/multigrid)
 };
 std::string to_string(SolverKind);
-/// "auto", "direct", "sweep", "cgnr", "lsq5"; throws InvalidInput listing the names.
+/// "auto", "direct", "sweep", "cgnr", "lsq5", "multigrid"; throws InvalidInput listing the names.
 SolverKind parse_solver(const std::string&);
 
 struct ParamOptions {

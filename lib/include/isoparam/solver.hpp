@@ -5,7 +5,8 @@
 // relative_residual() for every solver, setup and solve seconds, converged + status.
 // Non-convergence (iteration or time cap, cancellation, breakdown) is a status, never an
 // exception. The library runs in the caller's tbb::task_arena; results are bit-identical
-// for any number of threads.
+// for any number of threads. A solver keeps a reference to its system (and network): they
+// must outlive it.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -38,6 +39,12 @@ SolveControl solve_control(const ParamOptions& options);
 /// of vertex j on a piece is 2 x_j - w-_j x_{j-1} - w+_j x_{j+1} = (the vertex's other-plane
 /// combination at the current values): (6) times two. All factorizations are computed once
 /// here; all solver memory is allocated here.
+///
+/// Convergence is that of a block Gauss-Seidel iteration: the sweep count to a fixed
+/// residual grows about in proportion to the unknowns (measured ~unknowns^0.96: 1.6e4
+/// sweeps for 1.1e4 unknowns on Example 1 at alpha 0.5, as the paper's ~15,000 for 1e4),
+/// and ill-conditioned systems (large alpha with vertices close to lattice points, see
+/// kMinWeight) converge much slower still.
 class LineSweepSolver {
  public:
   LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network);
@@ -61,7 +68,9 @@ class LineSweepSolver {
 };
 
 /// Sparse LU of (6) (Eigen::SparseLU, COLAMD ordering), both right-hand sides at once;
-/// up to three steps of iterative refinement if the residual is above the tolerance.
+/// up to three steps of iterative refinement if the residual is above the tolerance. The
+/// factorization is the setup (constructor); solve() is not interruptible, so the time cap
+/// does not apply to it.
 class DirectSolver {
  public:
   explicit DirectSolver(const ConvexSystem& system);
@@ -103,7 +112,10 @@ class CgnrSolver {
 /// couple second neighbours along the lines, (6) does not), so the report's
 /// relative_residual, that of (6) at this solution as for every solver, is not small on a
 /// curved surface; own_relative_residual is that of the normal equations solved, and
-/// `converged` refers to it.
+/// `converged` refers to it. Measured (tests/param/solver_test.cpp): on Example 1 (n = 32)
+/// the two solutions differ by 0.12 (alpha 0), 0.22 (0.5) and 0.27 (1) at most in uv on
+/// the unit disk (RMS 0.07 to 0.16), and (6)'s relative residual at the (5) solution is
+/// 1e-2; even on a flat 9 x 9 grid cut they differ by 0.02.
 class LeastSquares5Solver {
  public:
   explicit LeastSquares5Solver(const ConvexSystem& system);
@@ -118,7 +130,30 @@ class LeastSquares5Solver {
   std::unique_ptr<Impl> impl_;
 };
 
-/// What SolverKind::Auto runs for a system of this size (rule in solver.cpp).
+/// BiCGSTAB on (6), u and v together, preconditioned by one V-cycle of smoothed-aggregation
+/// AMG (lib/multigrid/amg.cpp says why this design); the hierarchy is built in the
+/// constructor. Iterations to a relative residual of 1e-10 stay flat as the surface grows,
+/// so the cost is linear in the unknowns.
+class MultigridSolver {
+ public:
+  explicit MultigridSolver(const ConvexSystem& system);
+  ~MultigridSolver();
+  MultigridSolver(MultigridSolver&&) noexcept;
+  MultigridSolver& operator=(MultigridSolver&&) noexcept;
+  SolveReport solve(std::span<Vec2> x, const SolveControl& control);
+  double setup_seconds() const;
+  std::size_t levels() const;
+  /// Bytes of the hierarchy and the Krylov workspace, per unknown.
+  double bytes_per_unknown() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// What SolverKind::Auto runs for a system of this size: the direct solve (the measured
+/// table is next to the rule in lib/param/reference_solvers.cpp), the sweep only beyond
+/// Eigen's 32-bit indices.
 SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control);
 
 /// Setup + solve with the named solver (Auto: choose_solver); setup_seconds in the report.

@@ -7,8 +7,11 @@
 // io::File::readGrid will walk it (header, file metadata, grid descriptors, then the chosen
 // grid's compression flags, metadata, transform, topology and leaf buffers), checking
 // every count, length and offset against the bytes that are really there and every
-// compressed chunk's declared sizes against what the reader will decompress into. Only a
-// file that passes is handed to OpenVDB.
+// compressed chunk's declared sizes against what the reader will decompress into, and
+// decoding every compressed chunk once (OpenVDB leaks the nodes it was reading when a
+// chunk fails to decode, and a decoder may trust a corrupt stream). Only a file that
+// passes is handed to OpenVDB. Blosc is decoded through OpenVDB's own functions (passed in
+// as a Decoder, so this header needs no OpenVDB include); zip with zlib.
 //
 // Supported: file format versions 222..224 (OpenVDB 3 and later) with grid offsets (files
 // written by io::File), float grids (Tree_float_5_4_3, also saved as half floats), linear
@@ -23,18 +26,27 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
+#include <span>
 #include <string>
 #include <string_view>
 #include <tuple>
 #include <vector>
 
+#include <zlib.h>
+
 #include "isoparam/error.hpp"
 #include "volume/detail/io_util.hpp"
 
 namespace isoparam::detail::vdb {
+
+/// Decodes one blosc chunk of `n` bytes (its header already checked) into `out`, which has
+/// room for the decoded bytes; returns false if it does not decode to out.size() bytes.
+using BloscDecoder = std::function<bool(const unsigned char* chunk, std::size_t n,
+                                        std::span<unsigned char> out)>;
 
 inline constexpr std::int64_t kMagic = 0x56444220;
 inline constexpr std::uint32_t kMinVersion = 222;  // node mask compression (OpenVDB 3.0)
@@ -83,8 +95,12 @@ class MappedBytes {
 /// Little-endian reads with bounds checks; every failure names the file and the offset.
 class Cursor {
  public:
-  Cursor(const unsigned char* data, std::size_t size, const std::string& name)
-      : data_(data), size_(size), name_(name) {}
+  Cursor(const unsigned char* data, std::size_t size, const std::string& name,
+         const BloscDecoder& blosc)
+      : data_(data), size_(size), name_(name), blosc_(blosc) {}
+
+  const BloscDecoder& blosc() const { return blosc_; }
+  std::vector<unsigned char>& scratch() { return scratch_; }
 
   [[noreturn]] void fail(const std::string& what) const {
     throw InvalidInput(name_ + ": corrupt or unsupported VDB file at byte " + std::to_string(pos_) +
@@ -134,6 +150,8 @@ class Cursor {
   const unsigned char* data_;
   std::size_t size_;
   const std::string& name_;
+  const BloscDecoder& blosc_;
+  std::vector<unsigned char> scratch_;
   std::size_t pos_ = 0;
 };
 
@@ -162,6 +180,23 @@ inline void check_blosc_header(Cursor& c, const unsigned char* p, std::uint64_t 
     c.fail(std::string(what) + ": blosc block size " + std::to_string(blocksize) + " is invalid");
   if ((p[2] & 0x2) && std::uint64_t{cbytes} != std::uint64_t{nbytes} + kHeader)
     c.fail(std::string(what) + ": stored blosc chunk of the wrong size");
+  if (nbytes == 0) return;  // nothing to decode (blosc reports 0 bytes, as expected)
+  auto& out = c.scratch();
+  out.resize(static_cast<std::size_t>(nbytes) + kHeader);
+  if (!c.blosc()(p, static_cast<std::size_t>(n), std::span(out.data(), nbytes)))
+    c.fail(std::string(what) + ": blosc chunk does not decode");
+}
+
+/// A zlib chunk (io::unzipFromStream) must inflate to exactly `expected` bytes.
+inline void check_zip(Cursor& c, const unsigned char* p, std::uint64_t n, std::uint64_t expected,
+                      const char* what) {
+  auto& out = c.scratch();
+  out.resize(static_cast<std::size_t>(expected) + 1);
+  uLongf got = static_cast<uLongf>(expected);
+  const int r = uncompress(out.data(), &got, p, static_cast<uLong>(n));
+  if (r != Z_OK || got != expected)
+    c.fail(std::string(what) + ": zip chunk does not inflate to " + std::to_string(expected) +
+           " bytes");
 }
 
 /// io::readData: one chunk of `expected` raw bytes, stored per the compression flags.
@@ -179,7 +214,11 @@ inline void check_data(Cursor& c, std::uint64_t expected, std::uint32_t compress
     }
     const auto un = static_cast<std::uint64_t>(n);
     const unsigned char* p = c.bytes(un, what);
-    if (compression & kCompressBlosc) check_blosc_header(c, p, un, expected, what);
+    if (compression & kCompressBlosc) {
+      check_blosc_header(c, p, un, expected, what);
+    } else {
+      check_zip(c, p, un, expected, what);
+    }
     return;
   }
   c.skip(expected, what);
@@ -371,8 +410,8 @@ struct Descriptor {
 /// Checks the file and picks the grid to read: `wanted` by name, else the first float
 /// grid. Returns the chosen descriptor's name as io::File::readGrid accepts it.
 inline std::string check_file(const unsigned char* data, std::size_t size, const std::string& path,
-                              const std::string& wanted) {
-  Cursor c(data, size, path);
+                              const std::string& wanted, const BloscDecoder& blosc) {
+  Cursor c(data, size, path, blosc);
   if (size < 8 || c.get<std::int64_t>("magic") != kMagic)
     throw InvalidInput(path + ": not a VDB file (no OpenVDB magic number at the start)");
   const auto version = c.get<std::uint32_t>("file version");

@@ -1,0 +1,190 @@
+// `isoparam flatten [INPUT] --iso T [--alpha A] [--boundary disk|square] [--solver NAME]
+//   [--component K] [--crop x0:x1,y0:y1,z0:z1] [--threads N] -o OUT.obj [--report R.json]
+//   [--svg P.svg] [--png P.png]`: the paper's parameterization of a disk-shaped isosurface,
+// and with --disks auto (or any of --cut-plane, --close-tunnels, --smooth) the whole chain
+// from any isosurface to packed charts. With no INPUT: the paper's Example 1 (32^3) to
+// example1.obj. The OBJ has v in world coordinates and one vt per v in the same order.
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "cmd_disks_support.hpp"
+#include "common.hpp"
+#include "isoparam/error.hpp"
+#include "isoparam/flatten.hpp"
+#include "isoparam/mesh_io.hpp"
+#include "isoparam/render.hpp"
+
+namespace isoparam::cli {
+namespace {
+
+constexpr const char* kDefaultInput = "synthetic:example1";
+constexpr const char* kDefaultOutput = "example1.obj";
+
+struct FlattenArgs {
+  std::string input;
+  std::optional<double> iso;
+  double alpha = 0.5;
+  std::string boundary = "disk";
+  std::string solver = "auto";
+  std::string crop;
+  std::string raw;
+  std::string output;
+  std::string report;
+  std::string svg;
+  std::string png;
+  double tolerance = 1e-10;
+  std::int64_t max_iterations = 1'000'000;
+  double max_seconds = 600.0;
+  int threads = 0;
+  DiskCliOptions disk;
+};
+
+std::string lower_ext(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw IoError("cannot open '" + path + "' for writing");
+  f << text;
+  f.close();
+  if (!f) {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+    throw IoError("cannot write '" + path + "'");
+  }
+}
+
+int run_flatten(FlattenArgs& a) {
+  const bool default_run = a.input.empty();
+  const std::string input_spec = default_run ? kDefaultInput : a.input;
+  std::string output = a.output;
+  if (output.empty()) {
+    if (!default_run) throw UsageError("flatten: -o OUT.obj is required when an INPUT is given");
+    output = kDefaultOutput;
+  }
+  const std::string ext = lower_ext(output);
+  if (ext != ".obj" && ext != ".ply")
+    throw UsageError("flatten: output '" + output + "' must end in .obj or .ply");
+  if (!a.svg.empty() && lower_ext(a.svg) != ".svg")
+    throw UsageError("flatten: --svg path '" + a.svg + "' must end in .svg");
+  if (!a.png.empty() && lower_ext(a.png) != ".png")
+    throw UsageError("flatten: --png path '" + a.png + "' must end in .png");
+
+  const ThreadLimit limit(a.threads);
+  const Input in = load_input(input_spec, a.raw);
+  const double iso = resolve_iso(in, a.iso, "flatten");
+  const Lattice& lat = in.field->lattice();
+
+  FlattenOptions opt;
+  opt.iso = iso;
+  if (!a.crop.empty()) opt.crop = resolve_crop(a.crop, lat);
+  opt.param.alpha = a.alpha;
+  if (a.boundary == "disk") opt.param.boundary = BoundaryShape::Disk;
+  else if (a.boundary == "square") opt.param.boundary = BoundaryShape::Square;
+  else throw UsageError("flatten: --boundary must be disk or square, got '" + a.boundary + "'");
+  opt.param.solver = parse_solver(a.solver);
+  opt.param.tolerance = a.tolerance;
+  opt.param.max_iterations = a.max_iterations;
+  opt.param.max_seconds = a.max_seconds;
+
+  if (disk_chain_requested(a.disk)) {
+    if (!a.svg.empty() || !a.png.empty())
+      throw UsageError("flatten: with --disks, draw the packed charts with --picture P.svg|P.png");
+    const DisksOptions d = make_disks_options(a.disk, opt.crop, opt.param, opt.mc);
+    return run_disks(*in.field, iso, d, a.disk, output, a.report, std::cout);
+  }
+  if (a.disk.component_given) {
+    const std::string& c = a.disk.component;
+    if (c != "largest") {
+      std::uint32_t k = 0;
+      const auto r = std::from_chars(c.data(), c.data() + c.size(), k);
+      if (r.ec != std::errc() || r.ptr != c.data() + c.size())
+        throw UsageError("flatten: --component '" + c +
+                         "' needs --disks auto (without it, give an index K, largest first)");
+      opt.component = k;
+    } else {
+      opt.component = 0;
+    }
+  }
+
+  const FlattenResult res = flatten(*in.field, opt);
+
+  const Stopwatch t_write;
+  MeshWriteOptions w;
+  w.uv = res.uv;
+  if (ext == ".ply") w.tags = res.surface.tags;
+  write_mesh(res.surface.mesh, output, w);
+  if (!a.svg.empty() || !a.png.empty()) {
+    const DomainLines lines = domain_lines(res.surface.mesh, res.surface.tags);
+    if (!a.svg.empty()) write_domain_svg(res.surface.mesh, res.uv, lines, a.svg);
+    if (!a.png.empty()) write_domain_png(res.surface.mesh, res.uv, lines, a.png);
+  }
+  if (!a.report.empty()) write_text(a.report, res.report_json() + "\n");
+  const double write_seconds = t_write.seconds();
+
+  const auto& s = res.solve;
+  std::ostringstream o;
+  o << "isoparam flatten: " << in.spec << " -> " << output << "\n";
+  o << "  input     " << in.field->describe() << ", " << dims_text(lat.dims) << " points, iso "
+    << num(iso) << (a.iso ? "" : " (documented isovalue)") << "\n";
+  o << "  surface   " << res.topology.vertices << " vertices, " << res.topology.triangles
+    << " triangles, " << res.topology.components.size() << " component(s); flattened component "
+    << res.component << ": " << res.surface.mesh.num_vertices() << " vertices, "
+    << res.boundary.size() << " on its boundary, " << res.unknowns << " unknowns\n";
+  o << "  map       alpha " << num(a.alpha) << ", boundary " << a.boundary << ", solver "
+    << s.solver << ": " << s.iterations << " iterations, relative residual "
+    << num(s.relative_residual) << ", " << (s.converged ? "converged" : s.status) << " ("
+    << seconds_text(s.setup_seconds + s.solve_seconds) << ")\n";
+  o << "  quality   " << res.quality.flipped << " flipped, " << res.quality.degenerate
+    << " degenerate triangles\n";
+  o << "  threads   " << limit.threads() << "; total " << seconds_text(res.timings.total)
+    << " + writing " << seconds_text(write_seconds) << "\n";
+  o << "  wrote     " << output << (a.report.empty() ? "" : ", " + a.report)
+    << (a.svg.empty() ? "" : ", " + a.svg) << (a.png.empty() ? "" : ", " + a.png) << "\n";
+  std::cout << o.str() << std::flush;
+  return s.converged ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+Subcommand add_flatten_command(CLI::App& root) {
+  auto args = std::make_shared<FlattenArgs>();
+  CLI::App* sub = root.add_subcommand(
+      "flatten",
+      "Parameterize the isosurface F = T onto the unit disk or square (Nielson, Lee & Zhang "
+      "2004): the boundary by eq. (1), the interior by system (6) over the 4*-network. The "
+      "surface must be a disk (one component, one boundary loop, euler 1): pick a component "
+      "with --component K, crop with --crop, or let --disks auto cut it into disks. With no "
+      "INPUT: the paper's Example 1 to example1.obj.");
+  sub->add_option("INPUT", args->input, "Volume file or synthetic:NAME[:ARGS]; default synthetic:example1");
+  sub->add_option("--iso", args->iso, "Isovalue T (required for files)");
+  sub->add_option("--alpha", args->alpha,
+                  "Exponent of eq. (1): 0 uniform, 0.5 centripetal (default), 1 chord length; any real");
+  sub->add_option("--boundary", args->boundary, "disk (default) or square");
+  sub->add_option("--solver", args->solver,
+                  "auto (default), direct, multigrid, sweep (the paper's line sweeps), cgnr, lsq5");
+  sub->add_option("--crop", args->crop,
+                  "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
+  sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");
+  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1 << 16));
+  sub->add_option("-o,--output", args->output,
+                  "OUT.obj (v world, one vt per v, f a/a b/b c/c) or OUT.ply (with u, v and tags)");
+  sub->add_option("--report", args->report, "Write the JSON report here");
+  sub->add_option("--svg", args->svg, "Picture of the parameter domain with the 4*-network (SVG)");
+  sub->add_option("--png", args->png, "The same picture as PNG");
+  sub->add_option("--tolerance", args->tolerance, "Relative residual to reach (default 1e-10)");
+  sub->add_option("--max-iterations", args->max_iterations, "Iteration cap of iterative solvers");
+  sub->add_option("--max-seconds", args->max_seconds, "Time cap of the solve");
+  add_disk_options(*sub, args->disk);
+  sub->footer(input_forms_help());
+  return {sub, [args] { return run_flatten(*args); }};
+}
+
+}  // namespace isoparam::cli
