@@ -1,11 +1,14 @@
 // Cutting a tagged surface along its own mesh edges (disks.hpp): the generic split by
 // wedges, lattice-plane cuts along the 4*-network, and general planes snapped to it.
 //
-// The split: every triangle corner (t, c) starts in its own set; for every edge shared by
-// exactly two triangles and not cut, the two corners at each end point are joined (a
-// union-find over the 3 T corners). The sets at a vertex are its wedges. This never needs a
-// walk around a vertex, so it works the same on boundary vertices, on vertices where several
-// cut edges meet, and on bowties (which it separates).
+// The split, per vertex (in parallel): the corners of the triangles at a vertex v start
+// apart, and two are joined when their triangles share an edge (v, w) used by no third
+// triangle and not cut (a small union-find over the vertex's corners). The sets are v's
+// wedges. This never needs a walk around the vertex, so it works the same on boundary
+// vertices, on vertices where several cut edges meet, and on bowties (which it separates).
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -27,37 +30,19 @@ CutSurface cut_along_edges(const IsoSurface& surface,
   if (surface.tags.size() != mesh.num_vertices())
     throw InvalidInput("cut: the surface has " + std::to_string(surface.tags.size()) +
                        " tags for " + std::to_string(mesh.num_vertices()) + " vertices");
-  const detail::EdgeTable table = detail::build_edge_table(mesh, "cut");
   const std::size_t nv = mesh.num_vertices(), nt = mesh.num_triangles();
-
-  // Which table edges are cut.
-  std::vector<std::uint8_t> cut(table.size(), 0);
-  for (const auto& e : edges) {
-    const std::uint32_t id = table.find(e[0], e[1]);
-    if (id == kNil)
-      throw InvalidInput("cut: (" + std::to_string(e[0]) + ", " + std::to_string(e[1]) +
-                         ") is not an edge of the mesh");
-    cut[id] = 1;
-  }
-
-  CutSurface out;
-  // Corners joined across uncut interior edges.
-  detail::UnionFind uf(nt * 3);
-  auto corner_at = [&](std::uint32_t t, std::uint32_t v) {
+  if (nv >= kNil || nt > (std::size_t{kNil} - 1) / 3)
+    throw InvalidInput("cut: too many vertices or triangles (at most 2^32 - 2 of each)");
+  for (std::size_t t = 0; t < nt; ++t) {
     const Triangle& tri = mesh.triangles[t];
-    const std::uint32_t c = tri[0] == v ? 0u : tri[1] == v ? 1u : 2u;
-    return t * 3 + c;
-  };
-  for (std::size_t e = 0; e < table.size(); ++e) {
-    if (cut[e] || table.count(e) != 2) continue;
-    const std::uint32_t h0 = table.halfedge(e, 0), h1 = table.halfedge(e, 1);
-    const std::uint32_t t0 = h0 / 3, t1 = h1 / 3;
-    const std::uint32_t a = detail::key_lo(table.keys[e]), b = detail::key_hi(table.keys[e]);
-    uf.unite(corner_at(t0, a), corner_at(t1, a));
-    uf.unite(corner_at(t0, b), corner_at(t1, b));
+    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv)
+      throw InvalidInput("cut: triangle " + std::to_string(t) +
+                         " refers to a vertex >= " + std::to_string(nv));
+    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2])
+      throw InvalidInput("cut: triangle " + std::to_string(t) +
+                         " has a repeated vertex; remove degenerate triangles first");
   }
-
-  // Wedges per vertex, in increasing corner order: the first keeps the vertex's index.
+  // The corners at each vertex, in increasing corner id (h = 3 t + c).
   std::vector<std::uint32_t> corner_offset(nv + 1, 0);
   for (const Triangle& tri : mesh.triangles)
     for (std::uint32_t v : tri) ++corner_offset[v + 1];
@@ -69,44 +54,123 @@ CutSurface cut_along_edges(const IsoSurface& surface,
       for (std::uint32_t c = 0; c < 3; ++c)
         corners[fill[mesh.triangles[t][c]]++] = static_cast<std::uint32_t>(t * 3 + c);
   }
-  std::vector<std::uint32_t> id_of_root(nt * 3, kNil);
-  std::vector<std::uint32_t> new_id(nt * 3, kNil);
-  out.original_vertex.resize(nv);
-  for (std::uint32_t v = 0; v < nv; ++v) out.original_vertex[v] = v;
-  auto next = static_cast<std::uint32_t>(nv);
-  for (std::uint32_t v = 0; v < nv; ++v) {
-    bool first = true;
-    for (std::uint32_t i = corner_offset[v]; i < corner_offset[v + 1]; ++i) {
-      const std::uint32_t r = uf.find(corners[i]);
-      if (id_of_root[r] == kNil) {
-        if (first) {
-          id_of_root[r] = v;
-          first = false;
-        } else {
-          if (next == kNil) throw InvalidInput("cut: too many vertices after the cut");
-          id_of_root[r] = next++;
-          out.original_vertex.push_back(v);
-        }
-      }
-      new_id[corners[i]] = id_of_root[r];
+  auto other = [&](std::uint32_t h, int k) {  // the k-th other vertex of corner h's triangle
+    const Triangle& tri = mesh.triangles[h / 3];
+    return tri[(h % 3 + 1 + static_cast<std::uint32_t>(k)) % 3];
+  };
+  // The cut edges, sorted; each must be a mesh edge.
+  std::vector<std::uint64_t> cut_keys;
+  cut_keys.reserve(edges.size());
+  std::vector<std::uint8_t> on_cut(nv, 0);
+  for (const auto& e : edges) {
+    bool found = e[0] < nv && e[1] < nv && e[0] != e[1];
+    if (found) {
+      found = false;
+      for (std::uint32_t i = corner_offset[e[0]]; i < corner_offset[e[0] + 1] && !found; ++i)
+        found = other(corners[i], 0) == e[1] || other(corners[i], 1) == e[1];
     }
+    if (!found)
+      throw InvalidInput("cut: (" + std::to_string(e[0]) + ", " + std::to_string(e[1]) +
+                         ") is not an edge of the mesh");
+    cut_keys.push_back(edge_key(e[0], e[1]));
+    on_cut[e[0]] = on_cut[e[1]] = 1;
   }
-  out.duplicated_vertices = next - static_cast<std::uint32_t>(nv);
+  std::sort(cut_keys.begin(), cut_keys.end());
+  cut_keys.erase(std::unique(cut_keys.begin(), cut_keys.end()), cut_keys.end());
+  auto is_cut = [&](std::uint32_t a, std::uint32_t b) {
+    return on_cut[a] && on_cut[b] &&
+           std::binary_search(cut_keys.begin(), cut_keys.end(), edge_key(a, b));
+  };
+
+  // Wedges, per vertex and in parallel: two corners at v are joined when their triangles
+  // share an edge (v, w) that no other triangle uses and that is not cut. local[h] is the
+  // wedge of corner h at its vertex, numbered by first corner.
+  std::vector<std::uint32_t> local(nt * 3, 0), wedges(nv, 0);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        std::vector<std::uint32_t> parent;
+        for (std::size_t v = r.begin(); v < r.end(); ++v) {
+          const std::uint32_t b = corner_offset[v], m = corner_offset[v + 1] - b;
+          parent.resize(m);
+          for (std::uint32_t i = 0; i < m; ++i) parent[i] = i;
+          auto find = [&](std::uint32_t x) {
+            while (parent[x] != x) x = parent[x] = parent[parent[x]];
+            return x;
+          };
+          for (std::uint32_t i = 0; i < m; ++i)
+            for (int k = 0; k < 2; ++k) {
+              const std::uint32_t w = other(corners[b + i], k);
+              std::uint32_t match = kNil, count = 0;
+              for (std::uint32_t j = 0; j < m; ++j)
+                if (j != i && (other(corners[b + j], 0) == w || other(corners[b + j], 1) == w)) {
+                  match = j;
+                  ++count;
+                }
+              if (count != 1 || match < i || is_cut(static_cast<std::uint32_t>(v), w)) continue;
+              const std::uint32_t x = find(i), y = find(match);
+              if (x != y) parent[std::max(x, y)] = std::min(x, y);
+            }
+          // Number the wedges by their first corner.
+          std::uint32_t n = 0;
+          for (std::uint32_t i = 0; i < m; ++i) {
+            const std::uint32_t root = find(i);
+            if (root == i) {
+              local[corners[b + i]] = n++;
+            } else {
+              local[corners[b + i]] = local[corners[b + root]];
+            }
+          }
+          wedges[v] = n;
+        }
+      });
+
+  CutSurface out;
+  std::vector<std::uint32_t> first_new(nv + 1, 0);  // new ids of vertex v's extra wedges
+  for (std::size_t v = 0; v < nv; ++v)
+    first_new[v + 1] = first_new[v] + (wedges[v] > 0 ? wedges[v] - 1 : 0);
+  if (std::uint64_t{nv} + first_new[nv] >= kNil)
+    throw InvalidInput("cut: too many vertices after the cut");
+  out.duplicated_vertices = first_new[nv];
+  const auto total = static_cast<std::uint32_t>(nv + first_new[nv]);
+  std::vector<std::uint32_t> new_id(nt * 3);
+  out.original_vertex.resize(total);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t v = r.begin(); v < r.end(); ++v) {
+          out.original_vertex[v] = static_cast<std::uint32_t>(v);
+          for (std::uint32_t k = 1; k < wedges[v]; ++k)
+            out.original_vertex[nv + first_new[v] + k - 1] = static_cast<std::uint32_t>(v);
+          for (std::uint32_t i = corner_offset[v]; i < corner_offset[v + 1]; ++i) {
+            const std::uint32_t l = local[corners[i]];
+            new_id[corners[i]] = l == 0 ? static_cast<std::uint32_t>(v)
+                                        : static_cast<std::uint32_t>(nv + first_new[v] + l - 1);
+          }
+        }
+      });
 
   // Statistics over the edges that the split actually separated (a cut edge whose two
   // triangles still share both end points, e.g. a slit with no end on the boundary, stays).
   bool have_box = false;
-  for (std::size_t e = 0; e < table.size(); ++e) {
-    if (!cut[e] || table.count(e) != 2) continue;
-    const std::uint32_t h0 = table.halfedge(e, 0), h1 = table.halfedge(e, 1);
-    const std::uint32_t a0 = new_id[h0], b0 = new_id[h0 / 3 * 3 + (h0 % 3 + 1) % 3];
-    const std::uint32_t a1 = new_id[h1], b1 = new_id[h1 / 3 * 3 + (h1 % 3 + 1) % 3];
-    if (detail::edge_key(a0, b0) == detail::edge_key(a1, b1)) continue;
+  for (const std::uint64_t key : cut_keys) {
+    const std::uint32_t a = detail::key_lo(key), b = detail::key_hi(key);
+    std::uint32_t h[2] = {kNil, kNil}, count = 0;
+    for (std::uint32_t i = corner_offset[a]; i < corner_offset[a + 1]; ++i)
+      if (other(corners[i], 0) == b || other(corners[i], 1) == b) {
+        if (count < 2) h[count] = corners[i];
+        ++count;
+      }
+    if (count != 2) continue;  // a boundary (or non-manifold) edge: nothing to separate
+    auto corner_of = [&](std::uint32_t hh, std::uint32_t v) {
+      const Triangle& tri = mesh.triangles[hh / 3];
+      return hh / 3 * 3 + (tri[0] == v ? 0u : tri[1] == v ? 1u : 2u);
+    };
+    if (new_id[h[0]] == new_id[h[1]] && new_id[corner_of(h[0], b)] == new_id[corner_of(h[1], b)])
+      continue;
     ++out.cut_edges;
-    const Vec3& a = mesh.positions[detail::key_lo(table.keys[e])];
-    const Vec3& b = mesh.positions[detail::key_hi(table.keys[e])];
-    out.cut_length += detail::distance(a, b);
-    for (const Vec3* p : {&a, &b})
+    const Vec3& pa = mesh.positions[a];
+    const Vec3& pb = mesh.positions[b];
+    out.cut_length += detail::distance(pa, pb);
+    for (const Vec3* p : {&pa, &pb})
       for (std::size_t f = 0; f < 3; ++f) {
         out.cut_bbox_min[f] = have_box ? std::min(out.cut_bbox_min[f], (*p)[f]) : (*p)[f];
         out.cut_bbox_max[f] = have_box ? std::max(out.cut_bbox_max[f], (*p)[f]) : (*p)[f];
@@ -118,9 +182,9 @@ CutSurface cut_along_edges(const IsoSurface& surface,
   s.lattice = surface.lattice;
   s.iso = surface.iso;
   s.stats = surface.stats;
-  s.mesh.positions.resize(next);
-  s.tags.resize(next);
-  for (std::uint32_t v = 0; v < next; ++v) {
+  s.mesh.positions.resize(total);
+  s.tags.resize(total);
+  for (std::uint32_t v = 0; v < total; ++v) {
     s.mesh.positions[v] = mesh.positions[out.original_vertex[v]];
     s.tags[v] = surface.tags[out.original_vertex[v]];
   }

@@ -127,6 +127,62 @@ DisksStep step(std::string action, std::string target, std::string detail,
 
 std::string num(double x) { return format_double(x); }
 
+/// What one chart's parameterization did besides the chart itself.
+struct ChartWork {
+  std::exception_ptr error;
+  double quality_seconds = 0.0;
+  bool resolved = false;  ///< solved again by the direct solver
+  std::string first_solver;
+  std::uint64_t flipped_first = 0, flipped_exact = 0;
+};
+
+Parameterization parameterize_chart(const Chart& ch, const ParamOptions& param) {
+  try {
+    return parameterize(ch.surface, param);
+  } catch (const TopologyError& e) {
+    throw TopologyError("disks: " + ch.name + ": " + e.what());
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("disks: " + ch.name + ": " + e.what());
+  }
+}
+
+/// Parameterizes and measures one disk (see DisksOptions::exact_if_flipped).
+void make_chart(Piece& piece, const DisksOptions& options, Chart& ch, ChartWork& w) {
+  ch.name = piece.name;
+  ch.surface = std::move(piece.surface);
+  Parameterization pz = parameterize_chart(ch, options.param);
+  ch.uv = std::move(pz.uv);
+  ch.boundary = std::move(pz.boundary);
+  ch.unknowns = pz.unknowns;
+  ch.solve = std::move(pz.solve);
+  Clock::time_point tq = Clock::now();
+  ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
+  w.quality_seconds = since(tq);
+  if (options.exact_if_flipped && ch.quality.flipped > 0 &&
+      options.param.solver != SolverKind::Direct && ch.unknowns <= 2'000'000) {
+    ParamOptions exact = options.param;
+    exact.solver = SolverKind::Direct;
+    Parameterization pe = parameterize_chart(ch, exact);
+    tq = Clock::now();
+    QualityReport qe = quality(ch.surface.mesh, pe.uv, options.quality);
+    w.quality_seconds += since(tq);
+    w.resolved = true;
+    w.first_solver = ch.solve.solver;
+    w.flipped_first = ch.quality.flipped;
+    w.flipped_exact = qe.flipped;
+    if (qe.flipped < ch.quality.flipped) {
+      ch.uv = std::move(pe.uv);
+      ch.boundary = std::move(pe.boundary);
+      ch.solve = std::move(pe.solve);
+      ch.quality = std::move(qe);
+    }
+  }
+  const Topology t = analyze_topology(ch.surface.mesh);
+  ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
+  ch.euler = t.euler;
+  ch.area = t.components.empty() ? 0.0 : t.components.front().area;
+}
+
 }  // namespace
 
 DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptions& options) {
@@ -399,44 +455,33 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
   // error is reported for the first failing chart in chart order).
   t0 = Clock::now();
   res.charts.resize(disks.size());
-  std::vector<std::exception_ptr> errors(disks.size());
-  std::vector<double> quality_seconds(disks.size(), 0.0);
+  std::vector<ChartWork> work(disks.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, disks.size(), 1),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t i = range.begin(); i < range.end(); ++i) {
                         try {
-                          Chart& ch = res.charts[i];
-                          ch.name = disks[i].name;
-                          ch.surface = std::move(disks[i].surface);
-                          Parameterization pz;
-                          try {
-                            pz = parameterize(ch.surface, options.param);
-                          } catch (const TopologyError& e) {
-                            throw TopologyError("disks: " + ch.name + ": " + e.what());
-                          } catch (const InvalidInput& e) {
-                            throw InvalidInput("disks: " + ch.name + ": " + e.what());
-                          }
-                          ch.uv = std::move(pz.uv);
-                          ch.boundary = std::move(pz.boundary);
-                          ch.unknowns = pz.unknowns;
-                          ch.solve = std::move(pz.solve);
-                          const Clock::time_point tq = Clock::now();
-                          ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
-                          quality_seconds[i] = since(tq);
-                          const Topology t = analyze_topology(ch.surface.mesh);
-                          ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
-                          ch.euler = t.euler;
-                          ch.area = t.components.empty() ? 0.0 : t.components.front().area;
+                          make_chart(disks[i], options, res.charts[i], work[i]);
                         } catch (...) {
-                          errors[i] = std::current_exception();
+                          work[i].error = std::current_exception();
                         }
                       }
                     });
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+  for (const ChartWork& w : work)
+    if (w.error) std::rethrow_exception(w.error);
   res.timings.parameterize = since(t0);
-  for (const double q : quality_seconds) res.timings.quality += q;
-  for (const Chart& ch : res.charts)
+  for (std::size_t i = 0; i < res.charts.size(); ++i) {
+    const Chart& ch = res.charts[i];
+    const ChartWork& w = work[i];
+    res.timings.quality += w.quality_seconds;
+    if (w.resolved)
+      res.steps.push_back(
+          step("resolve_exact", ch.name,
+               "the " + w.first_solver + " solution flipped " + std::to_string(w.flipped_first) +
+                   " triangles, the direct solve " + std::to_string(w.flipped_exact) +
+                   (w.flipped_exact < w.flipped_first ? ": the direct one is kept"
+                                                      : ": the first is kept"),
+               {{"flipped_first", static_cast<double>(w.flipped_first)},
+                {"flipped_exact", static_cast<double>(w.flipped_exact)}}));
     res.steps.push_back(step("parameterize", ch.name,
                              std::to_string(ch.unknowns) + " unknowns, " + ch.solve.solver + " " +
                                  ch.solve.status + " in " + std::to_string(ch.solve.iterations) +
@@ -446,6 +491,7 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
                               {"iterations", static_cast<double>(ch.solve.iterations)},
                               {"seconds", ch.solve.setup_seconds + ch.solve.solve_seconds},
                               {"flipped", static_cast<double>(ch.quality.flipped)}}));
+  }
   t0 = Clock::now();
   res.packed = pack_charts(res.charts, options.pack);
   res.timings.pack = since(t0);

@@ -23,7 +23,7 @@ std::string errno_text(int e) {
 
 }  // namespace
 
-OutputFile::OutputFile(std::string path, std::size_t capacity)
+MeshOutputFile::MeshOutputFile(std::string path, std::size_t capacity)
     : path_(std::move(path)), capacity_(std::max<std::size_t>(capacity, 4096)) {
   buf_.reset(new char[capacity_]);  // before the file exists: nothing to clean up if it throws
   errno = 0;
@@ -35,14 +35,14 @@ OutputFile::OutputFile(std::string path, std::size_t capacity)
   std::setvbuf(file_, nullptr, _IONBF, 0);
 }
 
-OutputFile::~OutputFile() {
+MeshOutputFile::~MeshOutputFile() {
   if (file_) {
     std::fclose(file_);
     std::remove(path_.c_str());
   }
 }
 
-void OutputFile::fail(const std::string& what) {
+void MeshOutputFile::fail(const std::string& what) {
   const int e = errno;
   std::fclose(file_);
   file_ = nullptr;
@@ -51,20 +51,20 @@ void OutputFile::fail(const std::string& what) {
                 " (the partial file was removed)");
 }
 
-void OutputFile::flush() {
+void MeshOutputFile::flush() {
   if (used_ == 0 || !file_) return;
   errno = 0;
   if (std::fwrite(buf_.get(), 1, used_, file_) != used_) fail("write failed");
   used_ = 0;
 }
 
-void OutputFile::write_direct(const char* p, std::size_t n) {
+void MeshOutputFile::write_direct(const char* p, std::size_t n) {
   if (!file_) return;  // failed already (the pipeline is being cancelled)
   errno = 0;
   if (std::fwrite(p, 1, n, file_) != n) fail("write failed");
 }
 
-void OutputFile::write(std::string_view s) {
+void MeshOutputFile::write(std::string_view s) {
   while (!s.empty()) {
     const std::size_t n = std::min(s.size(), capacity_);
     char* p = reserve(n);
@@ -74,7 +74,7 @@ void OutputFile::write(std::string_view s) {
   }
 }
 
-void OutputFile::finish() {
+void MeshOutputFile::finish() {
   flush();
   errno = 0;
   std::FILE* f = file_;
@@ -87,7 +87,7 @@ void OutputFile::finish() {
   }
 }
 
-InputFile::InputFile(const std::string& path) {
+MeshInputFile::MeshInputFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw IoError("cannot read '" + path + "': it is a folder, not a file");
@@ -125,7 +125,7 @@ InputFile::InputFile(const std::string& path) {
   size_ = copy_.size();
 }
 
-InputFile::~InputFile() {
+MeshInputFile::~MeshInputFile() {
   if (map_) ::munmap(map_, size_);
 }
 

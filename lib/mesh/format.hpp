@@ -21,14 +21,14 @@ namespace isoparam::detail {
 
 /// Writes through a buffer of `capacity` bytes. Any failure throws IoError naming the path
 /// and removes the file; so does destruction before finish() (e.g. during unwinding).
-class OutputFile {
+class MeshOutputFile {
  public:
   static constexpr std::size_t kDefaultCapacity = std::size_t{4} << 20;
 
-  explicit OutputFile(std::string path, std::size_t capacity = kDefaultCapacity);
-  ~OutputFile();
-  OutputFile(const OutputFile&) = delete;
-  OutputFile& operator=(const OutputFile&) = delete;
+  explicit MeshOutputFile(std::string path, std::size_t capacity = kDefaultCapacity);
+  ~MeshOutputFile();
+  MeshOutputFile(const MeshOutputFile&) = delete;
+  MeshOutputFile& operator=(const MeshOutputFile&) = delete;
 
   /// A pointer to at least n (<= capacity) writable bytes; advance(p) marks them written.
   char* reserve(std::size_t n) {
@@ -89,7 +89,7 @@ class OutputFile {
 };
 
 template <class F>
-void OutputFile::write_items(std::size_t n, std::size_t max_item, F&& format) {
+void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format) {
   constexpr std::size_t kChunk = 8192;  // items per parallel piece (~0.5 MB of text)
   const std::size_t nchunks = (n + kChunk - 1) / kChunk;
   if (nchunks <= 2 || max_item > capacity_ / kChunk) {
@@ -136,12 +136,12 @@ void OutputFile::write_items(std::size_t n, std::size_t max_item, F&& format) {
 
 /// A whole file's bytes, memory-mapped (read with stdio where it cannot be mapped);
 /// throws IoError naming the path if it cannot be read.
-class InputFile {
+class MeshInputFile {
  public:
-  explicit InputFile(const std::string& path);
-  ~InputFile();
-  InputFile(const InputFile&) = delete;
-  InputFile& operator=(const InputFile&) = delete;
+  explicit MeshInputFile(const std::string& path);
+  ~MeshInputFile();
+  MeshInputFile(const MeshInputFile&) = delete;
+  MeshInputFile& operator=(const MeshInputFile&) = delete;
   std::string_view bytes() const { return {data_, size_}; }
 
  private:

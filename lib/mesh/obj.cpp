@@ -11,7 +11,7 @@ namespace isoparam {
 
 void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& opt) {
   detail::validate_for_write(mesh, opt, path);
-  detail::OutputFile out(path);
+  detail::MeshOutputFile out(path);
   out.write("# isoparam mesh: ");
   out.write_uint(mesh.num_vertices());
   out.write(" vertices, ");
@@ -245,7 +245,7 @@ class ObjParser {
 }  // namespace
 
 MeshWithUv read_obj(const std::string& path) {
-  const InputFile file(path);
+  const MeshInputFile file(path);
   return ObjParser(path, file.bytes()).parse();
 }
 

@@ -12,7 +12,7 @@ namespace isoparam {
 
 namespace {
 
-void write_ply_header(detail::OutputFile& out, const TriMesh& mesh, const MeshWriteOptions& opt) {
+void write_ply_header(detail::MeshOutputFile& out, const TriMesh& mesh, const MeshWriteOptions& opt) {
   out.write("ply\n");
   out.write(opt.binary ? "format binary_little_endian 1.0\n" : "format ascii 1.0\n");
   out.write("comment written by isoparam\n");
@@ -31,11 +31,11 @@ void write_ply_header(detail::OutputFile& out, const TriMesh& mesh, const MeshWr
 
 void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& opt) {
   detail::validate_for_write(mesh, opt, path);
-  detail::OutputFile out(path);
+  detail::MeshOutputFile out(path);
   write_ply_header(out, mesh, opt);
   const std::size_t nv = mesh.num_vertices();
   const bool tags = !opt.tags.empty(), uv = !opt.uv.empty();
-  using F = detail::OutputFile;
+  using F = detail::MeshOutputFile;
   if (opt.binary) {
     const std::size_t rec = 24 + (tags ? 13 : 0) + (uv ? 16 : 0);
     for (std::size_t v = 0; v < nv; ++v) {
@@ -710,7 +710,7 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
 }  // namespace
 
 MeshWithUv read_ply(const std::string& path) {
-  const InputFile file(path);
+  const MeshInputFile file(path);
   const std::string_view data = file.bytes();
   Header h = parse_header(path, data);
   MeshWithUv out;

@@ -371,7 +371,11 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
 // ---------------------------------------------------------------------------------------
 
 namespace {
-constexpr std::size_t kAutoMultigridUnknowns = 20'000;
+// Multigrid overtakes the LU near 2e4 unknowns in time, but at a relative residual of 1e-10
+// it can leave a few flips on real charts whose uv triangles are below 1e-10 of the mean
+// area (deep brain folds), which the exact LU does not; so Auto keeps the LU while it is
+// cheap (1.5 s at 1e5 unknowns) and switches where it is not (46 s at 1e6).
+constexpr std::size_t kAutoMultigridUnknowns = 150'000;
 constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
 }  // namespace
 
@@ -388,9 +392,9 @@ SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control
   // 1e4 and over 1000x at 1e6, and at any tolerance (it is exact up to round-off). Auto is
   // therefore the direct solve; the sweep only where Eigen's 32-bit indices cannot hold
   // the system.
-  // Multigrid (lib/multigrid: BiCGSTAB + smoothed aggregation) is linear in the unknowns
-  // and overtakes the LU at a few 1e4 unknowns (bench/multigrid_bench.cpp); below that the
-  // LU is faster and exact. solve_system falls back to the LU if multigrid stops early.
+  // Multigrid (lib/multigrid: BiCGSTAB + smoothed aggregation) is linear in the unknowns;
+  // above kAutoMultigridUnknowns Auto uses it, and solve_system falls back to the LU if
+  // multigrid stops early.
   (void)control;
   if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
     return SolverKind::Sweep;

@@ -57,8 +57,9 @@ void read_image_bytes(const std::string& file, const std::string& name, std::uin
                       std::span<unsigned char> out) {
   errno = 0;
   gzFile gz = gzopen(file.c_str(), "rb");
-  if (!gz) throw IoError(name + ": cannot open " + file + " for reading (" +
-                         detail::errno_text(errno) + ")");
+  if (!gz)
+    throw IoError(name + ": cannot open " + file + " for reading (" + detail::errno_text(errno) +
+                  ")");
   struct Close {
     gzFile g;
     ~Close() { gzclose(g); }
@@ -69,7 +70,8 @@ void read_image_bytes(const std::string& file, const std::string& name, std::uin
     const char* msg = gzerror(gz, &code);
     return std::string(msg ? msg : "unknown error");
   };
-  if (offset > 0 && gzseek(gz, static_cast<z_off_t>(offset), SEEK_SET) != static_cast<z_off_t>(offset)) {
+  if (offset > 0 &&
+      gzseek(gz, static_cast<z_off_t>(offset), SEEK_SET) != static_cast<z_off_t>(offset)) {
     throw InvalidInput(name + ": truncated file: the voxel data should start at byte " +
                        std::to_string(offset) + ", past the end of the (decompressed) file");
   }
@@ -88,8 +90,8 @@ void read_image_bytes(const std::string& file, const std::string& name, std::uin
   }
   if (done < out.size())
     throw InvalidInput(name + ": truncated file: " + std::to_string(out.size()) +
-                       " bytes of voxel data expected from byte " + std::to_string(offset) +
-                       ", " + std::to_string(done) + " found");
+                       " bytes of voxel data expected from byte " + std::to_string(offset) + ", " +
+                       std::to_string(done) + " found");
 }
 
 /// The translation of an axis-aligned (diagonal) affine, if it is one.
@@ -147,8 +149,9 @@ Volume read_nifti(const std::string& path) {
     if (swap32(h.sizeof_hdr) == 348) {
       swapped = true;
     } else if (h.sizeof_hdr == 540 || swap32(h.sizeof_hdr) == 540) {
-      throw InvalidInput(path + ": a NIfTI-2 file; only NIfTI-1 is supported (convert it, e.g. "
-                                "with nifti_tool -copy_image ... -nifti_type 1)");
+      throw InvalidInput(path +
+                         ": a NIfTI-2 file; only NIfTI-1 is supported (convert it, e.g. "
+                         "with nifti_tool -copy_image ... -nifti_type 1)");
     } else {
       throw InvalidInput(path + ": not a NIfTI-1 file (sizeof_hdr is " +
                          std::to_string(h.sizeof_hdr) + ", must be 348)");
@@ -157,10 +160,12 @@ Volume read_nifti(const std::string& path) {
   if (swapped) swap_nifti_header(&h, 1);
   if (std::memcmp(h.magic, "n+1", 4) != 0) {
     if (std::memcmp(h.magic, "ni1", 4) == 0)
-      throw InvalidInput(path + ": a NIfTI-1 .hdr/.img pair; only single-file .nii/.nii.gz "
-                                "is supported (convert it to .nii)");
-    throw InvalidInput(path + ": not a NIfTI-1 file (no 'n+1' magic; Analyze 7.5 is not "
-                              "supported)");
+      throw InvalidInput(path +
+                         ": a NIfTI-1 .hdr/.img pair; only single-file .nii/.nii.gz "
+                         "is supported (convert it to .nii)");
+    throw InvalidInput(path +
+                       ": not a NIfTI-1 file (no 'n+1' magic; Analyze 7.5 is not "
+                       "supported)");
   }
   const int ndim = h.dim[0];
   if (ndim < 3 || ndim > 7)
@@ -172,18 +177,28 @@ Volume read_nifti(const std::string& path) {
                          "; every dimension must be at least 1");
   for (int d = 4; d <= ndim; ++d)
     if (h.dim[d] != 1)
-      throw InvalidInput(path + ": dim[" + std::to_string(d) + "] is " +
-                         std::to_string(h.dim[d]) + " (a " + std::to_string(ndim) +
-                         "-D image with " + std::to_string(h.dim[d]) +
+      throw InvalidInput(path + ": dim[" + std::to_string(d) + "] is " + std::to_string(h.dim[d]) +
+                         " (a " + std::to_string(ndim) + "-D image with " +
+                         std::to_string(h.dim[d]) +
                          " volumes); only one 3-D volume can be read: extract it first");
 
   detail::FileType type{};
   switch (h.datatype) {
-    case DT_UINT8: type = detail::FileType::UInt8; break;
-    case DT_INT8: type = detail::FileType::Int8; break;
-    case DT_INT16: type = detail::FileType::Int16; break;
-    case DT_UINT16: type = detail::FileType::UInt16; break;
-    case DT_FLOAT32: type = detail::FileType::Float32; break;
+    case DT_UINT8:
+      type = detail::FileType::UInt8;
+      break;
+    case DT_INT8:
+      type = detail::FileType::Int8;
+      break;
+    case DT_INT16:
+      type = detail::FileType::Int16;
+      break;
+    case DT_UINT16:
+      type = detail::FileType::UInt16;
+      break;
+    case DT_FLOAT32:
+      type = detail::FileType::Float32;
+      break;
     default:
       throw InvalidInput(path + ": datatype " + std::to_string(h.datatype) + " (" +
                          nifti_datatype_string(h.datatype) +

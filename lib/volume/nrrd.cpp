@@ -242,10 +242,14 @@ class HeaderParser {
       if (!parse_int(value, h.byte_skip) || h.byte_skip < -1)
         fail("byte skip " + shown(value) + " must be -1 or a non-negative integer");
     } else if (k == "space") {
-      static const char* const kSpaces[] = {"right-anterior-superior", "ras",
-                                            "left-anterior-superior", "las",
-                                            "left-posterior-superior", "lps",
-                                            "scanner-xyz", "3d-right-handed",
+      static const char* const kSpaces[] = {"right-anterior-superior",
+                                            "ras",
+                                            "left-anterior-superior",
+                                            "las",
+                                            "left-posterior-superior",
+                                            "lps",
+                                            "scanner-xyz",
+                                            "3d-right-handed",
                                             "3d-left-handed"};
       const std::string s = lower(value);
       if (std::none_of(std::begin(kSpaces), std::end(kSpaces),
@@ -257,11 +261,30 @@ class HeaderParser {
   }
 
   static bool known_ignored(const std::string& k) {
-    static const char* const kFields[] = {
-        "content", "block size", "blocksize", "min", "max", "old min", "oldmin", "old max",
-        "oldmax", "sample units", "sampleunits", "space units", "measurement frame", "number",
-        "thicknesses", "axis mins", "axismins", "axis maxs", "axismaxs", "centers",
-        "centerings", "labels", "units", "kinds"};
+    static const char* const kFields[] = {"content",
+                                          "block size",
+                                          "blocksize",
+                                          "min",
+                                          "max",
+                                          "old min",
+                                          "oldmin",
+                                          "old max",
+                                          "oldmax",
+                                          "sample units",
+                                          "sampleunits",
+                                          "space units",
+                                          "measurement frame",
+                                          "number",
+                                          "thicknesses",
+                                          "axis mins",
+                                          "axismins",
+                                          "axis maxs",
+                                          "axismaxs",
+                                          "centers",
+                                          "centerings",
+                                          "labels",
+                                          "units",
+                                          "kinds"};
     return std::any_of(std::begin(kFields), std::end(kFields),
                        [&](const char* n) { return k == n; });
   }
@@ -269,15 +292,24 @@ class HeaderParser {
   FileType parse_type(std::string_view value) {
     const std::string t = lower(value);
     static const std::pair<const char*, FileType> kTypes[] = {
-        {"uchar", FileType::UInt8},          {"unsigned char", FileType::UInt8},
-        {"uint8", FileType::UInt8},          {"uint8_t", FileType::UInt8},
-        {"signed char", FileType::Int8},     {"int8", FileType::Int8},
-        {"int8_t", FileType::Int8},          {"short", FileType::Int16},
-        {"short int", FileType::Int16},      {"signed short", FileType::Int16},
-        {"signed short int", FileType::Int16}, {"int16", FileType::Int16},
-        {"int16_t", FileType::Int16},        {"ushort", FileType::UInt16},
-        {"unsigned short", FileType::UInt16}, {"unsigned short int", FileType::UInt16},
-        {"uint16", FileType::UInt16},        {"uint16_t", FileType::UInt16},
+        {"uchar", FileType::UInt8},
+        {"unsigned char", FileType::UInt8},
+        {"uint8", FileType::UInt8},
+        {"uint8_t", FileType::UInt8},
+        {"signed char", FileType::Int8},
+        {"int8", FileType::Int8},
+        {"int8_t", FileType::Int8},
+        {"short", FileType::Int16},
+        {"short int", FileType::Int16},
+        {"signed short", FileType::Int16},
+        {"signed short int", FileType::Int16},
+        {"int16", FileType::Int16},
+        {"int16_t", FileType::Int16},
+        {"ushort", FileType::UInt16},
+        {"unsigned short", FileType::UInt16},
+        {"unsigned short int", FileType::UInt16},
+        {"uint16", FileType::UInt16},
+        {"uint16_t", FileType::UInt16},
         {"float", FileType::Float32}};
     for (const auto& [n, ft] : kTypes)
       if (t == n) return ft;
@@ -326,7 +358,8 @@ class HeaderParser {
       const std::size_t c = text.find(',', pos);
       const std::string_view part =
           trim(text.substr(pos, c == std::string_view::npos ? std::string_view::npos : c - pos));
-      if (a >= 3) fail(std::string(what) + ": vector " + shown(text) + " has more than 3 components");
+      if (a >= 3)
+        fail(std::string(what) + ": vector " + shown(text) + " has more than 3 components");
       if (!parse_double(part, v[a]) || !std::isfinite(v[a]))
         fail(std::string(what) + ": component " + shown(part) + " is not a finite number");
       ++a;
@@ -365,8 +398,7 @@ class HeaderParser {
       const double along = std::abs(d[a]);
       const double off = std::max(std::abs(d[(a + 1) % 3]), std::abs(d[(a + 2) % 3]));
       if (!(along > 0.0) || off > 1e-6 * along)
-        fail("space directions: axis " + std::to_string(a) + " points along " +
-             shown(parts[a]) +
+        fail("space directions: axis " + std::to_string(a) + " points along " + shown(parts[a]) +
              ", not along its own coordinate axis; rotated or permuted lattices are not "
              "supported (resample to an axis-aligned grid)");
       len[a] = along;
@@ -421,7 +453,8 @@ class DataSource {
   void for_each_chunk(std::uint64_t offset, F&& f) {
     if (mem_) {
       while (offset < size_) {
-        const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(size_ - offset, 1u << 30));
+        const std::size_t n =
+            static_cast<std::size_t>(std::min<std::uint64_t>(size_ - offset, 1u << 30));
         if (!f(std::span<const unsigned char>(mem_ + offset, n))) return;
         offset += n;
       }
@@ -429,9 +462,11 @@ class DataSource {
     }
     if (offset >= size_) return;
     file_->seek(offset);
-    std::vector<unsigned char> buf(static_cast<std::size_t>(std::min<std::uint64_t>(size_ - offset, 1u << 20)));
+    std::vector<unsigned char> buf(
+        static_cast<std::size_t>(std::min<std::uint64_t>(size_ - offset, 1u << 20)));
     while (offset < size_) {
-      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(size_ - offset, buf.size()));
+      const std::size_t n =
+          static_cast<std::size_t>(std::min<std::uint64_t>(size_ - offset, buf.size()));
       file_->read_exact(buf.data(), n);
       offset += n;
       if (!f(std::span<const unsigned char>(buf.data(), n))) return;
@@ -484,8 +519,7 @@ std::uint64_t raw_begin(const DataSource& src, std::uint64_t offset, const NrrdH
   const std::uint64_t have = avail - skip;
   if (have < expected)
     throw InvalidInput(src.name() + ": truncated data: " + std::to_string(expected) +
-                       " bytes expected (sizes x type size), " + std::to_string(have) +
-                       " found");
+                       " bytes expected (sizes x type size), " + std::to_string(have) + " found");
   if (have > expected)
     throw InvalidInput(src.name() + ": " + std::to_string(have) + " bytes of raw data, " +
                        std::to_string(expected) +
@@ -516,17 +550,16 @@ void read_gzip_data(DataSource& src, std::uint64_t offset, const NrrdHeader& h,
   } end{&z};
 
   std::span<unsigned char> out = buf.bytes();
-  std::uint64_t skipped = 0;    // decompressed bytes discarded for byte skip
-  std::uint64_t filled = 0;     // bytes written to out
-  bool extra = false;           // the stream holds more than expected
-  bool stream_end = false;      // the last member ended cleanly
-  std::uint64_t consumed = 0;   // compressed bytes consumed
+  std::uint64_t skipped = 0;   // decompressed bytes discarded for byte skip
+  std::uint64_t filled = 0;    // bytes written to out
+  bool extra = false;          // the stream holds more than expected
+  bool stream_end = false;     // the last member ended cleanly
+  std::uint64_t consumed = 0;  // compressed bytes consumed
   std::array<unsigned char, 1 << 14> scratch{};
 
   const auto fail_corrupt = [&](const char* msg) {
     throw InvalidInput(src.name() + ": corrupt gzip data near compressed byte " +
-                       std::to_string(offset + consumed) + " (" + (msg ? msg : "zlib error") +
-                       ")");
+                       std::to_string(offset + consumed) + " (" + (msg ? msg : "zlib error") + ")");
   };
 
   src.for_each_chunk(offset, [&](std::span<const unsigned char> chunk) {
@@ -581,14 +614,12 @@ void read_gzip_data(DataSource& src, std::uint64_t offset, const NrrdHeader& h,
 
   const std::uint64_t total = expected + skip;
   if (extra)
-    throw InvalidInput(src.name() + ": the gzip data hold more than the " +
-                       std::to_string(total) +
+    throw InvalidInput(src.name() + ": the gzip data hold more than the " + std::to_string(total) +
                        " bytes expected from sizes and type: the sizes do not match the data");
   if (skipped + filled < total)
     throw InvalidInput(src.name() + ": truncated data: " + std::to_string(total) +
-                       " bytes expected after decompression, " +
-                       std::to_string(skipped + filled) + " found" +
-                       (stream_end ? "" : " (the gzip stream is cut off)"));
+                       " bytes expected after decompression, " + std::to_string(skipped + filled) +
+                       " found" + (stream_end ? "" : " (the gzip stream is cut off)"));
   if (!stream_end)
     throw InvalidInput(src.name() +
                        ": truncated gzip data: the stream is cut off before its end (the file "
@@ -628,10 +659,18 @@ std::string header_text(const Volume& v, bool gzip, const std::string& data_file
   const Lattice& l = v.lattice();
   const char* type = "uint8";
   switch (v.type()) {
-    case VoxelType::UInt8: type = "uint8"; break;
-    case VoxelType::Int16: type = "int16"; break;
-    case VoxelType::UInt16: type = "uint16"; break;
-    case VoxelType::Float32: type = "float"; break;
+    case VoxelType::UInt8:
+      type = "uint8";
+      break;
+    case VoxelType::Int16:
+      type = "int16";
+      break;
+    case VoxelType::UInt16:
+      type = "uint16";
+      break;
+    case VoxelType::Float32:
+      type = "float";
+      break;
   }
   std::string h = "NRRD0004\n# written by isoparam\n";
   h += std::string("type: ") + type + "\n";
@@ -643,8 +682,8 @@ std::string header_text(const Volume& v, bool gzip, const std::string& data_file
   h += "space origin: (" + format_double(l.origin[0]) + "," + format_double(l.origin[1]) + "," +
        format_double(l.origin[2]) + ")\n";
   h += "kinds: domain domain domain\n";
-  h += std::string("endian: ") + (std::endian::native == std::endian::big ? "big" : "little") +
-       "\n";
+  h +=
+      std::string("endian: ") + (std::endian::native == std::endian::big ? "big" : "little") + "\n";
   h += std::string("encoding: ") + (gzip ? "gzip" : "raw") + "\n";
   if (!data_file.empty()) h += "data file: " + data_file + "\n";
   return h;

@@ -46,7 +46,8 @@ RawSpec parse_raw_spec(const std::string& text) {
     std::size_t pos = 0;
     while (true) {
       const std::size_t c = s.find(':', pos);
-      parts.push_back(s.substr(pos, c == std::string_view::npos ? std::string_view::npos : c - pos));
+      parts.push_back(
+          s.substr(pos, c == std::string_view::npos ? std::string_view::npos : c - pos));
       if (c == std::string_view::npos) break;
       pos = c + 1;
     }

@@ -57,8 +57,8 @@ void init_openvdb() {
 }
 
 std::string coord_text(const Coord& c) {
-  return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " +
-         std::to_string(c.z()) + ")";
+  return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " + std::to_string(c.z()) +
+         ")";
 }
 
 struct Stats {
@@ -71,8 +71,8 @@ struct Stats {
 ValueRange scan_values(const FloatGrid& grid, const std::string& path) {
   const FloatTree& tree = grid.tree();
   const auto bad = [&](const Coord& c, float v, const char* where) {
-    throw InvalidInput(path + ": grid '" + grid.getName() + "' " + where + " at " +
-                       coord_text(c) + " is " + (std::isnan(v) ? "NaN" : "infinite") +
+    throw InvalidInput(path + ": grid '" + grid.getName() + "' " + where + " at " + coord_text(c) +
+                       " is " + (std::isnan(v) ? "NaN" : "infinite") +
                        "; replace non-finite values (e.g. with the background) first");
   };
   const float bg = tree.background();
@@ -106,7 +106,8 @@ ValueRange scan_values(const FloatGrid& grid, const std::string& path) {
   if (s.bad_leaf < nleaf) {
     const Leaf& leaf = leaves.leaf(s.bad_leaf);
     for (openvdb::Index o = 0; o < Leaf::SIZE; ++o)
-      if (!std::isfinite(leaf.getValue(o))) bad(leaf.offsetToGlobalCoord(o), leaf.getValue(o), "voxel");
+      if (!std::isfinite(leaf.getValue(o)))
+        bad(leaf.offsetToGlobalCoord(o), leaf.getValue(o), "voxel");
   }
   // Tiles (values stored above the leaf level).
   FloatTree::ValueAllCIter it = tree.cbeginValueAll();
@@ -124,8 +125,8 @@ ValueRange scan_values(const FloatGrid& grid, const std::string& path) {
 
 class VdbField final : public ScalarField {
  public:
-  VdbField(FloatGrid::ConstPtr grid, const Lattice& lattice, const Coord& offset,
-           ValueRange range, std::string description)
+  VdbField(FloatGrid::ConstPtr grid, const Lattice& lattice, const Coord& offset, ValueRange range,
+           std::string description)
       : grid_(std::move(grid)),
         lattice_(lattice),
         offset_(offset),
@@ -147,11 +148,13 @@ class VdbField final : public ScalarField {
         const int y = offset_.y() + static_cast<int>(j);
         // x runs split at leaf boundaries: one probe per leaf, a fill per tile.
         for (int x = x0; x < x1;) {
-          const int end = std::min(x1, (x & ~static_cast<int>(Leaf::DIM - 1)) + static_cast<int>(Leaf::DIM));
+          const int end =
+              std::min(x1, (x & ~static_cast<int>(Leaf::DIM - 1)) + static_cast<int>(Leaf::DIM));
           const Coord c(x, y, z);
           if (const Leaf* leaf = acc.probeConstLeaf(c)) {
             openvdb::Index off = Leaf::coordToOffset(c);
-            for (int xx = x; xx < end; ++xx, off += Leaf::DIM * Leaf::DIM) out[o++] = leaf->getValue(off);
+            for (int xx = x; xx < end; ++xx, off += Leaf::DIM * Leaf::DIM)
+              out[o++] = leaf->getValue(off);
           } else {
             const float v = acc.getValue(c);
             for (int xx = x; xx < end; ++xx) out[o++] = v;
@@ -230,8 +233,7 @@ openvdb::Vec3d check_transform(const openvdb::math::Transform& xf, const std::st
   for (int r = 0; r < 3; ++r) {
     s[r] = m(r, r);
     for (int c = 0; c < 3; ++c) {
-      if (!std::isfinite(m(r, c)))
-        throw InvalidInput(where + " has a non-finite transform");
+      if (!std::isfinite(m(r, c))) throw InvalidInput(where + " has a non-finite transform");
       if (r != c && std::abs(m(r, c)) > 1e-9 * std::abs(m(r, r)))
         throw InvalidInput(where + " has a rotated or sheared transform (" + map->type() +
                            "); only axis-aligned scale + translation is supported: resample "
@@ -316,13 +318,14 @@ std::unique_ptr<ScalarField> read_vdb(const std::string& path, const std::string
   } catch (const IoError&) {
     throw;
   } catch (const std::bad_alloc&) {
-    throw InvalidInput(path + ": out of memory while reading (corrupt sizes in the file, or a "
-                              "grid too large for this machine)");
+    throw InvalidInput(path +
+                       ": out of memory while reading (corrupt sizes in the file, or a "
+                       "grid too large for this machine)");
   } catch (const openvdb::Exception& e) {
     throw InvalidInput(path + ": cannot read the VDB file: " + e.what());
   } catch (const std::exception& e) {
-    throw InvalidInput(path + ": cannot read the VDB file (corrupt or not a VDB file): " +
-                       e.what());
+    throw InvalidInput(path +
+                       ": cannot read the VDB file (corrupt or not a VDB file): " + e.what());
   }
 }
 
@@ -366,8 +369,7 @@ void write_vdb(const ScalarField& field, const std::string& path, double backgro
           const float v = buf[q];
           if (!std::isfinite(v))
             throw InvalidInput(path + ": value at (" + std::to_string(i) + ", " +
-                               std::to_string(j) + ", " + std::to_string(k) +
-                               ") is not finite");
+                               std::to_string(j) + ", " + std::to_string(k) + ") is not finite");
           if (v != bg)
             acc.setValueOn(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k)), v);
         }

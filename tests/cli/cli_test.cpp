@@ -321,7 +321,7 @@ TEST_F(CliTest, OutputIsIdenticalForOneAndTwoThreads) {
   EXPECT_TRUE(a == b) << "binary PLY differs between 1 and 2 threads";
 }
 
-TEST_F(CliTest, BadUsageAndBadInputExitTwoWithOneLine) {
+TEST_F(CliTest, BadUsageExitsTwoWithOneLine) {
   expect_usage_error("info missing.nrrd", "missing.nrrd");
   expect_usage_error("extract missing.nrrd --iso 1 -o a.ply", "missing.nrrd");
   expect_usage_error("extract synthetic:sphere:24 --iso abc -o a.ply", "--iso");
@@ -337,6 +337,10 @@ TEST_F(CliTest, BadUsageAndBadInputExitTwoWithOneLine) {
   expect_usage_error("info synthetic:sphere:abc", "abc");
   expect_usage_error("frobnicate", "frobnicate");
   expect_usage_error("", "no command given");
+}
+
+TEST_F(CliTest, BadInputExitsTwoWithOneLine) {
+  expect_usage_error("extract synthetic:sphere:4 -o a.ply", "sphere");  // too small for a sphere
   // A file input needs --iso; a file that is not a volume is bad input.
   write_nrrd(blob_volume(), path("blob.nrrd").string());
   expect_usage_error("extract blob.nrrd -o a.ply", "--iso");
@@ -345,6 +349,12 @@ TEST_F(CliTest, BadUsageAndBadInputExitTwoWithOneLine) {
     f << "this is not a NRRD file\n";
   }
   expect_usage_error("info junk.nrrd", "junk.nrrd");
+  NrrdWriteOptions raw;
+  raw.gzip = false;
+  write_nrrd(blob_volume(), path("cut.nrrd").string(), raw);
+  fs::resize_file(path("cut.nrrd"), fs::file_size(path("cut.nrrd")) - 100);
+  expect_usage_error("extract cut.nrrd --iso 300 -o cut.ply", "cut.nrrd");  // truncated data
+  EXPECT_FALSE(fs::exists(path("cut.ply")));
   EXPECT_FALSE(fs::exists(path("a.ply")));
 }
 

@@ -209,6 +209,10 @@ TEST(FlattenDisks, BrainMaskTwoHemispheres) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   DisksOptions o;
   o.cuts = {parse_plane_cut("x=90")};
+  // The exact solve: these charts have uv triangles below 1e-10 of the mean area, whose
+  // orientation an iterative solve to 1e-10 does not always get right (the chain's default
+  // solves such a chart again exactly, which costs both solves).
+  o.param.solver = SolverKind::Direct;
   const DisksResult r = flatten_disks(v, 0.5, o);
   std::size_t cut_pieces = 0;
   for (const DisksStep& s : r.steps)

@@ -15,16 +15,20 @@ namespace isoparam {
 namespace {
 
 /// The disk is a disk, its network holds, and parameterizing it flips no triangle.
-void expect_good_disk(const DiskCut& dc, const std::string& what, bool flatten = true) {
+void expect_good_disk(const DiskCut& dc, const IsoSurface& input, const std::string& what) {
   const Topology t = analyze_topology(dc.disk.mesh);
   EXPECT_TRUE(t.is_disk()) << what << ": " << t.summary();
   EXPECT_EQ(t.boundary_loops.size(), 1u);
   EXPECT_EQ(t.euler, 1);
   EXPECT_TRUE(dc.graph.network_only) << what;
   testing::expect_network_ok(dc.disk, what);
-  for (std::size_t v = 0; v < dc.disk.mesh.num_vertices(); ++v)
-    ASSERT_EQ(dc.disk.tags[v], dc.disk.tags[v]);
-  if (!flatten) return;
+  // Copies keep the tag and the position of what they copy; no vertex is new.
+  ASSERT_EQ(dc.original_vertex.size(), dc.disk.mesh.num_vertices());
+  for (std::size_t v = 0; v < dc.disk.mesh.num_vertices(); ++v) {
+    ASSERT_EQ(dc.disk.tags[v], input.tags[dc.original_vertex[v]]);
+    ASSERT_EQ(dc.disk.mesh.positions[v], input.mesh.positions[dc.original_vertex[v]]);
+  }
+  EXPECT_EQ(dc.disk.mesh.num_vertices(), input.mesh.num_vertices() + dc.duplicated_vertices);
   const Parameterization p = parameterize(dc.disk);
   EXPECT_TRUE(p.solve.converged) << what << ": " << p.solve.status;
   const QualityReport q = quality(dc.disk.mesh, p.uv);
@@ -52,7 +56,7 @@ TEST(CutGraph, TorusHasOneHandleAndTwoLoops) {
   const Topology t = analyze_topology(dc.disk.mesh);
   ASSERT_EQ(t.boundary_loops.size(), 1u);
   EXPECT_EQ(t.boundary_loops.front().size(), 2 * dc.graph.edges.size());
-  expect_good_disk(dc, "torus");
+  expect_good_disk(dc, s, "torus");
 }
 
 TEST(CutGraph, DoubleTorusHasTwoHandles) {
@@ -63,7 +67,7 @@ TEST(CutGraph, DoubleTorusHasTwoHandles) {
   EXPECT_EQ(dc.graph.arcs.size(), 4u + dc.graph.base_points.size() - 1);
   const Topology t = analyze_topology(dc.disk.mesh);
   EXPECT_EQ(t.boundary_loops.front().size(), 2 * dc.graph.edges.size());
-  expect_good_disk(dc, "double torus");
+  expect_good_disk(dc, s, "double torus");
 }
 
 TEST(CutGraph, ExtraBoundaryLoopsAreJoined) {
@@ -89,13 +93,13 @@ TEST(CutGraph, ExtraBoundaryLoopsAreJoined) {
   EXPECT_LT(g.length, 7.0 * 1.6);
   EXPECT_TRUE(g.base_points.empty());
   const DiskCut dc = cut_to_disk(annulus);
-  expect_good_disk(dc, "annulus");
+  expect_good_disk(dc, annulus, "annulus");
 }
 
 TEST(CutGraph, HandleWithBoundary) {
-  // Half a torus cut across its axis... a torus cut by the plane z = c is two annuli; a
-  // torus cut by x = c (through the hole) is two bent tubes; cutting only one side off
-  // with a plane that misses the hole leaves a torus with one boundary loop (genus 1).
+  // The plane x = 26 cuts a cap off the torus's outer rim: what remains is a torus with one
+  // boundary loop (genus 1), opened by two arcs from the boundary (or loops through a base
+  // point and one path to the boundary).
   const IsoSurface s = extract_isosurface(*synthetic::torus(32, 9.0, 4.0), synthetic::torus_iso);
   const CutSurface cs = cut_along_lattice_plane(s, LatticePlane{0, 26});  // near the rim
   const Topology t = analyze_topology(cs.surface.mesh);
@@ -107,7 +111,7 @@ TEST(CutGraph, HandleWithBoundary) {
   const DiskCut dc = cut_to_disk(big);
   EXPECT_EQ(dc.graph.genus, 1u);
   EXPECT_EQ(dc.graph.boundary_loops, 1u);
-  expect_good_disk(dc, "torus with a boundary loop");
+  expect_good_disk(dc, big, "torus with a boundary loop");
 }
 
 TEST(CutGraph, DiskNeedsNoCutAndSphereIsAnError) {
@@ -153,7 +157,7 @@ TEST(CutGraph, SameForAnyThreadCount) {
   EXPECT_EQ(one.base_points, all.base_points);
 }
 
-TEST(CutGraph, SkullGenusFiveToDisk) {
+TEST(CutGraph, SkullToDisk) {
   if (!testing::have_shared("cgal_skull_64.nrrd"))
     GTEST_SKIP() << "cgal_skull_64.nrrd not found in " << ISOPARAM_SHARED_DATA;
   const auto t0 = std::chrono::steady_clock::now();
@@ -171,7 +175,7 @@ TEST(CutGraph, SkullGenusFiveToDisk) {
   EXPECT_EQ(dc.graph.genus, static_cast<std::uint32_t>(genus));
   EXPECT_EQ(dc.graph.arcs.size(),
             2u * static_cast<std::size_t>(genus) + dc.graph.base_points.size() - 1);
-  expect_good_disk(dc, "skull");
+  expect_good_disk(dc, s, "skull");
   std::cout << "[ skull    ] " << s.mesh.num_vertices() << " vertices, genus " << genus
             << ", cut length " << dc.graph.length << " mm, " << dc.graph.base_points.size()
             << " base points, " << dc.graph.candidates_tried << " candidates, "

@@ -126,9 +126,11 @@ TEST(GeneralPlaneCut, SnapsToTheNetworkAndGivesTwoDisks) {
     EXPECT_TRUE(analyze_topology(piece.mesh).is_disk());
     testing::expect_network_ok(piece, "general plane piece");
   }
-  // Every cut edge is a network edge: its duplicated end points lie on a common plane, and
-  // no triangle's centroid is far from its side (the staircase stays within a cell).
+  // The cut runs along network edges only: both pieces keep a valid 4*-network (checked
+  // above), and every cut edge joins two vertices on a common lattice plane.
   EXPECT_GT(cs.cut_edges, 0u);
+  for (std::size_t v = s.mesh.num_vertices(); v < cs.surface.mesh.num_vertices(); ++v)
+    EXPECT_TRUE(cs.surface.tags[v].on_edge());
 }
 
 TEST(GeneralPlaneCut, LatticePlaneAsGeneralPlaneIsTheSameCut) {

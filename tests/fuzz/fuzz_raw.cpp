@@ -16,7 +16,8 @@ bool run_one(const std::uint8_t* data, std::size_t size) {
   const std::string_view in(reinterpret_cast<const char*>(data), size);
   const std::size_t nl = in.find('\n');
   const std::string_view line = in.substr(0, nl);
-  const std::string_view body = nl == std::string_view::npos ? std::string_view() : in.substr(nl + 1);
+  const std::string_view body =
+      nl == std::string_view::npos ? std::string_view() : in.substr(nl + 1);
   const std::size_t sp = line.find(' ');
   try {
     RawSpec spec = parse_raw_spec(std::string(line.substr(0, sp)));
@@ -41,13 +42,13 @@ bool run_one(const std::uint8_t* data, std::size_t size) {
 std::vector<std::string> seeds() {
   std::string d16(48, '\0');
   for (std::size_t q = 0; q < d16.size(); ++q) d16[q] = static_cast<char>(q * 11);
-  return {"4x3x2:uint16\n" + d16, "4x3x2:int16:be 5\nHEADR" + d16, "4x3x2:uint8:le\n" + d16.substr(0, 24),
-          "2x3x2:float32\n" + d16, "3x2x2:f32:be\n" + d16};
+  return {"4x3x2:uint16\n" + d16, "4x3x2:int16:be 5\nHEADR" + d16,
+          "4x3x2:uint8:le\n" + d16.substr(0, 24), "2x3x2:float32\n" + d16, "3x2x2:f32:be\n" + d16};
 }
 
 std::vector<std::string> dictionary() {
-  return {"uint8", "int16", "uint16", "float32", "f32", "be", "le", "0", "-1", "1x1x1",
-          "99999999999x2x2", "0x0x0", ":", "x"};
+  return {"uint8", "int16", "uint16", "float32",         "f32",   "be", "le",
+          "0",     "-1",    "1x1x1",  "99999999999x2x2", "0x0x0", ":",  "x"};
 }
 
 }  // namespace isoparam::fuzz

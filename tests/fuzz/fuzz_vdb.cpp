@@ -34,7 +34,8 @@ bool run_one(const std::uint8_t* data, std::size_t size) {
     require(f->range() && f->range()->min <= *lo && *hi <= f->range()->max,
             "range() holds every sampled value");
     const double mid = 0.5 * (static_cast<double>(*lo) + static_cast<double>(*hi));
-    if (*lo < *hi) require(f->may_cross(l.box(), mid), "may_cross(whole lattice) where values cross");
+    if (*lo < *hi)
+      require(f->may_cross(l.box(), mid), "may_cross(whole lattice) where values cross");
     require(!f->may_cross(l.box(), static_cast<double>(*hi)), "may_cross is false above the max");
   } else {
     std::vector<float> v(8);

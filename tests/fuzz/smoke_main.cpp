@@ -126,21 +126,39 @@ struct Mutator {
           break;
         }
         case 2: {  // interesting 2/4/8-byte value (binary header fields)
-          static const std::int64_t kVals[] = {0, 1, -1, 2, 3, 4, 7, 255, 256, 348, 352, 0x7fff,
-                                               -32768, 0xffff, 0x10000, 0x7fffffff,
-                                               -2147483647 - 1, 0x40000000, 1ll << 40};
+          static const std::int64_t kVals[] = {0,
+                                               1,
+                                               -1,
+                                               2,
+                                               3,
+                                               4,
+                                               7,
+                                               255,
+                                               256,
+                                               348,
+                                               352,
+                                               0x7fff,
+                                               -32768,
+                                               0xffff,
+                                               0x10000,
+                                               0x7fffffff,
+                                               -2147483647 - 1,
+                                               0x40000000,
+                                               1ll << 40};
           const std::size_t width = std::size_t{2} << rng.below(3);
           if (s.size() < width) break;
           const std::size_t p = pick_pos(rng, s.size() - width + 1);
           const std::int64_t v = kVals[rng.below(sizeof kVals / sizeof kVals[0])];
           std::memcpy(s.data() + p, &v, width);  // little-endian low bytes
-          if (rng.coin()) std::reverse(s.begin() + static_cast<std::ptrdiff_t>(p),
-                                       s.begin() + static_cast<std::ptrdiff_t>(p + width));
+          if (rng.coin())
+            std::reverse(s.begin() + static_cast<std::ptrdiff_t>(p),
+                         s.begin() + static_cast<std::ptrdiff_t>(p + width));
           what += " int" + std::to_string(width * 8) + "@" + std::to_string(p);
           break;
         }
         case 3: {  // truncate
-          const std::size_t n = rng.coin() ? rng.below(s.size() + 1) : s.size() - std::min(s.size(), 1 + rng.below(16));
+          const std::size_t n = rng.coin() ? rng.below(s.size() + 1)
+                                           : s.size() - std::min(s.size(), 1 + rng.below(16));
           s.resize(n);
           what += " cut@" + std::to_string(n);
           break;
@@ -187,7 +205,8 @@ struct Mutator {
             break;
           }
           const auto [b, e] = vals[rng.below(vals.size())];
-          const std::size_t line_start = s.rfind('\n', b) == std::string::npos ? 0 : s.rfind('\n', b) + 1;
+          const std::size_t line_start =
+              s.rfind('\n', b) == std::string::npos ? 0 : s.rfind('\n', b) + 1;
           switch (rng.below(4)) {
             case 0:
               s.erase(line_start, e + 1 - line_start);
@@ -214,8 +233,8 @@ struct Mutator {
 bool run(const std::string& input, bool& accepted, std::string& error) {
   g_current = &input;
   try {
-    accepted = isoparam::fuzz::run_one(reinterpret_cast<const std::uint8_t*>(input.data()),
-                                       input.size());
+    accepted =
+        isoparam::fuzz::run_one(reinterpret_cast<const std::uint8_t*>(input.data()), input.size());
   } catch (const std::exception& e) {
     error = e.what();
     g_current = nullptr;
@@ -317,9 +336,9 @@ int main(int argc, char** argv) {
     }
     accepted_count += accepted;
   }
-  const double s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("fuzz.%s: %zu seeds accepted, %ld mutations run (%ld accepted, %ld rejected) in %.2f s\n",
-              fmt, seeds.size(), iterations, accepted_count, iterations - accepted_count, s);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf(
+      "fuzz.%s: %zu seeds accepted, %ld mutations run (%ld accepted, %ld rejected) in %.2f s\n",
+      fmt, seeds.size(), iterations, accepted_count, iterations - accepted_count, s);
   return 0;
 }

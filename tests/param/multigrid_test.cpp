@@ -108,12 +108,14 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
 }
 
 TEST(Multigrid, AutoPicksItForLargeSystemsAndReachesTheTolerance) {
-  const Built b = build(testing::example1_surface(112), 0.5);
-  ASSERT_GT(b.sys.unknowns(), 20'000u);
   SolveControl c;
-  EXPECT_EQ(choose_solver(b.sys, c), SolverKind::Multigrid);
+  ConvexSystem big;
+  big.unknown_vertex.resize(200'000);
+  EXPECT_EQ(choose_solver(big, c), SolverKind::Multigrid);
+  const Built b = build(testing::example1_surface(112), 0.5);
+  EXPECT_EQ(choose_solver(b.sys, c), SolverKind::Direct);
   std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
-  const SolveReport r = solve_system(b.sys, b.net, SolverKind::Auto, x, c);
+  const SolveReport r = solve_system(b.sys, b.net, SolverKind::Multigrid, x, c);
   EXPECT_TRUE(r.converged);
   EXPECT_LE(r.relative_residual, c.tolerance);
   EXPECT_EQ(parse_solver("multigrid"), SolverKind::Multigrid);

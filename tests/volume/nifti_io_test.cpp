@@ -99,8 +99,7 @@ std::unique_ptr<nifti_image, NiftiDeleter> make_image(const NiftiSpec& s, const 
 }
 
 /// Writes a .nii or .nii.gz (by the path's extension) with nifticlib.
-void write_nifti(const std::string& path, const NiftiSpec& s, const void* data,
-                 std::size_t bytes) {
+void write_nifti(const std::string& path, const NiftiSpec& s, const void* data, std::size_t bytes) {
   auto nim = make_image(s, data, bytes);
   ASSERT_EQ(nifti_set_filenames(nim.get(), path.c_str(), 0, 1), 0);
   nifti_image_write(nim.get());
@@ -111,8 +110,8 @@ template <class T>
 std::vector<T> pattern(std::size_t n) {
   std::vector<T> v(n);
   for (std::size_t q = 0; q < n; ++q)
-    v[q] = static_cast<T>(static_cast<std::int64_t>(q * 37 % 251) +
-                          (std::is_signed_v<T> ? -120 : 0));
+    v[q] =
+        static_cast<T>(static_cast<std::int64_t>(q * 37 % 251) + (std::is_signed_v<T> ? -120 : 0));
   v[0] = std::numeric_limits<T>::lowest();
   v[1] = std::numeric_limits<T>::max();
   return v;
@@ -234,7 +233,8 @@ TEST(NiftiIo, IdentityScalingIsAcceptedOtherScalingRejected) {
   EXPECT_NO_THROW(read_nifti(with(0.0f, 0.0f, "s0.nii")));
   EXPECT_NO_THROW(read_nifti(with(0.0f, 7.0f, "s0i.nii")));  // slope 0: no scaling at all
   EXPECT_NO_THROW(read_nifti(with(1.0f, 0.0f, "s1.nii")));
-  for (auto [slope, inter] : {std::pair{2.0f, 0.0f}, std::pair{1.0f, 5.0f}, std::pair{-1.0f, 0.0f}}) {
+  for (auto [slope, inter] :
+       {std::pair{2.0f, 0.0f}, std::pair{1.0f, 5.0f}, std::pair{-1.0f, 0.0f}}) {
     const std::string p = with(slope, inter, "scaled.nii");
     const std::string msg = invalid_input([&] { read_nifti(p); });
     EXPECT_THAT(msg, HasSubstr(p));
@@ -249,9 +249,8 @@ TEST(NiftiIo, BadInput) {
     for (int dt : {DT_FLOAT64, DT_INT32, DT_RGB24}) {
       NiftiSpec s;
       s.datatype = dt;
-      std::vector<char> raw(120 * static_cast<std::size_t>(
-                                      dt == DT_RGB24 ? 3 : (dt == DT_FLOAT64 ? 8 : 4)),
-                            0);
+      std::vector<char> raw(
+          120 * static_cast<std::size_t>(dt == DT_RGB24 ? 3 : (dt == DT_FLOAT64 ? 8 : 4)), 0);
       const std::string p = tmp_path(std::string("type_") + nifti_datatype_string(dt) + ".nii");
       write_nifti(p, s, raw.data(), raw.size());
       const std::string msg = invalid_input([&] { read_nifti(p); });
@@ -319,16 +318,20 @@ TEST(NiftiIo, BadInput) {
       h.vox_offset = 352.0f;
       edit(h);
       const std::string p = tmp_path(name);
-      write_bytes(p, std::string(reinterpret_cast<const char*>(&h), sizeof h) +
-                         std::string(4 + 240, '\0'));
+      write_bytes(
+          p, std::string(reinterpret_cast<const char*>(&h), sizeof h) + std::string(4 + 240, '\0'));
       return invalid_input([&] { read_nifti(p); });
     };
-    EXPECT_THAT(patched("dim0.nii", [](nifti_1_header& h) { h.dim[2] = 0; }), HasSubstr("dim[2] is 0"));
-    EXPECT_THAT(patched("ndim2.nii", [](nifti_1_header& h) { h.dim[0] = 2; }), HasSubstr("dim[0] is 2"));
-    EXPECT_THAT(patched("n2.nii", [](nifti_1_header& h) { h.sizeof_hdr = 540; }), HasSubstr("NIfTI-2"));
+    EXPECT_THAT(patched("dim0.nii", [](nifti_1_header& h) { h.dim[2] = 0; }),
+                HasSubstr("dim[2] is 0"));
+    EXPECT_THAT(patched("ndim2.nii", [](nifti_1_header& h) { h.dim[0] = 2; }),
+                HasSubstr("dim[0] is 2"));
+    EXPECT_THAT(patched("n2.nii", [](nifti_1_header& h) { h.sizeof_hdr = 540; }),
+                HasSubstr("NIfTI-2"));
     EXPECT_THAT(patched("pair.nii", [](nifti_1_header& h) { std::memcpy(h.magic, "ni1", 4); }),
                 HasSubstr(".hdr/.img pair"));
-    EXPECT_THAT(patched("bitpix.nii", [](nifti_1_header& h) { h.bitpix = 8; }), HasSubstr("bitpix"));
+    EXPECT_THAT(patched("bitpix.nii", [](nifti_1_header& h) { h.bitpix = 8; }),
+                HasSubstr("bitpix"));
     EXPECT_THAT(patched("offset.nii", [](nifti_1_header& h) { h.vox_offset = 100.0f; }),
                 HasSubstr("vox_offset"));
   }
@@ -338,7 +341,8 @@ TEST(NiftiIo, BadInput) {
     std::memcpy(h.magic, "n+1", 4);
     h.vox_offset = 352.0f;
     const std::string p = tmp_path("huge.nii");
-    write_bytes(p, std::string(reinterpret_cast<const char*>(&h), sizeof h) + std::string(4 + 240, '\0'));
+    write_bytes(
+        p, std::string(reinterpret_cast<const char*>(&h), sizeof h) + std::string(4 + 240, '\0'));
     const std::string msg = invalid_input([&] { read_nifti(p); });
     EXPECT_THAT(msg, HasSubstr("truncated"));
   }

@@ -187,8 +187,8 @@ TEST(NrrdIo, BigEndianHandWrittenRawAndGzip) {
     }
     {
       const std::string p = tmp_path("u16_" + enc + ".nrrd");
-      write_bytes(p, header("unsigned short", enc, "endian: big\n") + "\n" +
-                         data(bytes_of(u16, true)));
+      write_bytes(
+          p, header("unsigned short", enc, "endian: big\n") + "\n" + data(bytes_of(u16, true)));
       const Volume r = read_nrrd(p);
       ASSERT_EQ(r.type(), VoxelType::UInt16);
       EXPECT_TRUE(std::ranges::equal(r.data<std::uint16_t>(), u16));
@@ -225,17 +225,23 @@ TEST(NrrdIo, Int8IsWidenedToInt16Losslessly) {
 
 TEST(NrrdIo, TypeAliases) {
   const std::vector<std::pair<std::string, VoxelType>> cases = {
-      {"uchar", VoxelType::UInt8},          {"unsigned char", VoxelType::UInt8},
-      {"uint8", VoxelType::UInt8},          {"uint8_t", VoxelType::UInt8},
-      {"short", VoxelType::Int16},          {"signed short", VoxelType::Int16},
-      {"short int", VoxelType::Int16},      {"int16", VoxelType::Int16},
-      {"ushort", VoxelType::UInt16},        {"unsigned short", VoxelType::UInt16},
-      {"unsigned short int", VoxelType::UInt16}, {"uint16", VoxelType::UInt16},
+      {"uchar", VoxelType::UInt8},
+      {"unsigned char", VoxelType::UInt8},
+      {"uint8", VoxelType::UInt8},
+      {"uint8_t", VoxelType::UInt8},
+      {"short", VoxelType::Int16},
+      {"signed short", VoxelType::Int16},
+      {"short int", VoxelType::Int16},
+      {"int16", VoxelType::Int16},
+      {"ushort", VoxelType::UInt16},
+      {"unsigned short", VoxelType::UInt16},
+      {"unsigned short int", VoxelType::UInt16},
+      {"uint16", VoxelType::UInt16},
       {"float", VoxelType::Float32}};
   for (const auto& [name, type] : cases) {
     const std::size_t size = voxel_size(type);
-    const std::string text =
-        header(name, "raw", size > 1 ? "endian: little\n" : "") + "\n" + std::string(12 * size, '\0');
+    const std::string text = header(name, "raw", size > 1 ? "endian: little\n" : "") + "\n" +
+                             std::string(12 * size, '\0');
     EXPECT_EQ(read_nrrd_memory(text.data(), text.size()).type(), type) << name;
   }
 }
@@ -282,16 +288,16 @@ TEST(NrrdIo, DetachedHeaderResolvesRelativeDataFileAndSkips) {
   fs::create_directories(dir + "/sub");
   // line skip: two text lines before the data; byte skip: 3 more bytes.
   write_bytes(dir + "/sub/d.raw", "line one\nline two\nabc" + bytes_of(v));
-  const std::string h = header("uint16", "raw",
-                               "endian: little\ndata file: sub/d.raw\nline skip: 2\nbyte skip: 3\n");
+  const std::string h =
+      header("uint16", "raw", "endian: little\ndata file: sub/d.raw\nline skip: 2\nbyte skip: 3\n");
   write_bytes(dir + "/h.nhdr", h);  // no blank line: a detached header may end at EOF
   EXPECT_TRUE(std::ranges::equal(read_nrrd(dir + "/h.nhdr").data<std::uint16_t>(), v));
 
   // byte skip -1: the data are the file's last bytes.
   write_bytes(dir + "/sub/e.raw", std::string(100, 'j') + bytes_of(v));
-  write_bytes(dir + "/h2.nhdr",
-              header("uint16", "raw", "endian: little\ndatafile: sub/e.raw\nbyte skip: -1\n") +
-                  "\n");
+  write_bytes(
+      dir + "/h2.nhdr",
+      header("uint16", "raw", "endian: little\ndatafile: sub/e.raw\nbyte skip: -1\n") + "\n");
   EXPECT_TRUE(std::ranges::equal(read_nrrd(dir + "/h2.nhdr").data<std::uint16_t>(), v));
 
   // gzip: byte skip counts decompressed bytes.
@@ -326,7 +332,8 @@ void expect_bad(const std::string& name, const std::string& bytes,
   for (const auto& ph : phrases) EXPECT_THAT(msg, HasSubstr(ph));
   // The memory reader says the same about the same bytes (under its own name).
   if (bytes.find("data file") == std::string::npos) {
-    const std::string m = invalid_input([&] { read_nrrd_memory(bytes.data(), bytes.size(), "buf"); });
+    const std::string m =
+        invalid_input([&] { read_nrrd_memory(bytes.data(), bytes.size(), "buf"); });
     EXPECT_THAT(m, HasSubstr("buf"));
     for (const auto& ph : phrases) EXPECT_THAT(m, HasSubstr(ph));
   }
@@ -355,11 +362,11 @@ TEST(NrrdIo, TruncatedAndMismatchedData) {
   expect_bad("garbage_gzip.nrrd", header("uint8", "gzip") + "\nthis is not gzip data at all",
              {"corrupt gzip data"});
   // A tiny file claiming a huge volume is rejected before allocating it.
-  expect_bad("huge_gzip.nrrd", header("float", "gzip", "endian: little\n", "4096 4096 4096") +
-                                   "\n" + gz,
+  expect_bad("huge_gzip.nrrd",
+             header("float", "gzip", "endian: little\n", "4096 4096 4096") + "\n" + gz,
              {"truncated", "cannot hold"});
-  expect_bad("huge_raw.nrrd", header("float", "raw", "endian: little\n", "4096 4096 4096") + "\n" +
-                                  d12,
+  expect_bad("huge_raw.nrrd",
+             header("float", "raw", "endian: little\n", "4096 4096 4096") + "\n" + d12,
              {"truncated", std::to_string(4ull * 4096 * 4096 * 4096) + " bytes expected"});
   expect_bad("skip_past.nrrd", header("uint8", "raw", "line skip: 3\n") + "\n" + d12,
              {"line skip 3"});
@@ -370,10 +377,8 @@ TEST(NrrdIo, BadSizesAndDimension) {
   expect_bad("zero.nrrd", header("uint8", "raw", "", "3 0 4") + "\n" + d, {"axis 1 has size 0"});
   expect_bad("neg.nrrd", header("uint8", "raw", "", "3 -2 4") + "\n" + d, {"axis 1 has size -2"});
   expect_bad("overflow.nrrd",
-             header("uint8", "raw", "", "4000000000 4000000000 4000000000") + "\n" + d,
-             {"exceed"});
-  expect_bad("int_overflow.nrrd",
-             header("uint8", "raw", "", "99999999999999999999 1 1") + "\n" + d,
+             header("uint8", "raw", "", "4000000000 4000000000 4000000000") + "\n" + d, {"exceed"});
+  expect_bad("int_overflow.nrrd", header("uint8", "raw", "", "99999999999999999999 1 1") + "\n" + d,
              {"is not an integer"});
   expect_bad("two_sizes.nrrd", header("uint8", "raw", "", "3 4") + "\n" + d, {"3 sizes"});
   expect_bad("dim4.nrrd",
@@ -386,8 +391,7 @@ TEST(NrrdIo, BadSizesAndDimension) {
 TEST(NrrdIo, UnsupportedTypeAndEncodingNameWhatIsSupported) {
   const std::string d(96, '\1');
   for (const char* t : {"int32", "int", "double", "uint32", "int64", "block"})
-    expect_bad(std::string("type_") + t + ".nrrd",
-               header(t, "raw", "endian: little\n") + "\n" + d,
+    expect_bad(std::string("type_") + t + ".nrrd", header(t, "raw", "endian: little\n") + "\n" + d,
                {std::string("type '") + t + "'", "supported types", "uint8", "float"});
   for (const char* e : {"bzip2", "text", "hex"})
     expect_bad(std::string("enc_") + e + ".nrrd", header("uint8", e) + "\n" + d,
@@ -444,10 +448,11 @@ TEST(NrrdIo, HeaderGarbage) {
                     "space dimension: 3\nspace directions: (0.7,0.7,0) (-0.7,0.7,0) (0,0,1)\n") +
                  "\n" + d,
              {"not along its own coordinate axis", "axis-aligned"});
-  expect_bad("both.nrrd",
-             header("uint8", "raw",
-                    "spacings: 1 1 1\nspace directions: (1,0,0) (0,1,0) (0,0,1)\n") + "\n" + d,
-             {"both 'spacings' and 'space directions'"});
+  expect_bad(
+      "both.nrrd",
+      header("uint8", "raw", "spacings: 1 1 1\nspace directions: (1,0,0) (0,1,0) (0,0,1)\n") +
+          "\n" + d,
+      {"both 'spacings' and 'space directions'"});
   expect_bad("none_dir.nrrd",
              header("uint8", "raw", "space directions: none (0,1,0) (0,0,1)\n") + "\n" + d,
              {"'none'"});
@@ -517,7 +522,9 @@ TEST(NrrdIo, ReadsEverySharedVolume) {
   if (!fs::exists(dir / "README.md")) GTEST_SKIP() << "shared data folder absent: " << dir;
   const SharedVolume cases[] = {
       {"cgal_skull_64.nrrd", {64, 64, 64}, VoxelType::Float32, {3.94305, 3.94305, 3.65079}},
-      {"dxsamples_mri_head_128x128x16.nrrd", {128, 128, 16}, VoxelType::UInt16,
+      {"dxsamples_mri_head_128x128x16.nrrd",
+       {128, 128, 16},
+       VoxelType::UInt16,
        {1.77315, 1.77315, 2.06667}},
       {"mricron_ch2_181x217x181.nrrd", {181, 217, 181}, VoxelType::UInt8, {1, 1, 1}},
       {"mricron_ch2_brainmask_181x217x181.nrrd", {181, 217, 181}, VoxelType::UInt8, {1, 1, 1}},

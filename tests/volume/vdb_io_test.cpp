@@ -57,8 +57,9 @@ ProceduralField sphere(Index3 dims, Vec3 spacing, Vec3 origin, Vec3 c, double r)
   return ProceduralField(
       l,
       [c, r](double i, double j, double k) {
-        const double d = std::sqrt((i - c[0]) * (i - c[0]) + (j - c[1]) * (j - c[1]) +
-                                   (k - c[2]) * (k - c[2])) - r;
+        const double d =
+            std::sqrt((i - c[0]) * (i - c[0]) + (j - c[1]) * (j - c[1]) + (k - c[2]) * (k - c[2])) -
+            r;
         return std::clamp(d, -kBand, kBand);
       },
       "sphere");
@@ -82,7 +83,8 @@ Box non_background_bbox(const Volume& v, float bg) {
 }
 
 TEST(VdbIo, SparseSphereRoundTrip) {
-  const auto field = sphere({56, 48, 40}, {0.5, 0.5, 0.5}, {1.0, -2.0, 3.5}, {27.0, 22.5, 19.0}, 11.3);
+  const auto field =
+      sphere({56, 48, 40}, {0.5, 0.5, 0.5}, {1.0, -2.0, 3.5}, {27.0, 22.5, 19.0}, 11.3);
   const Volume dense = materialize(field);
   const std::string p = tmp_path("sphere.vdb");
   write_vdb(field, p, kBand, "sdf");
@@ -93,9 +95,9 @@ TEST(VdbIo, SparseSphereRoundTrip) {
   // Lattice: the active bounding box grown by one voxel on every side.
   const Box act = non_background_bbox(dense, static_cast<float>(kBand));
   for (int a = 0; a < 3; ++a) EXPECT_EQ(l.dims[a], act.size(a) + 2) << a;
-  const Vec3 o = field.lattice().world(static_cast<double>(act.lo[0] - 1),
-                                       static_cast<double>(act.lo[1] - 1),
-                                       static_cast<double>(act.lo[2] - 1));
+  const Vec3 o =
+      field.lattice().world(static_cast<double>(act.lo[0] - 1), static_cast<double>(act.lo[1] - 1),
+                            static_cast<double>(act.lo[2] - 1));
   for (int a = 0; a < 3; ++a) EXPECT_DOUBLE_EQ(l.origin[a], o[a]);
   EXPECT_EQ(l.spacing, (Vec3{0.5, 0.5, 0.5}));
 

@@ -16,8 +16,8 @@ int main(int argc, char** argv) {
   using namespace isoparam::cli;
   CLI::App app{
       "isoparam: isosurfaces of 3-D scalar volumes, extracted by a face-consistent marching "
-      "cubes whose vertices lie on lattice edges (the first stage of Nielson, Lee & Zhang "
-      "2004, 'Lifting curve parameterization methods to isosurfaces')."};
+      "cubes whose vertices lie on lattice edges, and their parameterization by Nielson, Lee & "
+      "Zhang 2004, 'Lifting curve parameterization methods to isosurfaces'."};
   app.name("isoparam");
   app.set_version_flag("--version", "isoparam " ISOPARAM_VERSION);
   app.require_subcommand(1);

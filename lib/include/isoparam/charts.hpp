@@ -7,8 +7,10 @@
 //   -> choose components -> per component: [plane cuts] -> pieces (components of the cut)
 //   -> small pieces dropped -> closed spheres cut in two along a lattice plane (auto)
 //   -> cut graph (handles, extra boundary loops) -> one disk per piece
-//   -> parameterize each disk -> quality each -> pack the charts into the unit square.
-// Every step is recorded in the result's `steps`, in order.
+//   -> parameterize each disk (charts in parallel; an iterative solution that flips
+//      triangles is redone exactly) -> quality each -> pack the charts into the unit square.
+// Every step is recorded in the result's `steps`, in order. Tunnels are closed in the whole
+// volume (before the crop); the chain is deterministic for any number of threads.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -27,7 +29,9 @@ namespace isoparam {
 
 /// One parameterized disk.
 struct Chart {
-  std::string name;  ///< where it came from: "component 0, x = 90 side 1, piece 0"
+  /// Where it came from: "component 0", "component 0, x < 90", "component 1, x > 31 #2"
+  /// (the second piece on that side).
+  std::string name;
   IsoSurface surface;
   std::vector<Vec2> uv;                 ///< in the chart's own domain (unit disk or square)
   std::vector<std::uint32_t> boundary;  ///< the boundary loop, in order
@@ -111,6 +115,13 @@ struct DisksOptions {
   bool cut_handles = true;
   CutGraphOptions cut_graph{};
   ParamOptions param{};
+  /// A chart whose solve (by an iterative solver) left flipped triangles is solved again
+  /// by the direct sparse LU, and the exact solution is kept if it flips fewer. Real
+  /// surfaces cut into disks have uv triangles far below 1e-10 of the mean area (deep folds
+  /// crowd towards a point), and an iterative solution to a relative residual of 1e-10
+  /// can flip some of them where the exact one flips none (seen on the brain mask's
+  /// hemispheres with the multigrid solver). Charts above 2e6 unknowns are not re-solved.
+  bool exact_if_flipped = true;
   QualityOptions quality{};
   PackOptions pack{};
   void validate() const;

@@ -6,11 +6,15 @@
 //
 // Every cut here runs along existing mesh edges and adds no new positions: the vertices on
 // the cut are duplicated, each copy keeping its position and its VertexTag, and becomes a
-// boundary vertex (a Dirichlet vertex of system (6)). Cuts run along 4*-network edges (mesh
-// edges lying in a lattice plane), which keeps the network valid after the cut: every copy
-// of a cut vertex keeps at least one network neighbour in each of its two planes, and every
-// vertex off the cut keeps all of its neighbours (splitting is per wedge of triangles around
-// a vertex, so no edge is ever re-attached across the cut).
+// boundary vertex (a Dirichlet vertex of system (6)). The plane cuts and the cut graphs run
+// along 4*-network edges (mesh edges lying in a lattice plane; cut_along_edges itself takes
+// any mesh edges), which keeps the network valid after the cut: every copy of a cut vertex
+// keeps at least one network neighbour in each of its two planes (its wedge is bounded by
+// network edges, and the four network edges around an edge vertex alternate between its two
+// planes), and every vertex off the cut keeps all of its neighbours (splitting is per wedge
+// of triangles around a vertex, so no edge is ever re-attached across the cut). Components
+// and their figures (vertices, area, boundary loops, genus, bounding box) are those of
+// analyze_topology; select_component (surface_ops.hpp) keeps the tags with a sub-mesh.
 #include <array>
 #include <cstdint>
 #include <optional>

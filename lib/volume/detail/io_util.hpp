@@ -38,7 +38,7 @@ class InputFile {
     errno = 0;
     f_ = std::fopen(path_.c_str(), "rb");
     if (!f_) throw IoError(path_ + ": cannot open for reading (" + errno_text(errno) + ")");
-    struct stat st{};
+    struct stat st {};
     if (::fstat(::fileno(f_), &st) != 0) {
       const int e = errno;
       std::fclose(f_);
@@ -116,8 +116,7 @@ class OutputFile {
     if (std::fclose(f) != 0)
       throw IoError(path_ + ": write failed on close (" + errno_text(errno) + ")");
     if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
-      throw IoError(path_ + ": cannot rename " + tmp_ + " into place (" + errno_text(errno) +
-                    ")");
+      throw IoError(path_ + ": cannot rename " + tmp_ + " into place (" + errno_text(errno) + ")");
     committed_ = true;
   }
 
@@ -174,31 +173,43 @@ enum class FileType : std::uint8_t { UInt8, Int8, Int16, UInt16, Float32 };
 inline std::size_t file_type_size(FileType t) {
   switch (t) {
     case FileType::UInt8:
-    case FileType::Int8: return 1;
+    case FileType::Int8:
+      return 1;
     case FileType::Int16:
-    case FileType::UInt16: return 2;
-    case FileType::Float32: return 4;
+    case FileType::UInt16:
+      return 2;
+    case FileType::Float32:
+      return 4;
   }
   return 1;
 }
 
 inline const char* file_type_name(FileType t) {
   switch (t) {
-    case FileType::UInt8: return "uint8";
-    case FileType::Int8: return "int8";
-    case FileType::Int16: return "int16";
-    case FileType::UInt16: return "uint16";
-    case FileType::Float32: return "float32";
+    case FileType::UInt8:
+      return "uint8";
+    case FileType::Int8:
+      return "int8";
+    case FileType::Int16:
+      return "int16";
+    case FileType::UInt16:
+      return "uint16";
+    case FileType::Float32:
+      return "float32";
   }
   return "?";
 }
 
 inline FileType file_type_of(VoxelType t) {
   switch (t) {
-    case VoxelType::UInt8: return FileType::UInt8;
-    case VoxelType::Int16: return FileType::Int16;
-    case VoxelType::UInt16: return FileType::UInt16;
-    case VoxelType::Float32: return FileType::Float32;
+    case VoxelType::UInt8:
+      return FileType::UInt8;
+    case VoxelType::Int16:
+      return FileType::Int16;
+    case VoxelType::UInt16:
+      return FileType::UInt16;
+    case VoxelType::Float32:
+      return FileType::Float32;
   }
   return FileType::UInt8;
 }
@@ -209,17 +220,25 @@ class VoxelBuffer {
  public:
   VoxelBuffer(FileType type, std::size_t n) : type_(type), n_(n) {
     switch (type) {
-      case FileType::UInt8: storage_ = allocate_voxels<std::uint8_t>(n); break;
+      case FileType::UInt8:
+        storage_ = allocate_voxels<std::uint8_t>(n);
+        break;
       case FileType::Int8:
-      case FileType::Int16: storage_ = allocate_voxels<std::int16_t>(n); break;
-      case FileType::UInt16: storage_ = allocate_voxels<std::uint16_t>(n); break;
-      case FileType::Float32: storage_ = allocate_voxels<float>(n); break;
+      case FileType::Int16:
+        storage_ = allocate_voxels<std::int16_t>(n);
+        break;
+      case FileType::UInt16:
+        storage_ = allocate_voxels<std::uint16_t>(n);
+        break;
+      case FileType::Float32:
+        storage_ = allocate_voxels<float>(n);
+        break;
     }
   }
   std::size_t byte_count() const { return n_ * file_type_size(type_); }
   std::span<unsigned char> bytes() {
-    auto* base = std::visit(
-        [](auto& v) { return reinterpret_cast<unsigned char*>(v.data()); }, storage_);
+    auto* base =
+        std::visit([](auto& v) { return reinterpret_cast<unsigned char*>(v.data()); }, storage_);
     // int8: the file's bytes go to the upper half, so widening forward never overwrites
     // a byte not yet read (element q is written to bytes 2q, 2q+1 <= n + q).
     const std::size_t offset = type_ == FileType::Int8 ? n_ : 0;

@@ -20,6 +20,7 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <bit>
 #include <cerrno>
@@ -36,8 +37,6 @@
 #include <tuple>
 #include <vector>
 
-#include <zlib.h>
-
 #include "isoparam/error.hpp"
 #include "volume/detail/io_util.hpp"
 
@@ -45,8 +44,8 @@ namespace isoparam::detail::vdb {
 
 /// Decodes one blosc chunk of `n` bytes (its header already checked) into `out`, which has
 /// room for the decoded bytes; returns false if it does not decode to out.size() bytes.
-using BloscDecoder = std::function<bool(const unsigned char* chunk, std::size_t n,
-                                        std::span<unsigned char> out)>;
+using BloscDecoder =
+    std::function<bool(const unsigned char* chunk, std::size_t n, std::span<unsigned char> out)>;
 
 inline constexpr std::int64_t kMagic = 0x56444220;
 inline constexpr std::uint32_t kMinVersion = 222;  // node mask compression (OpenVDB 3.0)
@@ -62,7 +61,7 @@ class MappedBytes {
   explicit MappedBytes(const std::string& path) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) throw IoError(path + ": cannot open for reading (" + errno_text(errno) + ")");
-    struct stat st{};
+    struct stat st {};
     if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
       ::close(fd);
       throw IoError(path + ": not a regular file");
@@ -166,7 +165,9 @@ inline std::uint32_t le32(const unsigned char* p) {
 inline void check_blosc_header(Cursor& c, const unsigned char* p, std::uint64_t n,
                                std::uint64_t expected, const char* what, bool padded = false) {
   constexpr std::uint64_t kHeader = 16;  // BLOSC_MAX_OVERHEAD
-  if (n < kHeader) c.fail(std::string(what) + ": blosc chunk of " + std::to_string(n) + " bytes is shorter than its header");
+  if (n < kHeader)
+    c.fail(std::string(what) + ": blosc chunk of " + std::to_string(n) +
+           " bytes is shorter than its header");
   const std::uint32_t nbytes = le32(p + 4), blocksize = le32(p + 8), cbytes = le32(p + 12);
   if (p[0] == 0 || p[0] > 4 || p[3] == 0)
     c.fail(std::string(what) + ": unknown blosc chunk format");
@@ -207,8 +208,8 @@ inline void check_data(Cursor& c, std::uint64_t expected, std::uint32_t compress
     if (n <= 0) {  // stored uncompressed
       if (n == std::numeric_limits<std::int64_t>::min() ||
           static_cast<std::uint64_t>(-n) != expected)
-        c.fail(std::string(what) + ": uncompressed chunk of " + std::to_string(-n) +
-               " bytes, " + std::to_string(expected) + " expected");
+        c.fail(std::string(what) + ": uncompressed chunk of " + std::to_string(-n) + " bytes, " +
+               std::to_string(expected) + " expected");
       c.skip(expected, what);
       return;
     }
@@ -228,9 +229,9 @@ inline void check_data(Cursor& c, std::uint64_t expected, std::uint32_t compress
 /// bits on. Values are 4-byte floats, 2-byte halves in the data chunk when `half`.
 inline void check_values(Cursor& c, std::uint32_t count, std::uint32_t active, bool half,
                          std::uint32_t compression, const char* what) {
-  const auto meta = c.get<std::int8_t>(what);  // what inactive values are stored
+  const auto meta = c.get<std::int8_t>(what);                // what inactive values are stored
   if (meta == 2 || meta == 4 || meta == 5) c.skip(4, what);  // one inactive value
-  if (meta == 5) c.skip(4, what);                             // a second one
+  if (meta == 5) c.skip(4, what);                            // a second one
   if (meta == 3 || meta == 4 || meta == 5) c.skip(count / 8, what);  // selection mask
   std::uint32_t n = count;
   if ((compression & kCompressActiveMask) && meta != 6) n = active;
@@ -247,10 +248,9 @@ inline std::uint32_t popcount(const unsigned char* mask, std::size_t bytes) {
 /// Fixed sizes of the metadata types OpenVDB registers (TypedMetadata reads sizeof(T)).
 inline int fixed_meta_size(std::string_view t) {
   static const std::pair<const char*, int> kTypes[] = {
-      {"bool", 1},   {"float", 4},  {"double", 8}, {"int32", 4},  {"int64", 8},
-      {"vec2i", 8},  {"vec2s", 8},  {"vec2d", 16}, {"vec3i", 12}, {"vec3s", 12},
-      {"vec3d", 24}, {"vec4i", 16}, {"vec4s", 16}, {"vec4d", 32}, {"mat4s", 64},
-      {"mat4d", 128}};
+      {"bool", 1},   {"float", 4},  {"double", 8}, {"int32", 4},  {"int64", 8},  {"vec2i", 8},
+      {"vec2s", 8},  {"vec2d", 16}, {"vec3i", 12}, {"vec3s", 12}, {"vec3d", 24}, {"vec4i", 16},
+      {"vec4s", 16}, {"vec4d", 32}, {"mat4s", 64}, {"mat4d", 128}};
   for (const auto& [n, s] : kTypes)
     if (t == n) return s;
   return -1;
@@ -283,7 +283,8 @@ inline bool check_meta_map(Cursor& c) {
     } else if (type == "__delayedload" && bytes > 0) {
       // DelayedLoadMetadata::readValue: a mask byte and a compressed size per leaf.
       const auto n = c.get<std::uint32_t>("delayed-load count");
-      if (n > c.size() / 64) c.fail("delayed-load count " + std::to_string(n) + " exceeds the leaves the file can hold");
+      if (n > c.size() / 64)
+        c.fail("delayed-load count " + std::to_string(n) + " exceeds the leaves the file can hold");
       const auto mask_bytes = c.get<std::uint32_t>("delayed-load mask size");
       if (mask_bytes > 0) {
         const unsigned char* p = c.bytes(mask_bytes, "delayed-load mask");
@@ -312,10 +313,13 @@ inline bool check_meta_map(Cursor& c) {
 /// Transform::read: a map type and its fixed-size members (linear maps only).
 inline void check_transform(Cursor& c) {
   const std::string type = c.str("transform type");
-  static const std::pair<const char*, int> kMaps[] = {
-      {"AffineMap", 128},         {"UnitaryMap", 128},          {"ScaleMap", 120},
-      {"UniformScaleMap", 120},   {"TranslationMap", 24},       {"ScaleTranslateMap", 144},
-      {"UniformScaleTranslateMap", 144}};
+  static const std::pair<const char*, int> kMaps[] = {{"AffineMap", 128},
+                                                      {"UnitaryMap", 128},
+                                                      {"ScaleMap", 120},
+                                                      {"UniformScaleMap", 120},
+                                                      {"TranslationMap", 24},
+                                                      {"ScaleTranslateMap", 144},
+                                                      {"UniformScaleTranslateMap", 144}};
   for (const auto& [n, s] : kMaps)
     if (type == n) {
       c.skip(static_cast<std::uint64_t>(s), "transform");
@@ -421,8 +425,9 @@ inline std::string check_file(const unsigned char* data, std::size_t size, const
                        std::to_string(kMaxVersion) + ", OpenVDB 3 to 10, can be read)");
   c.skip(8, "library version");
   if (c.get<std::uint8_t>("grid offsets flag") == 0)
-    throw InvalidInput(path + ": the VDB data has no grid offsets (it was written as a stream); "
-                              "write it with openvdb::io::File");
+    throw InvalidInput(path +
+                       ": the VDB data has no grid offsets (it was written as a stream); "
+                       "write it with openvdb::io::File");
   c.skip(36, "uuid");
   check_meta_map(c);  // file metadata
   const auto count = c.get<std::int32_t>("grid count");
@@ -462,7 +467,8 @@ inline std::string check_file(const unsigned char* data, std::size_t size, const
       }
     if (!chosen) {
       std::string types;
-      for (const auto& d : grids) types += (types.empty() ? "" : ", ") + ("'" + d.grid_name + "' (" + d.type + ")");
+      for (const auto& d : grids)
+        types += (types.empty() ? "" : ", ") + ("'" + d.grid_name + "' (" + d.type + ")");
       throw InvalidInput(path + ": no float grid in the file (grids: " +
                          (types.empty() ? std::string("none") : types) +
                          "); only FloatGrid is supported");
@@ -476,8 +482,8 @@ inline std::string check_file(const unsigned char* data, std::size_t size, const
     if (!chosen) {
       std::string names;
       for (const auto& d : grids) names += (names.empty() ? "" : ", ") + ("'" + d.grid_name + "'");
-      throw InvalidInput(path + ": no grid named '" + wanted + "' (grids: " +
-                         (names.empty() ? std::string("none") : names) + ")");
+      throw InvalidInput(path + ": no grid named '" + wanted +
+                         "' (grids: " + (names.empty() ? std::string("none") : names) + ")");
     }
     if (chosen->type != kFloatTree)
       throw InvalidInput(path + ": grid '" + wanted + "' is of type " + chosen->type +
