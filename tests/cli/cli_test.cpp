@@ -382,3 +382,32 @@ TEST_F(CliTest, RawInputNeedsItsSpec) {
 
 }  // namespace
 }  // namespace isoparam
+
+namespace isoparam {
+namespace {
+
+// `flatten` with no input: Example 1 to example1.obj with one vt per v in the unit disk, the
+// report's contract keys, --resample's grid and distances, and the exit status for non-disks.
+TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
+  const Result r = run("flatten --report r.json --svg d.svg --resample 30x30");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const MeshWithUv m = read_mesh(path("example1.obj").string());
+  ASSERT_GT(m.mesh.num_vertices(), 1000u);
+  ASSERT_EQ(m.uv.size(), m.mesh.num_vertices());
+  for (const auto& uv : m.uv) ASSERT_LE(uv[0] * uv[0] + uv[1] * uv[1], 1.0 + 1e-12);
+  const auto j = nlohmann::json::parse(read_text(path("r.json")));
+  for (const char* k : {"mesh", "topology", "solve", "quality", "timings", "resample"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["quality"]["flipped"], 0);
+  EXPECT_TRUE(j["solve"]["converged"].get<bool>());
+  EXPECT_EQ(j["mesh"]["vertices"].get<std::size_t>(), m.mesh.num_vertices());
+  EXPECT_GT(j["resample"]["hausdorff"].get<double>(), 0.0);
+  EXPECT_LT(j["resample"]["rms"].get<double>(), j["resample"]["hausdorff"].get<double>());
+  EXPECT_TRUE(fs::exists(path("example1_grid.obj")));
+  EXPECT_TRUE(fs::exists(path("d.svg")));
+  expect_usage_error("flatten synthetic:sphere:32 -o s.obj", "not a disk");
+  expect_usage_error("flatten --resample 3 -o e.obj", "NxM");
+}
+
+}  // namespace
+}  // namespace isoparam

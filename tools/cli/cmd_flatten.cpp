@@ -15,7 +15,11 @@
 #include "isoparam/error.hpp"
 #include "isoparam/flatten.hpp"
 #include "isoparam/mesh_io.hpp"
+#include "isoparam/distance.hpp"
 #include "isoparam/render.hpp"
+#include "isoparam/resample.hpp"
+
+#include <nlohmann/json.hpp>
 
 namespace isoparam::cli {
 namespace {
@@ -39,8 +43,21 @@ struct FlattenArgs {
   std::int64_t max_iterations = 1'000'000;
   double max_seconds = 600.0;
   int threads = 0;
+  std::string resample;      ///< "NxM": also resample the flattened surface on that grid
+  std::string resample_out;  ///< grid mesh path (default: OUT with _grid before the extension)
   DiskCliOptions disk;
 };
+
+std::pair<std::uint32_t, std::uint32_t> parse_grid_text(const std::string& t) {
+  const auto x = t.find_first_of("xX");
+  std::uint32_t n = 0, m = 0;
+  const bool ok = x != std::string::npos &&
+                  std::from_chars(t.data(), t.data() + x, n).ptr == t.data() + x &&
+                  std::from_chars(t.data() + x + 1, t.data() + t.size(), m).ptr == t.data() + t.size();
+  if (!ok || n < 2 || m < 2)
+    throw UsageError("flatten: --resample '" + t + "' must be NxM with N, M >= 2 (e.g. 100x100)");
+  return {n, m};
+}
 
 std::string lower_ext(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -113,6 +130,19 @@ int run_flatten(FlattenArgs& a) {
     }
   }
 
+  std::optional<std::pair<std::uint32_t, std::uint32_t>> grid_size;
+  std::string grid_path = a.resample_out;
+  if (!a.resample.empty()) {
+    grid_size = parse_grid_text(a.resample);
+    if (grid_path.empty()) {
+      const std::filesystem::path o(output);
+      grid_path = (o.parent_path() / (o.stem().string() + "_grid" + o.extension().string())).string();
+    }
+    const std::string gext = lower_ext(grid_path);
+    if (gext != ".obj" && gext != ".ply")
+      throw UsageError("flatten: --resample-out '" + grid_path + "' must end in .obj or .ply");
+  }
+
   const FlattenResult res = flatten(*in.field, opt);
 
   const Stopwatch t_write;
@@ -125,7 +155,41 @@ int run_flatten(FlattenArgs& a) {
     if (!a.svg.empty()) write_domain_svg(res.surface.mesh, res.uv, lines, a.svg);
     if (!a.png.empty()) write_domain_png(res.surface.mesh, res.uv, lines, a.png);
   }
-  if (!a.report.empty()) write_text(a.report, res.report_json() + "\n");
+  std::string report = res.report_json();
+  std::string resample_line;
+  if (grid_size) {
+    const Stopwatch t_resample;
+    ResampleOptions ro;
+    ro.rows = grid_size->first;
+    ro.cols = grid_size->second;
+    const ResampledGrid grid = resample(res.surface.mesh, res.uv, ro);
+    write_grid_mesh(grid, grid_path);
+    nlohmann::ordered_json rj;
+    rj["rows"] = ro.rows;
+    rj["cols"] = ro.cols;
+    rj["grid"] = grid_path;
+    rj["inside"] = grid.inside_count;
+    rj["outside"] = grid.outside_count;
+    std::ostringstream line;
+    line << "  resample  " << ro.rows << " x " << ro.cols << " grid -> " << grid_path << ": "
+         << grid.inside_count << " points inside the domain";
+    if (!grid_quads(grid).empty()) {
+      const DistanceReport d = surface_distance(grid_mesh(grid), res.surface.mesh);
+      rj["hausdorff"] = d.hausdorff;
+      rj["rms"] = d.rms;
+      line << ", Hausdorff " << num(d.hausdorff) << ", RMS " << num(d.rms) << " (world units)";
+    } else {
+      rj["hausdorff"] = nullptr;
+      rj["rms"] = nullptr;
+    }
+    rj["seconds"] = t_resample.seconds();
+    line << " (" << seconds_text(t_resample.seconds()) << ")\n";
+    resample_line = line.str();
+    auto j = nlohmann::ordered_json::parse(report);
+    j["resample"] = rj;
+    report = j.dump(2);
+  }
+  if (!a.report.empty()) write_text(a.report, report + "\n");
   const double write_seconds = t_write.seconds();
 
   const auto& s = res.solve;
@@ -143,6 +207,7 @@ int run_flatten(FlattenArgs& a) {
     << seconds_text(s.setup_seconds + s.solve_seconds) << ")\n";
   o << "  quality   " << res.quality.flipped << " flipped, " << res.quality.degenerate
     << " degenerate triangles\n";
+  o << resample_line;
   o << "  threads   " << limit.threads() << "; total " << seconds_text(res.timings.total)
     << " + writing " << seconds_text(write_seconds) << "\n";
   o << "  wrote     " << output << (a.report.empty() ? "" : ", " + a.report)
@@ -182,6 +247,11 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--tolerance", args->tolerance, "Relative residual to reach (default 1e-10)");
   sub->add_option("--max-iterations", args->max_iterations, "Iteration cap of iterative solvers");
   sub->add_option("--max-seconds", args->max_seconds, "Time cap of the solve");
+  sub->add_option("--resample", args->resample,
+                  "Also resample the flattened surface on an NxM grid of the parameter domain "
+                  "(see 'isoparam resample'); distances go in the report");
+  sub->add_option("--resample-out", args->resample_out,
+                  "Grid mesh for --resample (default: OUT_grid.obj next to OUT)");
   add_disk_options(*sub, args->disk);
   sub->footer(input_forms_help());
   return {sub, [args] { return run_flatten(*args); }};
