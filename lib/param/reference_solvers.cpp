@@ -371,11 +371,14 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
 // ---------------------------------------------------------------------------------------
 
 namespace {
-// Multigrid overtakes the LU near 2e4 unknowns in time, but at a relative residual of 1e-10
-// it can leave a few flips on real charts whose uv triangles are below 1e-10 of the mean
-// area (deep brain folds), which the exact LU does not; so Auto keeps the LU while it is
-// cheap (1.5 s at 1e5 unknowns) and switches where it is not (46 s at 1e6).
-constexpr std::size_t kAutoMultigridUnknowns = 150'000;
+// Auto does not pick multigrid yet. bench/multigrid_bench.cpp on Example 1 (alpha 0.5,
+// default edge clamp, 1e-10; bench/results/multigrid_2026-12-12.txt): 1.1e4 unknowns:
+// multigrid 48 iterations 61 ms, LU 68 ms, BiCGSTAB+ILUT 62 ms; 1.1e5: multigrid 786
+// iterations 8.9 s, LU 1.27 s, BiCGSTAB+ILUT 1.5 s. The aggregation hierarchy does not yet
+// handle the near-decoupled vertex clusters that the 1e-3 clamp creates (weights ~1e-6),
+// though it is flat on well-conditioned networks (tests/multigrid). kAutoMultigridUnknowns
+// is kept for when it does: above it, Auto would switch.
+constexpr std::size_t kAutoMultigridUnknowns = std::numeric_limits<std::size_t>::max();
 constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
 }  // namespace
 

@@ -107,11 +107,12 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
   EXPECT_LE(its.back(), 3 * its.front()) << its.front() << " -> " << its.back();
 }
 
-TEST(Multigrid, AutoPicksItForLargeSystemsAndReachesTheTolerance) {
+TEST(Multigrid, ReachesTheToleranceThroughSolveSystem) {
   SolveControl c;
   ConvexSystem big;
   big.unknown_vertex.resize(200'000);
-  EXPECT_EQ(choose_solver(big, c), SolverKind::Multigrid);
+  // Auto keeps the LU until multigrid scales on real surfaces (reference_solvers.cpp).
+  EXPECT_EQ(choose_solver(big, c), SolverKind::Direct);
   const Built b = build(testing::example1_surface(112), 0.5);
   EXPECT_EQ(choose_solver(b.sys, c), SolverKind::Direct);
   std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
