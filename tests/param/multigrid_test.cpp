@@ -123,12 +123,12 @@ TEST(Multigrid, ReachesTheToleranceThroughSolveSystem) {
   EXPECT_EQ(to_string(SolverKind::Multigrid), "multigrid");
 }
 
-TEST(Multigrid, AutoFallsBackToTheLuWhereMultigridStalls) {
+TEST(Multigrid, AutoConvergesWhereMultigridStalls) {
   const Built b = build(testing::example1_surface(32), 2.0);
   std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
   SolveControl c;
   c.max_iterations = 200;
-  // Forced through the multigrid branch of Auto's fallback: the direct solve finishes.
+  // Multigrid alone stops early here (reported, not thrown); Auto (the LU) converges.
   const SolveReport forced = solve_system(b.sys, b.net, SolverKind::Multigrid, x, c);
   EXPECT_EQ(forced.solver, "multigrid");
   std::fill(x.begin(), x.end(), Vec2{0, 0});
