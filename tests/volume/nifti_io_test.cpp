@@ -15,6 +15,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
+#include "io_test_util.hpp"
 
 namespace isoparam {
 namespace {
@@ -22,23 +23,14 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-std::string tmp_path(const std::string& name) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(ISOPARAM_TEST_TMP) / "nifti_io" /
-                       (std::string(info->test_suite_name()) + "." + info->name());
-  fs::create_directories(dir);
-  return (dir / name).string();
-}
+std::string tmp_path(const std::string& name) { return testing::io_tmp_path("nifti_io", name); }
 
 std::string read_bytes(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(f), {});
 }
 
-void write_bytes(const std::string& path, std::string_view bytes) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
+void write_bytes(const std::string& path, std::string_view bytes) { testing::write_test_bytes(path, bytes); }
 
 template <class F>
 std::string invalid_input(F&& f) {

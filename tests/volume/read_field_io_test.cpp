@@ -9,6 +9,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
+#include "io_test_util.hpp"
 
 namespace isoparam {
 namespace {
@@ -16,12 +17,7 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-std::string tmp_path(const std::string& name) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(ISOPARAM_TEST_TMP) / "read_field_io" / info->name();
-  fs::create_directories(dir);
-  return (dir / name).string();
-}
+std::string tmp_path(const std::string& name) { return testing::io_tmp_path("read_field_io", name); }
 
 Volume small_volume() {
   Lattice l;

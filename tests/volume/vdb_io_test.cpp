@@ -17,6 +17,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
+#include "io_test_util.hpp"
 
 namespace isoparam {
 namespace {
@@ -24,13 +25,7 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-std::string tmp_path(const std::string& name) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(ISOPARAM_TEST_TMP) / "vdb_io" /
-                       (std::string(info->test_suite_name()) + "." + info->name());
-  fs::create_directories(dir);
-  return (dir / name).string();
-}
+std::string tmp_path(const std::string& name) { return testing::io_tmp_path("vdb_io", name); }
 
 template <class F>
 std::string invalid_input(F&& f) {
