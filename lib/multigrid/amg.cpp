@@ -1,22 +1,37 @@
 // Smoothed-aggregation AMG + BiCGSTAB for system (6).
 //
-// Why this design (issue: a solver whose cost grows linearly):
-//  - The matrix of (6) is a nonsymmetric M-matrix: unit diagonal, four negative weights per
-//    row summing to -1 on interior rows (a random-walk Laplacian of the 4*-network). Plain
-//    sweeps (the paper's line Gauss-Seidel) damp only the high frequencies, hence their
-//    O(N) sweep count. Multigrid removes the smooth error on coarser levels.
+// Why this design (issue: a solver whose cost grows linearly). Measured on Example 1 at
+// alpha 0.5 with the default 1e-3 edge clamp, 1e-10, one thread (iterations at 1.1e4 /
+// 1.1e5 / 4.4e5 unknowns):
+//  - The matrix of (6) is a nonsymmetric M-matrix (unit diagonal, four negative weights
+//    summing to -1). Plain sweeps (the paper's line Gauss-Seidel) damp only the high
+//    frequencies, hence their O(N) sweep count; multigrid removes the smooth error on
+//    coarser levels.
 //  - Algebraic rather than geometric: the 4*-network of a coarser lattice is a different
 //    surface (not nested in the fine one), and disks cut from real volumes have arbitrary
 //    boundaries; aggregation on the matrix itself needs neither.
-//  - Smoothed aggregation (Vanek, Mandel, Brezina) with R = P^T gives Galerkin coarse
-//    operators that stay M-matrix-like; tentative aggregates follow strong couplings, so
-//    anisotropic weights (large alpha, thin triangles) coarsen along the curves.
-//  - As a stand-alone iteration the V-cycle of a nonsymmetric problem can stall on a few
-//    modes; as a preconditioner of BiCGSTAB those are removed in a few extra iterations,
-//    so the iteration count stays flat with N (measured in bench/multigrid_bench.cpp).
-//  - Smoothers: on level 0 the caller's (the paper's red/black line sweeps), elsewhere
-//    block Gauss-Seidel over fixed row blocks (Jacobi across blocks), which is parallel
-//    and independent of the thread count.
+//  - The rows of (6) are badly scaled against each other: a vertex within the clamp of a
+//    lattice point has edges 1e-3 long, so its row is an average over a tiny cluster
+//    (weights 0.03 at alpha 0.5, 1e-3 at alpha 1) while its neighbours' rows weigh it
+//    normally. Smoothed aggregation on (6) as it stands diverged as a stationary
+//    iteration and needed 48 / 786 BiCGSTAB iterations; unsmoothed aggregation 20 / 34 /
+//    57 (V) or 16 / 21 / 27 (W), K-cycles with GCR no better. Row r times
+//    symmetric_scale (system.hpp) turns each plane's part of the row into -1/d per edge,
+//    symmetric up to the ratio of the vertex's two planes (within 3-5x where the raw rows
+//    differ by 1e3); on that system smoothed aggregation (Vanek, Mandel, Brezina; R = P^T,
+//    Jacobi-smoothed prolongator, the symmetric strength |a_ij a_ji| >= theta^2 a_ii a_jj,
+//    theta halving per level) needs 7 / 9 / 9 iterations of BiCGSTAB with one V-cycle.
+//    MultigridSolver solves the scaled system and stops on (6)'s own residual.
+//  - Smoothers: on level 0 the caller's (the paper's red/black line sweeps: 8 iterations
+//    at 1.1e5 against 10 with block Gauss-Seidel, at about the same time per cycle),
+//    elsewhere block Gauss-Seidel over fixed row blocks (Jacobi across blocks), which is
+//    parallel and independent of the thread count.
+//  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
+//    that; they stay as options. The nested start (coarse solution prolongated) starts at
+//    a relative residual of ~0.5 instead of 1.
+//  - Guards: a level whose aggregation stalls (fewer than 1.6 rows per aggregate) is
+//    re-aggregated with every coupling strong; below an operator with more than 30
+//    non-zeros per row, aggregation is plain (no fill growth).
 #include "multigrid/amg.hpp"
 
 #include <tbb/blocked_range.h>
@@ -119,7 +134,13 @@ std::array<double, 2> dots_pairs(const double* x, const double* y, std::int64_t 
 
 }  // namespace
 
-std::array<double, 2> norms2_pairs(const double* x, std::int64_t n) { return dots_pairs(x, x, n); }
+std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* w) {
+  if (!w) return dots_pairs(x, x, n);
+  return block_sums(n, [&](std::int64_t i) {
+    const double u = w[i] * x[2 * i], v = w[i] * x[2 * i + 1];
+    return std::array<double, 2>{u * u, v * v};
+  });
+}
 
 // ---------------------------------------------------------------------------------------
 // Block Gauss-Seidel: rows in fixed blocks; inside a block the newest values, across
@@ -181,17 +202,52 @@ class BlockGaussSeidel final : public PairSmoother {
 
 // Aggregates by strong couplings (serial, in row order: deterministic). Returns the
 // aggregate of each row and the number of aggregates.
-std::int64_t aggregate(const SparseRowMatrix& a, double theta, std::vector<int>& agg) {
+std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double theta,
+                       std::vector<int>& agg) {
   const std::int64_t n = a.rows();
-  std::vector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
-  std::vector<int> strong;
-  strong.reserve(static_cast<std::size_t>(a.nonZeros()));
+  std::vector<double> rowmax(static_cast<std::size_t>(n), 0.0);
   for (std::int64_t i = 0; i < n; ++i) {
     double mx = 0.0;
     for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
       if (it.col() != i) mx = std::max(mx, std::abs(it.value()));
-    for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
-      if (it.col() != i && mx > 0.0 && std::abs(it.value()) >= theta * mx) strong.push_back(static_cast<int>(it.col()));
+    rowmax[static_cast<std::size_t>(i)] = mx;
+  }
+  // Strong in row i's terms: a_ij against i's largest off-diagonal.
+  auto strong_in = [&](std::int64_t i, double v) {
+    const double mx = rowmax[static_cast<std::size_t>(i)];
+    return mx > 0.0 && std::abs(v) >= theta * mx;
+  };
+  // Both directions need the transpose's values; A's pattern is structurally symmetric on
+  // the fine level (network edges) and on Galerkin levels, so look a_ji up by search.
+  auto value_at = [&](std::int64_t j, std::int64_t i) {
+    const int* ptr = a.outerIndexPtr();
+    const int* col = a.innerIndexPtr();
+    const int* b = col + ptr[j];
+    const int* e = col + ptr[j + 1];
+    const int* f = std::lower_bound(b, e, static_cast<int>(i));
+    return (f != e && *f == i) ? a.valuePtr()[f - col] : 0.0;
+  };
+  std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
+  for (std::int64_t i = 0; i < n; ++i) diag[static_cast<std::size_t>(i)] = std::abs(value_at(i, i));
+  std::vector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
+  std::vector<int> strong;
+  strong.reserve(static_cast<std::size_t>(a.nonZeros()));
+  for (std::int64_t i = 0; i < n; ++i) {
+    for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
+      const std::int64_t j = it.col();
+      if (j == i) continue;
+      if (opt.strength_mode == 2) {
+        // |a_ij a_ji| >= theta^2 a_ii a_jj: the classical symmetric measure, for the
+        // nonsymmetric case through the geometric mean of the two couplings.
+        if (std::abs(it.value() * value_at(j, i)) <
+            theta * theta * diag[static_cast<std::size_t>(i)] * diag[static_cast<std::size_t>(j)])
+          continue;
+      } else {
+        if (!strong_in(i, it.value())) continue;
+        if (opt.strength_mode == 1 && !strong_in(j, value_at(j, i))) continue;
+      }
+      strong.push_back(static_cast<int>(j));
+    }
     strong_ptr[static_cast<std::size_t>(i + 1)] = static_cast<int>(strong.size());
   }
   agg.assign(static_cast<std::size_t>(n), -1);
@@ -217,12 +273,24 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, std::vector<int>&
     if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
     double best = -1.0;
     int target = -1;
-    for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
-      if (it.col() == i) continue;
-      const int g = phase1[static_cast<std::size_t>(it.col())];
-      if (g >= 0 && std::abs(it.value()) > best) {
-        best = std::abs(it.value());
-        target = g;
+    if (opt.join_mode == 1) {
+      auto [b, e] = nbrs(i);
+      for (const int* p = b; p != e; ++p) {
+        const int g = phase1[static_cast<std::size_t>(*p)];
+        const double v = std::abs(value_at(i, *p));
+        if (g >= 0 && v > best) {
+          best = v;
+          target = g;
+        }
+      }
+    } else {
+      for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
+        if (it.col() == i) continue;
+        const int g = phase1[static_cast<std::size_t>(it.col())];
+        if (g >= 0 && std::abs(it.value()) > best) {
+          best = std::abs(it.value());
+          target = g;
+        }
       }
     }
     agg[static_cast<std::size_t>(i)] = target;
@@ -326,12 +394,15 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
 }  // namespace
 
 struct Amg::Level {
-  SparseRowMatrix a;  // level operator (level 0: a copy of the caller's matrix)
+  SparseRowMatrix own;                  // level operator (coarse levels)
+  const SparseRowMatrix* op = nullptr;  // the operator: &own, or level 0's the caller's
+  const SparseRowMatrix& a() const { return *op; }
   SparseRowMatrix p;  // prolongation to this level from the next (rows: this level)
   SparseRowMatrix r;  // restriction = p^T
   std::unique_ptr<PairSmoother> own_smoother;
   const PairSmoother* smoother = nullptr;
   mutable std::vector<double> res, bc, xc;  // workspace
+  mutable std::vector<double> k_c1, k_v1, k_c2, k_v2, k_r1;  // K-cycle workspace (l >= 1)
 };
 
 struct Amg::Coarse {
@@ -342,81 +413,127 @@ struct Amg::Coarse {
 Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const PairSmoother> fine_smoother)
     : fine_(std::move(fine_smoother)), opt_(opt) {
   if (a.rows() != a.cols()) throw std::invalid_argument("multigrid: matrix is not square");
-  SparseRowMatrix cur = a;
+  if (!a.isCompressed()) throw std::invalid_argument("multigrid: matrix is not compressed");
+  SparseRowMatrix next_op;  // the Galerkin operator of the level made next
+  bool plain = false;       // unsmoothed aggregation from here down (fill guard)
   for (int l = 0;; ++l) {
-    auto lev = std::make_unique<Level>();
-    lev->a = std::move(cur);
-    lev->a.makeCompressed();
-    const std::int64_t n = lev->a.rows();
-    info_.push_back({n, lev->a.nonZeros()});
-    if (n <= opt.coarse_size || l + 1 >= opt.max_levels) {
+    Level& lev = *levels_.emplace_back(std::make_unique<Level>());
+    if (l > 0) lev.own = std::move(next_op);
+    lev.op = l == 0 ? &a : &lev.own;
+    const SparseRowMatrix& A = lev.a();
+    const std::int64_t n = A.rows();
+    info_.push_back({n, A.nonZeros()});
+    std::vector<int> agg;
+    std::int64_t nc = n;
+    if (n > opt.coarse_size && l + 1 < opt.max_levels) {
+      // The strength threshold halves per level (coarse operators couple more weakly
+      // and more widely); if aggregation then stalls (fewer than 1.6 rows per
+      // aggregate), every coupling counts as strong for this level.
+      nc = aggregate(A, opt, opt.strength * std::pow(0.5, l), agg);
+      if (nc * 8 > n * 5) nc = aggregate(A, opt, 0.0, agg);
+    }
+    if (nc >= n) {  // coarse enough, or no coarsening possible: solve directly here
       coarse_ = std::make_unique<Coarse>();
-      Eigen::SparseMatrix<double> col = lev->a;
-      coarse_->lu.analyzePattern(col);
-      coarse_->lu.factorize(col);
+      Eigen::SparseMatrix<double> col = A;
+      coarse_->lu.compute(col);
       if (coarse_->lu.info() != Eigen::Success)
         throw std::runtime_error("multigrid: coarse operator is singular");
       coarse_->rhs.resize(n, 2);
       coarse_->sol.resize(n, 2);
-      levels_.push_back(std::move(lev));
       break;
     }
-    std::vector<int> agg;
-    const std::int64_t nc = aggregate(lev->a, opt.strength, agg);
-    if (nc >= n) {  // no coarsening possible: solve directly here
-      levels_.push_back(std::move(lev));
-      Eigen::SparseMatrix<double> col = levels_.back()->a;
-      coarse_ = std::make_unique<Coarse>();
-      coarse_->lu.compute(col);
-      coarse_->rhs.resize(n, 2);
-      coarse_->sol.resize(n, 2);
-      break;
-    }
-    // Tentative prolongator (piecewise constant), then one Jacobi smoothing step:
-    // P = (I - omega D^-1 A) P0.
-    SparseRowMatrix p0(n, nc);
+    // Tentative prolongator P0 (piecewise constant on the aggregates), then one Jacobi
+    // smoothing step: P = (I - omega D^-1 A) P0, whose row i is built directly from row i
+    // of A with its columns mapped to aggregates (A P0 needs no product).
+    // Fill guard: once an operator averages more than kMaxRowNonzeros per row, the
+    // levels below use plain aggregation (P0 keeps the stencil from growing).
+    constexpr double kMaxRowNonzeros = 30.0;
+    if (static_cast<double>(A.nonZeros()) > kMaxRowNonzeros * static_cast<double>(n)) plain = true;
+    const double omega = plain ? 0.0 : opt.prolongator_omega;
+    SparseRowMatrix p(n, nc);
     {
-      std::vector<Eigen::Triplet<double, int>> t;
-      t.reserve(static_cast<std::size_t>(n));
-      for (std::int64_t i = 0; i < n; ++i) t.emplace_back(static_cast<int>(i), agg[static_cast<std::size_t>(i)], 1.0);
-      p0.setFromTriplets(t.begin(), t.end());
-    }
-    Eigen::VectorXd dinv(n);
-    for (std::int64_t i = 0; i < n; ++i) dinv[i] = 1.0 / lev->a.coeff(i, i);
-    SparseRowMatrix ap0 = spgemm(lev->a, p0);
-    // p = p0 - omega D^-1 (A p0): p0's pattern is contained in ap0's (unit diagonal).
-    SparseRowMatrix p = ap0;
-    {
-      double* pv = p.valuePtr();
-      const int* pp = p.outerIndexPtr();
-      const int* pc = p.innerIndexPtr();
+      std::vector<int> row_nnz(static_cast<std::size_t>(n));
+      const int* ap = A.outerIndexPtr();
+      const int* ac = A.innerIndexPtr();
+      const double* av = A.valuePtr();
+      // At most one entry per entry of A (the diagonal's aggregate is i's own).
+      std::vector<int> cols(static_cast<std::size_t>(A.nonZeros()));
+      std::vector<double> vals(static_cast<std::size_t>(A.nonZeros()));
       parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
         for (std::int64_t i = r0; i < r1; ++i) {
-          const int g = agg[static_cast<std::size_t>(i)];
-          for (int q = pp[i]; q < pp[i + 1]; ++q)
-            pv[q] = (pc[q] == g ? 1.0 : 0.0) - opt.prolongator_omega * dinv[i] * pv[q];
+          int* c = cols.data() + ap[i];
+          double* v = vals.data() + ap[i];
+          int cnt = 0;
+          double d = 0.0;
+          for (int q = ap[i]; q < ap[i + 1]; ++q)
+            if (ac[q] == i) d = av[q];
+          if (d == 0.0) d = 1.0;  // (checked again by the smoother)
+          const double f = omega / d;
+          const int own = agg[static_cast<std::size_t>(i)];
+          for (int q = ap[i]; q < ap[i + 1]; ++q) {
+            const int g = agg[static_cast<std::size_t>(ac[q])];
+            int k = 0;
+            while (k < cnt && c[k] != g) ++k;
+            if (k == cnt) {
+              c[cnt] = g;
+              v[cnt] = g == own ? 1.0 : 0.0;
+              ++cnt;
+            }
+            v[k] -= f * av[q];
+          }
+          // Sort the few entries by column; drop exact zeros (omega = 0: plain P0).
+          for (int x = 1; x < cnt; ++x)
+            for (int y = x; y > 0 && c[y - 1] > c[y]; --y) {
+              std::swap(c[y - 1], c[y]);
+              std::swap(v[y - 1], v[y]);
+            }
+          int keep = 0;
+          for (int x = 0; x < cnt; ++x)
+            if (v[x] != 0.0) {
+              c[keep] = c[x];
+              v[keep] = v[x];
+              ++keep;
+            }
+          row_nnz[static_cast<std::size_t>(i)] = keep;
+        }
+      });
+      std::int64_t nnz = 0;
+      for (int k : row_nnz) nnz += k;
+      p.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+      int* pp = p.outerIndexPtr();
+      pp[0] = 0;
+      for (std::int64_t i = 0; i < n; ++i) pp[i + 1] = pp[i] + row_nnz[static_cast<std::size_t>(i)];
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = r0; i < r1; ++i) {
+          std::copy_n(cols.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.innerIndexPtr() + pp[i]);
+          std::copy_n(vals.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.valuePtr() + pp[i]);
         }
       });
     }
-    p.prune(0.0);
-    p.makeCompressed();
     SparseRowMatrix r = p.transpose();
     r.makeCompressed();
-    SparseRowMatrix ap = spgemm(lev->a, p);
-    cur = spgemm(r, ap);
-    lev->p = std::move(p);
-    lev->r = std::move(r);
-    lev->res.assign(static_cast<std::size_t>(2 * n), 0.0);
-    lev->bc.assign(static_cast<std::size_t>(2 * nc), 0.0);
-    lev->xc.assign(static_cast<std::size_t>(2 * nc), 0.0);
-    levels_.push_back(std::move(lev));
+    next_op = spgemm(r, spgemm(A, p));
+    lev.p = std::move(p);
+    lev.r = std::move(r);
+    lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
+    lev.bc.assign(static_cast<std::size_t>(2 * nc), 0.0);
+    lev.xc.assign(static_cast<std::size_t>(2 * nc), 0.0);
+  }
+  for (std::size_t l = 1; l < levels_.size(); ++l) {
+    Level& lev = *levels_[l];
+    if (l + 1 == levels_.size()) continue;
+    const auto sz = static_cast<std::size_t>(2 * lev.a().rows());
+    // r1, c1 serve the W-cycle and nested iteration too; the rest only the K-cycle.
+    for (auto* v : {&lev.k_c1, &lev.k_r1}) v->assign(sz, 0.0);
+    if (opt.cycle == 2)
+      for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->assign(sz, 0.0);
   }
   for (std::size_t l = 0; l + 1 < levels_.size(); ++l) {
     Level& lev = *levels_[l];
     if (l == 0 && fine_) {
       lev.smoother = fine_.get();
     } else {
-      lev.own_smoother = std::make_unique<BlockGaussSeidel>(lev.a, opt.smoother_block);
+      lev.own_smoother = std::make_unique<BlockGaussSeidel>(lev.a(), opt.smoother_block);
       lev.smoother = lev.own_smoother.get();
     }
   }
@@ -424,7 +541,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
 
 Amg::~Amg() = default;
 
-std::int64_t Amg::rows() const { return levels_.front()->a.rows(); }
+std::int64_t Amg::rows() const { return levels_.front()->a().rows(); }
 
 std::uint64_t Amg::bytes() const {
   std::uint64_t b = 0;
@@ -434,11 +551,13 @@ std::uint64_t Amg::bytes() const {
   };
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const Level& lev = *levels_[l];
-    if (l > 0) b += mat(lev.a);  // level 0's matrix is the system's own
+    if (l > 0) b += mat(lev.own);  // level 0's matrix is the caller's
     b += mat(lev.p) + mat(lev.r);
-    b += (lev.res.size() + lev.bc.size() + lev.xc.size()) * sizeof(double);
+    b += (lev.res.size() + lev.bc.size() + lev.xc.size() + lev.k_c1.size() + lev.k_v1.size() +
+          lev.k_c2.size() + lev.k_v2.size() + lev.k_r1.size()) *
+         sizeof(double);
     // Smoother state: inverse diagonal + one copy of x.
-    if (lev.own_smoother) b += static_cast<std::uint64_t>(lev.a.rows()) * 3 * sizeof(double);
+    if (lev.own_smoother) b += static_cast<std::uint64_t>(lev.a().rows()) * 3 * sizeof(double);
   }
   if (coarse_) {
     // SparseLU's factors: counted through its L and U non-zeros.
@@ -453,14 +572,58 @@ double Amg::operator_complexity() const {
   return s / static_cast<double>(info_.front().nonzeros);
 }
 
-void Amg::apply(const double* b, double* x) const {
-  std::fill(x, x + 2 * rows(), 0.0);
-  cycle(0, b, x);
+void Amg::apply(const double* b, double* x) const { cycle(0, b, x); }
+
+namespace {
+// x += P xc (P: a level's prolongation), rows in parallel.
+void prolong_add(const SparseRowMatrix& p, const double* xc, double* x, bool add) {
+  const int* ptr = p.outerIndexPtr();
+  const int* col = p.innerIndexPtr();
+  const double* val = p.valuePtr();
+  parallel_rows(p.rows(), [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t i = r0; i < r1; ++i) {
+      double su = 0.0, sv = 0.0;
+      for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+        su += val[q] * xc[2 * col[q]];
+        sv += val[q] * xc[2 * col[q] + 1];
+      }
+      x[2 * i] = add ? x[2 * i] + su : su;
+      x[2 * i + 1] = add ? x[2 * i + 1] + sv : sv;
+    }
+  });
+}
+}  // namespace
+
+void Amg::nested_start(const double* b, double* x) const {
+  const std::size_t nl = levels_.size();
+  if (nl == 1) {
+    coarse_solve(0, b, x);
+    return;
+  }
+  // Right sides: level l + 1's is levels_[l]->bc.
+  const double* bl = b;
+  for (std::size_t l = 0; l + 1 < nl; ++l) {
+    spmv_pairs(levels_[l]->r, bl, levels_[l]->bc.data());
+    bl = levels_[l]->bc.data();
+  }
+  coarse_solve(nl - 1, levels_[nl - 2]->bc.data(), levels_[nl - 2]->xc.data());
+  // Up: level l's solution lives in levels_[l - 1]->xc.
+  for (std::size_t l = nl - 2; l >= 1; --l) {
+    const Level& lev = *levels_[l];
+    double* xl = levels_[l - 1]->xc.data();
+    const double* b_l = levels_[l - 1]->bc.data();
+    prolong_add(lev.p, lev.xc.data(), xl, false);
+    residual_pairs(lev.a(), b_l, xl, lev.k_r1.data());
+    cycle(l, lev.k_r1.data(), lev.k_c1.data());
+    const std::int64_t n2 = 2 * lev.a().rows();
+    for (std::int64_t i = 0; i < n2; ++i) xl[i] += lev.k_c1[static_cast<std::size_t>(i)];
+  }
+  prolong_add(levels_[0]->p, levels_[0]->xc.data(), x, false);
 }
 
-void Amg::cycle(std::size_t l, const double* b, double* x) const {
+void Amg::coarse_solve(std::size_t l, const double* b, double* x) const {
   const Level& lev = *levels_[l];
-  const std::int64_t n = lev.a.rows();
+  const std::int64_t n = lev.a().rows();
   if (l + 1 == levels_.size()) {
     for (std::int64_t i = 0; i < n; ++i) {
       coarse_->rhs(i, 0) = b[2 * i];
@@ -473,27 +636,71 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     }
     return;
   }
+  if (opt_.cycle == 0) {
+    cycle(l, b, x);
+    return;
+  }
+  if (opt_.cycle == 1) {  // W: x = B b, then x += B (b - A x)
+    cycle(l, b, x);
+    double* r = lev.k_r1.data();
+    double* e = lev.k_c1.data();
+    residual_pairs(lev.a(), b, x, r);
+    cycle(l, r, e);
+    for (std::int64_t i = 0; i < 2 * n; ++i) x[i] += e[i];
+    return;
+  }
+  // K-cycle: two steps of GCR on A_l x = b preconditioned by cycle(l), each column (u, v)
+  // with its own coefficients.
+  double* c1 = lev.k_c1.data();
+  double* v1 = lev.k_v1.data();
+  double* c2 = lev.k_c2.data();
+  double* v2 = lev.k_v2.data();
+  double* r1 = lev.k_r1.data();
+  cycle(l, b, c1);
+  spmv_pairs(lev.a(), c1, v1);
+  const auto v1v1 = dots_pairs(v1, v1, n);
+  const auto v1b = dots_pairs(v1, b, n);
+  const auto bb = dots_pairs(b, b, n);
+  std::array<double, 2> a1{};
+  for (int c = 0; c < 2; ++c) a1[c] = v1v1[c] > 0.0 ? v1b[c] / v1v1[c] : 0.0;
+  // ||b - a1 v1||^2 = ||b||^2 - a1^2 ||v1||^2 (v1 . b = a1 ||v1||^2).
+  double left = 0.0, start = 0.0;
+  for (int c = 0; c < 2; ++c) {
+    left += std::max(0.0, bb[c] - a1[c] * v1b[c]);
+    start += bb[c];
+  }
+  if (left <= opt_.kcycle_threshold * opt_.kcycle_threshold * start) {
+    for (std::int64_t i = 0; i < 2 * n; ++i) x[i] = a1[i & 1] * c1[i];
+    return;
+  }
+  for (std::int64_t i = 0; i < 2 * n; ++i) r1[i] = b[i] - a1[i & 1] * v1[i];
+  cycle(l, r1, c2);
+  spmv_pairs(lev.a(), c2, v2);
+  const auto v2v1 = dots_pairs(v2, v1, n);
+  std::array<double, 2> g{};
+  for (int c = 0; c < 2; ++c) g[c] = v1v1[c] > 0.0 ? v2v1[c] / v1v1[c] : 0.0;
+  for (std::int64_t i = 0; i < 2 * n; ++i) v2[i] -= g[i & 1] * v1[i];
+  const auto v2v2 = dots_pairs(v2, v2, n);
+  const auto v2r = dots_pairs(v2, r1, n);
+  std::array<double, 2> a2{};
+  for (int c = 0; c < 2; ++c) a2[c] = v2v2[c] > 0.0 ? v2r[c] / v2v2[c] : 0.0;
+  for (std::int64_t i = 0; i < 2 * n; ++i)
+    x[i] = a1[i & 1] * c1[i] + a2[i & 1] * (c2[i] - g[i & 1] * c1[i]);
+}
+
+void Amg::cycle(std::size_t l, const double* b, double* x) const {
+  const Level& lev = *levels_[l];
+  const std::int64_t n = lev.a().rows();
+  if (l + 1 == levels_.size()) {
+    coarse_solve(l, b, x);
+    return;
+  }
+  std::fill(x, x + 2 * n, 0.0);
   for (int s = 0; s < opt_.pre_sweeps; ++s) lev.smoother->pre(b, x);
-  residual_pairs(lev.a, b, x, lev.res.data());
+  residual_pairs(lev.a(), b, x, lev.res.data());
   spmv_pairs(lev.r, lev.res.data(), lev.bc.data());
-  std::fill(lev.xc.begin(), lev.xc.end(), 0.0);
-  cycle(l + 1, lev.bc.data(), lev.xc.data());
-  // x += P xc
-  const int* ptr = lev.p.outerIndexPtr();
-  const int* col = lev.p.innerIndexPtr();
-  const double* val = lev.p.valuePtr();
-  const double* xc = lev.xc.data();
-  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t i = r0; i < r1; ++i) {
-      double su = 0.0, sv = 0.0;
-      for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-        su += val[q] * xc[2 * col[q]];
-        sv += val[q] * xc[2 * col[q] + 1];
-      }
-      x[2 * i] += su;
-      x[2 * i + 1] += sv;
-    }
-  });
+  coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
+  prolong_add(lev.p, lev.xc.data(), x, true);
   for (int s = 0; s < opt_.post_sweeps; ++s) lev.smoother->post(b, x);
 }
 
@@ -501,13 +708,14 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
 
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
-                            const std::function<bool(std::int64_t, double)>& progress) {
+                            const std::function<bool(std::int64_t, double)>& progress,
+                            const double* measure) {
   const auto t0 = Clock::now();
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
   std::vector<double> r(sz), rhat(sz), p(sz, 0.0), v(sz, 0.0), y(sz), s(sz), z(sz), t(sz);
   KrylovReport rep;
-  const auto bn = norms2_pairs(b, n);
+  const auto bn = norms2_pairs(b, n, measure);
   const double bnorm = std::sqrt(bn[0] + bn[1]);
   if (bnorm == 0.0) {
     std::fill(x, x + sz, 0.0);
@@ -519,7 +727,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   rhat = r;
   std::array<double, 2> rho{1.0, 1.0}, alpha{1.0, 1.0}, omega{1.0, 1.0};
   auto relres = [&](const std::vector<double>& rr) {
-    const auto q = norms2_pairs(rr.data(), n);
+    const auto q = norms2_pairs(rr.data(), n, measure);
     return std::sqrt(q[0] + q[1]) / bnorm;
   };
   double rel = relres(r);
@@ -587,6 +795,92 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   // Report the true residual, not the recurrence's.
   residual_pairs(a, b, x, r.data());
   rep.relative_residual = relres(r);
+  rep.converged = rep.relative_residual <= tol;
+  if (rep.converged) rep.status = "converged";
+  return rep;
+}
+
+KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
+                       int keep, const std::function<bool(std::int64_t, double)>& progress,
+                       const double* measure) {
+  const auto t0 = Clock::now();
+  const std::int64_t n = a.rows();
+  const auto sz = static_cast<std::size_t>(2 * n);
+  const auto m = static_cast<std::size_t>(std::max(1, keep));
+  std::vector<std::vector<double>> c(m, std::vector<double>(sz)), v(m, std::vector<double>(sz));
+  std::vector<std::array<double, 2>> vv(m);
+  std::vector<double> r(sz);
+  KrylovReport rep;
+  const auto bn = norms2_pairs(b, n, measure);
+  const double bnorm = std::sqrt(bn[0] + bn[1]);
+  if (bnorm == 0.0) {
+    std::fill(x, x + sz, 0.0);
+    rep.converged = true;
+    rep.status = "converged";
+    return rep;
+  }
+  residual_pairs(a, b, x, r.data());
+  auto relres = [&] {
+    const auto q = norms2_pairs(r.data(), n, measure);
+    return std::sqrt(q[0] + q[1]) / bnorm;
+  };
+  double rel = relres();
+  rep.history.push_back(rel);
+  rep.status = "max_iterations";
+  std::int64_t k = 0;  // directions made so far (the last min(k, m) are kept)
+  while (rel > tol) {
+    if (rep.iterations >= max_iterations) break;
+    if (seconds_since(t0) > max_seconds) {
+      rep.status = "max_seconds";
+      break;
+    }
+    if (progress && !progress(rep.iterations, rel)) {
+      rep.status = "cancelled";
+      break;
+    }
+    const std::size_t slot = static_cast<std::size_t>(k % static_cast<std::int64_t>(m));
+    double* z = c[slot].data();
+    double* w = v[slot].data();
+    precond.apply(r.data(), z);
+    spmv_pairs(a, z, w);
+    // Orthogonalize w against the kept directions, oldest first (fixed order).
+    const std::int64_t first = std::max<std::int64_t>(0, k - static_cast<std::int64_t>(m) + 1);
+    for (std::int64_t j = first; j < k; ++j) {
+      const std::size_t sj = static_cast<std::size_t>(j % static_cast<std::int64_t>(m));
+      const auto wv = dots_pairs(w, v[sj].data(), n);
+      std::array<double, 2> beta{};
+      for (int q = 0; q < 2; ++q) beta[q] = vv[sj][q] > 0.0 ? wv[q] / vv[sj][q] : 0.0;
+      const double* vj = v[sj].data();
+      const double* cj = c[sj].data();
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) {
+          w[i] -= beta[i & 1] * vj[i];
+          z[i] -= beta[i & 1] * cj[i];
+        }
+      });
+    }
+    vv[slot] = dots_pairs(w, w, n);
+    const auto wr = dots_pairs(w, r.data(), n);
+    std::array<double, 2> al{};
+    for (int q = 0; q < 2; ++q) al[q] = vv[slot][q] > 0.0 ? wr[q] / vv[slot][q] : 0.0;
+    if (al[0] == 0.0 && al[1] == 0.0) {
+      rep.status = "breakdown";
+      break;
+    }
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) {
+        x[i] += al[i & 1] * z[i];
+        r[static_cast<std::size_t>(i)] -= al[i & 1] * w[i];
+      }
+    });
+    ++k;
+    ++rep.iterations;
+    rel = relres();
+    rep.history.push_back(rel);
+  }
+  residual_pairs(a, b, x, r.data());
+  rep.relative_residual = relres();
   rep.converged = rep.relative_residual <= tol;
   if (rep.converged) rep.status = "converged";
   return rep;

@@ -37,10 +37,20 @@ class PairSmoother {
 
 struct AmgOptions {
   double strength = 0.08;      ///< strong if |a_ij| >= strength * max_k |a_ik|
-  double prolongator_omega = 2.0 / 3.0;  ///< Jacobi smoothing of the tentative prolongator
+  /// 0: strong in row i's terms only; 1: strong in both rows' terms (i -> j and j -> i).
+  int strength_mode = 2;
+  /// Phase 2 of aggregation: 0 free rows join the neighbour aggregate of largest |a_ij|;
+  /// 1 only through strong couplings (others form aggregates of their own).
+  int join_mode = 1;
+  double prolongator_omega = 2.0 / 3.0;  ///< Jacobi smoothing of the tentative prolongator (0: plain)
   std::int64_t coarse_size = 1500;  ///< direct solve at or below this many unknowns
   int max_levels = 25;
   int pre_sweeps = 1, post_sweeps = 1;
+  /// How a coarse level is solved inside a cycle: 0 V (one cycle), 1 W (two), 2 K (two
+  /// steps of GCR preconditioned by the coarse cycle, Notay's K-cycle; the second step only
+  /// when the first left more than kcycle_threshold of the residual).
+  int cycle = 0;
+  double kcycle_threshold = 0.25;
   std::int64_t smoother_block = 2048;  ///< rows per Gauss-Seidel block (fixed: determinism)
 };
 
@@ -56,8 +66,12 @@ class Amg {
   Amg(const Amg&) = delete;
   Amg& operator=(const Amg&) = delete;
 
-  /// x = M^-1 b: one V-cycle from a zero initial guess (b, x of size 2 * rows()).
+  /// x = M^-1 b: one cycle from a zero initial guess (b, x of size 2 * rows()).
   void apply(const double* b, double* x) const;
+  /// Nested iteration: b restricted to every level, solved on the coarsest, then on each
+  /// level up the prolongated solution corrected by one cycle; x gets the finest level's
+  /// prolongated start (the Krylov method corrects it).
+  void nested_start(const double* b, double* x) const;
   std::int64_t rows() const;
   const std::vector<AmgLevelInfo>& levels() const { return info_; }
   /// Bytes held by the hierarchy (matrices, transfer operators, workspace).
@@ -67,6 +81,7 @@ class Amg {
  private:
   struct Level;
   void cycle(std::size_t l, const double* b, double* x) const;
+  void coarse_solve(std::size_t l, const double* b, double* x) const;
   std::vector<std::unique_ptr<Level>> levels_;
   std::vector<AmgLevelInfo> info_;
   std::shared_ptr<const PairSmoother> fine_;
@@ -79,8 +94,12 @@ class Amg {
 void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y);
 /// r = b - A x.
 void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, double* r);
-/// Sums of squares of the u and v columns, over fixed blocks in order.
-std::array<double, 2> norms2_pairs(const double* x, std::int64_t n);
+/// Sums of squares of the u and v columns, over fixed blocks in order; with w (per
+/// unknown, may be null) of (w_i x_i)^2.
+std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* w = nullptr);
+
+/// Search directions kept by the GCR of the K-cycle solver.
+inline constexpr int kGcrKeep = 4;
 
 struct KrylovReport {
   std::int64_t iterations = 0;
@@ -93,9 +112,21 @@ struct KrylovReport {
 /// Preconditioned BiCGSTAB on both columns at once (each its own scalars; one SpMV and
 /// one preconditioner pass serve both). Stops when ||B - AX||_F / ||B||_F <= tol.
 /// `precond` == nullptr: unpreconditioned.
+/// `measure` (may be null: 1): per-unknown weights of the stopping measure,
+/// ||W (B - AX)||_F / ||W B||_F; a row-scaled system passes the inverse scale, so it stops
+/// on the unscaled system's relative residual.
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
-                            const std::function<bool(std::int64_t, double)>& progress = {});
+                            const std::function<bool(std::int64_t, double)>& progress = {},
+                            const double* measure = nullptr);
+
+/// Flexible GCR on both columns (each its own coefficients), keeping the last `keep`
+/// search directions (ORTHOMIN(keep)): one preconditioner pass and one SpMV per iteration;
+/// the preconditioner may change from one application to the next (K-cycle).
+KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
+                       int keep, const std::function<bool(std::int64_t, double)>& progress = {},
+                       const double* measure = nullptr);
 
 /// Stationary iteration x <- x + M^-1 (b - A x) with V-cycles.
 KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,

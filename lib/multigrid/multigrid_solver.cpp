@@ -1,4 +1,5 @@
-// MultigridSolver (solver.hpp): system (6) handed to the AMG-preconditioned BiCGSTAB.
+// MultigridSolver (solver.hpp): system (6) handed to a Krylov method preconditioned by the
+// aggregation multigrid of amg.cpp, the paper's line sweeps smoothing the finest level.
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -9,36 +10,117 @@
 
 namespace isoparam {
 
-struct MultigridSolver::Impl {
-  const ConvexSystem* sys = nullptr;
-  detail::SparseRowMatrix a;
-  std::unique_ptr<detail::Amg> amg;
-  double setup_seconds = 0.0;
-};
-
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The paper's red/black line sweep as the fine-level smoother: pre-smoothing runs the
+// phases X-even .. Z-odd, post-smoothing the reverse order.
+// The multigrid works on the row-scaled system S A x = S b (S = diag(symmetric_scale));
+// a line sweep solves rows exactly, so it is the same on A x = b with b = S^-1 (S b): the
+// smoother divides the right side by the scale and sweeps (6) itself.
+class LineSweepSmoother final : public detail::PairSmoother {
+ public:
+  LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
+                    const std::vector<double>& inv_scale)
+      : sweep_(sys, net), n_(sys.unknowns()), inv_scale_(inv_scale), b_(sys.unknowns()) {}
+  void pre(const double* b, double* x) const override { run(b, x, false); }
+  void post(const double* b, double* x) const override { run(b, x, true); }
+  std::string name() const override { return "line-sweep"; }
+  const LineSweepSolver& sweep() const { return sweep_; }
+
+ private:
+  void run(const double* b, double* x, bool reverse) const {
+    // Vec2 is two doubles: the interleaved pairs are the same bytes.
+    static_assert(sizeof(Vec2) == 2 * sizeof(double));
+    for (std::size_t i = 0; i < n_; ++i) b_[i] = {b[2 * i] * inv_scale_[i], b[2 * i + 1] * inv_scale_[i]};
+    sweep_.smooth(b_, std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse);
+  }
+  LineSweepSolver sweep_;
+  std::size_t n_;
+  const std::vector<double>& inv_scale_;
+  mutable std::vector<Vec2> b_;
+};
+
 }  // namespace
 
-MultigridSolver::MultigridSolver(const ConvexSystem& system) : impl_(std::make_unique<Impl>()) {
-  const auto t0 = Clock::now();
-  impl_->sys = &system;
-  const std::size_t n = system.unknowns();
-  if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
-      n >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
-    throw InvalidInput("multigrid: system too large for 32-bit indices (" + std::to_string(n) +
-                       " unknowns); use --solver sweep");
-  detail::SparseRowMatrix& a = impl_->a;
-  a.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  a.resizeNonZeros(static_cast<Eigen::Index>(system.nonzeros()));
-  for (std::size_t r = 0; r <= n; ++r) a.outerIndexPtr()[r] = static_cast<int>(system.row_offsets[r]);
-  for (std::size_t q = 0; q < system.nonzeros(); ++q) {
-    a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
-    a.valuePtr()[q] = system.values[q];
+struct MultigridSolver::Impl {
+  const ConvexSystem* sys = nullptr;
+  MultigridOptions options;
+  detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
+  std::vector<double> scale, inv_scale;
+  std::unique_ptr<detail::Amg> amg;
+  std::uint64_t smoother_bytes = 0;
+  double setup_seconds = 0.0;
+
+  void build(const ConvexSystem& system, const FourStarNetwork* net) {
+    const auto t0 = Clock::now();
+    sys = &system;
+    const std::size_t n = system.unknowns();
+    if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+        n >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
+      throw InvalidInput("multigrid: system too large for 32-bit indices (" + std::to_string(n) +
+                         " unknowns); use --solver sweep");
+    if (options.sweeps < 1 || options.sweeps > 16)
+      throw InvalidInput("multigrid: sweeps must be in 1..16, got " +
+                         std::to_string(options.sweeps));
+    if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
+      throw InvalidInput("multigrid: the line-sweep smoother needs the 4*-network; pass it "
+                         "or choose the Gauss-Seidel smoother");
+    a.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    a.resizeNonZeros(static_cast<Eigen::Index>(system.nonzeros()));
+    scale.assign(n, 1.0);
+    if (system.symmetric_scale.size() == n) scale = system.symmetric_scale;
+    inv_scale.resize(n);
+    for (std::size_t r = 0; r < n; ++r) {
+      if (!(std::isfinite(scale[r]) && scale[r] > 0.0))
+        throw InvalidInput("multigrid: row scale " + std::to_string(scale[r]) + " of unknown " +
+                           std::to_string(r) + " is not a positive finite number");
+      inv_scale[r] = 1.0 / scale[r];
+    }
+    for (std::size_t r = 0; r <= n; ++r) a.outerIndexPtr()[r] = static_cast<int>(system.row_offsets[r]);
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::uint64_t q = system.row_offsets[r]; q < system.row_offsets[r + 1]; ++q) {
+        a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
+        a.valuePtr()[q] = system.values[q] * scale[r];
+      }
+    if (n == 0) {
+      setup_seconds = since(t0);
+      return;
+    }
+    std::shared_ptr<const detail::PairSmoother> fine;
+    if (options.smoother == MultigridOptions::Smoother::LineSweep) {
+      auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
+      // Rows (56 B each, two per unknown), Sherman-Morrison vector, pieces, state copy.
+      smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 64 +
+                       static_cast<std::uint64_t>(s->sweep().pieces()) * 48 +
+                       static_cast<std::uint64_t>(n + system.boundary.size()) * 32 +
+                       static_cast<std::uint64_t>(n) * 16;
+      fine = std::move(s);
+    }
+    detail::AmgOptions o;
+    o.pre_sweeps = o.post_sweeps = options.sweeps;
+    o.strength_mode = options.strength_mode;
+    o.strength = options.strength;
+    o.cycle = options.cycle == MultigridOptions::Cycle::V   ? 0
+              : options.cycle == MultigridOptions::Cycle::W ? 1
+                                                            : 2;
+    amg = std::make_unique<detail::Amg>(a, o, std::move(fine));
+    setup_seconds = since(t0);
   }
-  if (n > 0) impl_->amg = std::make_unique<detail::Amg>(a, detail::AmgOptions{}, nullptr);
-  impl_->setup_seconds = since(t0);
+};
+
+MultigridSolver::MultigridSolver(const ConvexSystem& system, const FourStarNetwork& network,
+                                 const MultigridOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  impl_->build(system, &network);
+}
+
+MultigridSolver::MultigridSolver(const ConvexSystem& system, const MultigridOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  impl_->build(system, nullptr);
 }
 
 MultigridSolver::~MultigridSolver() = default;
@@ -48,12 +130,23 @@ MultigridSolver& MultigridSolver::operator=(MultigridSolver&&) noexcept = defaul
 double MultigridSolver::setup_seconds() const { return impl_->setup_seconds; }
 std::size_t MultigridSolver::levels() const { return impl_->amg ? impl_->amg->levels().size() : 0; }
 
+std::vector<std::int64_t> MultigridSolver::level_sizes() const {
+  std::vector<std::int64_t> s;
+  if (impl_->amg)
+    for (const auto& l : impl_->amg->levels()) s.push_back(l.rows);
+  return s;
+}
+
 double MultigridSolver::bytes_per_unknown() const {
   const auto n = static_cast<double>(impl_->sys->unknowns());
   if (!impl_->amg || n == 0) return 0.0;
-  // Hierarchy + this solver's copy of (6) + BiCGSTAB's eight pair vectors.
-  const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0;
-  return (static_cast<double>(impl_->amg->bytes()) + mat) / n + 8.0 * 2.0 * 8.0;
+  // Hierarchy + this solver's copy of (6) + smoother + the Krylov method's vectors.
+  const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0 + n * 16.0;
+  const double krylov_vectors = impl_->options.cycle == MultigridOptions::Cycle::K
+                                    ? 2.0 * detail::kGcrKeep + 1.0
+                                    : 8.0;
+  return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
+         krylov_vectors * 2.0 * 8.0;
 }
 
 SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& control) {
@@ -73,15 +166,23 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   }
   const std::size_t n = sys.unknowns();
   std::vector<double> b(2 * n), xp(2 * n);
+  bool zero_start = true;
   for (std::size_t i = 0; i < n; ++i) {
-    b[2 * i] = sys.rhs[i][0];
-    b[2 * i + 1] = sys.rhs[i][1];
+    b[2 * i] = sys.rhs[i][0] * impl_->scale[i];
+    b[2 * i + 1] = sys.rhs[i][1] * impl_->scale[i];
     xp[2 * i] = x[i][0];
     xp[2 * i + 1] = x[i][1];
+    zero_start &= x[i][0] == 0.0 && x[i][1] == 0.0;
   }
-  const auto k = detail::bicgstab_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
-                                        control.max_iterations, control.max_seconds,
-                                        impl_->amg.get(), control.progress);
+  if (zero_start && impl_->options.nested) impl_->amg->nested_start(b.data(), xp.data());
+  const detail::KrylovReport k =
+      impl_->options.cycle == MultigridOptions::Cycle::K
+          ? detail::gcr_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
+                              control.max_iterations, control.max_seconds, *impl_->amg,
+                              detail::kGcrKeep, control.progress, impl_->inv_scale.data())
+          : detail::bicgstab_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
+                                   control.max_iterations, control.max_seconds,
+                                   impl_->amg.get(), control.progress, impl_->inv_scale.data());
   for (std::size_t i = 0; i < n; ++i) x[i] = {xp[2 * i], xp[2 * i + 1]};
   rep.iterations = k.iterations;
   rep.residual_history = k.history;

@@ -371,14 +371,14 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
 // ---------------------------------------------------------------------------------------
 
 namespace {
-// Auto does not pick multigrid yet. bench/multigrid_bench.cpp on Example 1 (alpha 0.5,
-// default edge clamp, 1e-10; bench/results/multigrid_2026-12-12.txt): 1.1e4 unknowns:
-// multigrid 48 iterations 61 ms, LU 68 ms, BiCGSTAB+ILUT 62 ms; 1.1e5: multigrid 786
-// iterations 8.9 s, LU 1.27 s, BiCGSTAB+ILUT 1.5 s. The aggregation hierarchy does not yet
-// handle the near-decoupled vertex clusters that the 1e-3 clamp creates (weights ~1e-6),
-// though it is flat on well-conditioned networks (tests/multigrid). kAutoMultigridUnknowns
-// is kept for when it does: above it, Auto would switch.
-constexpr std::size_t kAutoMultigridUnknowns = std::numeric_limits<std::size_t>::max();
+// Auto picks multigrid above kAutoMultigridUnknowns (bench/multigrid_bench.cpp, Example 1,
+// alpha 0.5, 1e-10; the table is in README.md): it is already faster than the LU at 1e4
+// unknowns and linear beyond; below, the LU is exact, robust and takes milliseconds.
+// Multigrid in Auto stops after kAutoMultigridIterations (it needs ~10 at alpha 0.5 and 1;
+// ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds) and the
+// LU finishes the solve up to kAutoDirectFallbackUnknowns.
+constexpr std::size_t kAutoMultigridUnknowns = 20'000;
+constexpr std::int64_t kAutoMultigridIterations = 200;
 constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
 }  // namespace
 
@@ -395,8 +395,9 @@ SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control
   // 1e4 and over 1000x at 1e6, and at any tolerance (it is exact up to round-off). Auto is
   // therefore the direct solve; the sweep only where Eigen's 32-bit indices cannot hold
   // the system.
-  // Multigrid (lib/multigrid: BiCGSTAB + smoothed aggregation) is linear in the unknowns;
-  // above kAutoMultigridUnknowns Auto uses it, and solve_system falls back to the LU if
+  // Multigrid (lib/multigrid: BiCGSTAB + a smoothed-aggregation V-cycle with the paper's
+  // line sweeps) is linear in the unknowns and beats the LU from ~1e4 unknowns; above
+  // kAutoMultigridUnknowns Auto uses it, and solve_system falls back to the LU if
   // multigrid stops early.
   (void)control;
   if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
@@ -414,8 +415,10 @@ SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& netw
     case SolverKind::Multigrid: {
       SolveReport rep;
       {
-        MultigridSolver s(system);
-        rep = s.solve(x, control);
+        MultigridSolver s(system, network);
+        SolveControl c = control;
+        if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);
+        rep = s.solve(x, c);
       }
       if (rep.converged || !automatic || rep.status == "cancelled" ||
           system.unknowns() > kAutoDirectFallbackUnknowns)

@@ -68,12 +68,17 @@ struct LineSweepSolver::Impl {
   std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
   std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
   std::vector<Vec2> state;                       // unknowns, then fixed boundary values
+  mutable std::vector<Vec2> smooth_state;        // smoother: unknowns, then zeros
   std::vector<double> partial;                   // residual scratch
   std::size_t periodic = 0;
   double setup_seconds = 0.0;
 
-  void solve_piece(const Piece& p) {
-    Vec2* x = state.data();
+  // One piece's tridiagonal solve on the state array x. kRhs: the smoother form, rows
+  // 2 x_j - w- x_{j-1} - w+ x_{j+1} = (other plane) + 2 b_j with the fixed values in x
+  // zero (b holds them, as in A x = b); otherwise b is unused and the fixed values are the
+  // boundary uv.
+  template <bool kRhs>
+  void solve_piece(const Piece& p, Vec2* x, const Vec2* b) const {
     const Row* r = rows.data() + p.begin;
     const std::uint32_t m = p.end - p.begin;
     double yu = 0.0, yv = 0.0;
@@ -81,6 +86,10 @@ struct LineSweepSolver::Impl {
       const Row& q = r[j];
       double bu = q.ow0 * x[q.o0][0] + q.ow1 * x[q.o1][0];
       double bv = q.ow0 * x[q.o0][1] + q.ow1 * x[q.o1][1];
+      if constexpr (kRhs) {
+        bu += 2.0 * b[q.self][0];
+        bv += 2.0 * b[q.self][1];
+      }
       if (j == 0) {
         bu += p.wl * x[p.left][0];
         bv += p.wl * x[p.left][1];
@@ -113,8 +122,11 @@ struct LineSweepSolver::Impl {
     }
   }
 
-  void sweep() {
-    for (int phase = 0; phase < 6; ++phase) {
+  // Six phases in order (reverse: Z-odd first); x is a state array (unknowns, then fixed).
+  template <bool kRhs>
+  void sweep_on(Vec2* x, const Vec2* b, bool reverse) const {
+    for (int k = 0; k < 6; ++k) {
+      const int phase = reverse ? 5 - k : k;
       const std::uint32_t c0 = phase_chunk[static_cast<std::size_t>(phase)];
       const std::uint32_t c1 = phase_chunk[static_cast<std::size_t>(phase) + 1];
       if (c0 == c1) continue;
@@ -123,11 +135,13 @@ struct LineSweepSolver::Impl {
           [&](const tbb::blocked_range<std::uint32_t>& range) {
             for (std::uint32_t c = range.begin(); c < range.end(); ++c)
               for (std::uint32_t p = chunk_begin[c]; p < chunk_begin[c + 1]; ++p)
-                solve_piece(pieces[p]);
+                solve_piece<kRhs>(pieces[p], x, b);
           },
           tbb::simple_partitioner());
     }
   }
+
+  void sweep() { sweep_on<false>(state.data(), nullptr, false); }
 
   double residual() {
     return detail::relative_residual(*sys, std::span<const Vec2>(state.data(), sys->unknowns()),
@@ -161,6 +175,9 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     phase_lines[2u * net.line_family[l] + net.line_colour[l]].push_back(
         static_cast<std::uint32_t>(l));
 
+  // Every unknown is a row of two pieces (one per plane): reserve, no regrowth.
+  s.rows.reserve(2 * n);
+  s.z.reserve(2 * n);
   std::vector<double> lower, diag, upper, inv_d, g, zz;
   // Emits one piece: the unknown vertices seq[0..m) of line l in order, with Dirichlet ends
   // (mesh vertex ids; kNone for a periodic piece).
@@ -284,6 +301,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   }
   s.phase_chunk[6] = static_cast<std::uint32_t>(s.chunk_begin.size());
   s.chunk_begin.push_back(static_cast<std::uint32_t>(s.pieces.size()));
+  s.smooth_state.assign(s.state.size(), Vec2{0.0, 0.0});
   s.setup_seconds = seconds_since(t0);
 }
 
@@ -295,6 +313,19 @@ double LineSweepSolver::setup_seconds() const { return impl_->setup_seconds; }
 std::size_t LineSweepSolver::pieces() const { return impl_->pieces.size(); }
 std::size_t LineSweepSolver::periodic_pieces() const { return impl_->periodic; }
 std::size_t LineSweepSolver::rows() const { return impl_->rows.size(); }
+
+void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse) const {
+  const Impl& s = *impl_;
+  const std::size_t n = s.sys->unknowns();
+  if (x.size() != n || b.size() != n)
+    throw InvalidInput("line sweep smoother: " + std::to_string(x.size()) + " values and " +
+                       std::to_string(b.size()) + " right sides for " + std::to_string(n) +
+                       " unknowns");
+  std::copy(x.begin(), x.end(), s.smooth_state.begin());
+  s.sweep_on<true>(s.smooth_state.data(), b.data(), reverse);
+  std::copy(s.smooth_state.begin(), s.smooth_state.begin() + static_cast<std::ptrdiff_t>(n),
+            x.begin());
+}
 
 void LineSweepSolver::sweep(std::span<Vec2> x) {
   Impl& s = *impl_;

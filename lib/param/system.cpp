@@ -97,6 +97,7 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
   sys.neighbours.resize(n);
   sys.weights.resize(n);
   sys.rhs.assign(n, Vec2{0.0, 0.0});
+  sys.symmetric_scale.assign(n, 1.0);
 
   // Pass 1: weights and entries per row.
   std::vector<RowScratch> rows(n);
@@ -144,6 +145,17 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
             std::max(row.max_log_ratio, std::abs(std::log(d[2 * s + 1]) - std::log(d[2 * s])));
       }
       sys.weights[r] = w;
+      {
+        // ln c_k = ln 2 + ln(d-^-alpha + d+^-alpha), by log-sum-exp (no overflow for any
+        // alpha the weights allow); s = exp of the mean of the two, kept finite.
+        double lc = 0.0;
+        for (int k = 0; k < 2; ++k) {
+          const double a0 = -alpha * std::log(d[2 * k]), a1 = -alpha * std::log(d[2 * k + 1]);
+          const double hi = std::max(a0, a1);
+          lc += std::log(2.0) + hi + std::log1p(std::exp(-std::abs(a0 - a1)));
+        }
+        sys.symmetric_scale[r] = std::exp(std::clamp(0.5 * lc, -600.0, 600.0));
+      }
       // Entries: the diagonal, then the unknown neighbours; fixed ones go to the rhs.
       row.col[0] = static_cast<std::uint32_t>(r);
       row.val[0] = 1.0;

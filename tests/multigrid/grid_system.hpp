@@ -1,7 +1,8 @@
 #pragma once
 // System (6) on a flat m x m grid network: every interior node lies on one horizontal and
 // one vertical curve, weights w- + w+ = 1 per curve from random (seeded) chord lengths
-// raised to alpha, boundary nodes fixed on the unit circle. The same structure as (6).
+// raised to alpha, boundary nodes fixed on the unit circle. The same structure as (6),
+// each row times its symmetric_scale (system.hpp) as MultigridSolver hands it to the AMG.
 #include <cmath>
 #include <random>
 #include <vector>
@@ -52,10 +53,16 @@ inline GridSystem grid_system(int m, double alpha, unsigned seed = 1) {
       const double dd = std::pow(ys[static_cast<std::size_t>(j)] - ys[static_cast<std::size_t>(j - 1)], alpha);
       const double du = std::pow(ys[static_cast<std::size_t>(j + 1)] - ys[static_cast<std::size_t>(j)], alpha);
       // Weight on the left neighbour is d_right / (d_left + d_right) (Theorem 1).
+      const double sc = std::sqrt(2.0 * (1.0 / dl + 1.0 / dr) * 2.0 * (1.0 / dd + 1.0 / du));
+      const std::size_t first = t.size() - 1;  // this row's diagonal
+      const double b0 = s.b[static_cast<std::size_t>(2 * r)], b1 = s.b[static_cast<std::size_t>(2 * r + 1)];
       couple(i - 1, j, 0.5 * dr / (dl + dr));
       couple(i + 1, j, 0.5 * dl / (dl + dr));
       couple(i, j - 1, 0.5 * du / (dd + du));
       couple(i, j + 1, 0.5 * dd / (dd + du));
+      for (std::size_t k = first; k < t.size(); ++k) t[k] = {t[k].row(), t[k].col(), t[k].value() * sc};
+      s.b[static_cast<std::size_t>(2 * r)] = b0 + (s.b[static_cast<std::size_t>(2 * r)] - b0) * sc;
+      s.b[static_cast<std::size_t>(2 * r + 1)] = b1 + (s.b[static_cast<std::size_t>(2 * r + 1)] - b1) * sc;
     }
   s.a.resize(n, n);
   s.a.setFromTriplets(t.begin(), t.end());

@@ -1,11 +1,13 @@
 // The multigrid solver of (6) against the direct solve, on every synthetic disk and alpha
 // (including the ill-conditioned alpha = 2 with the default edge clamp, where the paper's
-// sweep needs ~1e6 sweeps) and on a disk cut from a real volume.
+// sweep needs ~1e6 sweeps), with both smoothers and all three cycles, and on a disk cut
+// from a real volume.
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <filesystem>
 
+#include "isoparam/error.hpp"
 #include "isoparam/network.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/system.hpp"
@@ -50,23 +52,70 @@ SolveControl tight() {
 TEST(Multigrid, EqualsDirectOnEverySyntheticDiskAndAlpha) {
   for (const auto& name : testing::synthetic_disk_names())
     for (double alpha : {-0.25, 0.0, 0.5, 0.75, 1.0, 2.0}) {
-      // example1 at alpha 2 with the default clamp: vertices within 1e-3 of a lattice point
-      // give weights ~6e-6 and ||A^-1|| ~ 7e5; BiCGSTAB + AMG stalls near 1e-4 there (as
-      // the sweep crawls), and Auto falls back to the LU (tested below).
-      if (name == "example1" && alpha == 2.0) continue;
       SCOPED_TRACE(name + " alpha " + std::to_string(alpha));
       const Built b = build(testing::synthetic_disk(name), alpha);
-      std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0}), xm = xd;
+      std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0});
       DirectSolver d(b.sys);
       ASSERT_TRUE(d.solve(xd, tight()).converged);
-      MultigridSolver mg(b.sys);
-      const SolveReport r = mg.solve(xm, tight());
-      EXPECT_TRUE(r.converged) << r.status << " after " << r.iterations;
-      EXPECT_EQ(r.solver, "multigrid");
-      EXPECT_LE(r.relative_residual, testing::tol::kIterativeResidual);
-      EXPECT_LE(max_diff(xm, xd), testing::tol::kUvAgreement);
-      EXPECT_GT(mg.bytes_per_unknown(), 0.0);
+      for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
+        MultigridOptions o;
+        o.smoother = smoother;
+        MultigridSolver mg(b.sys, b.net, o);
+        std::vector<Vec2> xm(b.sys.unknowns(), Vec2{0, 0});
+        const SolveReport r = mg.solve(xm, tight());
+        EXPECT_TRUE(r.converged) << r.status << " after " << r.iterations;
+        EXPECT_EQ(r.solver, "multigrid");
+        EXPECT_LE(r.relative_residual, testing::tol::kIterativeResidual);
+        EXPECT_LE(max_diff(xm, xd), testing::tol::kUvAgreement);
+        EXPECT_GT(mg.bytes_per_unknown(), 0.0);
+        // Above the coarse size (1500 unknowns) there is a hierarchy.
+        if (b.sys.unknowns() > 1500) {
+          EXPECT_GE(mg.levels(), 2u);
+        }
+      }
     }
+}
+
+TEST(Multigrid, EveryCycleAndTheNestedStartReachTheTolerance) {
+  const Built b = build(testing::example1_surface(48), 1.0);
+  std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0});
+  DirectSolver d(b.sys);
+  ASSERT_TRUE(d.solve(xd, tight()).converged);
+  for (const auto cycle : {MultigridOptions::Cycle::V, MultigridOptions::Cycle::W, MultigridOptions::Cycle::K})
+    for (bool nested : {false, true}) {
+      SCOPED_TRACE(std::to_string(static_cast<int>(cycle)) + (nested ? " nested" : ""));
+      MultigridOptions o;
+      o.cycle = cycle;
+      o.nested = nested;
+      MultigridSolver mg(b.sys, b.net, o);
+      std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+      const SolveReport r = mg.solve(x, tight());
+      EXPECT_TRUE(r.converged) << r.status;
+      EXPECT_LE(max_diff(x, xd), testing::tol::kUvAgreement);
+      // The nested start begins below the zero start's residual of 1.
+      if (nested) {
+        EXPECT_LT(r.residual_history.front(), 1.0);
+      }
+    }
+}
+
+TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
+  const Built b = build(testing::example1_surface(32), 0.5);
+  std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+  DirectSolver d(b.sys);
+  ASSERT_TRUE(d.solve(x, tight()).converged);
+  MultigridSolver mg(b.sys, b.net);
+  const SolveReport r = mg.solve(x, tight());
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.iterations, 0);
+}
+
+TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
+  const Built b = build(testing::example1_surface(24), 0.5);
+  EXPECT_THROW(MultigridSolver(b.sys, MultigridOptions{}), InvalidInput);
+  MultigridOptions o;
+  o.sweeps = 0;
+  EXPECT_THROW(MultigridSolver(b.sys, b.net, o), InvalidInput);
 }
 
 TEST(Multigrid, BitIdenticalForAnyThreadCount) {
@@ -76,7 +125,7 @@ TEST(Multigrid, BitIdenticalForAnyThreadCount) {
     SolveReport r;
     tbb::task_arena arena(threads);
     arena.execute([&] {
-      MultigridSolver mg(b.sys);
+      MultigridSolver mg(b.sys, b.net);
       r = mg.solve(x, tight());
     });
     return std::pair{x, r.residual_history};
@@ -88,33 +137,36 @@ TEST(Multigrid, BitIdenticalForAnyThreadCount) {
 }
 
 TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
-  std::vector<std::int64_t> its;
-  std::vector<std::size_t> sizes;
-  for (std::int64_t n : {32, 64, 128}) {
-    const Built b = build(testing::example1_surface(n), 0.5);
-    std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
-    MultigridSolver mg(b.sys);
-    SolveControl c;
-    c.tolerance = 1e-10;
-    const SolveReport r = mg.solve(x, c);
-    ASSERT_TRUE(r.converged) << r.status;
-    its.push_back(r.iterations);
-    sizes.push_back(b.sys.unknowns());
+  for (double alpha : {0.5, 1.0}) {
+    std::vector<std::int64_t> its;
+    std::vector<std::size_t> sizes;
+    for (std::int64_t n : {32, 64, 128}) {
+      const Built b = build(testing::example1_surface(n), alpha);
+      std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+      MultigridSolver mg(b.sys, b.net);
+      SolveControl c;
+      c.tolerance = 1e-10;
+      const SolveReport r = mg.solve(x, c);
+      ASSERT_TRUE(r.converged) << r.status;
+      its.push_back(r.iterations);
+      sizes.push_back(b.sys.unknowns());
+    }
+    EXPECT_GT(sizes.back(), 10 * sizes.front());
+    // Measured 7 -> 8 (alpha 0.5) and 8 -> 9 (alpha 1) for 1.9e3 -> 3.1e4 unknowns, where
+    // the plain sweep needs 16x more sweeps.
+    EXPECT_LE(its.back(), its.front() + 3) << alpha << ": " << its.front() << " -> " << its.back();
   }
-  EXPECT_GT(sizes.back(), 10 * sizes.front());
-  // Measured 20 -> 43 iterations for 3.5e3 -> 5.6e4 unknowns: sub-linear (a sweep needs
-  // 16x more), not yet flat; the bound keeps it from getting worse.
-  EXPECT_LE(its.back(), 3 * its.front()) << its.front() << " -> " << its.back();
 }
 
-TEST(Multigrid, ReachesTheToleranceThroughSolveSystem) {
+TEST(Multigrid, AutoPicksMultigridForLargeSystemsAndStillConverges) {
   SolveControl c;
   ConvexSystem big;
   big.unknown_vertex.resize(200'000);
-  // Auto keeps the LU until multigrid scales on real surfaces (reference_solvers.cpp).
-  EXPECT_EQ(choose_solver(big, c), SolverKind::Direct);
+  EXPECT_EQ(choose_solver(big, c), SolverKind::Multigrid);
+  ConvexSystem small;
+  small.unknown_vertex.resize(1000);
+  EXPECT_EQ(choose_solver(small, c), SolverKind::Direct);
   const Built b = build(testing::example1_surface(112), 0.5);
-  EXPECT_EQ(choose_solver(b.sys, c), SolverKind::Direct);
   std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
   const SolveReport r = solve_system(b.sys, b.net, SolverKind::Multigrid, x, c);
   EXPECT_TRUE(r.converged);
@@ -123,14 +175,15 @@ TEST(Multigrid, ReachesTheToleranceThroughSolveSystem) {
   EXPECT_EQ(to_string(SolverKind::Multigrid), "multigrid");
 }
 
-TEST(Multigrid, AutoConvergesWhereMultigridStalls) {
+TEST(Multigrid, AutoFallsBackToTheLuWhenMultigridStops) {
   const Built b = build(testing::example1_surface(32), 2.0);
   std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
   SolveControl c;
-  c.max_iterations = 200;
-  // Multigrid alone stops early here (reported, not thrown); Auto (the LU) converges.
+  c.max_iterations = 2;
+  // Two iterations are not enough (reported, not thrown); Auto then finishes with the LU.
   const SolveReport forced = solve_system(b.sys, b.net, SolverKind::Multigrid, x, c);
   EXPECT_EQ(forced.solver, "multigrid");
+  EXPECT_FALSE(forced.converged);
   std::fill(x.begin(), x.end(), Vec2{0, 0});
   const SolveReport r = solve_system(b.sys, b.net, SolverKind::Auto, x, c);
   EXPECT_TRUE(r.converged) << r.status;
@@ -150,7 +203,7 @@ TEST(Multigrid, RealVolumeDisk) {
   std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0}), xm = xd;
   DirectSolver d(b.sys);
   ASSERT_TRUE(d.solve(xd, tight()).converged);
-  MultigridSolver mg(b.sys);
+  MultigridSolver mg(b.sys, b.net);
   const SolveReport r = mg.solve(xm, tight());
   EXPECT_TRUE(r.converged) << r.status;
   EXPECT_LE(max_diff(xm, xd), testing::tol::kUvAgreement);

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "isoparam/network.hpp"
 #include "isoparam/parameterize.hpp"
@@ -56,6 +57,11 @@ class LineSweepSolver {
   SolveReport solve(std::span<Vec2> x, const SolveControl& control);
   /// One sweep on x (no residual, no report), for tests and contraction measurements.
   void sweep(std::span<Vec2> x);
+  /// One sweep on A x = b for any right side b (A: the matrix of (6); the boundary values
+  /// are then zero, b carries them): the multigrid smoother. reverse: the six phases in
+  /// the opposite order (Z-odd first), for post-smoothing. Not safe to call concurrently
+  /// on one solver (one workspace).
+  void smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse) const;
 
   double setup_seconds() const;
   std::size_t pieces() const;           ///< tridiagonal systems per sweep
@@ -130,20 +136,53 @@ class LeastSquares5Solver {
   std::unique_ptr<Impl> impl_;
 };
 
-/// BiCGSTAB on (6), u and v together, preconditioned by one V-cycle of smoothed-aggregation
-/// AMG (lib/multigrid/amg.cpp says why this design); the hierarchy is built in the
-/// constructor. Iterations to a relative residual of 1e-10 stay flat as the surface grows,
-/// so the cost is linear in the unknowns.
+/// Choices of the multigrid solver (the defaults are the measured best; bench/
+/// multigrid_bench.cpp compares them).
+struct MultigridOptions {
+  enum class Smoother {
+    LineSweep,    ///< the paper's red/black line sweeps on the finest level (needs the network)
+    GaussSeidel,  ///< block Gauss-Seidel over fixed row blocks on every level
+  };
+  enum class Cycle {
+    V,  ///< one coarse cycle per level visit
+    W,  ///< two (a linear preconditioner: BiCGSTAB outside)
+    K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
+  };
+  Smoother smoother = Smoother::LineSweep;
+  Cycle cycle = Cycle::V;
+  int sweeps = 1;  ///< pre- and post-smoothing steps on each level
+  /// Nested iteration: solve on the coarse levels first and start the fine iteration from
+  /// the prolongated solution (used when the initial guess is all zero).
+  bool nested = true;
+  /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
+  /// the row-scaled system (strength_mode 2; 0 and 1: against the row's largest entry, in
+  /// one or both rows' terms), the threshold halving per level.
+  int strength_mode = 2;
+  double strength = 0.08;
+};
+
+/// A Krylov method on (6), u and v together, preconditioned by a multigrid cycle over a
+/// plain-aggregation hierarchy (lib/multigrid/amg.cpp says why this design, with the
+/// measurements that decided it); the hierarchy is built in the constructor, all
+/// workspace too. Bit-identical for any number of threads.
 class MultigridSolver {
  public:
-  explicit MultigridSolver(const ConvexSystem& system);
+  /// With the network: the paper's line sweeps smooth the finest level.
+  MultigridSolver(const ConvexSystem& system, const FourStarNetwork& network,
+                  const MultigridOptions& options = {});
+  /// Without: block Gauss-Seidel on every level (options.smoother must be GaussSeidel).
+  explicit MultigridSolver(const ConvexSystem& system, const MultigridOptions& options =
+                                                           {MultigridOptions::Smoother::GaussSeidel});
   ~MultigridSolver();
   MultigridSolver(MultigridSolver&&) noexcept;
   MultigridSolver& operator=(MultigridSolver&&) noexcept;
   SolveReport solve(std::span<Vec2> x, const SolveControl& control);
   double setup_seconds() const;
   std::size_t levels() const;
-  /// Bytes of the hierarchy and the Krylov workspace, per unknown.
+  /// Unknowns per level, finest first.
+  std::vector<std::int64_t> level_sizes() const;
+  /// Bytes of the whole solver per unknown: hierarchy, its copy of (6), smoother and
+  /// Krylov workspace.
   double bytes_per_unknown() const;
 
  private:

@@ -118,6 +118,14 @@ struct ConvexSystem {
 
   double min_weight = 1.0;  ///< the smallest of all weights (>= kMinWeight)
 
+  /// Per unknown: s_r = sqrt(c_0 c_1), c_k = 2 (1/d-_k + 1/d+_k) over plane k's two
+  /// network edges (d = chord^alpha). Row r of (6) times c_k is, on plane k's entries,
+  /// -1/d of each edge: symmetric (d is the edge's, the same from both ends). Row r times
+  /// s_r is symmetric up to the ratio of the vertex's two planes (measured within ~5x on
+  /// Example 1, where the rows themselves differ by 1e3): what smoothed aggregation needs
+  /// (lib/multigrid/amg.cpp). Empty for systems not built by assemble_system (scale 1).
+  std::vector<double> symmetric_scale;
+
   std::size_t unknowns() const { return unknown_vertex.size(); }
   std::size_t nonzeros() const { return columns.size(); }
 };
