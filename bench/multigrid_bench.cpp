@@ -1,18 +1,33 @@
 // Scaling of the multigrid solver of (6) beside its peers, on the paper's Example 1 field at
-// finer lattices (procedural, never materialized: the Lipschitz bound skips empty bricks).
-// Arguments: lattice n (unknowns grow like n^2: n = 76 ~ 1e4, 240 ~ 1e5, 760 ~ 1e6), threads.
-// Each iteration times setup + solve to relative residual 1e-10 from a zero start; system
-// assembly is outside the timed loop. Peers in the same binary: Eigen's SparseLU (the
-// library's direct solver) and Eigen's BiCGSTAB with IncompleteLUT (CGAL's default).
-//   ./build/bench/multigrid_bench --benchmark_filter='/76/|/240/'
+// finer lattices (procedural, never materialized: the Lipschitz bound skips empty bricks),
+// the mold relief, and disks from the real volumes in ../shared/data (skipped when absent).
+// Each benchmark times setup + solve to relative residual 1e-10 from a zero start, one
+// iteration; surface extraction and assembly are outside the timed region. Peers in the
+// same run and on the same system: Eigen's SparseLU (the library's direct solver), Eigen's
+// BiCGSTAB with IncompleteLUT (CGAL's default), and the paper's plain line sweep (small
+// systems only: it needs ~unknowns^0.96 sweeps). At the end it prints the table for the
+// README: time, iterations, bytes per unknown, the peers' time over the multigrid's, and
+// the 1-thread over 2-thread ratio.
+//   ./build/bench/multigrid_bench                       # everything (1e4 .. 1e7, ~15 min)
+//   ./build/bench/multigrid_bench --max_unknowns=2e6    # without the 1e7 case
+//   ./build/bench/multigrid_bench --benchmark_filter=example1_76/
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
+#include <string>
 
+#include "isoparam/surface_ops.hpp"
+#include "isoparam/volume_io.hpp"
 #include "isoparam/network.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/synthetic.hpp"
@@ -29,24 +44,55 @@ struct Case {
   ConvexSystem sys;
 };
 
-const Case& example1_case(std::int64_t n) {
-  static std::map<std::int64_t, std::unique_ptr<Case>> cache;  // benchmark setup only
-  auto& c = cache[n];
-  if (!c) {
+struct CaseSpec {
+  std::string name;
+  double approx_unknowns;  // for --max_unknowns, before building
+  std::function<IsoSurface()> make;
+};
+
+// One case is kept at a time (benchmarks are registered grouped by case): the 1e7 one
+// needs ~10 GB.
+const Case& get_case(const CaseSpec& spec) {
+  static std::string current;
+  static std::unique_ptr<Case> c;
+  if (current != spec.name || !c) {
+    c.reset();
     c = std::make_unique<Case>();
-    auto f = synthetic::example1(n);
-    McOptions mo;
-    mo.brick = 64;
-    c->surface = extract_isosurface(*f, synthetic::example1_iso, mo);
+    c->surface = spec.make();
     c->net = build_network(c->surface);
     const Topology t = analyze_topology(c->surface.mesh);
+    if (!t.is_disk()) throw std::runtime_error(spec.name + " is not a disk: " + t.summary());
     const BoundaryMap b = map_boundary(c->surface.mesh, t.boundary_loops.at(0), 0.5, BoundaryShape::Disk);
     c->sys = assemble_system(c->surface, c->net, b, 0.5);
+    current = spec.name;
   }
   return *c;
 }
 
-void counters(benchmark::State& st, const ConvexSystem& sys, const SolveReport& r) {
+IsoSurface extract(const ScalarField& f, double iso) {
+  McOptions mo;
+  mo.brick = 64;
+  return extract_isosurface(f, iso, mo);
+}
+
+IsoSurface largest_disk(const Volume& v, double iso, const Box& box) {
+  const Volume crop = v.crop(box);
+  const IsoSurface all = extract(crop, iso);
+  const Topology t = analyze_topology(all.mesh);
+  return select_component(all, t, 0);
+}
+
+struct Row {
+  double unknowns = 0, seconds = 0, iterations = 0, residual = 0, bytes = 0, levels = 0;
+  bool converged = false;
+};
+std::map<std::string, std::map<std::string, Row>>& results() {
+  static std::map<std::string, std::map<std::string, Row>> r;  // case -> solver -> row
+  return r;
+}
+
+void record(benchmark::State& st, const CaseSpec& spec, const std::string& solver, const ConvexSystem& sys,
+            const SolveReport& r, double bytes = 0, double levels = 0) {
   const auto n = static_cast<double>(sys.unknowns());
   st.counters["unknowns"] = n;
   st.counters["iterations"] = static_cast<double>(r.iterations);
@@ -56,41 +102,60 @@ void counters(benchmark::State& st, const ConvexSystem& sys, const SolveReport& 
   st.counters["solve_s"] = r.solve_seconds;
   st.counters["us_per_unknown"] = 1e6 * (r.setup_seconds + r.solve_seconds) / n;
   st.counters["unknowns_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  if (bytes > 0) st.counters["bytes_per_unknown"] = bytes;
+  if (levels > 0) st.counters["levels"] = levels;
+  results()[spec.name][solver] = {n, r.setup_seconds + r.solve_seconds, static_cast<double>(r.iterations),
+                                  r.relative_residual, bytes, levels, r.converged};
 }
 
-void BM_Multigrid(benchmark::State& st) {
-  const Case& c = example1_case(st.range(0));
-  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(st.range(1)));
-  SolveControl ctl;
+void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, MultigridOptions o,
+                   const std::string& label) {
+  const Case& c = get_case(spec);
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   SolveReport r;
-  double bytes = 0;
+  double bytes = 0, levels = 0;
   for (auto _ : st) {
     std::vector<Vec2> x(c.sys.unknowns(), Vec2{0, 0});
-    MultigridSolver mg(c.sys);
-    r = mg.solve(x, ctl);
+    MultigridSolver mg(c.sys, c.net, o);
+    r = mg.solve(x, SolveControl{});
     bytes = mg.bytes_per_unknown();
+    levels = static_cast<double>(mg.levels());
     benchmark::DoNotOptimize(x.data());
   }
-  counters(st, c.sys, r);
-  st.counters["bytes_per_unknown"] = bytes;
+  record(st, spec, label, c.sys, r, bytes, levels);
 }
 
-void BM_SparseLU(benchmark::State& st) {
-  const Case& c = example1_case(st.range(0));
-  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(st.range(1)));
-  SolveControl ctl;
+void run_lu(benchmark::State& st, const CaseSpec& spec) {
+  const Case& c = get_case(spec);
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   SolveReport r;
   for (auto _ : st) {
     std::vector<Vec2> x(c.sys.unknowns(), Vec2{0, 0});
     DirectSolver d(c.sys);
-    r = d.solve(x, ctl);
+    r = d.solve(x, SolveControl{});
     benchmark::DoNotOptimize(x.data());
   }
-  counters(st, c.sys, r);
+  record(st, spec, "sparselu", c.sys, r);
 }
 
-void BM_BiCGSTAB_ILUT(benchmark::State& st) {
-  const Case& c = example1_case(st.range(0));
+void run_sweep(benchmark::State& st, const CaseSpec& spec) {
+  const Case& c = get_case(spec);
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+  SolveReport r;
+  SolveControl ctl;
+  ctl.residual_every = 50;
+  ctl.max_seconds = 120;
+  for (auto _ : st) {
+    std::vector<Vec2> x(c.sys.unknowns(), Vec2{0, 0});
+    LineSweepSolver s(c.sys, c.net);
+    r = s.solve(x, ctl);
+    benchmark::DoNotOptimize(x.data());
+  }
+  record(st, spec, "sweep", c.sys, r);
+}
+
+void run_ilut(benchmark::State& st, const CaseSpec& spec) {
+  const Case& c = get_case(spec);
   const auto n = static_cast<Eigen::Index>(c.sys.unknowns());
   Eigen::SparseMatrix<double, Eigen::RowMajor> a(n, n);
   std::vector<Eigen::Triplet<double>> t;
@@ -125,12 +190,106 @@ void BM_BiCGSTAB_ILUT(benchmark::State& st) {
     r.converged = r.relative_residual <= 1e-10;
     benchmark::DoNotOptimize(x.data());
   }
-  counters(st, c.sys, r);
+  record(st, spec, "bicgstab+ilut", c.sys, r);
+}
+
+void print_table() {
+  std::printf("\n| case | unknowns | multigrid 1 thr (s) | iterations | B/unknown | us/unknown | 2 thr speed-up |"
+              " SparseLU (s) | LU / MG | BiCGSTAB+ILUT (s) | ILUT / MG | sweep (s) | sweep / MG |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& [name, rows] : results()) {
+    auto get = [&](const std::string& k) -> const Row* {
+      auto it = rows.find(k);
+      return it == rows.end() ? nullptr : &it->second;
+    };
+    const Row* m1 = get("multigrid/1");
+    if (!m1) continue;
+    const Row* m2 = get("multigrid/2");
+    auto peer = [&](const char* k) {
+      const Row* p = get(k);
+      if (!p) return std::string("| - | - ");
+      char b[96];
+      std::snprintf(b, sizeof b, "| %.3g%s | %.1fx ", p->seconds, p->converged ? "" : " (not converged)",
+                    p->seconds / m1->seconds);
+      return std::string(b);
+    };
+    std::printf("| %s | %.3g | %.3g | %.0f | %.0f | %.2f | %s %s%s%s|\n", name.c_str(), m1->unknowns, m1->seconds,
+                m1->iterations, m1->bytes, 1e6 * m1->seconds / m1->unknowns,
+                m2 ? (std::to_string(m1->seconds / m2->seconds).substr(0, 4) + "x").c_str() : "-",
+                peer("sparselu").c_str(), peer("bicgstab+ilut").c_str(), peer("sweep").c_str());
+  }
+  std::printf("\nvariants (1 thread):\n");
+  for (const auto& [name, rows] : results())
+    for (const auto& [solver, r] : rows)
+      std::printf("  %-22s %-26s %10.4g s %6.0f iterations residual %.2e%s\n", name.c_str(), solver.c_str(), r.seconds,
+                  r.iterations, r.residual, r.converged ? "" : " NOT CONVERGED");
 }
 
 }  // namespace
 
-BENCHMARK(BM_Multigrid)->ArgsProduct({{76, 240, 760}, {1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_SparseLU)->ArgsProduct({{76, 240, 760}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_BiCGSTAB_ILUT)->ArgsProduct({{76, 240, 760}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  double max_unknowns = 2e7;
+  for (int i = 1; i < argc; ++i)
+    if (std::strncmp(argv[i], "--max_unknowns=", 15) == 0) {
+      max_unknowns = std::atof(argv[i] + 15);
+      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+      --argc;
+      break;
+    }
+  std::vector<CaseSpec> specs;
+  // Example 1 at lattice n: about 1.93 n^2 unknowns (76: 1.1e4, 240: 1.1e5, 760: 1.1e6,
+  // 2280: 1e7).
+  for (std::int64_t n : {76, 240, 760, 2280})
+    specs.push_back({"example1_" + std::to_string(n), 1.93 * static_cast<double>(n * n),
+                     [n] { return extract(*synthetic::example1(n), synthetic::example1_iso); }});
+  // The mold relief scaled by k from its default 30 x 150 x 200 lattice.
+  for (std::int64_t k : {1, 4})
+    specs.push_back({"mold_x" + std::to_string(k), 6e4 * static_cast<double>(k * k),
+                     [k] { return extract(*synthetic::mold(30 * k, 150 * k, 200 * k), synthetic::mold_iso); }});
+  const std::string data = ISOPARAM_SHARED_DATA;
+  if (std::filesystem::exists(data + "/mricron_ch2_brainmask_181x217x181.nrrd")) {
+    specs.push_back({"brainmask_top", 3e4, [data] {
+                       const Volume v = read_nrrd(data + "/mricron_ch2_brainmask_181x217x181.nrrd");
+                       return largest_disk(v, 0.5, Box{{0, 0, 140}, {181, 217, 181}});
+                     }});
+  } else {
+    std::fprintf(stderr, "multigrid_bench: %s/mricron_ch2_brainmask_181x217x181.nrrd absent: no real-volume cases\n",
+                 data.c_str());
+  }
+  if (std::filesystem::exists(data + "/mricron_ch2better_301x370x316.nrrd"))
+    specs.push_back({"ch2better_top", 1e5, [data] {
+                       const Volume v = read_nrrd(data + "/mricron_ch2better_301x370x316.nrrd");
+                       return largest_disk(v, 30.0, Box{{0, 0, 230}, {301, 370, 316}});
+                     }});
+  for (const CaseSpec& spec : specs) {
+    if (spec.approx_unknowns > max_unknowns) continue;
+    auto reg = [&](const std::string& what, auto fn) {
+      benchmark::RegisterBenchmark((spec.name + "/" + what).c_str(), fn)
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1)
+          ->UseRealTime();
+    };
+    for (int threads : {1, 2})
+      reg("multigrid/" + std::to_string(threads),
+          [spec, threads](benchmark::State& st) { run_multigrid(st, spec, threads, {}, "multigrid/" + std::to_string(threads)); });
+    if (spec.approx_unknowns < 2e6) {
+      MultigridOptions gs;
+      gs.smoother = MultigridOptions::Smoother::GaussSeidel;
+      reg("multigrid_gauss_seidel/1", [spec, gs](benchmark::State& st) { run_multigrid(st, spec, 1, gs, "multigrid_gauss_seidel/1"); });
+      MultigridOptions w;
+      w.cycle = MultigridOptions::Cycle::W;
+      reg("multigrid_w_cycle/1", [spec, w](benchmark::State& st) { run_multigrid(st, spec, 1, w, "multigrid_w_cycle/1"); });
+      MultigridOptions cold;
+      cold.nested = false;
+      reg("multigrid_no_nested/1", [spec, cold](benchmark::State& st) { run_multigrid(st, spec, 1, cold, "multigrid_no_nested/1"); });
+      reg("sparselu/1", [spec](benchmark::State& st) { run_lu(st, spec); });
+      reg("bicgstab_ilut/1", [spec](benchmark::State& st) { run_ilut(st, spec); });
+    }
+    if (spec.approx_unknowns < 2e4) reg("sweep/1", [spec](benchmark::State& st) { run_sweep(st, spec); });
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  print_table();
+  return 0;
+}

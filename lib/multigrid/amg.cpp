@@ -35,6 +35,7 @@
 #include "multigrid/amg.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <Eigen/SparseLU>
@@ -206,12 +207,17 @@ std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double t
                        std::vector<int>& agg) {
   const std::int64_t n = a.rows();
   std::vector<double> rowmax(static_cast<std::size_t>(n), 0.0);
-  for (std::int64_t i = 0; i < n; ++i) {
-    double mx = 0.0;
-    for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
-      if (it.col() != i) mx = std::max(mx, std::abs(it.value()));
-    rowmax[static_cast<std::size_t>(i)] = mx;
-  }
+  std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
+  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t i = r0; i < r1; ++i) {
+      double mx = 0.0, d = 0.0;
+      for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
+        if (it.col() != i) mx = std::max(mx, std::abs(it.value()));
+        else d = std::abs(it.value());
+      rowmax[static_cast<std::size_t>(i)] = mx;
+      diag[static_cast<std::size_t>(i)] = d;
+    }
+  });
   // Strong in row i's terms: a_ij against i's largest off-diagonal.
   auto strong_in = [&](std::int64_t i, double v) {
     const double mx = rowmax[static_cast<std::size_t>(i)];
@@ -227,12 +233,13 @@ std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double t
     const int* f = std::lower_bound(b, e, static_cast<int>(i));
     return (f != e && *f == i) ? a.valuePtr()[f - col] : 0.0;
   };
-  std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
-  for (std::int64_t i = 0; i < n; ++i) diag[static_cast<std::size_t>(i)] = std::abs(value_at(i, i));
+  // The strong graph, rows in parallel: marks over A's pattern, then compacted.
+  std::vector<char> is_strong(static_cast<std::size_t>(a.nonZeros()), 0);
   std::vector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
   std::vector<int> strong;
-  strong.reserve(static_cast<std::size_t>(a.nonZeros()));
-  for (std::int64_t i = 0; i < n; ++i) {
+  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+  for (std::int64_t i = r0; i < r1; ++i) {
+    int cnt = 0;
     for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
       const std::int64_t j = it.col();
       if (j == i) continue;
@@ -246,10 +253,22 @@ std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double t
         if (!strong_in(i, it.value())) continue;
         if (opt.strength_mode == 1 && !strong_in(j, value_at(j, i))) continue;
       }
-      strong.push_back(static_cast<int>(j));
+      is_strong[static_cast<std::size_t>(&it.value() - a.valuePtr())] = 1;
+      ++cnt;
     }
-    strong_ptr[static_cast<std::size_t>(i + 1)] = static_cast<int>(strong.size());
+    strong_ptr[static_cast<std::size_t>(i + 1)] = cnt;
   }
+  });
+  for (std::int64_t i = 0; i < n; ++i)
+    strong_ptr[static_cast<std::size_t>(i + 1)] += strong_ptr[static_cast<std::size_t>(i)];
+  strong.resize(static_cast<std::size_t>(strong_ptr[static_cast<std::size_t>(n)]));
+  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t i = r0; i < r1; ++i) {
+      int o = strong_ptr[static_cast<std::size_t>(i)];
+      for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q)
+        if (is_strong[static_cast<std::size_t>(q)]) strong[static_cast<std::size_t>(o++)] = a.innerIndexPtr()[q];
+    }
+  });
   agg.assign(static_cast<std::size_t>(n), -1);
   int count = 0;
   auto nbrs = [&](std::int64_t i) {
@@ -326,14 +345,31 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
   const int* bp = b.outerIndexPtr();
   const int* bc = b.innerIndexPtr();
   const double* bv = b.valuePtr();
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
-    std::vector<double> acc(static_cast<std::size_t>(m), 0.0);
-    std::vector<char> used(static_cast<std::size_t>(m), 0);
+  // Dense accumulators of B's width, one per thread (allocated once, reset row by row: a
+  // row's result does not depend on which thread computes it).
+  struct Scratch {
+    std::vector<double> acc;
+    std::vector<char> used;
     std::vector<int> touched;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
+    Scratch& sc = scratch.local();
+    if (sc.acc.empty()) {
+      sc.acc.assign(static_cast<std::size_t>(m), 0.0);
+      sc.used.assign(static_cast<std::size_t>(m), 0);
+    }
+    std::vector<double>& acc = sc.acc;
+    std::vector<char>& used = sc.used;
+    std::vector<int>& touched = sc.touched;
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       Part& part = parts[static_cast<std::size_t>(blk)];
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
       part.row_nnz.reserve(static_cast<std::size_t>(hi - lo));
+      std::size_t bound = 0;  // products in this block: an upper bound on its entries
+      for (int q = ap[lo]; q < ap[hi]; ++q) bound += static_cast<std::size_t>(bp[ac[q] + 1] - bp[ac[q]]);
+      part.cols.reserve(bound);
+      part.vals.reserve(bound);
       for (std::int64_t i = lo; i < hi; ++i) {
         touched.clear();
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
@@ -348,7 +384,12 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
             acc[static_cast<std::size_t>(j)] += w * bv[z];
           }
         }
-        std::sort(touched.begin(), touched.end());
+        if (touched.size() <= 32) {  // rows have a few dozen entries: insertion sort
+          for (std::size_t x = 1; x < touched.size(); ++x)
+            for (std::size_t y = x; y > 0 && touched[y - 1] > touched[y]; --y) std::swap(touched[y - 1], touched[y]);
+        } else {
+          std::sort(touched.begin(), touched.end());
+        }
         int cnt = 0;
         for (int j : touched) {
           const double v = acc[static_cast<std::size_t>(j)];
@@ -414,6 +455,14 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     : fine_(std::move(fine_smoother)), opt_(opt) {
   if (a.rows() != a.cols()) throw std::invalid_argument("multigrid: matrix is not square");
   if (!a.isCompressed()) throw std::invalid_argument("multigrid: matrix is not compressed");
+  phases_ = {{"aggregate", 0.0}, {"prolongator", 0.0}, {"transpose", 0.0},
+             {"galerkin", 0.0}, {"coarse_lu", 0.0}, {"smoothers", 0.0}};
+  auto t_phase = Clock::now();
+  auto tick = [&](std::size_t k) {
+    const auto now = Clock::now();
+    phases_[k].second += std::chrono::duration<double>(now - t_phase).count();
+    t_phase = now;
+  };
   SparseRowMatrix next_op;  // the Galerkin operator of the level made next
   bool plain = false;       // unsmoothed aggregation from here down (fill guard)
   for (int l = 0;; ++l) {
@@ -432,6 +481,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
       nc = aggregate(A, opt, opt.strength * std::pow(0.5, l), agg);
       if (nc * 8 > n * 5) nc = aggregate(A, opt, 0.0, agg);
     }
+    tick(0);
     if (nc >= n) {  // coarse enough, or no coarsening possible: solve directly here
       coarse_ = std::make_unique<Coarse>();
       Eigen::SparseMatrix<double> col = A;
@@ -440,6 +490,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
         throw std::runtime_error("multigrid: coarse operator is singular");
       coarse_->rhs.resize(n, 2);
       coarse_->sol.resize(n, 2);
+      tick(4);
       break;
     }
     // Tentative prolongator P0 (piecewise constant on the aggregates), then one Jacobi
@@ -510,9 +561,12 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
         }
       });
     }
+    tick(1);
     SparseRowMatrix r = p.transpose();
     r.makeCompressed();
+    tick(2);
     next_op = spgemm(r, spgemm(A, p));
+    tick(3);
     lev.p = std::move(p);
     lev.r = std::move(r);
     lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
@@ -537,6 +591,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
       lev.smoother = lev.own_smoother.get();
     }
   }
+  tick(5);
 }
 
 Amg::~Amg() = default;
@@ -772,21 +827,50 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       }
       continue;
     }
-    for (std::size_t i = 0; i < sz; ++i) p[i] = r[i] + beta[i & 1] * (p[i] - omega[i & 1] * v[i]);
+    {
+      double* pp = p.data();
+      const double* rp = r.data();
+      const double* vp = v.data();
+      const std::array<double, 2> bo{beta[0] * omega[0], beta[1] * omega[1]};
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = r0; i < r1; ++i) {
+          pp[2 * i] = rp[2 * i] + beta[0] * pp[2 * i] - bo[0] * vp[2 * i];
+          pp[2 * i + 1] = rp[2 * i + 1] + beta[1] * pp[2 * i + 1] - bo[1] * vp[2 * i + 1];
+        }
+      });
+    }
     rho = rho_new;
     apply_m(p, y);
     spmv_pairs(a, y.data(), v.data());
     const auto rv = dots_pairs(rhat.data(), v.data(), n);
     for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
-    for (std::size_t i = 0; i < sz; ++i) s[i] = r[i] - alpha[i & 1] * v[i];
+    {
+      double* sp = s.data();
+      const double* rp = r.data();
+      const double* vp = v.data();
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = r0; i < r1; ++i) {
+          sp[2 * i] = rp[2 * i] - alpha[0] * vp[2 * i];
+          sp[2 * i + 1] = rp[2 * i + 1] - alpha[1] * vp[2 * i + 1];
+        }
+      });
+    }
     apply_m(s, z);
     spmv_pairs(a, z.data(), t.data());
     const auto ts = dots_pairs(t.data(), s.data(), n);
     const auto tt = dots_pairs(t.data(), t.data(), n);
     for (int c = 0; c < 2; ++c) omega[c] = tt[c] != 0.0 ? ts[c] / tt[c] : 0.0;
-    for (std::size_t i = 0; i < sz; ++i) {
-      x[i] += alpha[i & 1] * y[i] + omega[i & 1] * z[i];
-      r[i] = s[i] - omega[i & 1] * t[i];
+    {
+      double* rp = r.data();
+      const double *yp = y.data(), *zp = z.data(), *sp = s.data(), *tp = t.data();
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = r0; i < r1; ++i)
+          for (int c = 0; c < 2; ++c) {
+            const std::int64_t k = 2 * i + c;
+            x[k] += alpha[c] * yp[k] + omega[c] * zp[k];
+            rp[k] = sp[k] - omega[c] * tp[k];
+          }
+      });
     }
     ++rep.iterations;
     rel = relres(r);

@@ -14,6 +14,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace isoparam::detail {
@@ -77,6 +78,9 @@ class Amg {
   /// Bytes held by the hierarchy (matrices, transfer operators, workspace).
   std::uint64_t bytes() const;
   double operator_complexity() const;
+  /// Setup seconds by phase, summed over levels: aggregate, prolongator, transpose,
+  /// galerkin (the two products), coarse_lu, smoothers.
+  const std::vector<std::pair<std::string, double>>& setup_phases() const { return phases_; }
 
  private:
   struct Level;
@@ -88,6 +92,7 @@ class Amg {
   struct Coarse;
   std::unique_ptr<Coarse> coarse_;
   AmgOptions opt_;
+  std::vector<std::pair<std::string, double>> phases_;
 };
 
 /// y = A x for interleaved pairs, row-parallel (deterministic).

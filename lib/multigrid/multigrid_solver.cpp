@@ -1,5 +1,8 @@
 // MultigridSolver (solver.hpp): system (6) handed to a Krylov method preconditioned by the
 // aggregation multigrid of amg.cpp, the paper's line sweeps smoothing the finest level.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -33,7 +36,10 @@ class LineSweepSmoother final : public detail::PairSmoother {
   void run(const double* b, double* x, bool reverse) const {
     // Vec2 is two doubles: the interleaved pairs are the same bytes.
     static_assert(sizeof(Vec2) == 2 * sizeof(double));
-    for (std::size_t i = 0; i < n_; ++i) b_[i] = {b[2 * i] * inv_scale_[i], b[2 * i + 1] * inv_scale_[i]};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, 8192), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i)
+        b_[i] = {b[2 * i] * inv_scale_[i], b[2 * i + 1] * inv_scale_[i]};
+    });
     sweep_.smooth(b_, std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse);
   }
   LineSweepSolver sweep_;
@@ -52,6 +58,7 @@ struct MultigridSolver::Impl {
   std::unique_ptr<detail::Amg> amg;
   std::uint64_t smoother_bytes = 0;
   double setup_seconds = 0.0;
+  std::vector<std::pair<std::string, double>> phases;
 
   void build(const ConvexSystem& system, const FourStarNetwork* net) {
     const auto t0 = Clock::now();
@@ -78,16 +85,21 @@ struct MultigridSolver::Impl {
                            std::to_string(r) + " is not a positive finite number");
       inv_scale[r] = 1.0 / scale[r];
     }
-    for (std::size_t r = 0; r <= n; ++r) a.outerIndexPtr()[r] = static_cast<int>(system.row_offsets[r]);
-    for (std::size_t r = 0; r < n; ++r)
-      for (std::uint64_t q = system.row_offsets[r]; q < system.row_offsets[r + 1]; ++q) {
-        a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
-        a.valuePtr()[q] = system.values[q] * scale[r];
+    a.outerIndexPtr()[0] = 0;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& range) {
+      for (std::size_t r = range.begin(); r < range.end(); ++r) {
+        a.outerIndexPtr()[r + 1] = static_cast<int>(system.row_offsets[r + 1]);
+        for (std::uint64_t q = system.row_offsets[r]; q < system.row_offsets[r + 1]; ++q) {
+          a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
+          a.valuePtr()[q] = system.values[q] * scale[r];
+        }
       }
+    });
     if (n == 0) {
       setup_seconds = since(t0);
       return;
     }
+    phases.emplace_back("scaled_copy", since(t0));
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
@@ -98,6 +110,7 @@ struct MultigridSolver::Impl {
                        static_cast<std::uint64_t>(n) * 16;
       fine = std::move(s);
     }
+    phases.emplace_back("line_sweep", since(t0) - phases.back().second);
     detail::AmgOptions o;
     o.pre_sweeps = o.post_sweeps = options.sweeps;
     o.strength_mode = options.strength_mode;
@@ -106,6 +119,7 @@ struct MultigridSolver::Impl {
               : options.cycle == MultigridOptions::Cycle::W ? 1
                                                             : 2;
     amg = std::make_unique<detail::Amg>(a, o, std::move(fine));
+    for (const auto& ph : amg->setup_phases()) phases.push_back(ph);
     setup_seconds = since(t0);
   }
 };
@@ -129,6 +143,10 @@ MultigridSolver& MultigridSolver::operator=(MultigridSolver&&) noexcept = defaul
 
 double MultigridSolver::setup_seconds() const { return impl_->setup_seconds; }
 std::size_t MultigridSolver::levels() const { return impl_->amg ? impl_->amg->levels().size() : 0; }
+
+std::vector<std::pair<std::string, double>> MultigridSolver::setup_phases() const {
+  return impl_->phases;
+}
 
 std::vector<std::int64_t> MultigridSolver::level_sizes() const {
   std::vector<std::int64_t> s;

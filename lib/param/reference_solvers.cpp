@@ -83,6 +83,7 @@ SolveControl solve_control(const ParamOptions& o) {
   c.max_seconds = o.max_seconds;
   c.residual_every = o.residual_every;
   c.progress = o.progress;
+  c.multigrid_smoother = o.multigrid_smoother;
   return c;
 }
 
@@ -415,7 +416,9 @@ SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& netw
     case SolverKind::Multigrid: {
       SolveReport rep;
       {
-        MultigridSolver s(system, network);
+        MultigridOptions mo;
+        mo.smoother = control.multigrid_smoother;
+        MultigridSolver s(system, network, mo);
         SolveControl c = control;
         if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);
         rep = s.solve(x, c);

@@ -22,6 +22,9 @@
 #include <tbb/partitioner.h>
 
 #include <chrono>
+#include <memory>
+#include <utility>
+#include <exception>
 #include <cmath>
 
 #include "isoparam/error.hpp"
@@ -40,6 +43,28 @@ double seconds_since(Clock::time_point t0) {
 
 constexpr std::uint32_t kNone = kNoVertex;
 constexpr std::uint32_t kChunkRows = 2048;
+
+// Leaves trivially constructible elements uninitialized on resize: the row arrays are
+// written in parallel by the phases, so their pages are first touched there, not by a
+// serial zeroing pass (first touch is most of the cost of 100+ MB arrays).
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  DefaultInitAllocator() = default;
+  template <class U>
+  DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
 
 struct Row {
   std::uint32_t self;    // state index of this row's vertex
@@ -62,8 +87,8 @@ struct Piece {
 
 struct LineSweepSolver::Impl {
   const ConvexSystem* sys = nullptr;
-  std::vector<Row> rows;
-  std::vector<double> z;  // Sherman-Morrison vector, per row (periodic pieces only)
+  std::vector<Row, DefaultInitAllocator<Row>> rows;
+  std::vector<double, DefaultInitAllocator<double>> z;  // Sherman-Morrison vector, per row
   std::vector<Piece> pieces;
   std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
   std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
@@ -175,9 +200,33 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     phase_lines[2u * net.line_family[l] + net.line_colour[l]].push_back(
         static_cast<std::uint32_t>(l));
 
-  // Every unknown is a row of two pieces (one per plane): reserve, no regrowth.
-  s.rows.reserve(2 * n);
-  s.z.reserve(2 * n);
+  // The six phases are built concurrently, each into its own arrays (a phase's rows are
+  // one row per unknown on a line of its family and colour), then concatenated in phase
+  // order: the same arrays for any thread count. An error is rethrown for the first
+  // phase, in phase order, that has one.
+  struct PhaseOut {
+    std::size_t base = 0;   // the phase's first row in s.rows (and s.z)
+    std::uint32_t rows = 0;  // rows written so far
+    std::vector<Piece> pieces;
+    std::size_t periodic = 0;
+    std::exception_ptr error;
+  };
+  std::array<PhaseOut, 6> outs;
+  // Rows per phase (one per unknown on each of its lines), so every phase writes its rows
+  // in place: no regrowth, no concatenation copy.
+  {
+    std::size_t base = 0;
+    for (int phase = 0; phase < 6; ++phase) {
+      outs[static_cast<std::size_t>(phase)].base = base;
+      for (std::uint32_t l : phase_lines[static_cast<std::size_t>(phase)]) {
+        const std::uint32_t* lv = net.line_begin(l);
+        for (std::uint32_t k = 0; k < net.line_size(l); ++k) base += sys.vertex_unknown[lv[k]] != kNone;
+      }
+    }
+    s.rows.resize(base);  // uninitialized: every row is written by its phase
+    s.z.resize(base);     // written by every piece (zeros for open ones)
+  }
+  auto build_phase = [&](int phase, PhaseOut& out) {
   std::vector<double> lower, diag, upper, inv_d, g, zz;
   // Emits one piece: the unknown vertices seq[0..m) of line l in order, with Dirichlet ends
   // (mesh vertex ids; kNone for a periodic piece).
@@ -186,7 +235,9 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     const std::size_t m = seq.size();
     const bool periodic = left == kNone;
     Piece p{};
-    p.begin = static_cast<std::uint32_t>(s.rows.size());
+    p.begin = out.rows;
+    Row* const rows = s.rows.data() + out.base;
+    double* const zout = s.z.data() + out.base;
     p.end = p.begin + static_cast<std::uint32_t>(m);
     p.periodic = periodic;
     lower.assign(m, 0.0);
@@ -213,7 +264,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       row.ow0 = w[2 * other];
       row.ow1 = w[2 * other + 1];
       row.lower = lower[j];
-      s.rows.push_back(row);
+      rows[out.rows++] = row;
       if (j == 0 && !periodic) p.wl = w[2 * slot];
       if (j + 1 == m && !periodic) p.wr = w[2 * slot + 1];
     }
@@ -221,8 +272,8 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     if (periodic) {
       zz.assign(m, 0.0);
       ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
-      p.left = p.right = s.rows[p.begin].self;
-      ++s.periodic;
+      p.left = p.right = rows[p.begin].self;
+      ++out.periodic;
     } else {
       zz.assign(m, 0.0);
       ok = detail::factor_tridiagonal(lower, diag, upper, inv_d, g);
@@ -233,17 +284,16 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       throw InvalidInput("line sweep: the tridiagonal system of a line through vertex " +
                          std::to_string(seq[0]) + " is singular (non-finite weights?)");
     for (std::size_t j = 0; j < m; ++j) {
-      s.rows[p.begin + j].inv_d = inv_d[j];
-      s.rows[p.begin + j].g = g[j];
+      rows[p.begin + j].inv_d = inv_d[j];
+      rows[p.begin + j].g = g[j];
     }
-    s.z.insert(s.z.end(), zz.begin(), zz.end());
-    s.pieces.push_back(p);
+    std::copy(zz.begin(), zz.end(), zout + p.begin);
+    out.pieces.push_back(p);
   };
 
   std::vector<std::uint32_t> seq;
-  for (int phase = 0; phase < 6; ++phase) {
+  {
     const int family = phase / 2;
-    const std::size_t first_piece = s.pieces.size();
     for (std::uint32_t l : phase_lines[static_cast<std::size_t>(phase)]) {
       const std::uint32_t m = net.line_size(l);
       const std::uint32_t* lv = net.line_begin(l);
@@ -287,6 +337,32 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
         throw InvalidInput("line sweep: open line " + std::to_string(l) +
                            " ends at an interior vertex (Theorem 2 violated)");
     }
+    }
+  };
+  tbb::parallel_for(0, 6, [&](int phase) {
+    PhaseOut& out = outs[static_cast<std::size_t>(phase)];
+    try {
+      build_phase(phase, out);
+    } catch (...) {
+      out.error = std::current_exception();
+    }
+  });
+  for (const PhaseOut& out : outs)
+    if (out.error) std::rethrow_exception(out.error);
+  std::size_t total_pieces = 0;
+  for (const PhaseOut& out : outs) total_pieces += out.pieces.size();
+  s.pieces.reserve(total_pieces);
+  for (int phase = 0; phase < 6; ++phase) {
+    PhaseOut& out = outs[static_cast<std::size_t>(phase)];
+    const auto row0 = static_cast<std::uint32_t>(out.base);
+    const std::size_t first_piece = s.pieces.size();
+    for (Piece p : out.pieces) {
+      p.begin += row0;
+      p.end += row0;
+      s.pieces.push_back(p);
+    }
+    s.periodic += out.periodic;
+    out = PhaseOut{};
     // Chunks of this phase.
     s.phase_chunk[static_cast<std::size_t>(phase)] =
         static_cast<std::uint32_t>(s.chunk_begin.size());
@@ -321,10 +397,15 @@ void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool re
     throw InvalidInput("line sweep smoother: " + std::to_string(x.size()) + " values and " +
                        std::to_string(b.size()) + " right sides for " + std::to_string(n) +
                        " unknowns");
-  std::copy(x.begin(), x.end(), s.smooth_state.begin());
-  s.sweep_on<true>(s.smooth_state.data(), b.data(), reverse);
-  std::copy(s.smooth_state.begin(), s.smooth_state.begin() + static_cast<std::ptrdiff_t>(n),
-            x.begin());
+  Vec2* st = s.smooth_state.data();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& r) {
+    std::copy(x.begin() + static_cast<std::ptrdiff_t>(r.begin()),
+              x.begin() + static_cast<std::ptrdiff_t>(r.end()), st + r.begin());
+  });
+  s.sweep_on<true>(st, b.data(), reverse);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& r) {
+    std::copy(st + r.begin(), st + r.end(), x.begin() + static_cast<std::ptrdiff_t>(r.begin()));
+  });
 }
 
 void LineSweepSolver::sweep(std::span<Vec2> x) {

@@ -33,6 +33,7 @@ struct FlattenArgs {
   double alpha = 0.5;
   std::string boundary = "disk";
   std::string solver = "auto";
+  std::string multigrid_smoother = "line-sweep";
   std::string crop;
   std::string raw;
   std::string output;
@@ -106,6 +107,13 @@ int run_flatten(FlattenArgs& a) {
   else if (a.boundary == "square") opt.param.boundary = BoundaryShape::Square;
   else throw UsageError("flatten: --boundary must be disk or square, got '" + a.boundary + "'");
   opt.param.solver = parse_solver(a.solver);
+  if (a.multigrid_smoother == "line-sweep")
+    opt.param.multigrid_smoother = MultigridSmoother::LineSweep;
+  else if (a.multigrid_smoother == "gauss-seidel")
+    opt.param.multigrid_smoother = MultigridSmoother::GaussSeidel;
+  else
+    throw InvalidInput("--multigrid-smoother: '" + a.multigrid_smoother +
+                       "' is not line-sweep or gauss-seidel");
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
   opt.param.max_seconds = a.max_seconds;
@@ -234,6 +242,9 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--boundary", args->boundary, "disk (default) or square");
   sub->add_option("--solver", args->solver,
                   "auto (default), direct, multigrid, sweep (the paper's line sweeps), cgnr, lsq5");
+  sub->add_option("--multigrid-smoother", args->multigrid_smoother,
+                  "Finest-level smoother of the multigrid solver: line-sweep (the paper's, "
+                  "default) or gauss-seidel");
   sub->add_option("--crop", args->crop,
                   "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
   sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");

@@ -30,6 +30,12 @@ std::string to_string(SolverKind);
 /// "auto", "direct", "sweep", "cgnr", "lsq5", "multigrid"; throws InvalidInput listing the names.
 SolverKind parse_solver(const std::string&);
 
+/// The finest-level smoother of the multigrid solver (solver.hpp, MultigridOptions).
+enum class MultigridSmoother {
+  LineSweep,    ///< the paper's red/black line sweeps
+  GaussSeidel,  ///< block Gauss-Seidel over fixed row blocks
+};
+
 struct ParamOptions {
   double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
   BoundaryShape boundary = BoundaryShape::Disk;
@@ -43,6 +49,8 @@ struct ParamOptions {
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
   /// Sweep solver: residual check (and progress call) every this many sweeps, >= 1.
   std::int64_t residual_every = 1;
+  /// Multigrid solver: its finest-level smoother (default: the measured faster one).
+  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

@@ -11,6 +11,8 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "isoparam/network.hpp"
@@ -27,6 +29,8 @@ struct SolveControl {
   /// residual_history then has one entry per check. Must be >= 1.
   std::int64_t residual_every = 1;
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
+  /// The multigrid solver's finest-level smoother, when solve_system runs it.
+  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);
@@ -139,10 +143,9 @@ class LeastSquares5Solver {
 /// Choices of the multigrid solver (the defaults are the measured best; bench/
 /// multigrid_bench.cpp compares them).
 struct MultigridOptions {
-  enum class Smoother {
-    LineSweep,    ///< the paper's red/black line sweeps on the finest level (needs the network)
-    GaussSeidel,  ///< block Gauss-Seidel over fixed row blocks on every level
-  };
+  /// LineSweep: the paper's red/black line sweeps on the finest level (needs the network);
+  /// GaussSeidel: block Gauss-Seidel over fixed row blocks on every level.
+  using Smoother = MultigridSmoother;
   enum class Cycle {
     V,  ///< one coarse cycle per level visit
     W,  ///< two (a linear preconditioner: BiCGSTAB outside)
@@ -181,6 +184,9 @@ class MultigridSolver {
   std::size_t levels() const;
   /// Unknowns per level, finest first.
   std::vector<std::int64_t> level_sizes() const;
+  /// Setup seconds by phase: scaled_copy, line_sweep (the smoother's factorization),
+  /// aggregate, prolongator, transpose, galerkin, coarse_lu, smoothers.
+  std::vector<std::pair<std::string, double>> setup_phases() const;
   /// Bytes of the whole solver per unknown: hierarchy, its copy of (6), smoother and
   /// Krylov workspace.
   double bytes_per_unknown() const;
