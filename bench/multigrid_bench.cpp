@@ -8,7 +8,7 @@
 // systems only: it needs ~unknowns^0.96 sweeps). At the end it prints the table for the
 // README: time, iterations, bytes per unknown, the peers' time over the multigrid's, and
 // the 1-thread over 2-thread ratio.
-//   ./build/bench/multigrid_bench                       # everything (1e4 .. 1e7, ~15 min)
+//   ./build/bench/multigrid_bench                       # everything (1e4 .. 1e7, ~15 min, 10 GB)
 //   ./build/bench/multigrid_bench --max_unknowns=2e6    # without the 1e7 case
 //   ./build/bench/multigrid_bench --benchmark_filter=example1_76/
 #include <benchmark/benchmark.h>
@@ -28,6 +28,7 @@
 
 #include "isoparam/surface_ops.hpp"
 #include "isoparam/volume_io.hpp"
+#include "isoparam/disks.hpp"
 #include "isoparam/network.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/synthetic.hpp"
@@ -108,9 +109,24 @@ void record(benchmark::State& st, const CaseSpec& spec, const std::string& solve
                                   r.relative_residual, bytes, levels, r.converged};
 }
 
+// The case, or nullptr after SkipWithError (a case that cannot be built is reported, not
+// fatal: the other cases and the table still run).
+const Case* case_or_skip(benchmark::State& st, const CaseSpec& spec) {
+  try {
+    return &get_case(spec);
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+    for (auto _ : st) {
+    }
+    return nullptr;
+  }
+}
+
 void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, MultigridOptions o,
                    const std::string& label) {
-  const Case& c = get_case(spec);
+  const Case* cp = case_or_skip(st, spec);
+  if (!cp) return;
+  const Case& c = *cp;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   SolveReport r;
   double bytes = 0, levels = 0;
@@ -126,7 +142,9 @@ void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, Mult
 }
 
 void run_lu(benchmark::State& st, const CaseSpec& spec) {
-  const Case& c = get_case(spec);
+  const Case* cp = case_or_skip(st, spec);
+  if (!cp) return;
+  const Case& c = *cp;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   SolveReport r;
   for (auto _ : st) {
@@ -139,7 +157,9 @@ void run_lu(benchmark::State& st, const CaseSpec& spec) {
 }
 
 void run_sweep(benchmark::State& st, const CaseSpec& spec) {
-  const Case& c = get_case(spec);
+  const Case* cp = case_or_skip(st, spec);
+  if (!cp) return;
+  const Case& c = *cp;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   SolveReport r;
   SolveControl ctl;
@@ -155,7 +175,9 @@ void run_sweep(benchmark::State& st, const CaseSpec& spec) {
 }
 
 void run_ilut(benchmark::State& st, const CaseSpec& spec) {
-  const Case& c = get_case(spec);
+  const Case* cp = case_or_skip(st, spec);
+  if (!cp) return;
+  const Case& c = *cp;
   const auto n = static_cast<Eigen::Index>(c.sys.unknowns());
   Eigen::SparseMatrix<double, Eigen::RowMajor> a(n, n);
   std::vector<Eigen::Triplet<double>> t;
@@ -194,31 +216,39 @@ void run_ilut(benchmark::State& st, const CaseSpec& spec) {
 }
 
 void print_table() {
-  std::printf("\n| case | unknowns | multigrid 1 thr (s) | iterations | B/unknown | us/unknown | 2 thr speed-up |"
-              " SparseLU (s) | LU / MG | BiCGSTAB+ILUT (s) | ILUT / MG | sweep (s) | sweep / MG |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\n| case | smoother | unknowns | levels | 1 thread (s) | iterations | bytes/unknown | us/unknown |"
+              " 2 threads (s) | speed-up | SparseLU (s) | LU / MG | BiCGSTAB+ILUT (s) | ILUT / MG | sweep (s) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [name, rows] : results()) {
     auto get = [&](const std::string& k) -> const Row* {
       auto it = rows.find(k);
       return it == rows.end() ? nullptr : &it->second;
     };
-    const Row* m1 = get("multigrid/1");
-    if (!m1) continue;
-    const Row* m2 = get("multigrid/2");
-    auto peer = [&](const char* k) {
-      const Row* p = get(k);
-      if (!p) return std::string("| - | - ");
-      char b[96];
-      std::snprintf(b, sizeof b, "| %.3g%s | %.1fx ", p->seconds, p->converged ? "" : " (not converged)",
-                    p->seconds / m1->seconds);
-      return std::string(b);
-    };
-    std::printf("| %s | %.3g | %.3g | %.0f | %.0f | %.2f | %s %s%s%s|\n", name.c_str(), m1->unknowns, m1->seconds,
-                m1->iterations, m1->bytes, 1e6 * m1->seconds / m1->unknowns,
-                m2 ? (std::to_string(m1->seconds / m2->seconds).substr(0, 4) + "x").c_str() : "-",
-                peer("sparselu").c_str(), peer("bicgstab+ilut").c_str(), peer("sweep").c_str());
+    for (const auto& [label, key] : {std::pair<const char*, const char*>{"line sweep", "multigrid"},
+                                     {"Gauss-Seidel", "multigrid_gauss_seidel"}}) {
+      const Row* m1 = get(std::string(key) + "/1");
+      if (!m1) continue;
+      const Row* m2 = get(std::string(key) + "/2");
+      auto peer = [&](const char* k, bool ratio) {
+        const Row* p = get(k);
+        if (!p) return std::string(ratio ? "| - | - " : "| - ");
+        char b[128];
+        if (ratio)
+          std::snprintf(b, sizeof b, "| %.3g%s | %.1fx ", p->seconds, p->converged ? "" : " (not converged)",
+                        p->seconds / m1->seconds);
+        else
+          std::snprintf(b, sizeof b, "| %.3g%s ", p->seconds, p->converged ? "" : " (stopped)");
+        return std::string(b);
+      };
+      char two[64] = "| - | - ";
+      if (m2) std::snprintf(two, sizeof two, "| %.3g | %.2fx ", m2->seconds, m1->seconds / m2->seconds);
+      std::printf("| %s | %s | %.3g | %.0f | %.3g%s | %.0f | %.0f | %.2f %s%s%s%s|\n", name.c_str(), label, m1->unknowns,
+                  m1->levels, m1->seconds, m1->converged ? "" : " (not converged)", m1->iterations, m1->bytes,
+                  1e6 * m1->seconds / m1->unknowns, two, peer("sparselu", true).c_str(),
+                  peer("bicgstab+ilut", true).c_str(), peer("sweep", false).c_str());
+    }
   }
-  std::printf("\nvariants (1 thread):\n");
+  std::printf("\nall runs:\n");
   for (const auto& [name, rows] : results())
     for (const auto& [solver, r] : rows)
       std::printf("  %-22s %-26s %10.4g s %6.0f iterations residual %.2e%s\n", name.c_str(), solver.c_str(), r.seconds,
@@ -257,9 +287,11 @@ int main(int argc, char** argv) {
                  data.c_str());
   }
   if (std::filesystem::exists(data + "/mricron_ch2better_301x370x316.nrrd"))
-    specs.push_back({"ch2better_top", 1e5, [data] {
+    specs.push_back({"ch2better_top_cut", 2e5, [data] {
+                       // The top of the head at iso 30: genus 39 with 22 boundary loops,
+                       // cut to one disk along a cut graph (disks.hpp).
                        const Volume v = read_nrrd(data + "/mricron_ch2better_301x370x316.nrrd");
-                       return largest_disk(v, 30.0, Box{{0, 0, 230}, {301, 370, 316}});
+                       return cut_to_disk(largest_disk(v, 30.0, Box{{0, 0, 230}, {301, 370, 316}})).disk;
                      }});
   for (const CaseSpec& spec : specs) {
     if (spec.approx_unknowns > max_unknowns) continue;
@@ -269,13 +301,22 @@ int main(int argc, char** argv) {
           ->Iterations(1)
           ->UseRealTime();
     };
-    for (int threads : {1, 2})
-      reg("multigrid/" + std::to_string(threads),
-          [spec, threads](benchmark::State& st) { run_multigrid(st, spec, threads, {}, "multigrid/" + std::to_string(threads)); });
+    MultigridOptions ls;
+    ls.smoother = MultigridOptions::Smoother::LineSweep;
+    // An untimed-in-the-table first solve: builds the case and warms the allocator (the
+    // first large allocations of a process fault their pages in; later ones reuse them),
+    // so the order of the runs below does not favour the later ones.
+    reg("warmup", [spec, ls](benchmark::State& st) { run_multigrid(st, spec, 2, ls, "warmup"); });
+    MultigridOptions gs;
+    gs.smoother = MultigridOptions::Smoother::GaussSeidel;
+    for (int threads : {1, 2}) {
+      const std::string t = "/" + std::to_string(threads);
+      reg("multigrid" + t, [spec, threads, ls, t](benchmark::State& st) { run_multigrid(st, spec, threads, ls, "multigrid" + t); });
+      reg("multigrid_gauss_seidel" + t, [spec, threads, gs, t](benchmark::State& st) {
+        run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
+      });
+    }
     if (spec.approx_unknowns < 2e6) {
-      MultigridOptions gs;
-      gs.smoother = MultigridOptions::Smoother::GaussSeidel;
-      reg("multigrid_gauss_seidel/1", [spec, gs](benchmark::State& st) { run_multigrid(st, spec, 1, gs, "multigrid_gauss_seidel/1"); });
       MultigridOptions w;
       w.cycle = MultigridOptions::Cycle::W;
       reg("multigrid_w_cycle/1", [spec, w](benchmark::State& st) { run_multigrid(st, spec, 1, w, "multigrid_w_cycle/1"); });

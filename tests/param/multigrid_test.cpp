@@ -9,6 +9,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/network.hpp"
+#include "isoparam/quality.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/system.hpp"
 #include "isoparam/topology.hpp"
@@ -189,6 +190,27 @@ TEST(Multigrid, AutoFallsBackToTheLuWhenMultigridStops) {
   EXPECT_TRUE(r.converged) << r.status;
 }
 
+// Flips of the composed uv (cell vertices included) with the multigrid solution and with
+// the LU's: the multigrid one has none where the LU's has none.
+std::size_t flips(const Built& b, const std::vector<Vec2>& x) {
+  const std::vector<Vec2> uv = compose_uv(b.sys, x);
+  return classify_orientation(b.surface.mesh, uv).flipped.size();
+}
+
+TEST(Multigrid, NoFlipsWhereTheDirectSolutionHasNone) {
+  for (double alpha : {0.0, 0.5, 1.0}) {
+    SCOPED_TRACE(alpha);
+    const Built b = build(testing::example1_surface(64), alpha);
+    std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0}), xm = xd;
+    DirectSolver d(b.sys);
+    ASSERT_TRUE(d.solve(xd, tight()).converged);
+    MultigridSolver mg(b.sys, b.net);
+    ASSERT_TRUE(mg.solve(xm, tight()).converged);
+    ASSERT_EQ(flips(b, xd), 0u);
+    EXPECT_EQ(flips(b, xm), 0u);
+  }
+}
+
 TEST(Multigrid, RealVolumeDisk) {
   const std::string path = std::string(ISOPARAM_SHARED_DATA) + "/mricron_ch2_brainmask_181x217x181.nrrd";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
@@ -207,6 +229,9 @@ TEST(Multigrid, RealVolumeDisk) {
   const SolveReport r = mg.solve(xm, tight());
   EXPECT_TRUE(r.converged) << r.status;
   EXPECT_LE(max_diff(xm, xd), testing::tol::kUvAgreement);
+  if (flips(b, xd) == 0) {
+    EXPECT_EQ(flips(b, xm), 0u);
+  }
 }
 
 }  // namespace
