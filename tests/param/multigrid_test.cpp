@@ -113,7 +113,10 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
 
 TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
   const Built b = build(testing::example1_surface(24), 0.5);
-  EXPECT_THROW(MultigridSolver(b.sys, MultigridOptions{}), InvalidInput);
+  MultigridOptions ls;
+  ls.smoother = MultigridOptions::Smoother::LineSweep;
+  EXPECT_THROW(MultigridSolver(b.sys, ls), InvalidInput);
+  EXPECT_NO_THROW(MultigridSolver(b.sys, MultigridOptions{}));
   MultigridOptions o;
   o.sweeps = 0;
   EXPECT_THROW(MultigridSolver(b.sys, b.net, o), InvalidInput);
@@ -121,30 +124,37 @@ TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
 
 TEST(Multigrid, BitIdenticalForAnyThreadCount) {
   const Built b = build(testing::example1_surface(48), 0.5);
-  auto run = [&](int threads) {
-    std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
-    SolveReport r;
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      MultigridSolver mg(b.sys, b.net);
-      r = mg.solve(x, tight());
-    });
-    return std::pair{x, r.residual_history};
-  };
-  const auto a = run(1), c = run(2), d = run(tbb::this_task_arena::max_concurrency());
-  EXPECT_EQ(a.first, c.first);
-  EXPECT_EQ(a.first, d.first);
-  EXPECT_EQ(a.second, c.second);
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
+    MultigridOptions o;
+    o.smoother = smoother;
+    auto run = [&](int threads) {
+      std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+      SolveReport r;
+      tbb::task_arena arena(threads);
+      arena.execute([&] {
+        MultigridSolver mg(b.sys, b.net, o);
+        r = mg.solve(x, tight());
+      });
+      return std::pair{x, r.residual_history};
+    };
+    const auto a = run(1), c = run(2), d = run(tbb::this_task_arena::max_concurrency());
+    EXPECT_EQ(a.first, c.first);
+    EXPECT_EQ(a.first, d.first);
+    EXPECT_EQ(a.second, c.second);
+  }
 }
 
 TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel})
   for (double alpha : {0.5, 1.0}) {
+    MultigridOptions o;
+    o.smoother = smoother;
     std::vector<std::int64_t> its;
     std::vector<std::size_t> sizes;
     for (std::int64_t n : {32, 64, 128}) {
       const Built b = build(testing::example1_surface(n), alpha);
       std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
-      MultigridSolver mg(b.sys, b.net);
+      MultigridSolver mg(b.sys, b.net, o);
       SolveControl c;
       c.tolerance = 1e-10;
       const SolveReport r = mg.solve(x, c);
@@ -153,9 +163,11 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
       sizes.push_back(b.sys.unknowns());
     }
     EXPECT_GT(sizes.back(), 10 * sizes.front());
-    // Measured 7 -> 8 (alpha 0.5) and 8 -> 9 (alpha 1) for 1.9e3 -> 3.1e4 unknowns, where
-    // the plain sweep needs 16x more sweeps.
-    EXPECT_LE(its.back(), its.front() + 3) << alpha << ": " << its.front() << " -> " << its.back();
+    // 1.9e3 -> 3.1e4 unknowns, where the plain sweep needs 16x more sweeps.
+    // Measured (n = 32, 64, 128): line sweeps 8 8 8 (alpha 0.5) and 6 8 8 (alpha 1); block
+    // Gauss-Seidel 13 13 15 and 11 15 15.
+    const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 2 : 5;
+    EXPECT_LE(its.back(), its.front() + slack) << alpha << ": " << its.front() << " -> " << its[1] << " -> " << its.back();
   }
 }
 

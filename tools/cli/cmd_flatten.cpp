@@ -33,7 +33,7 @@ struct FlattenArgs {
   double alpha = 0.5;
   std::string boundary = "disk";
   std::string solver = "auto";
-  std::string multigrid_smoother = "line-sweep";
+  std::string multigrid_smoother = "gauss-seidel";
   std::string crop;
   std::string raw;
   std::string output;
@@ -243,8 +243,8 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--solver", args->solver,
                   "auto (default), direct, multigrid, sweep (the paper's line sweeps), cgnr, lsq5");
   sub->add_option("--multigrid-smoother", args->multigrid_smoother,
-                  "Finest-level smoother of the multigrid solver: line-sweep (the paper's, "
-                  "default) or gauss-seidel");
+                  "Finest-level smoother of the multigrid solver: gauss-seidel (default, "
+                  "measured faster) or line-sweep (the paper's red/black line sweeps)");
   sub->add_option("--crop", args->crop,
                   "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
   sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");

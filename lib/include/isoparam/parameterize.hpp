@@ -50,7 +50,7 @@ struct ParamOptions {
   /// Sweep solver: residual check (and progress call) every this many sweeps, >= 1.
   std::int64_t residual_every = 1;
   /// Multigrid solver: its finest-level smoother (default: the measured faster one).
-  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
+  MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

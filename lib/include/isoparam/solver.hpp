@@ -30,7 +30,7 @@ struct SolveControl {
   std::int64_t residual_every = 1;
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
   /// The multigrid solver's finest-level smoother, when solve_system runs it.
-  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
+  MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);
@@ -151,7 +151,11 @@ struct MultigridOptions {
     W,  ///< two (a linear preconditioner: BiCGSTAB outside)
     K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
   };
-  Smoother smoother = Smoother::LineSweep;
+  /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (7 -> 15
+  /// against 12 -> 18 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
+  /// cost more, and the total was 10-25% higher at 1e5-1e7 unknowns on one and two
+  /// threads (bench/results/multigrid_scaling_2026-12-12.txt).
+  Smoother smoother = Smoother::GaussSeidel;
   Cycle cycle = Cycle::V;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
@@ -164,18 +168,20 @@ struct MultigridOptions {
   double strength = 0.08;
 };
 
-/// A Krylov method on (6), u and v together, preconditioned by a multigrid cycle over a
-/// plain-aggregation hierarchy (lib/multigrid/amg.cpp says why this design, with the
-/// measurements that decided it); the hierarchy is built in the constructor, all
-/// workspace too. Bit-identical for any number of threads.
+/// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
+/// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
+/// symmetric_scale (lib/multigrid/amg.cpp says why this design, with the measurements
+/// that decided it); it stops on (6)'s own relative residual. The hierarchy and the
+/// smoother are built in the constructor. Iterations to 1e-10 on Example 1 at alpha 0.5:
+/// 7 (1e4 unknowns) to 15 (1e7); bench/multigrid_bench.cpp. Bit-identical for any number
+/// of threads.
 class MultigridSolver {
  public:
-  /// With the network: the paper's line sweeps smooth the finest level.
+  /// With the network, options.smoother may be the paper's line sweeps.
   MultigridSolver(const ConvexSystem& system, const FourStarNetwork& network,
                   const MultigridOptions& options = {});
   /// Without: block Gauss-Seidel on every level (options.smoother must be GaussSeidel).
-  explicit MultigridSolver(const ConvexSystem& system, const MultigridOptions& options =
-                                                           {MultigridOptions::Smoother::GaussSeidel});
+  explicit MultigridSolver(const ConvexSystem& system, const MultigridOptions& options = {});
   ~MultigridSolver();
   MultigridSolver(MultigridSolver&&) noexcept;
   MultigridSolver& operator=(MultigridSolver&&) noexcept;
@@ -196,9 +202,9 @@ class MultigridSolver {
   std::unique_ptr<Impl> impl_;
 };
 
-/// What SolverKind::Auto runs for a system of this size: the direct solve (the measured
-/// table is next to the rule in lib/param/reference_solvers.cpp), the sweep only beyond
-/// Eigen's 32-bit indices.
+/// What SolverKind::Auto runs for a system of this size: multigrid above 2e4 unknowns,
+/// the direct solve below (the rule and its measurements are in
+/// lib/param/reference_solvers.cpp), the sweep only beyond 32-bit indices.
 SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control);
 
 /// Setup + solve with the named solver (Auto: choose_solver); setup_seconds in the report.
