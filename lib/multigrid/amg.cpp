@@ -22,10 +22,13 @@
 //    Jacobi-smoothed prolongator, the symmetric strength |a_ij a_ji| >= theta^2 a_ii a_jj,
 //    theta halving per level) needs 7 / 9 / 9 iterations of BiCGSTAB with one V-cycle.
 //    MultigridSolver solves the scaled system and stops on (6)'s own residual.
-//  - Smoothers: on level 0 the caller's (the paper's red/black line sweeps: 8 iterations
-//    at 1.1e5 against 10 with block Gauss-Seidel, at about the same time per cycle),
-//    elsewhere block Gauss-Seidel over fixed row blocks (Jacobi across blocks), which is
-//    parallel and independent of the thread count.
+//  - Smoothers: block Gauss-Seidel over fixed row blocks (Jacobi across blocks), parallel
+//    and independent of the thread count, on every level; or, on level 0, the caller's
+//    (MultigridSolver: the paper's red/black line sweeps). The line sweeps need fewer
+//    cycles (7 / 9 / 11 / 15 against 12 / 14 / 15 / 18 at 1e4 .. 1e7 unknowns) but a
+//    cycle costs more and so does their setup (the tridiagonal factors): one thread,
+//    1.1e6 unknowns, 5.3 s against 4.3 s; 1e7, 91 s against 70 s. Gauss-Seidel is the
+//    default (bench/results/multigrid_scaling_2026-12-12.txt).
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
 //    that; they stay as options. The nested start (coarse solution prolongated) starts at
 //    a relative residual of ~0.5 instead of 1.
