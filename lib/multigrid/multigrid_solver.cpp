@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "isoparam/error.hpp"
 #include "isoparam/solver.hpp"
@@ -118,7 +119,12 @@ struct MultigridSolver::Impl {
     o.cycle = options.cycle == MultigridOptions::Cycle::V   ? 0
               : options.cycle == MultigridOptions::Cycle::W ? 1
                                                             : 2;
-    amg = std::make_unique<detail::Amg>(a, o, std::move(fine));
+    try {
+      amg = std::make_unique<detail::Amg>(a, o, std::move(fine));
+    } catch (const std::runtime_error& e) {  // a singular coarse operator, too many entries
+      throw InvalidInput(std::string("multigrid: the hierarchy cannot be built (") + e.what() +
+                         "); solve with --solver direct");
+    }
     for (const auto& ph : amg->setup_phases()) phases.push_back(ph);
     setup_seconds = since(t0);
   }

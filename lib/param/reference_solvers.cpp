@@ -416,13 +416,19 @@ SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& netw
   switch (kind) {
     case SolverKind::Multigrid: {
       SolveReport rep;
-      {
+      try {
         MultigridOptions mo;
         mo.smoother = control.multigrid_smoother;
         MultigridSolver s(system, network, mo);
         SolveControl c = control;
         if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);
         rep = s.solve(x, c);
+      } catch (const InvalidInput& e) {
+        // The hierarchy could not be built: an error when asked for by name, otherwise
+        // the LU below takes over.
+        if (!automatic || system.unknowns() > kAutoDirectFallbackUnknowns) throw;
+        rep.solver = "multigrid";
+        rep.status = std::string("breakdown: ") + e.what();
       }
       if (rep.converged || !automatic || rep.status == "cancelled" ||
           system.unknowns() > kAutoDirectFallbackUnknowns)
