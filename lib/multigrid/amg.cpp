@@ -763,6 +763,39 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
 }
 
 // ---------------------------------------------------------------------------------------
+// Shared by the Krylov methods and the stationary iteration.
+namespace {
+
+// ||W b||_F; for a zero right side x = 0 is the solution and rep says converged.
+double rhs_norm(const double* b, double* x, std::int64_t n, const double* measure, KrylovReport& rep) {
+  const auto bn = norms2_pairs(b, n, measure);
+  const double bnorm = std::sqrt(bn[0] + bn[1]);
+  if (bnorm == 0.0) {
+    std::fill(x, x + 2 * n, 0.0);
+    rep.converged = true;
+    rep.status = "converged";
+  }
+  return bnorm;
+}
+
+// The checks at the top of an iteration: the caps and the caller's progress callback;
+// sets rep.status for the time cap and cancellation (max_iterations is preset).
+bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_iterations,
+                 double max_seconds, const std::function<bool(std::int64_t, double)>& progress,
+                 double rel) {
+  if (rep.iterations >= max_iterations) return true;
+  if (seconds_since(t0) > max_seconds) {
+    rep.status = "max_seconds";
+    return true;
+  }
+  if (progress && !progress(rep.iterations, rel)) {
+    rep.status = "cancelled";
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
 
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
@@ -773,14 +806,8 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   const auto sz = static_cast<std::size_t>(2 * n);
   std::vector<double> r(sz), rhat(sz), p(sz, 0.0), v(sz, 0.0), y(sz), s(sz), z(sz), t(sz);
   KrylovReport rep;
-  const auto bn = norms2_pairs(b, n, measure);
-  const double bnorm = std::sqrt(bn[0] + bn[1]);
-  if (bnorm == 0.0) {
-    std::fill(x, x + sz, 0.0);
-    rep.converged = true;
-    rep.status = "converged";
-    return rep;
-  }
+  const double bnorm = rhs_norm(b, x, n, measure, rep);
+  if (bnorm == 0.0) return rep;
   residual_pairs(a, b, x, r.data());
   rhat = r;
   std::array<double, 2> rho{1.0, 1.0}, alpha{1.0, 1.0}, omega{1.0, 1.0};
@@ -796,15 +823,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   };
   rep.status = "max_iterations";
   while (rel > tol) {
-    if (rep.iterations >= max_iterations) break;
-    if (seconds_since(t0) > max_seconds) {
-      rep.status = "max_seconds";
-      break;
-    }
-    if (progress && !progress(rep.iterations, rel)) {
-      rep.status = "cancelled";
-      break;
-    }
+    if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
     const auto rho_new = dots_pairs(rhat.data(), r.data(), n);
     std::array<double, 2> beta{};
     bool restart = false;
@@ -899,14 +918,8 @@ KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, dou
   std::vector<std::array<double, 2>> vv(m);
   std::vector<double> r(sz);
   KrylovReport rep;
-  const auto bn = norms2_pairs(b, n, measure);
-  const double bnorm = std::sqrt(bn[0] + bn[1]);
-  if (bnorm == 0.0) {
-    std::fill(x, x + sz, 0.0);
-    rep.converged = true;
-    rep.status = "converged";
-    return rep;
-  }
+  const double bnorm = rhs_norm(b, x, n, measure, rep);
+  if (bnorm == 0.0) return rep;
   residual_pairs(a, b, x, r.data());
   auto relres = [&] {
     const auto q = norms2_pairs(r.data(), n, measure);
@@ -917,15 +930,7 @@ KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, dou
   rep.status = "max_iterations";
   std::int64_t k = 0;  // directions made so far (the last min(k, m) are kept)
   while (rel > tol) {
-    if (rep.iterations >= max_iterations) break;
-    if (seconds_since(t0) > max_seconds) {
-      rep.status = "max_seconds";
-      break;
-    }
-    if (progress && !progress(rep.iterations, rel)) {
-      rep.status = "cancelled";
-      break;
-    }
+    if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
     const std::size_t slot = static_cast<std::size_t>(k % static_cast<std::int64_t>(m));
     double* z = c[slot].data();
     double* w = v[slot].data();
@@ -995,15 +1000,7 @@ KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x,
       rep.status = "converged";
       break;
     }
-    if (rep.iterations >= max_iterations) break;
-    if (seconds_since(t0) > max_seconds) {
-      rep.status = "max_seconds";
-      break;
-    }
-    if (progress && !progress(rep.iterations, rel)) {
-      rep.status = "cancelled";
-      break;
-    }
+    if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
     amg.apply(r.data(), e.data());
     for (std::size_t i = 0; i < sz; ++i) x[i] += e[i];
     ++rep.iterations;
