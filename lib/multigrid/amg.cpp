@@ -165,15 +165,26 @@ class BlockGaussSeidel final : public PairSmoother {
     }
     old_.assign(static_cast<std::size_t>(2 * n), 0.0);
   }
-  void pre(const double* b, double* x) const override { sweep(b, x, false); }
-  void post(const double* b, double* x) const override { sweep(b, x, true); }
+  void pre(const double* b, double* x) const override { sweep<false>(b, x, false); }
+  void post(const double* b, double* x) const override { sweep<false>(b, x, true); }
+  void pre_from_zero(const double* b, double* x, std::int64_t) const override {
+    sweep<true>(b, x, false);
+  }
   std::string name() const override { return "block-gauss-seidel"; }
 
  private:
+  // kZero: x is all zero before the sweep (it is not read: the block's rows not yet
+  // updated and every other block count as zero), so neither x nor its copy is touched.
+  template <bool kZero>
   void sweep(const double* b, double* x, bool reverse) const {
     const std::int64_t n = a_.rows();
     double* old = old_.data();
-    std::copy(x, x + 2 * n, old);
+    if constexpr (!kZero) {
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, 2 * n, 1 << 15),
+                        [&](const tbb::blocked_range<std::int64_t>& r) {
+                          std::copy(x + r.begin(), x + r.end(), old + r.begin());
+                        });
+    }
     const int* ptr = a_.outerIndexPtr();
     const int* col = a_.innerIndexPtr();
     const double* val = a_.valuePtr();
@@ -187,7 +198,11 @@ class BlockGaussSeidel final : public PairSmoother {
           for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
             const std::int64_t j = col[q];
             if (j == i) continue;
-            const double* src = (j >= lo && j < hi) ? x : old;
+            const bool in_block = j >= lo && j < hi;
+            if constexpr (kZero) {
+              if (!in_block || (reverse ? j < i : j > i)) continue;  // still zero
+            }
+            const double* src = in_block ? x : old;
             su -= val[q] * src[2 * j];
             sv -= val[q] * src[2 * j + 1];
           }
@@ -753,8 +768,12 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     coarse_solve(l, b, x);
     return;
   }
-  std::fill(x, x + 2 * n, 0.0);
-  for (int s = 0; s < opt_.pre_sweeps; ++s) lev.smoother->pre(b, x);
+  if (opt_.pre_sweeps > 0) {
+    lev.smoother->pre_from_zero(b, x, n);
+    for (int s = 1; s < opt_.pre_sweeps; ++s) lev.smoother->pre(b, x);
+  } else {
+    std::fill(x, x + 2 * n, 0.0);
+  }
   residual_pairs(lev.a(), b, x, lev.res.data());
   spmv_pairs(lev.r, lev.res.data(), lev.bc.data());
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());

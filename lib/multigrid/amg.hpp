@@ -10,6 +10,7 @@
 //  - the two right-hand sides (u, v) share every pass over a matrix.
 #include <Eigen/SparseCore>
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -33,6 +34,12 @@ class PairSmoother {
   virtual void pre(const double* b, double* x) const = 0;
   /// One smoothing step for post-smoothing (e.g. the reverse order of pre()).
   virtual void post(const double* b, double* x) const = 0;
+  /// pre() from x = 0 (x of 2 n values, any contents on entry): a cycle's first step,
+  /// which a smoother may do without reading x.
+  virtual void pre_from_zero(const double* b, double* x, std::int64_t n) const {
+    std::fill(x, x + 2 * n, 0.0);
+    pre(b, x);
+  }
   virtual std::string name() const = 0;
 };
 
