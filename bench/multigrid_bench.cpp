@@ -320,9 +320,9 @@ int main(int argc, char** argv) {
       MultigridOptions w;
       w.cycle = MultigridOptions::Cycle::W;
       reg("multigrid_w_cycle/1", [spec, w](benchmark::State& st) { run_multigrid(st, spec, 1, w, "multigrid_w_cycle/1"); });
-      MultigridOptions cold;
-      cold.nested = false;
-      reg("multigrid_no_nested/1", [spec, cold](benchmark::State& st) { run_multigrid(st, spec, 1, cold, "multigrid_no_nested/1"); });
+      MultigridOptions nested;
+      nested.nested = true;
+      reg("multigrid_nested/1", [spec, nested](benchmark::State& st) { run_multigrid(st, spec, 1, nested, "multigrid_nested/1"); });
       reg("sparselu/1", [spec](benchmark::State& st) { run_lu(st, spec); });
       reg("bicgstab_ilut/1", [spec](benchmark::State& st) { run_ilut(st, spec); });
     }

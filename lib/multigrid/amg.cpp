@@ -31,7 +31,7 @@
 //    default (bench/results/multigrid_scaling_2026-12-12.txt).
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
 //    that; they stay as options. The nested start (coarse solution prolongated) starts at
-//    a relative residual of ~0.5 instead of 1.
+//    a relative residual of ~0.5 instead of 1 but saves no iteration: an option, off.
 //  - Guards: a level whose aggregation stalls (fewer than 1.6 rows per aggregate) is
 //    re-aggregated with every coupling strong; below an operator with more than 30
 //    non-zeros per row, aggregation is plain (no fill growth).

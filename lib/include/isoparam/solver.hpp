@@ -159,8 +159,10 @@ struct MultigridOptions {
   Cycle cycle = Cycle::V;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
-  /// the prolongated solution (used when the initial guess is all zero).
-  bool nested = true;
+  /// the prolongated solution (used when the initial guess is all zero). Off by default:
+  /// it starts at a relative residual of ~0.5 instead of 1 but saved no iteration, and the
+  /// whole solve was 0-15% slower with it (bench/results/multigrid_scaling_2026-12-12.txt).
+  bool nested = false;
   /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
   /// the row-scaled system (strength_mode 2; 0 and 1: against the row's largest entry, in
   /// one or both rows' terms), the threshold halving per level.
