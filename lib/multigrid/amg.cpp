@@ -25,9 +25,9 @@
 //  - Smoothers: block Gauss-Seidel over fixed row blocks (Jacobi across blocks), parallel
 //    and independent of the thread count, on every level; or, on level 0, the caller's
 //    (MultigridSolver: the paper's red/black line sweeps). The line sweeps need fewer
-//    cycles (7 / 9 / 11 / 15 against 12 / 14 / 15 / 18 at 1e4 .. 1e7 unknowns) but a
+//    cycles (7 / 9 / 11 / 14 against 11 / 13 / 15 / 18 at 1e4 .. 1e7 unknowns) but a
 //    cycle costs more and so does their setup (the tridiagonal factors): one thread,
-//    1.1e6 unknowns, 5.3 s against 4.3 s; 1e7, 91 s against 70 s. Gauss-Seidel is the
+//    1.1e6 unknowns, 5.7 s against 4.5 s; 1e7, 66 s against 50 s. Gauss-Seidel is the
 //    default (bench/results/multigrid_scaling_2026-12-12.txt).
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
 //    that; they stay as options. The nested start (coarse solution prolongated) starts at

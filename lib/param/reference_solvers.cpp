@@ -373,8 +373,8 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
 
 namespace {
 // Auto picks multigrid above kAutoMultigridUnknowns (bench/multigrid_bench.cpp, Example 1,
-// alpha 0.5, 1e-10, one thread; the table is in README.md): 1.1e4 unknowns 0.036 s against
-// the LU's 0.084 s, 1.1e5 0.35 s / 1.7 s, 1.1e6 4.3 s / 38 s, 1e7 70 s (the LU's fill
+// alpha 0.5, 1e-10, one thread; the table is in README.md): 1.1e4 unknowns 0.016 s against
+// the LU's 0.053 s, 1.1e5 0.22 s / 1.2 s, 1.1e6 4.5 s / 37.5 s, 1e7 50 s (the LU's fill
 // grows like N^1.4). Below 2e4 the LU is exact, robust and takes milliseconds.
 // Multigrid in Auto stops after kAutoMultigridIterations (it needs ~10 at alpha 0.5 and 1;
 // ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds) and the

@@ -151,9 +151,9 @@ struct MultigridOptions {
     W,  ///< two (a linear preconditioner: BiCGSTAB outside)
     K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
   };
-  /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (7 -> 15
-  /// against 12 -> 18 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
-  /// cost more, and the total was 10-25% higher at 1e5-1e7 unknowns on one and two
+  /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (7 -> 14
+  /// against 11 -> 18 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
+  /// cost more, and the total was 15-45% higher at 1e5-1e7 unknowns on one and two
   /// threads (bench/results/multigrid_scaling_2026-12-12.txt).
   Smoother smoother = Smoother::GaussSeidel;
   Cycle cycle = Cycle::V;
@@ -161,7 +161,7 @@ struct MultigridOptions {
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
   /// it starts at a relative residual of ~0.5 instead of 1 but saved no iteration, and the
-  /// whole solve was 0-15% slower with it (bench/results/multigrid_scaling_2026-12-12.txt).
+  /// time did not improve beyond run-to-run noise (bench/results/multigrid_scaling_*).
   bool nested = false;
   /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
   /// the row-scaled system (strength_mode 2; 0 and 1: against the row's largest entry, in
@@ -174,9 +174,9 @@ struct MultigridOptions {
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
 /// symmetric_scale (lib/multigrid/amg.cpp says why this design, with the measurements
 /// that decided it); it stops on (6)'s own relative residual. The hierarchy and the
-/// smoother are built in the constructor. Iterations to 1e-10 on Example 1 at alpha 0.5:
-/// 7 (1e4 unknowns) to 15 (1e7); bench/multigrid_bench.cpp. Bit-identical for any number
-/// of threads.
+/// smoother are built in the constructor. Iterations to 1e-10 on Example 1 at alpha 0.5
+/// (Gauss-Seidel / line sweeps): 11 / 7 at 1e4 unknowns, 18 / 14 at 1e7 (bench/
+/// multigrid_bench.cpp). Bit-identical for any number of threads.
 class MultigridSolver {
  public:
   /// With the network, options.smoother may be the paper's line sweeps.
