@@ -98,6 +98,24 @@ struct DirectSolver::Impl {
   double setup_seconds = 0.0;
 };
 
+namespace {
+// The common start of a factorizing solver's report, and the report of a factorization
+// that failed in the setup (x is left as it came).
+SolveReport start_report(const char* solver, double setup_seconds) {
+  SolveReport rep;
+  rep.solver = solver;
+  rep.setup_seconds = setup_seconds;
+  return rep;
+}
+SolveReport breakdown(SolveReport rep, const ConvexSystem& sys, std::span<const Vec2> x,
+                      Clock::time_point t0) {
+  rep.status = "breakdown";
+  rep.relative_residual = relative_residual(sys, x);
+  rep.solve_seconds = seconds_since(t0);
+  return rep;
+}
+}  // namespace
+
 DirectSolver::DirectSolver(const ConvexSystem& sys) : impl_(std::make_unique<Impl>()) {
   const auto t0 = Clock::now();
   impl_->sys = &sys;
@@ -120,16 +138,9 @@ SolveReport DirectSolver::solve(std::span<Vec2> x, const SolveControl& control) 
   control.validate();
   const ConvexSystem& sys = *impl_->sys;
   check_size(sys, x, "direct solver");
-  SolveReport rep;
-  rep.solver = "direct";
-  rep.setup_seconds = impl_->setup_seconds;
   const auto t0 = Clock::now();
-  if (!impl_->ok) {
-    rep.status = "breakdown";
-    rep.relative_residual = relative_residual(sys, x);
-    rep.solve_seconds = seconds_since(t0);
-    return rep;
-  }
+  SolveReport rep = start_report("direct", impl_->setup_seconds);
+  if (!impl_->ok) return breakdown(rep, sys, x, t0);
   if (sys.unknowns() > 0) {
     const Eigen::MatrixX2d b = rhs_matrix(sys);
     Eigen::MatrixX2d xm = impl_->lu.solve(b);
@@ -342,16 +353,9 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
   control.validate();
   const ConvexSystem& sys = *impl_->sys;
   check_size(sys, x, "lsq5 solver");
-  SolveReport rep;
-  rep.solver = "lsq5";
-  rep.setup_seconds = impl_->setup_seconds;
   const auto t0 = Clock::now();
-  if (!impl_->ok) {
-    rep.status = "breakdown";
-    rep.relative_residual = relative_residual(sys, x);
-    rep.solve_seconds = seconds_since(t0);
-    return rep;
-  }
+  SolveReport rep = start_report("lsq5", impl_->setup_seconds);
+  if (!impl_->ok) return breakdown(rep, sys, x, t0);
   if (sys.unknowns() > 0) {
     const Eigen::MatrixX2d xm = impl_->ldlt.solve(impl_->normal_rhs);
     to_span(xm, x);
