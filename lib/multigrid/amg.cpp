@@ -819,11 +819,18 @@ bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_itera
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
                             const std::function<bool(std::int64_t, double)>& progress,
-                            const double* measure) {
+                            const double* measure, KrylovWorkspace* workspace) {
   const auto t0 = Clock::now();
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
-  std::vector<double> r(sz), rhat(sz), p(sz, 0.0), v(sz, 0.0), y(sz), s(sz), z(sz), t(sz);
+  KrylovWorkspace local;
+  KrylovWorkspace& ws = workspace ? *workspace : local;
+  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.s, &ws.z, &ws.t})
+    if (vec->size() != sz) vec->assign(sz, 0.0);
+  std::vector<double>&r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &s = ws.s,
+                     &z = ws.z, &t = ws.t;
+  std::fill(p.begin(), p.end(), 0.0);  // the recurrences start from p = v = 0
+  std::fill(v.begin(), v.end(), 0.0);
   KrylovReport rep;
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;

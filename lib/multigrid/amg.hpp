@@ -124,13 +124,19 @@ struct KrylovReport {
 /// Preconditioned BiCGSTAB on both columns at once (each its own scalars; one SpMV and
 /// one preconditioner pass serve both). Stops when ||B - AX||_F / ||B||_F <= tol.
 /// `precond` == nullptr: unpreconditioned.
+/// BiCGSTAB's eight pair vectors, kept by a solver so that repeated solves allocate
+/// nothing (sized on first use).
+struct KrylovWorkspace {
+  std::vector<double> r, rhat, p, v, y, s, z, t;
+};
+
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,
 /// ||W (B - AX)||_F / ||W B||_F; a row-scaled system passes the inverse scale, so it stops
 /// on the unscaled system's relative residual.
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
                             const std::function<bool(std::int64_t, double)>& progress = {},
-                            const double* measure = nullptr);
+                            const double* measure = nullptr, KrylovWorkspace* workspace = nullptr);
 
 /// Flexible GCR on both columns (each its own coefficients), keeping the last `keep`
 /// search directions (ORTHOMIN(keep)): one preconditioner pass and one SpMV per iteration;

@@ -56,6 +56,8 @@ struct MultigridSolver::Impl {
   MultigridOptions options;
   detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
   std::vector<double> scale, inv_scale;
+  std::vector<double> b, xp;       // the right side and iterate as pairs (solve())
+  detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
   std::unique_ptr<detail::Amg> amg;
   std::uint64_t smoother_bytes = 0;
   double setup_seconds = 0.0;
@@ -126,6 +128,12 @@ struct MultigridSolver::Impl {
                          "); solve with --solver direct");
     }
     for (const auto& ph : amg->setup_phases()) phases.push_back(ph);
+    b.assign(2 * n, 0.0);
+    xp.assign(2 * n, 0.0);
+    if (options.cycle != MultigridOptions::Cycle::K)
+      for (auto* v : {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.s,
+                      &krylov.z, &krylov.t})
+        v->assign(2 * n, 0.0);
     setup_seconds = since(t0);
   }
 };
@@ -166,9 +174,11 @@ double MultigridSolver::bytes_per_unknown() const {
   if (!impl_->amg || n == 0) return 0.0;
   // Hierarchy + this solver's copy of (6) + smoother + the Krylov method's vectors.
   const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0 + n * 16.0;
-  const double krylov_vectors = impl_->options.cycle == MultigridOptions::Cycle::K
-                                    ? 2.0 * detail::kGcrKeep + 1.0
-                                    : 8.0;
+  // BiCGSTAB's eight pair vectors (GCR's kept directions), plus b and x as pairs.
+  const double krylov_vectors = (impl_->options.cycle == MultigridOptions::Cycle::K
+                                     ? 2.0 * detail::kGcrKeep + 1.0
+                                     : 8.0) +
+                                2.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
 }
@@ -189,7 +199,8 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
     return rep;
   }
   const std::size_t n = sys.unknowns();
-  std::vector<double> b(2 * n), xp(2 * n);
+  std::vector<double>& b = impl_->b;
+  std::vector<double>& xp = impl_->xp;
   bool zero_start = true;
   for (std::size_t i = 0; i < n; ++i) {
     b[2 * i] = sys.rhs[i][0] * impl_->scale[i];
@@ -206,7 +217,8 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
                               detail::kGcrKeep, control.progress, impl_->inv_scale.data())
           : detail::bicgstab_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
                                    control.max_iterations, control.max_seconds,
-                                   impl_->amg.get(), control.progress, impl_->inv_scale.data());
+                                   impl_->amg.get(), control.progress, impl_->inv_scale.data(),
+                                   &impl_->krylov);
   for (std::size_t i = 0; i < n; ++i) x[i] = {xp[2 * i], xp[2 * i + 1]};
   rep.iterations = k.iterations;
   rep.residual_history = k.history;

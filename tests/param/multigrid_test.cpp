@@ -111,6 +111,21 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
   EXPECT_EQ(r.iterations, 0);
 }
 
+TEST(Multigrid, RepeatedSolvesReuseTheWorkspaceAndAgree) {
+  const Built b = build(testing::example1_surface(40), 0.5);
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
+    MultigridOptions o;
+    o.smoother = smoother;
+    MultigridSolver mg(b.sys, b.net, o);
+    std::vector<Vec2> x1(b.sys.unknowns(), Vec2{0, 0}), x2 = x1;
+    const SolveReport r1 = mg.solve(x1, tight());
+    const SolveReport r2 = mg.solve(x2, tight());  // nothing of the first solve carries over
+    EXPECT_TRUE(r1.converged);
+    EXPECT_EQ(x1, x2);
+    EXPECT_EQ(r1.residual_history, r2.residual_history);
+  }
+}
+
 TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
   const Built b = build(testing::example1_surface(24), 0.5);
   MultigridOptions ls;

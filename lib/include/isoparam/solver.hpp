@@ -187,6 +187,8 @@ class MultigridSolver {
   ~MultigridSolver();
   MultigridSolver(MultigridSolver&&) noexcept;
   MultigridSolver& operator=(MultigridSolver&&) noexcept;
+  /// Reuses the workspace made in the constructor: repeated solves allocate nothing, and
+  /// one solver object is not for concurrent solve() calls (make one per thread).
   SolveReport solve(std::span<Vec2> x, const SolveControl& control);
   double setup_seconds() const;
   std::size_t levels() const;
