@@ -1,11 +1,14 @@
 #pragma once
-// Scratch files for the volume reader tests: one folder per test, under the build tree.
+// Scratch files for the volume reader tests (one folder per test, under the build tree)
+// and the message of an expected InvalidInput.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <string_view>
+
+#include "isoparam/error.hpp"
 
 namespace isoparam::testing {
 
@@ -24,6 +27,22 @@ inline void write_test_bytes(const std::string& path, std::string_view bytes) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   ASSERT_TRUE(f.good()) << path;
+}
+
+/// The message of the InvalidInput that f throws (fails the test if it throws nothing or
+/// something else).
+template <class F>
+std::string invalid_input(F&& f) {
+  try {
+    f();
+  } catch (const InvalidInput& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected InvalidInput, got another exception: " << e.what();
+    return {};
+  }
+  ADD_FAILURE() << "expected InvalidInput, nothing thrown";
+  return {};
 }
 
 }  // namespace isoparam::testing

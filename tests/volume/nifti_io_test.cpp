@@ -32,19 +32,7 @@ std::string read_bytes(const std::string& path) {
 
 void write_bytes(const std::string& path, std::string_view bytes) { testing::write_test_bytes(path, bytes); }
 
-template <class F>
-std::string invalid_input(F&& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidInput, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidInput, nothing thrown";
-  return {};
-}
+using testing::invalid_input;
 
 struct NiftiSpec {
   std::vector<int> dims{6, 5, 4};  // nx ny nz [nt ...]

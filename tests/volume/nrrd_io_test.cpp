@@ -59,21 +59,7 @@ std::string bytes_of(const std::vector<T>& v, bool swap = false) {
   return s;
 }
 
-/// The message of the InvalidInput that f throws (fails the test if it throws nothing or
-/// something else).
-template <class F>
-std::string invalid_input(F&& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidInput, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidInput, nothing thrown";
-  return {};
-}
+using testing::invalid_input;
 
 template <class T>
 std::vector<T> pattern(std::size_t n) {

@@ -27,19 +27,7 @@ namespace fs = std::filesystem;
 
 std::string tmp_path(const std::string& name) { return testing::io_tmp_path("vdb_io", name); }
 
-template <class F>
-std::string invalid_input(F&& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidInput, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidInput, nothing thrown";
-  return {};
-}
+using testing::invalid_input;
 
 constexpr double kBand = 3.0;
 
