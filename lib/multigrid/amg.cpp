@@ -221,26 +221,19 @@ class BlockGaussSeidel final : public PairSmoother {
 
 // Aggregates by strong couplings (serial, in row order: deterministic). Returns the
 // aggregate of each row and the number of aggregates.
-std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double theta,
-                       std::vector<int>& agg) {
+// Strong: |a_ij a_ji| >= theta^2 a_ii a_jj, the classical symmetric measure, for the
+// nonsymmetric case through the geometric mean of the two couplings. (Tried first:
+// |a_ij| >= 0.25 max_k |a_ik| in both rows' terms, on the same scaled system, Example 1:
+// 9 / 10 / 10 iterations at 1.1e4 / 1.1e5 / 4.4e5 unknowns against 7 / 9 / 9, and 98
+// against 52 at alpha 2 with 4.3e4 unknowns.)
+std::int64_t aggregate(const SparseRowMatrix& a, double theta, std::vector<int>& agg) {
   const std::int64_t n = a.rows();
-  std::vector<double> rowmax(static_cast<std::size_t>(n), 0.0);
   std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
   parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t i = r0; i < r1; ++i) {
-      double mx = 0.0, d = 0.0;
+    for (std::int64_t i = r0; i < r1; ++i)
       for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
-        if (it.col() != i) mx = std::max(mx, std::abs(it.value()));
-        else d = std::abs(it.value());
-      rowmax[static_cast<std::size_t>(i)] = mx;
-      diag[static_cast<std::size_t>(i)] = d;
-    }
+        if (it.col() == i) diag[static_cast<std::size_t>(i)] = std::abs(it.value());
   });
-  // Strong in row i's terms: a_ij against i's largest off-diagonal.
-  auto strong_in = [&](std::int64_t i, double v) {
-    const double mx = rowmax[static_cast<std::size_t>(i)];
-    return mx > 0.0 && std::abs(v) >= theta * mx;
-  };
   // Both directions need the transpose's values; A's pattern is structurally symmetric on
   // the fine level (network edges) and on Galerkin levels, so look a_ji up by search.
   auto value_at = [&](std::int64_t j, std::int64_t i) {
@@ -261,16 +254,9 @@ std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double t
     for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
       const std::int64_t j = it.col();
       if (j == i) continue;
-      if (opt.strength_mode == 2) {
-        // |a_ij a_ji| >= theta^2 a_ii a_jj: the classical symmetric measure, for the
-        // nonsymmetric case through the geometric mean of the two couplings.
-        if (std::abs(it.value() * value_at(j, i)) <
-            theta * theta * diag[static_cast<std::size_t>(i)] * diag[static_cast<std::size_t>(j)])
-          continue;
-      } else {
-        if (!strong_in(i, it.value())) continue;
-        if (opt.strength_mode == 1 && !strong_in(j, value_at(j, i))) continue;
-      }
+      if (std::abs(it.value() * value_at(j, i)) <
+          theta * theta * diag[static_cast<std::size_t>(i)] * diag[static_cast<std::size_t>(j)])
+        continue;
       is_strong[static_cast<std::size_t>(&it.value() - a.valuePtr())] = 1;
       ++cnt;
     }
@@ -308,26 +294,17 @@ std::int64_t aggregate(const SparseRowMatrix& a, const AmgOptions& opt, double t
   const std::vector<int> phase1 = agg;
   for (std::int64_t i = 0; i < n; ++i) {
     if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
+    // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
+    // not pull the row into a neighbouring aggregate.
     double best = -1.0;
     int target = -1;
-    if (opt.join_mode == 1) {
-      auto [b, e] = nbrs(i);
-      for (const int* p = b; p != e; ++p) {
-        const int g = phase1[static_cast<std::size_t>(*p)];
-        const double v = std::abs(value_at(i, *p));
-        if (g >= 0 && v > best) {
-          best = v;
-          target = g;
-        }
-      }
-    } else {
-      for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
-        if (it.col() == i) continue;
-        const int g = phase1[static_cast<std::size_t>(it.col())];
-        if (g >= 0 && std::abs(it.value()) > best) {
-          best = std::abs(it.value());
-          target = g;
-        }
+    auto [sb, se] = nbrs(i);
+    for (const int* p = sb; p != se; ++p) {
+      const int g = phase1[static_cast<std::size_t>(*p)];
+      const double v = std::abs(value_at(i, *p));
+      if (g >= 0 && v > best) {
+        best = v;
+        target = g;
       }
     }
     agg[static_cast<std::size_t>(i)] = target;
@@ -496,8 +473,8 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
       // The strength threshold halves per level (coarse operators couple more weakly
       // and more widely); if aggregation then stalls (fewer than 1.6 rows per
       // aggregate), every coupling counts as strong for this level.
-      nc = aggregate(A, opt, opt.strength * std::pow(0.5, l), agg);
-      if (nc * 8 > n * 5) nc = aggregate(A, opt, 0.0, agg);
+      nc = aggregate(A, opt.strength * std::pow(0.5, l), agg);
+      if (nc * 8 > n * 5) nc = aggregate(A, 0.0, agg);
     }
     tick(0);
     if (nc >= n) {  // coarse enough, or no coarsening possible: solve directly here

@@ -44,12 +44,8 @@ class PairSmoother {
 };
 
 struct AmgOptions {
-  double strength = 0.08;      ///< strong if |a_ij| >= strength * max_k |a_ik|
-  /// 0: strong in row i's terms only; 1: strong in both rows' terms (i -> j and j -> i).
-  int strength_mode = 2;
-  /// Phase 2 of aggregation: 0 free rows join the neighbour aggregate of largest |a_ij|;
-  /// 1 only through strong couplings (others form aggregates of their own).
-  int join_mode = 1;
+  /// Strong coupling: |a_ij a_ji| >= strength^2 a_ii a_jj (halving per level).
+  double strength = 0.08;
   double prolongator_omega = 2.0 / 3.0;  ///< Jacobi smoothing of the tentative prolongator (0: plain)
   std::int64_t coarse_size = 1500;  ///< direct solve at or below this many unknowns
   int max_levels = 25;

@@ -116,7 +116,6 @@ struct MultigridSolver::Impl {
     phases.emplace_back("line_sweep", since(t0) - phases.back().second);
     detail::AmgOptions o;
     o.pre_sweeps = o.post_sweeps = options.sweeps;
-    o.strength_mode = options.strength_mode;
     o.strength = options.strength;
     o.cycle = options.cycle == MultigridOptions::Cycle::V   ? 0
               : options.cycle == MultigridOptions::Cycle::W ? 1

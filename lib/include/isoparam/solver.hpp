@@ -164,9 +164,7 @@ struct MultigridOptions {
   /// time did not improve beyond run-to-run noise (bench/results/multigrid_scaling_*).
   bool nested = false;
   /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
-  /// the row-scaled system (strength_mode 2; 0 and 1: against the row's largest entry, in
-  /// one or both rows' terms), the threshold halving per level.
-  int strength_mode = 2;
+  /// the row-scaled system, the threshold halving per level.
   double strength = 0.08;
 };
 
