@@ -261,20 +261,7 @@ SolveReport CgnrSolver::solve(std::span<Vec2> x, const SolveControl& control) {
           std::clamp(0.25 * left / std::max(per_iteration, 1e-12), 200.0, 1e12));
     }
     res = residual();
-    rep.residual_history.push_back(res);
-    if (res <= control.tolerance) {
-      rep.converged = true;
-      rep.status = "converged";
-      break;
-    }
-    if (!std::isfinite(res)) {
-      rep.status = "breakdown";
-      break;
-    }
-    if (control.progress && !control.progress(it, res)) {
-      rep.status = "cancelled";
-      break;
-    }
+    if (detail::residual_says_stop(rep, res, it, control)) break;
     if (seconds_since(t0) > control.max_seconds) {
       rep.status = "max_seconds";
       break;

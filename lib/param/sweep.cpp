@@ -444,20 +444,7 @@ SolveReport LineSweepSolver::solve(std::span<Vec2> x, const SolveControl& contro
     const bool out_of_time = seconds_since(t0) > control.max_seconds;
     if (it % control.residual_every == 0 || it == control.max_iterations || out_of_time) {
       res = s.residual();
-      rep.residual_history.push_back(res);
-      if (res <= control.tolerance) {
-        rep.status = "converged";
-        rep.converged = true;
-        break;
-      }
-      if (!std::isfinite(res)) {
-        rep.status = "breakdown";
-        break;
-      }
-      if (control.progress && !control.progress(it, res)) {
-        rep.status = "cancelled";
-        break;
-      }
+      if (detail::residual_says_stop(rep, res, it, control)) break;
     }
     if (out_of_time) {
       rep.status = "max_seconds";
