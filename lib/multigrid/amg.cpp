@@ -67,6 +67,58 @@ double seconds_since(Clock::time_point t0) {
 
 }  // namespace
 
+SparseRowMatrix from_eigen(const Eigen::SparseMatrix<double, Eigen::RowMajor, int>& m) {
+  SparseRowMatrix r(m.rows(), m.cols());
+  r.resizeNonZeros(m.nonZeros());
+  std::int64_t o = 0;
+  for (Eigen::Index i = 0; i < m.outerSize(); ++i) {
+    std::vector<std::pair<int, double>> row;  // uncompressed input: entries in any order
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor, int>::InnerIterator it(m, i); it; ++it)
+      row.emplace_back(static_cast<int>(it.col()), it.value());
+    std::sort(row.begin(), row.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [c, v] : row) {
+      r.innerIndexPtr()[o] = c;
+      r.valuePtr()[o] = v;
+      ++o;
+    }
+    r.outerIndexPtr()[i + 1] = static_cast<int>(o);
+  }
+  return r;
+}
+
+Eigen::SparseMatrix<double> to_eigen(const SparseRowMatrix& m) {
+  std::vector<Eigen::Triplet<double, int>> t;
+  t.reserve(static_cast<std::size_t>(m.nonZeros()));
+  for (std::int64_t i = 0; i < m.rows(); ++i)
+    for (int q = m.outerIndexPtr()[i]; q < m.outerIndexPtr()[i + 1]; ++q)
+      t.emplace_back(static_cast<int>(i), m.innerIndexPtr()[q], m.valuePtr()[q]);
+  Eigen::SparseMatrix<double> e(m.rows(), m.cols());
+  e.setFromTriplets(t.begin(), t.end());
+  e.makeCompressed();
+  return e;
+}
+
+// Counting sort by column: rows are visited in order, so each row of the transpose comes
+// out with its columns sorted; serial (a fraction of the setup: 0.05 s of 1.4 s at 1.1e6).
+SparseRowMatrix transpose(const SparseRowMatrix& m) {
+  SparseRowMatrix t(m.cols(), m.rows());
+  t.resizeNonZeros(m.nonZeros());
+  int* tp = t.outerIndexPtr();
+  const int* mp = m.outerIndexPtr();
+  const int* mc = m.innerIndexPtr();
+  const double* mv = m.valuePtr();
+  for (std::int64_t q = 0; q < m.nonZeros(); ++q) ++tp[mc[q] + 1];
+  for (std::int64_t c = 0; c < m.cols(); ++c) tp[c + 1] += tp[c];
+  LargeVector<int> next(tp, tp + m.cols());
+  for (std::int64_t i = 0; i < m.rows(); ++i)
+    for (int q = mp[i]; q < mp[i + 1]; ++q) {
+      const int o = next[static_cast<std::size_t>(mc[q])]++;
+      t.innerIndexPtr()[o] = static_cast<int>(i);
+      t.valuePtr()[o] = mv[q];
+    }
+  return t;
+}
+
 void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y) {
   const int* ptr = a.outerIndexPtr();
   const int* col = a.innerIndexPtr();
@@ -156,10 +208,13 @@ class BlockGaussSeidel final : public PairSmoother {
   BlockGaussSeidel(const SparseRowMatrix& a, std::int64_t block) : a_(a), block_(block) {
     const std::int64_t n = a.rows();
     inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
+    const int* ptr = a.outerIndexPtr();
+    const int* col = a.innerIndexPtr();
+    const double* val = a.valuePtr();
     for (std::int64_t i = 0; i < n; ++i) {
       double d = 0.0;
-      for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
-        if (it.col() == i) d = it.value();
+      for (int q = ptr[i]; q < ptr[i + 1]; ++q)
+        if (col[q] == i) d = val[q];
       if (d == 0.0) throw std::runtime_error("multigrid: zero diagonal in a coarse operator");
       inv_diag_[static_cast<std::size_t>(i)] = 1.0 / d;
     }
@@ -215,8 +270,8 @@ class BlockGaussSeidel final : public PairSmoother {
   }
   const SparseRowMatrix& a_;
   std::int64_t block_;
-  std::vector<double> inv_diag_;
-  mutable std::vector<double> old_;
+  LargeVector<double> inv_diag_;
+  mutable Pairs old_;
 };
 
 // Aggregates by strong couplings (serial, in row order: deterministic). Returns the
@@ -226,13 +281,16 @@ class BlockGaussSeidel final : public PairSmoother {
 // |a_ij| >= 0.25 max_k |a_ik| in both rows' terms, on the same scaled system, Example 1:
 // 9 / 10 / 10 iterations at 1.1e4 / 1.1e5 / 4.4e5 unknowns against 7 / 9 / 9, and 98
 // against 52 at alpha 2 with 4.3e4 unknowns.)
-std::int64_t aggregate(const SparseRowMatrix& a, double theta, std::vector<int>& agg) {
+std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg) {
   const std::int64_t n = a.rows();
-  std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
+  const int* ap = a.outerIndexPtr();
+  const int* ac = a.innerIndexPtr();
+  const double* av = a.valuePtr();
+  LargeVector<double> diag(static_cast<std::size_t>(n), 0.0);
   parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i)
-      for (SparseRowMatrix::InnerIterator it(a, i); it; ++it)
-        if (it.col() == i) diag[static_cast<std::size_t>(i)] = std::abs(it.value());
+      for (int q = ap[i]; q < ap[i + 1]; ++q)
+        if (ac[q] == i) diag[static_cast<std::size_t>(i)] = std::abs(av[q]);
   });
   // Both directions need the transpose's values; A's pattern is structurally symmetric on
   // the fine level (network edges) and on Galerkin levels, so look a_ji up by search.
@@ -245,19 +303,19 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, std::vector<int>&
     return (f != e && *f == i) ? a.valuePtr()[f - col] : 0.0;
   };
   // The strong graph, rows in parallel: marks over A's pattern, then compacted.
-  std::vector<char> is_strong(static_cast<std::size_t>(a.nonZeros()), 0);
-  std::vector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
-  std::vector<int> strong;
+  LargeVector<char> is_strong(static_cast<std::size_t>(a.nonZeros()), 0);
+  LargeVector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
+  LargeVector<int> strong;
   parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
   for (std::int64_t i = r0; i < r1; ++i) {
     int cnt = 0;
-    for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
-      const std::int64_t j = it.col();
+    for (int q = ap[i]; q < ap[i + 1]; ++q) {
+      const std::int64_t j = ac[q];
       if (j == i) continue;
-      if (std::abs(it.value() * value_at(j, i)) <
+      if (std::abs(av[q] * value_at(j, i)) <
           theta * theta * diag[static_cast<std::size_t>(i)] * diag[static_cast<std::size_t>(j)])
         continue;
-      is_strong[static_cast<std::size_t>(&it.value() - a.valuePtr())] = 1;
+      is_strong[static_cast<std::size_t>(q)] = 1;
       ++cnt;
     }
     strong_ptr[static_cast<std::size_t>(i + 1)] = cnt;
@@ -291,7 +349,7 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, std::vector<int>&
     ++count;
   }
   // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling).
-  const std::vector<int> phase1 = agg;
+  const LargeVector<int> phase1 = agg;
   for (std::int64_t i = 0; i < n; ++i) {
     if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
     // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
@@ -427,6 +485,73 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
   return c;
 }
 
+// The smoothed prolongator P = (I - omega D^-1 A) P0 (P0 piecewise constant on the
+// aggregates): row i is built directly from row i of A with its columns mapped to
+// aggregates (A P0 needs no product).
+SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg, std::int64_t nc,
+                                     double omega) {
+  const std::int64_t n = A.rows();
+  SparseRowMatrix p(n, nc);
+    LargeVector<int> row_nnz(static_cast<std::size_t>(n));
+    const int* ap = A.outerIndexPtr();
+    const int* ac = A.innerIndexPtr();
+    const double* av = A.valuePtr();
+    // At most one entry per entry of A (the diagonal's aggregate is i's own).
+    LargeVector<int> cols(static_cast<std::size_t>(A.nonZeros()));
+    LargeVector<double> vals(static_cast<std::size_t>(A.nonZeros()));
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = r0; i < r1; ++i) {
+        int* c = cols.data() + ap[i];
+        double* v = vals.data() + ap[i];
+        int cnt = 0;
+        double d = 0.0;
+        for (int q = ap[i]; q < ap[i + 1]; ++q)
+          if (ac[q] == i) d = av[q];
+        if (d == 0.0) d = 1.0;  // (checked again by the smoother)
+        const double f = omega / d;
+        const int own = agg[static_cast<std::size_t>(i)];
+        for (int q = ap[i]; q < ap[i + 1]; ++q) {
+          const int g = agg[static_cast<std::size_t>(ac[q])];
+          int k = 0;
+          while (k < cnt && c[k] != g) ++k;
+          if (k == cnt) {
+            c[cnt] = g;
+            v[cnt] = g == own ? 1.0 : 0.0;
+            ++cnt;
+          }
+          v[k] -= f * av[q];
+        }
+        // Sort the few entries by column; drop exact zeros (omega = 0: plain P0).
+        for (int x = 1; x < cnt; ++x)
+          for (int y = x; y > 0 && c[y - 1] > c[y]; --y) {
+            std::swap(c[y - 1], c[y]);
+            std::swap(v[y - 1], v[y]);
+          }
+        int keep = 0;
+        for (int x = 0; x < cnt; ++x)
+          if (v[x] != 0.0) {
+            c[keep] = c[x];
+            v[keep] = v[x];
+            ++keep;
+          }
+        row_nnz[static_cast<std::size_t>(i)] = keep;
+      }
+    });
+    std::int64_t nnz = 0;
+    for (int k : row_nnz) nnz += k;
+    p.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    int* pp = p.outerIndexPtr();
+    pp[0] = 0;
+    for (std::int64_t i = 0; i < n; ++i) pp[i + 1] = pp[i] + row_nnz[static_cast<std::size_t>(i)];
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = r0; i < r1; ++i) {
+        std::copy_n(cols.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.innerIndexPtr() + pp[i]);
+        std::copy_n(vals.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.valuePtr() + pp[i]);
+      }
+    });
+  return p;
+}
+
 }  // namespace
 
 struct Amg::Level {
@@ -437,8 +562,8 @@ struct Amg::Level {
   SparseRowMatrix r;  // restriction = p^T
   std::unique_ptr<PairSmoother> own_smoother;
   const PairSmoother* smoother = nullptr;
-  mutable std::vector<double> res, bc, xc;  // workspace
-  mutable std::vector<double> k_c1, k_v1, k_c2, k_v2, k_r1;  // K-cycle workspace (l >= 1)
+  mutable Pairs res, bc, xc;  // workspace
+  mutable Pairs k_c1, k_v1, k_c2, k_v2, k_r1;  // K-cycle workspace (l >= 1)
 };
 
 struct Amg::Coarse {
@@ -449,7 +574,6 @@ struct Amg::Coarse {
 Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const PairSmoother> fine_smoother)
     : fine_(std::move(fine_smoother)), opt_(opt) {
   if (a.rows() != a.cols()) throw std::invalid_argument("multigrid: matrix is not square");
-  if (!a.isCompressed()) throw std::invalid_argument("multigrid: matrix is not compressed");
   phases_ = {{"aggregate", 0.0}, {"prolongator", 0.0}, {"transpose", 0.0},
              {"galerkin", 0.0}, {"coarse_lu", 0.0}, {"smoothers", 0.0}};
   auto t_phase = Clock::now();
@@ -467,7 +591,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     const SparseRowMatrix& A = lev.a();
     const std::int64_t n = A.rows();
     info_.push_back({n, A.nonZeros()});
-    std::vector<int> agg;
+    LargeVector<int> agg;
     std::int64_t nc = n;
     if (n > opt.coarse_size && l + 1 < opt.max_levels) {
       // The strength threshold halves per level (coarse operators couple more weakly
@@ -479,7 +603,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     tick(0);
     if (nc >= n) {  // coarse enough, or no coarsening possible: solve directly here
       coarse_ = std::make_unique<Coarse>();
-      Eigen::SparseMatrix<double> col = A;
+      Eigen::SparseMatrix<double> col = to_eigen(A);
       coarse_->lu.compute(col);
       if (coarse_->lu.info() != Eigen::Success)
         throw std::runtime_error("multigrid: coarse operator is singular");
@@ -496,69 +620,9 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     constexpr double kMaxRowNonzeros = 30.0;
     if (static_cast<double>(A.nonZeros()) > kMaxRowNonzeros * static_cast<double>(n)) plain = true;
     const double omega = plain ? 0.0 : opt.prolongator_omega;
-    SparseRowMatrix p(n, nc);
-    {
-      std::vector<int> row_nnz(static_cast<std::size_t>(n));
-      const int* ap = A.outerIndexPtr();
-      const int* ac = A.innerIndexPtr();
-      const double* av = A.valuePtr();
-      // At most one entry per entry of A (the diagonal's aggregate is i's own).
-      std::vector<int> cols(static_cast<std::size_t>(A.nonZeros()));
-      std::vector<double> vals(static_cast<std::size_t>(A.nonZeros()));
-      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-        for (std::int64_t i = r0; i < r1; ++i) {
-          int* c = cols.data() + ap[i];
-          double* v = vals.data() + ap[i];
-          int cnt = 0;
-          double d = 0.0;
-          for (int q = ap[i]; q < ap[i + 1]; ++q)
-            if (ac[q] == i) d = av[q];
-          if (d == 0.0) d = 1.0;  // (checked again by the smoother)
-          const double f = omega / d;
-          const int own = agg[static_cast<std::size_t>(i)];
-          for (int q = ap[i]; q < ap[i + 1]; ++q) {
-            const int g = agg[static_cast<std::size_t>(ac[q])];
-            int k = 0;
-            while (k < cnt && c[k] != g) ++k;
-            if (k == cnt) {
-              c[cnt] = g;
-              v[cnt] = g == own ? 1.0 : 0.0;
-              ++cnt;
-            }
-            v[k] -= f * av[q];
-          }
-          // Sort the few entries by column; drop exact zeros (omega = 0: plain P0).
-          for (int x = 1; x < cnt; ++x)
-            for (int y = x; y > 0 && c[y - 1] > c[y]; --y) {
-              std::swap(c[y - 1], c[y]);
-              std::swap(v[y - 1], v[y]);
-            }
-          int keep = 0;
-          for (int x = 0; x < cnt; ++x)
-            if (v[x] != 0.0) {
-              c[keep] = c[x];
-              v[keep] = v[x];
-              ++keep;
-            }
-          row_nnz[static_cast<std::size_t>(i)] = keep;
-        }
-      });
-      std::int64_t nnz = 0;
-      for (int k : row_nnz) nnz += k;
-      p.resizeNonZeros(static_cast<Eigen::Index>(nnz));
-      int* pp = p.outerIndexPtr();
-      pp[0] = 0;
-      for (std::int64_t i = 0; i < n; ++i) pp[i + 1] = pp[i] + row_nnz[static_cast<std::size_t>(i)];
-      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-        for (std::int64_t i = r0; i < r1; ++i) {
-          std::copy_n(cols.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.innerIndexPtr() + pp[i]);
-          std::copy_n(vals.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.valuePtr() + pp[i]);
-        }
-      });
-    }
+    SparseRowMatrix p = smoothed_prolongator(A, agg, nc, omega);
     tick(1);
-    SparseRowMatrix r = p.transpose();
-    r.makeCompressed();
+    SparseRowMatrix r = transpose(p);
     tick(2);
     next_op = spgemm(r, spgemm(A, p));
     tick(3);
@@ -595,10 +659,7 @@ std::int64_t Amg::rows() const { return levels_.front()->a().rows(); }
 
 std::uint64_t Amg::bytes() const {
   std::uint64_t b = 0;
-  auto mat = [](const SparseRowMatrix& m) {
-    return static_cast<std::uint64_t>(m.nonZeros()) * (sizeof(double) + sizeof(int)) +
-           static_cast<std::uint64_t>(m.outerSize() + 1) * sizeof(int);
-  };
+  auto mat = [](const SparseRowMatrix& m) { return m.bytes(); };
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const Level& lev = *levels_[l];
     if (l > 0) b += mat(lev.own);  // level 0's matrix is the caller's
@@ -804,7 +865,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   KrylovWorkspace& ws = workspace ? *workspace : local;
   for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.s, &ws.z, &ws.t})
     if (vec->size() != sz) vec->assign(sz, 0.0);
-  std::vector<double>&r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &s = ws.s,
+  Pairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &s = ws.s,
                      &z = ws.z, &t = ws.t;
   std::fill(p.begin(), p.end(), 0.0);  // the recurrences start from p = v = 0
   std::fill(v.begin(), v.end(), 0.0);
@@ -814,13 +875,13 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   residual_pairs(a, b, x, r.data());
   rhat = r;
   std::array<double, 2> rho{1.0, 1.0}, alpha{1.0, 1.0}, omega{1.0, 1.0};
-  auto relres = [&](const std::vector<double>& rr) {
+  auto relres = [&](const Pairs& rr) {
     const auto q = norms2_pairs(rr.data(), n, measure);
     return std::sqrt(q[0] + q[1]) / bnorm;
   };
   double rel = relres(r);
   rep.history.push_back(rel);
-  auto apply_m = [&](const std::vector<double>& in, std::vector<double>& out) {
+  auto apply_m = [&](const Pairs& in, Pairs& out) {
     if (precond) precond->apply(in.data(), out.data());
     else out = in;
   };
@@ -917,9 +978,9 @@ KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, dou
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
   const auto m = static_cast<std::size_t>(std::max(1, keep));
-  std::vector<std::vector<double>> c(m, std::vector<double>(sz)), v(m, std::vector<double>(sz));
+  std::vector<Pairs> c(m, Pairs(sz)), v(m, Pairs(sz));
   std::vector<std::array<double, 2>> vv(m);
-  std::vector<double> r(sz);
+  Pairs r(sz);
   KrylovReport rep;
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;
@@ -987,7 +1048,7 @@ KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x,
   const auto t0 = Clock::now();
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
-  std::vector<double> r(sz), e(sz);
+  Pairs r(sz), e(sz);
   KrylovReport rep;
   const auto bn = norms2_pairs(b, n);
   const double bnorm = std::sqrt(bn[0] + bn[1]);

@@ -10,6 +10,8 @@
 //  - the two right-hand sides (u, v) share every pass over a matrix.
 #include <Eigen/SparseCore>
 
+#include "core/large_alloc.hpp"
+
 #include <algorithm>
 #include <cstdint>
 #include <functional>
@@ -20,10 +22,56 @@
 
 namespace isoparam::detail {
 
-using SparseRowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+/// Row-major CSR with 32-bit indices, columns sorted within a row, its arrays on huge
+/// pages (core/large_alloc.hpp). The accessors follow Eigen's names (outerIndexPtr: row
+/// starts, rows() + 1 of them; innerIndexPtr: columns; valuePtr: values).
+class SparseRowMatrix {
+ public:
+  SparseRowMatrix() = default;
+  SparseRowMatrix(std::int64_t rows, std::int64_t cols) { resize(rows, cols); }
+  /// rows x cols with no entries (every row start 0).
+  void resize(std::int64_t rows, std::int64_t cols) {
+    rows_ = rows;
+    cols_ = cols;
+    ptr_.assign(static_cast<std::size_t>(rows + 1), 0);
+    col_.clear();
+    val_.clear();
+  }
+  /// Room for nnz entries; their columns and values are the caller's to write.
+  void resizeNonZeros(std::int64_t nnz) {
+    col_.resize(static_cast<std::size_t>(nnz));
+    val_.resize(static_cast<std::size_t>(nnz));
+  }
+  std::int64_t rows() const { return rows_; }
+  std::int64_t cols() const { return cols_; }
+  std::int64_t nonZeros() const { return static_cast<std::int64_t>(col_.size()); }
+  int* outerIndexPtr() { return ptr_.data(); }
+  const int* outerIndexPtr() const { return ptr_.data(); }
+  int* innerIndexPtr() { return col_.data(); }
+  const int* innerIndexPtr() const { return col_.data(); }
+  double* valuePtr() { return val_.data(); }
+  const double* valuePtr() const { return val_.data(); }
+  /// Bytes of the three arrays.
+  std::uint64_t bytes() const {
+    return static_cast<std::uint64_t>(ptr_.size()) * sizeof(int) +
+           static_cast<std::uint64_t>(col_.size()) * (sizeof(int) + sizeof(double));
+  }
+
+ private:
+  std::int64_t rows_ = 0, cols_ = 0;
+  LargeVector<int> ptr_{0};
+  LargeVector<int> col_;
+  LargeVector<double> val_;
+};
+
+/// Conversions for callers and tests that build with Eigen, and for the coarse LU.
+SparseRowMatrix from_eigen(const Eigen::SparseMatrix<double, Eigen::RowMajor, int>& m);
+Eigen::SparseMatrix<double> to_eigen(const SparseRowMatrix& m);
+/// The transpose (columns sorted), built deterministically.
+SparseRowMatrix transpose(const SparseRowMatrix& m);
 
 /// A vector of n (u, v) pairs, interleaved: x[2*i] is u_i, x[2*i+1] is v_i.
-using Pairs = std::vector<double>;
+using Pairs = LargeVector<double>;
 
 /// The fine-level smoother can be swapped (the paper's line sweeps); it must improve the
 /// solution of A x = b for any b (not only the boundary right-hand side).
@@ -123,7 +171,7 @@ struct KrylovReport {
 /// BiCGSTAB's eight pair vectors, kept by a solver so that repeated solves allocate
 /// nothing (sized on first use).
 struct KrylovWorkspace {
-  std::vector<double> r, rhat, p, v, y, s, z, t;
+  Pairs r, rhat, p, v, y, s, z, t;
 };
 
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,

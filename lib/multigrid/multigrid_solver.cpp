@@ -56,7 +56,7 @@ struct MultigridSolver::Impl {
   MultigridOptions options;
   detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
   std::vector<double> scale, inv_scale;
-  std::vector<double> b, xp;       // the right side and iterate as pairs (solve())
+  detail::Pairs b, xp;           // the right side and iterate as pairs (solve())
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
   std::unique_ptr<detail::Amg> amg;
   std::uint64_t smoother_bytes = 0;
@@ -198,8 +198,8 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
     return rep;
   }
   const std::size_t n = sys.unknowns();
-  std::vector<double>& b = impl_->b;
-  std::vector<double>& xp = impl_->xp;
+  detail::Pairs& b = impl_->b;
+  detail::Pairs& xp = impl_->xp;
   bool zero_start = true;
   for (std::size_t i = 0; i < n; ++i) {
     b[2 * i] = sys.rhs[i][0] * impl_->scale[i];

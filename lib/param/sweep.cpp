@@ -27,6 +27,7 @@
 #include <exception>
 #include <cmath>
 
+#include "core/large_alloc.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/solver.hpp"
 #include "param/residual.hpp"
@@ -44,27 +45,11 @@ double seconds_since(Clock::time_point t0) {
 constexpr std::uint32_t kNone = kNoVertex;
 constexpr std::uint32_t kChunkRows = 2048;
 
-// Leaves trivially constructible elements uninitialized on resize: the row arrays are
-// written in parallel by the phases, so their pages are first touched there, not by a
-// serial zeroing pass (first touch is most of the cost of 100+ MB arrays).
+// Leaves trivially constructible elements uninitialized on resize, on huge pages: the row
+// arrays are written in parallel by the phases, so their pages are first touched there, not
+// by a serial zeroing pass (first touch is most of the cost of 100+ MB arrays).
 template <class T>
-struct DefaultInitAllocator : std::allocator<T> {
-  template <class U>
-  struct rebind {
-    using other = DefaultInitAllocator<U>;
-  };
-  DefaultInitAllocator() = default;
-  template <class U>
-  DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
-  template <class U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... A>
-  void construct(U* p, A&&... a) {
-    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-  }
-};
+using DefaultInitAllocator = detail::LargeAllocator<T, true>;
 
 struct Row {
   std::uint32_t self;    // state index of this row's vertex
@@ -93,7 +78,7 @@ struct LineSweepSolver::Impl {
   std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
   std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
   std::vector<Vec2> state;                       // unknowns, then fixed boundary values
-  mutable std::vector<Vec2> smooth_state;        // smoother: unknowns, then zeros
+  mutable detail::LargeVector<Vec2> smooth_state;  // smoother: unknowns, then zeros
   std::vector<double> partial;                   // residual scratch
   std::size_t periodic = 0;
   double setup_seconds = 0.0;

@@ -11,7 +11,7 @@ namespace isoparam::detail {
 namespace {
 
 std::vector<double> direct(const testing::GridSystem& s) {
-  Eigen::SparseMatrix<double> a = s.a;
+  Eigen::SparseMatrix<double> a = detail::to_eigen(s.a);
   Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(a);
   const auto n = a.rows();
   Eigen::MatrixX2d b(n, 2);

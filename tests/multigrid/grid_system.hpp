@@ -64,9 +64,9 @@ inline GridSystem grid_system(int m, double alpha, unsigned seed = 1) {
       s.b[static_cast<std::size_t>(2 * r)] = b0 + (s.b[static_cast<std::size_t>(2 * r)] - b0) * sc;
       s.b[static_cast<std::size_t>(2 * r + 1)] = b1 + (s.b[static_cast<std::size_t>(2 * r + 1)] - b1) * sc;
     }
-  s.a.resize(n, n);
-  s.a.setFromTriplets(t.begin(), t.end());
-  s.a.makeCompressed();
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> e(n, n);
+  e.setFromTriplets(t.begin(), t.end());
+  s.a = detail::from_eigen(e);
   return s;
 }
 

@@ -1,0 +1,70 @@
+#pragma once
+// Storage for the solvers' big arrays (matrices, hierarchy, Krylov vectors): blocks of 2 MiB
+// and more are mapped on their own and, on Linux, advised as transparent huge pages
+// (madvise(MADV_HUGEPAGE); a no-op where THP is off or the kernel lacks it).
+//
+// Why (measured, Example 1 at 1.1e5 / 1.1e6 unknowns, one thread, multigrid setup + solve):
+// with 4 KiB pages the first touch of fresh memory (page faults) and the TLB misses of the
+// solver's random column accesses cost 0.46 / 3.7 s; the same code on huge pages (glibc's
+// malloc told to use them for the whole process) 0.20 / 3.0 s. A library cannot set the
+// process's malloc tunables, so its own big arrays ask for huge pages themselves; the
+// advice is per mapping, no global state. Smaller blocks go to operator new.
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace isoparam::detail {
+
+/// Threshold and granule of the mapped blocks.
+inline constexpr std::size_t kLargePage = std::size_t{2} << 20;
+
+/// At least `bytes` (> 0) bytes, 2 MiB aligned when at least kLargePage; throws
+/// std::bad_alloc when the memory is not there.
+void* large_allocate(std::size_t bytes);
+/// Frees a block of large_allocate with the same `bytes`.
+void large_free(void* p, std::size_t bytes) noexcept;
+
+/// std::allocator-like, on large_allocate. kDefaultInit: resize() leaves trivially
+/// constructible elements unwritten (arrays filled in parallel are then first touched by
+/// the threads that fill them, not by a serial zeroing pass; mapped blocks read as zero).
+template <class T, bool kDefaultInit = false>
+struct LargeAllocator {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = LargeAllocator<U, kDefaultInit>;
+  };
+  LargeAllocator() = default;
+  template <class U>
+  LargeAllocator(const LargeAllocator<U, kDefaultInit>&) noexcept {}
+  T* allocate(std::size_t n) {
+    static_assert(alignof(T) <= alignof(std::max_align_t));
+    if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_alloc();
+    return static_cast<T*>(large_allocate(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept { large_free(p, n * sizeof(T)); }
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    if constexpr (kDefaultInit)
+      ::new (static_cast<void*>(p)) U;
+    else
+      ::new (static_cast<void*>(p)) U();
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+  template <class U>
+  bool operator==(const LargeAllocator<U, kDefaultInit>&) const noexcept {
+    return true;
+  }
+};
+
+/// A vector whose big blocks are huge-page backed (value-initialized like std::vector).
+template <class T>
+using LargeVector = std::vector<T, LargeAllocator<T>>;
+
+}  // namespace isoparam::detail
