@@ -53,11 +53,29 @@ namespace {
 
 constexpr std::int64_t kRowBlock = 4096;   // rows per parallel task in SpMV-like loops
 constexpr std::int64_t kSumBlock = 16384;  // pairs per partial sum in reductions
+constexpr std::int64_t kAggregateChunk = 32768;  // rows aggregated together (aggregate())
 
 template <class F>
 void parallel_rows(std::int64_t n, F&& f) {
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, kRowBlock),
                     [&](const tbb::blocked_range<std::int64_t>& r) { f(r.begin(), r.end()); });
+}
+
+// y = A x on rows [r0, r1).
+void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std::int64_t r0, std::int64_t r1) {
+  const int* ptr = a.outerIndexPtr();
+  const int* col = a.innerIndexPtr();
+  const double* val = a.valuePtr();
+  for (std::int64_t i = r0; i < r1; ++i) {
+    double su = 0.0, sv = 0.0;
+    for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+      const double w = val[q];
+      su += w * x[2 * col[q]];
+      sv += w * x[2 * col[q] + 1];
+    }
+    y[2 * i] = su;
+    y[2 * i + 1] = sv;
+  }
 }
 
 using Clock = std::chrono::steady_clock;
@@ -120,21 +138,7 @@ SparseRowMatrix transpose(const SparseRowMatrix& m) {
 }
 
 void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y) {
-  const int* ptr = a.outerIndexPtr();
-  const int* col = a.innerIndexPtr();
-  const double* val = a.valuePtr();
-  parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t i = r0; i < r1; ++i) {
-      double su = 0.0, sv = 0.0;
-      for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-        const double w = val[q];
-        su += w * x[2 * col[q]];
-        sv += w * x[2 * col[q] + 1];
-      }
-      y[2 * i] = su;
-      y[2 * i + 1] = sv;
-    }
-  });
+  parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) { spmv_rows(a, x, y, r0, r1); });
 }
 
 void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, double* r) {
@@ -157,30 +161,36 @@ void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, 
 
 namespace {
 
-// Deterministic sums over pairs: fixed blocks, partial sums added in block order.
-template <class F>
-std::array<double, 2> block_sums(std::int64_t n, F&& term) {
+// Deterministic sums over pairs: fixed blocks of kSumBlock pairs, partial sums added in
+// block order. `pre(i0, i1)` runs on a block's rows before its terms are summed: a pass that
+// writes a vector (an SpMV, an update) and the sums that read it share one sweep over memory.
+template <std::size_t K, class Pre, class F>
+std::array<double, K> fused_block_sums(std::int64_t n, Pre&& pre, F&& term) {
   const std::int64_t nb = (n + kSumBlock - 1) / kSumBlock;
-  std::vector<std::array<double, 2>> part(static_cast<std::size_t>(nb));
+  std::vector<std::array<double, K>> part(static_cast<std::size_t>(nb));
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nb, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
-      double s0 = 0.0, s1 = 0.0;
-      const std::int64_t e = std::min(n, (blk + 1) * kSumBlock);
-      for (std::int64_t i = blk * kSumBlock; i < e; ++i) {
-        const auto t = term(i);
-        s0 += t[0];
-        s1 += t[1];
+      const std::int64_t b = blk * kSumBlock, e = std::min(n, b + kSumBlock);
+      pre(b, e);
+      std::array<double, K> acc{};
+      for (std::int64_t i = b; i < e; ++i) {
+        const std::array<double, K> t = term(i);
+        for (std::size_t k = 0; k < K; ++k) acc[k] += t[k];
       }
-      part[static_cast<std::size_t>(blk)] = {s0, s1};
+      part[static_cast<std::size_t>(blk)] = acc;
     }
   });
-  std::array<double, 2> s{0.0, 0.0};
-  for (const auto& p : part) {
-    s[0] += p[0];
-    s[1] += p[1];
-  }
-  return s;
+  std::array<double, K> sum{};
+  for (const auto& p : part)
+    for (std::size_t k = 0; k < K; ++k) sum[k] += p[k];
+  return sum;
 }
+
+template <class F>
+std::array<double, 2> block_sums(std::int64_t n, F&& term) {
+  return fused_block_sums<2>(n, [](std::int64_t, std::int64_t) {}, std::forward<F>(term));
+}
+
 
 std::array<double, 2> dots_pairs(const double* x, const double* y, std::int64_t n) {
   return block_sums(n, [&](std::int64_t i) {
@@ -274,8 +284,8 @@ class BlockGaussSeidel final : public PairSmoother {
   mutable Pairs old_;
 };
 
-// Aggregates by strong couplings (serial, in row order: deterministic). Returns the
-// aggregate of each row and the number of aggregates.
+// Aggregates by strong couplings (in fixed chunks of rows, each in row order: deterministic).
+// Returns the aggregate of each row and the number of aggregates.
 // Strong: |a_ij a_ji| >= theta^2 a_ii a_jj, the classical symmetric measure, for the
 // nonsymmetric case through the geometric mean of the two couplings. (Tried first:
 // |a_ij| >= 0.25 max_k |a_ik| in both rows' terms, on the same scaled system, Example 1:
@@ -331,52 +341,78 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
         if (is_strong[static_cast<std::size_t>(q)]) strong[static_cast<std::size_t>(o++)] = a.innerIndexPtr()[q];
     }
   });
+  // The three phases run on fixed chunks of kAggregateChunk rows, in parallel: each chunk
+  // aggregates its own rows in row order and sees only its own rows (a coupling that
+  // leaves the chunk is ignored), so no aggregate crosses a chunk boundary and the result
+  // does not depend on the number of threads. (Serial over all rows, this was a fifth of
+  // the setup at 1.1e6 unknowns; the chunks cost no iteration there.)
   agg.assign(static_cast<std::size_t>(n), -1);
-  int count = 0;
-  auto nbrs = [&](std::int64_t i) {
-    return std::pair{strong.data() + strong_ptr[static_cast<std::size_t>(i)],
-                     strong.data() + strong_ptr[static_cast<std::size_t>(i + 1)]};
-  };
-  // Phase 1: a root whose strong neighbours are all free takes them.
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
-    auto [b, e] = nbrs(i);
-    bool free = true;
-    for (const int* p = b; p != e; ++p) free &= agg[static_cast<std::size_t>(*p)] < 0;
-    if (!free) continue;
-    agg[static_cast<std::size_t>(i)] = count;
-    for (const int* p = b; p != e; ++p) agg[static_cast<std::size_t>(*p)] = count;
-    ++count;
-  }
-  // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling).
-  const LargeVector<int> phase1 = agg;
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
-    // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
-    // not pull the row into a neighbouring aggregate.
-    double best = -1.0;
-    int target = -1;
-    auto [sb, se] = nbrs(i);
-    for (const int* p = sb; p != se; ++p) {
-      const int g = phase1[static_cast<std::size_t>(*p)];
-      const double v = std::abs(value_at(i, *p));
-      if (g >= 0 && v > best) {
-        best = v;
-        target = g;
+  const std::int64_t nchunks = (n + kAggregateChunk - 1) / kAggregateChunk;
+  std::vector<int> chunk_count(static_cast<std::size_t>(nchunks), 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nchunks, 1), [&](const tbb::blocked_range<std::int64_t>& cr) {
+    std::vector<int> phase1;
+    for (std::int64_t c = cr.begin(); c < cr.end(); ++c) {
+      const std::int64_t lo = c * kAggregateChunk, hi = std::min(n, lo + kAggregateChunk);
+      int* g = agg.data();
+      // The strong neighbours of i inside the chunk, visited in column order.
+      auto each_inside = [&](std::int64_t i, auto&& f) {
+        for (int q = strong_ptr[static_cast<std::size_t>(i)]; q < strong_ptr[static_cast<std::size_t>(i + 1)]; ++q) {
+          const int j = strong[static_cast<std::size_t>(q)];
+          if (j >= lo && j < hi) f(j);
+        }
+      };
+      int count = 0;
+      // Phase 1: a root whose strong neighbours are all free takes them.
+      for (std::int64_t i = lo; i < hi; ++i) {
+        if (g[i] >= 0) continue;
+        bool free = true;
+        each_inside(i, [&](int j) { free &= g[j] < 0; });
+        if (!free) continue;
+        g[i] = count;
+        each_inside(i, [&](int j) { g[j] = count; });
+        ++count;
       }
+      // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling),
+      // only through strong couplings: a weak one (a cluster vertex's outward edge) must not
+      // pull the row into a neighbouring aggregate.
+      phase1.assign(g + lo, g + hi);
+      for (std::int64_t i = lo; i < hi; ++i) {
+        if (phase1[static_cast<std::size_t>(i - lo)] >= 0) continue;
+        double best = -1.0;
+        int target = -1;
+        each_inside(i, [&](int j) {
+          const int a1 = phase1[static_cast<std::size_t>(j - lo)];
+          const double v = std::abs(value_at(i, j));
+          if (a1 >= 0 && v > best) {
+            best = v;
+            target = a1;
+          }
+        });
+        g[i] = target;
+      }
+      // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
+      for (std::int64_t i = lo; i < hi; ++i) {
+        if (g[i] >= 0) continue;
+        g[i] = count;
+        each_inside(i, [&](int j) {
+          if (g[j] < 0) g[j] = count;
+        });
+        ++count;
+      }
+      chunk_count[static_cast<std::size_t>(c)] = count;
     }
-    agg[static_cast<std::size_t>(i)] = target;
-  }
-  // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
-    agg[static_cast<std::size_t>(i)] = count;
-    auto [b, e] = nbrs(i);
-    for (const int* p = b; p != e; ++p)
-      if (agg[static_cast<std::size_t>(*p)] < 0) agg[static_cast<std::size_t>(*p)] = count;
-    ++count;
-  }
-  return count;
+  });
+  std::vector<std::int64_t> offset(static_cast<std::size_t>(nchunks) + 1, 0);
+  for (std::int64_t c = 0; c < nchunks; ++c)
+    offset[static_cast<std::size_t>(c + 1)] = offset[static_cast<std::size_t>(c)] + chunk_count[static_cast<std::size_t>(c)];
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nchunks, 1), [&](const tbb::blocked_range<std::int64_t>& cr) {
+    for (std::int64_t c = cr.begin(); c < cr.end(); ++c) {
+      const std::int64_t lo = c * kAggregateChunk, hi = std::min(n, lo + kAggregateChunk);
+      const int off = static_cast<int>(offset[static_cast<std::size_t>(c)]);
+      for (std::int64_t i = lo; i < hi; ++i) agg[static_cast<std::size_t>(i)] += off;
+    }
+  });
+  return offset.back();
 }
 
 // C = A * B for row-major CSR matrices, parallel over row blocks. Each row accumulates in
@@ -885,10 +921,12 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
     if (precond) precond->apply(in.data(), out.data());
     else out = in;
   };
+  // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
+  std::array<double, 2> rho_next = dots_pairs(rhat.data(), r.data(), n);
   rep.status = "max_iterations";
   while (rel > tol) {
     if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
-    const auto rho_new = dots_pairs(rhat.data(), r.data(), n);
+    const auto rho_new = rho_next;
     std::array<double, 2> beta{};
     bool restart = false;
     for (int c = 0; c < 2; ++c) {
@@ -906,8 +944,8 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       rho = {1.0, 1.0};
       alpha = {1.0, 1.0};
       omega = {1.0, 1.0};
-      const auto rr = dots_pairs(rhat.data(), r.data(), n);
-      if (rr[0] + rr[1] == 0.0) {
+      rho_next = dots_pairs(rhat.data(), r.data(), n);
+      if (rho_next[0] + rho_next[1] == 0.0) {
         rep.status = "breakdown";
         break;
       }
@@ -927,39 +965,51 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
     }
     rho = rho_new;
     apply_m(p, y);
-    spmv_pairs(a, y.data(), v.data());
-    const auto rv = dots_pairs(rhat.data(), v.data(), n);
+    const double* rh = rhat.data();
+    double* vp = v.data();
+    const auto rv = fused_block_sums<2>(
+        n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, y.data(), vp, i0, i1); },
+        [&](std::int64_t i) { return std::array<double, 2>{rh[2 * i] * vp[2 * i], rh[2 * i + 1] * vp[2 * i + 1]}; });
     for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
-    {
-      double* sp = s.data();
-      const double* rp = r.data();
-      const double* vp = v.data();
-      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-        for (std::int64_t i = r0; i < r1; ++i) {
-          sp[2 * i] = rp[2 * i] - alpha[0] * vp[2 * i];
-          sp[2 * i + 1] = rp[2 * i + 1] - alpha[1] * vp[2 * i + 1];
-        }
-      });
-    }
+    double* sp = s.data();
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      const double* rq = r.data();
+      for (std::int64_t i = r0; i < r1; ++i) {
+        sp[2 * i] = rq[2 * i] - alpha[0] * vp[2 * i];
+        sp[2 * i + 1] = rq[2 * i + 1] - alpha[1] * vp[2 * i + 1];
+      }
+    });
     apply_m(s, z);
-    spmv_pairs(a, z.data(), t.data());
-    const auto ts = dots_pairs(t.data(), s.data(), n);
-    const auto tt = dots_pairs(t.data(), t.data(), n);
-    for (int c = 0; c < 2; ++c) omega[c] = tt[c] != 0.0 ? ts[c] / tt[c] : 0.0;
-    {
-      double* rp = r.data();
-      const double *yp = y.data(), *zp = z.data(), *sp = s.data(), *tp = t.data();
-      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-        for (std::int64_t i = r0; i < r1; ++i)
-          for (int c = 0; c < 2; ++c) {
-            const std::int64_t k = 2 * i + c;
-            x[k] += alpha[c] * yp[k] + omega[c] * zp[k];
-            rp[k] = sp[k] - omega[c] * tp[k];
-          }
-      });
-    }
+    double* tp = t.data();
+    // t = A z with t . s and t . t (columns u, v) in the same pass.
+    const auto tst = fused_block_sums<4>(
+        n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, z.data(), tp, i0, i1); },
+        [&](std::int64_t i) {
+          return std::array<double, 4>{tp[2 * i] * sp[2 * i], tp[2 * i + 1] * sp[2 * i + 1],
+                                       tp[2 * i] * tp[2 * i], tp[2 * i + 1] * tp[2 * i + 1]};
+        });
+    for (int c = 0; c < 2; ++c) omega[c] = tst[2 + c] != 0.0 ? tst[c] / tst[2 + c] : 0.0;
+    // x and r updated, with ||W r||^2 and rhat . r of the new r in the same pass.
+    double* rp = r.data();
+    const double *yp = y.data(), *zp = z.data();
+    const auto upd = fused_block_sums<4>(
+        n,
+        [&](std::int64_t i0, std::int64_t i1) {
+          for (std::int64_t i = i0; i < i1; ++i)
+            for (int c = 0; c < 2; ++c) {
+              const std::int64_t k = 2 * i + c;
+              x[k] += alpha[c] * yp[k] + omega[c] * zp[k];
+              rp[k] = sp[k] - omega[c] * tp[k];
+            }
+        },
+        [&](std::int64_t i) {
+          const double w = measure ? measure[i] : 1.0;
+          const double u = w * rp[2 * i], vv = w * rp[2 * i + 1];
+          return std::array<double, 4>{u * u, vv * vv, rh[2 * i] * rp[2 * i], rh[2 * i + 1] * rp[2 * i + 1]};
+        });
+    rho_next = {upd[2], upd[3]};
     ++rep.iterations;
-    rel = relres(r);
+    rel = std::sqrt(upd[0] + upd[1]) / bnorm;
     rep.history.push_back(rel);
   }
   // Report the true residual, not the recurrence's.
