@@ -7,8 +7,9 @@
 // BiCGSTAB with IncompleteLUT (CGAL's default), and the paper's plain line sweep (small
 // systems only: it needs ~unknowns^0.96 sweeps). At the end it prints the table for the
 // README: time, iterations, bytes per unknown, the peers' time over the multigrid's, and
-// the 1-thread over 2-thread ratio.
-//   ./build/bench/multigrid_bench                       # everything (1e4 .. 1e7, ~15 min, 10 GB)
+// the 1-thread over 2-thread ratio. Each run is repeated (--reps, default 2) and the table
+// keeps the fastest repetition, the peers' as well as the multigrid's.
+//   ./build/bench/multigrid_bench                       # everything (1e4 .. 1e7, ~25 min, 10 GB)
 //   ./build/bench/multigrid_bench --max_unknowns=2e6    # without the 1e7 case
 //   ./build/bench/multigrid_bench --benchmark_filter=example1_76/
 #include <benchmark/benchmark.h>
@@ -105,8 +106,13 @@ void record(benchmark::State& st, const CaseSpec& spec, const std::string& solve
   st.counters["unknowns_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
   if (bytes > 0) st.counters["bytes_per_unknown"] = bytes;
   if (levels > 0) st.counters["levels"] = levels;
-  results()[spec.name][solver] = {n, r.setup_seconds + r.solve_seconds, static_cast<double>(r.iterations),
-                                  r.relative_residual, bytes, levels, r.converged};
+  // Repetitions: the table keeps the fastest (on a shared VM the slow outliers are the
+  // machine's, not the solver's: page faults of memory the guest touches first, neighbours).
+  const Row row{n, r.setup_seconds + r.solve_seconds, static_cast<double>(r.iterations),
+                r.relative_residual, bytes, levels, r.converged};
+  auto& rows = results()[spec.name];
+  const auto it = rows.find(solver);
+  if (it == rows.end() || row.seconds < it->second.seconds) rows[solver] = row;
 }
 
 // The case, or nullptr after SkipWithError (a case that cannot be built is reported, not
@@ -259,13 +265,23 @@ void print_table() {
 
 int main(int argc, char** argv) {
   double max_unknowns = 2e7;
-  for (int i = 1; i < argc; ++i)
-    if (std::strncmp(argv[i], "--max_unknowns=", 15) == 0) {
+  int reps = 2;
+  // This program's own flags, taken out of argv before Google Benchmark reads it.
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--reps=", 7) == 0) {
+      reps = std::atoi(argv[i] + 7);
+      if (reps < 1 || reps > 100) {
+        std::fprintf(stderr, "--reps must be in 1..100, got %s\n", argv[i] + 7);
+        return 2;
+      }
+    } else if (std::strncmp(argv[i], "--max_unknowns=", 15) == 0) {
       max_unknowns = std::atof(argv[i] + 15);
-      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
-      --argc;
-      break;
+    } else {
+      argv[kept++] = argv[i];
     }
+  }
+  argc = kept;
   std::vector<CaseSpec> specs;
   // Example 1 at lattice n: about 1.93 n^2 unknowns (76: 1.1e4, 240: 1.1e5, 760: 1.1e6,
   // 2280: 1e7).
@@ -299,6 +315,7 @@ int main(int argc, char** argv) {
       benchmark::RegisterBenchmark((spec.name + "/" + what).c_str(), fn)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1)
+          ->Repetitions(what == "warmup" ? 1 : reps)
           ->UseRealTime();
     };
     MultigridOptions ls;

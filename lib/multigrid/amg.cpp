@@ -54,6 +54,7 @@ namespace {
 constexpr std::int64_t kRowBlock = 4096;   // rows per parallel task in SpMV-like loops
 constexpr std::int64_t kSumBlock = 16384;  // pairs per partial sum in reductions
 constexpr std::int64_t kAggregateChunk = 32768;  // rows aggregated together (aggregate())
+constexpr int kSortedRowProducts = 48;            // spgemm: rows of at most this many products sort
 
 template <class F>
 void parallel_rows(std::int64_t n, F&& f) {
@@ -416,24 +417,41 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
 }
 
 // C = A * B for row-major CSR matrices, parallel over row blocks. Each row accumulates in
-// a dense per-task array in the fixed order of A's row and B's rows, and its columns are
-// sorted, so the result is the same for any number of threads.
+// a dense per-thread array in the fixed order of A's row and B's rows, and its columns are
+// sorted, so the result is the same for any number of threads. Blocks write their rows
+// into one scratch buffer at offsets from an upper bound on their entries (the products
+// they form), then the rows are packed into C: no per-block vectors (their first touch on
+// small pages was a third of the product's time at 1.1e6 unknowns).
 SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
   const std::int64_t n = a.rows();
   const std::int64_t m = b.cols();
   const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
-  struct Part {
-    std::vector<int> cols;
-    std::vector<double> vals;
-    std::vector<int> row_nnz;
-  };
-  std::vector<Part> parts(static_cast<std::size_t>(nblocks));
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
   const double* av = a.valuePtr();
   const int* bp = b.outerIndexPtr();
   const int* bc = b.innerIndexPtr();
   const double* bv = b.valuePtr();
+  // Upper bounds per block, then their offsets into the scratch buffer.
+  std::vector<std::int64_t> bound(static_cast<std::size_t>(nblocks) + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
+      std::int64_t k = 0;
+      for (int q = ap[lo]; q < ap[hi]; ++q) k += bp[ac[q] + 1] - bp[ac[q]];
+      bound[static_cast<std::size_t>(blk + 1)] = k;
+    }
+  });
+  for (std::int64_t blk = 0; blk < nblocks; ++blk)
+    bound[static_cast<std::size_t>(blk + 1)] += bound[static_cast<std::size_t>(blk)];
+  LargeAllocator<int, true> int_alloc;
+  LargeAllocator<double, true> dbl_alloc;
+  std::vector<int, LargeAllocator<int, true>> scratch_cols(int_alloc);
+  std::vector<double, LargeAllocator<double, true>> scratch_vals(dbl_alloc);
+  scratch_cols.resize(static_cast<std::size_t>(bound.back()));
+  scratch_vals.resize(static_cast<std::size_t>(bound.back()));
+  LargeVector<int> row_nnz(static_cast<std::size_t>(n));
+  std::vector<std::int64_t> block_nnz(static_cast<std::size_t>(nblocks) + 1, 0);
   // Dense accumulators of B's width, one per thread (allocated once, reset row by row: a
   // row's result does not depend on which thread computes it).
   struct Scratch {
@@ -452,14 +470,42 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
     std::vector<char>& used = sc.used;
     std::vector<int>& touched = sc.touched;
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
-      Part& part = parts[static_cast<std::size_t>(blk)];
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      part.row_nnz.reserve(static_cast<std::size_t>(hi - lo));
-      std::size_t bound = 0;  // products in this block: an upper bound on its entries
-      for (int q = ap[lo]; q < ap[hi]; ++q) bound += static_cast<std::size_t>(bp[ac[q] + 1] - bp[ac[q]]);
-      part.cols.reserve(bound);
-      part.vals.reserve(bound);
+      int* out_c = scratch_cols.data() + bound[static_cast<std::size_t>(blk)];
+      double* out_v = scratch_vals.data() + bound[static_cast<std::size_t>(blk)];
+      std::int64_t o = 0;
       for (std::int64_t i = lo; i < hi; ++i) {
+        // A row of few products (A P: ~12) is summed by a stable sort of its products by
+        // column (equal columns keep the product order, as in the dense accumulator), which
+        // stays in cache; longer rows use the dense accumulator.
+        std::int64_t products = 0;
+        for (int q = ap[i]; q < ap[i + 1]; ++q) products += bp[ac[q] + 1] - bp[ac[q]];
+        if (products <= kSortedRowProducts) {
+          std::pair<int, double> prod[kSortedRowProducts];
+          int np = 0;
+          for (int q = ap[i]; q < ap[i + 1]; ++q) {
+            const double w = av[q];
+            const int k = ac[q];
+            for (int z = bp[k]; z < bp[k + 1]; ++z) {
+              std::pair<int, double> e{bc[z], w * bv[z]};
+              int y = np++;
+              for (; y > 0 && prod[y - 1].first > e.first; --y) prod[y] = prod[y - 1];
+              prod[y] = e;
+            }
+          }
+          int cnt = 0;
+          for (int x = 0; x < np;) {
+            const int j = prod[x].first;
+            double v = 0.0;
+            for (; x < np && prod[x].first == j; ++x) v += prod[x].second;
+            out_c[o] = j;
+            out_v[o] = v;
+            ++o;
+            ++cnt;
+          }
+          row_nnz[static_cast<std::size_t>(i)] = cnt;
+          continue;
+        }
         touched.clear();
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
           const double w = av[q];
@@ -479,42 +525,40 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
         } else {
           std::sort(touched.begin(), touched.end());
         }
-        int cnt = 0;
         for (int j : touched) {
-          const double v = acc[static_cast<std::size_t>(j)];
+          // Structural zeros are kept (callers rely on the pattern).
+          out_c[o] = j;
+          out_v[o] = acc[static_cast<std::size_t>(j)];
+          ++o;
           acc[static_cast<std::size_t>(j)] = 0.0;
           used[static_cast<std::size_t>(j)] = 0;
-          // Structural zeros are kept (callers rely on the pattern; prune() drops them).
-          part.cols.push_back(j);
-          part.vals.push_back(v);
-          ++cnt;
         }
-        part.row_nnz.push_back(cnt);
+        row_nnz[static_cast<std::size_t>(i)] = static_cast<int>(touched.size());
       }
+      block_nnz[static_cast<std::size_t>(blk + 1)] = o;
     }
   });
-  std::vector<std::int64_t> offset(static_cast<std::size_t>(nblocks) + 1, 0);
   for (std::int64_t blk = 0; blk < nblocks; ++blk)
-    offset[static_cast<std::size_t>(blk + 1)] = offset[static_cast<std::size_t>(blk)] +
-                                                 static_cast<std::int64_t>(parts[static_cast<std::size_t>(blk)].cols.size());
-  const std::int64_t nnz = offset.back();
+    block_nnz[static_cast<std::size_t>(blk + 1)] += block_nnz[static_cast<std::size_t>(blk)];
+  const std::int64_t nnz = block_nnz.back();
   if (nnz > std::numeric_limits<int>::max()) throw std::runtime_error("multigrid: operator too large");
   SparseRowMatrix c(n, m);
   c.resizeNonZeros(nnz);
   int* cp = c.outerIndexPtr();
   int* cc = c.innerIndexPtr();
   double* cv = c.valuePtr();
-  cp[0] = 0;
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
-      const Part& part = parts[static_cast<std::size_t>(blk)];
-      const std::int64_t lo = blk * kRowBlock;
-      auto o = offset[static_cast<std::size_t>(blk)];
-      std::copy(part.cols.begin(), part.cols.end(), cc + o);
-      std::copy(part.vals.begin(), part.vals.end(), cv + o);
-      for (std::size_t q = 0; q < part.row_nnz.size(); ++q) {
-        o += part.row_nnz[q];
-        cp[lo + static_cast<std::int64_t>(q) + 1] = static_cast<int>(o);
+      const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
+      const std::int64_t src = bound[static_cast<std::size_t>(blk)];
+      const std::int64_t dst = block_nnz[static_cast<std::size_t>(blk)];
+      const std::int64_t len = block_nnz[static_cast<std::size_t>(blk + 1)] - dst;
+      std::copy_n(scratch_cols.data() + src, len, cc + dst);
+      std::copy_n(scratch_vals.data() + src, len, cv + dst);
+      std::int64_t o = dst;
+      for (std::int64_t i = lo; i < hi; ++i) {
+        o += row_nnz[static_cast<std::size_t>(i)];
+        cp[i + 1] = static_cast<int>(o);
       }
     }
   });
