@@ -53,7 +53,6 @@ namespace {
 
 constexpr std::int64_t kRowBlock = 4096;   // rows per parallel task in SpMV-like loops
 constexpr std::int64_t kSumBlock = 16384;  // pairs per partial sum in reductions
-constexpr std::int64_t kAggregateChunk = 32768;  // rows aggregated together (aggregate())
 constexpr int kSortedRowProducts = 48;            // spgemm: rows of at most this many products sort
 
 template <class F>
@@ -285,8 +284,11 @@ class BlockGaussSeidel final : public PairSmoother {
   mutable Pairs old_;
 };
 
-// Aggregates by strong couplings (in fixed chunks of rows, each in row order: deterministic).
-// Returns the aggregate of each row and the number of aggregates.
+// Aggregates by strong couplings (serial, in row order: deterministic). Returns the
+// aggregate of each row and the number of aggregates. (Tried: the same three phases on
+// fixed chunks of 32768 rows in parallel, couplings across chunks ignored: one iteration
+// fewer at 1.1e5 unknowns, the same 15 at 1.1e6, but 33 instead of 18 at 1e7, where
+// BiCGSTAB stalled near 1e-5 for ten iterations. Not kept.)
 // Strong: |a_ij a_ji| >= theta^2 a_ii a_jj, the classical symmetric measure, for the
 // nonsymmetric case through the geometric mean of the two couplings. (Tried first:
 // |a_ij| >= 0.25 max_k |a_ik| in both rows' terms, on the same scaled system, Example 1:
@@ -342,78 +344,52 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
         if (is_strong[static_cast<std::size_t>(q)]) strong[static_cast<std::size_t>(o++)] = a.innerIndexPtr()[q];
     }
   });
-  // The three phases run on fixed chunks of kAggregateChunk rows, in parallel: each chunk
-  // aggregates its own rows in row order and sees only its own rows (a coupling that
-  // leaves the chunk is ignored), so no aggregate crosses a chunk boundary and the result
-  // does not depend on the number of threads. (Serial over all rows, this was a fifth of
-  // the setup at 1.1e6 unknowns; the chunks cost no iteration there.)
   agg.assign(static_cast<std::size_t>(n), -1);
-  const std::int64_t nchunks = (n + kAggregateChunk - 1) / kAggregateChunk;
-  std::vector<int> chunk_count(static_cast<std::size_t>(nchunks), 0);
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nchunks, 1), [&](const tbb::blocked_range<std::int64_t>& cr) {
-    std::vector<int> phase1;
-    for (std::int64_t c = cr.begin(); c < cr.end(); ++c) {
-      const std::int64_t lo = c * kAggregateChunk, hi = std::min(n, lo + kAggregateChunk);
-      int* g = agg.data();
-      // The strong neighbours of i inside the chunk, visited in column order.
-      auto each_inside = [&](std::int64_t i, auto&& f) {
-        for (int q = strong_ptr[static_cast<std::size_t>(i)]; q < strong_ptr[static_cast<std::size_t>(i + 1)]; ++q) {
-          const int j = strong[static_cast<std::size_t>(q)];
-          if (j >= lo && j < hi) f(j);
-        }
-      };
-      int count = 0;
-      // Phase 1: a root whose strong neighbours are all free takes them.
-      for (std::int64_t i = lo; i < hi; ++i) {
-        if (g[i] >= 0) continue;
-        bool free = true;
-        each_inside(i, [&](int j) { free &= g[j] < 0; });
-        if (!free) continue;
-        g[i] = count;
-        each_inside(i, [&](int j) { g[j] = count; });
-        ++count;
+  int count = 0;
+  auto nbrs = [&](std::int64_t i) {
+    return std::pair{strong.data() + strong_ptr[static_cast<std::size_t>(i)],
+                     strong.data() + strong_ptr[static_cast<std::size_t>(i + 1)]};
+  };
+  // Phase 1: a root whose strong neighbours are all free takes them.
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
+    auto [b, e] = nbrs(i);
+    bool free = true;
+    for (const int* p = b; p != e; ++p) free &= agg[static_cast<std::size_t>(*p)] < 0;
+    if (!free) continue;
+    agg[static_cast<std::size_t>(i)] = count;
+    for (const int* p = b; p != e; ++p) agg[static_cast<std::size_t>(*p)] = count;
+    ++count;
+  }
+  // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling).
+  const LargeVector<int> phase1 = agg;
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
+    // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
+    // not pull the row into a neighbouring aggregate.
+    double best = -1.0;
+    int target = -1;
+    auto [sb, se] = nbrs(i);
+    for (const int* p = sb; p != se; ++p) {
+      const int g = phase1[static_cast<std::size_t>(*p)];
+      const double v = std::abs(value_at(i, *p));
+      if (g >= 0 && v > best) {
+        best = v;
+        target = g;
       }
-      // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling),
-      // only through strong couplings: a weak one (a cluster vertex's outward edge) must not
-      // pull the row into a neighbouring aggregate.
-      phase1.assign(g + lo, g + hi);
-      for (std::int64_t i = lo; i < hi; ++i) {
-        if (phase1[static_cast<std::size_t>(i - lo)] >= 0) continue;
-        double best = -1.0;
-        int target = -1;
-        each_inside(i, [&](int j) {
-          const int a1 = phase1[static_cast<std::size_t>(j - lo)];
-          const double v = std::abs(value_at(i, j));
-          if (a1 >= 0 && v > best) {
-            best = v;
-            target = a1;
-          }
-        });
-        g[i] = target;
-      }
-      // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
-      for (std::int64_t i = lo; i < hi; ++i) {
-        if (g[i] >= 0) continue;
-        g[i] = count;
-        each_inside(i, [&](int j) {
-          if (g[j] < 0) g[j] = count;
-        });
-        ++count;
-      }
-      chunk_count[static_cast<std::size_t>(c)] = count;
     }
-  });
-  std::vector<std::int64_t> offset(static_cast<std::size_t>(nchunks) + 1, 0);
-  for (std::int64_t c = 0; c < nchunks; ++c)
-    offset[static_cast<std::size_t>(c + 1)] = offset[static_cast<std::size_t>(c)] + chunk_count[static_cast<std::size_t>(c)];
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nchunks, 1), [&](const tbb::blocked_range<std::int64_t>& cr) {
-    for (std::int64_t c = cr.begin(); c < cr.end(); ++c) {
-      const std::int64_t lo = c * kAggregateChunk, hi = std::min(n, lo + kAggregateChunk);
-      const int off = static_cast<int>(offset[static_cast<std::size_t>(c)]);
-      for (std::int64_t i = lo; i < hi; ++i) agg[static_cast<std::size_t>(i)] += off;
-    }
-  });
-  return offset.back();
+    agg[static_cast<std::size_t>(i)] = target;
+  }
+  // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
+    agg[static_cast<std::size_t>(i)] = count;
+    auto [b, e] = nbrs(i);
+    for (const int* p = b; p != e; ++p)
+      if (agg[static_cast<std::size_t>(*p)] < 0) agg[static_cast<std::size_t>(*p)] = count;
+    ++count;
+  }
+  return count;
 }
 
 // C = A * B for row-major CSR matrices, parallel over row blocks. Each row accumulates in
