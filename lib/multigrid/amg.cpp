@@ -27,8 +27,15 @@
 //    (MultigridSolver: the paper's red/black line sweeps). The line sweeps need fewer
 //    cycles (7 / 9 / 11 / 14 against 11 / 13 / 15 / 18 at 1e4 .. 1e7 unknowns) but a
 //    cycle costs more and so does their setup (the tridiagonal factors): one thread,
-//    1.1e6 unknowns, 5.7 s against 4.5 s; 1e7, 66 s against 50 s. Gauss-Seidel is the
-//    default (bench/results/multigrid_scaling_2026-12-12.txt).
+//    1.1e6 unknowns, 6.2 s against 4.0 s; 1e7, 65 s against 48 s. Gauss-Seidel is the
+//    default (bench/results/multigrid_scaling_2026-12-17.txt).
+//  - Why the iterations creep (11 / 13 / 15 / 18): bench/contraction_bench.cpp. The
+//    two-level rate itself worsens with N (0.75 / 0.82 / 0.84 per cycle at 1e4 / 1e5 /
+//    1e6; 0.37 at every size on 5-point Poisson): first on the clusters of three vertices
+//    around a lattice point where F is near the iso value (an exact solve on them: 0.61 at
+//    1e4, 0.80 at 1e6), then on smooth error over the shallow top of the surface. Tried
+//    there without effect on the counts: smoothing P0 with the filtered operator (weak
+//    couplings lumped into the diagonal; coarse levels ~20% sparser, the same iterations).
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
 //    that; they stay as options. The nested start (coarse solution prolongated) starts at
 //    a relative residual of ~0.5 instead of 1 but saves no iteration: an option, off.
