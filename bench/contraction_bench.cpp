@@ -9,6 +9,8 @@
 //   clusters   v_cycle followed by an exact solve on every cluster of rows coupled by
 //              more than 0.35 of both diagonals (the vertices around a lattice point
 //              where F is close to the iso value).
+// With v_cycle, also the quality of the finest level's aggregates (worst_mu, and
+// mu_over_10: the share of aggregates worse than 10; aggregate_quality below).
 // Cases: the scaled matrix of (6) for Example 1 at three lattices, and the 5-point Poisson
 // matrix as the yardstick. Also reports seconds per cycle and the error's spread (the
 // share of unknowns holding half of its energy).
@@ -22,6 +24,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -120,6 +123,48 @@ std::vector<std::vector<std::int64_t>> tight_clusters(const SparseRowMatrix& a, 
   return out;
 }
 
+// Quality of the finest level's aggregates (Notay's mu(G)), on the symmetric M-matrix
+// with couplings -sqrt(a_ij a_ji) (its cycles contract as A's do): the largest ratio of
+// |v|_D^2 to v' A_G v over v not constant on G, A_G the aggregate's own couplings with
+// zero row sums (the Neumann matrix). The two-level rate of plain aggregation is bounded
+// by 1 - 1/max mu.
+struct Quality {
+  double worst = 0.0;
+  double share_over_10 = 0.0;
+};
+Quality aggregate_quality(const SparseRowMatrix& a) {
+  detail::LargeVector<int> agg;
+  const std::int64_t nc = detail::aggregate(a, detail::AmgOptions{}.strength, agg);
+  std::vector<std::vector<std::int64_t>> members(static_cast<std::size_t>(nc));
+  for (std::int64_t i = 0; i < a.rows(); ++i)
+    members[static_cast<std::size_t>(agg[static_cast<std::size_t>(i)])].push_back(i);
+  Quality q;
+  std::int64_t over = 0;
+  for (const auto& m : members) {
+    const auto k = static_cast<Eigen::Index>(m.size());
+    if (k < 2) continue;
+    Eigen::MatrixXd an = Eigen::MatrixXd::Zero(k, k), d = Eigen::MatrixXd::Zero(k, k);
+    for (Eigen::Index p = 0; p < k; ++p) {
+      const std::int64_t i = m[static_cast<std::size_t>(p)];
+      d(p, p) = entry(a, i, i);
+      for (Eigen::Index r = 0; r < k; ++r) {
+        if (r == p) continue;
+        const std::int64_t j = m[static_cast<std::size_t>(r)];
+        const double w = std::sqrt(std::max(0.0, entry(a, i, j) * entry(a, j, i)));
+        an(p, r) = -w;
+        an(p, p) += w;
+      }
+    }
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(an, d, Eigen::EigenvaluesOnly);
+    const double l2 = es.eigenvalues()(1);  // (0: the constants)
+    const double mu = l2 > 0.0 ? 1.0 / l2 : std::numeric_limits<double>::infinity();
+    q.worst = std::max(q.worst, mu);
+    over += mu > 10.0;
+  }
+  q.share_over_10 = static_cast<double>(over) / static_cast<double>(std::max<std::int64_t>(1, nc));
+  return q;
+}
+
 enum class Mode { VCycle, TwoLevel, Clusters };
 
 void run(benchmark::State& st, const SparseRowMatrix& a, Mode mode) {
@@ -200,6 +245,11 @@ void run(benchmark::State& st, const SparseRowMatrix& a, Mode mode) {
   st.counters["s_per_cycle"] = seconds / kCycles;
   st.counters["half_energy_share"] = static_cast<double>(half) / static_cast<double>(n);
   if (mode == Mode::Clusters) st.counters["clusters"] = static_cast<double>(clusters.size());
+  if (mode == Mode::VCycle) {
+    const Quality q = aggregate_quality(a);
+    st.counters["worst_mu"] = q.worst;
+    st.counters["mu_over_10"] = q.share_over_10;
+  }
 }
 
 struct Case {

@@ -36,6 +36,14 @@
 //    1e4, 0.80 at 1e6), then on smooth error over the shallow top of the surface. Tried
 //    there without effect on the counts: smoothing P0 with the filtered operator (weak
 //    couplings lumped into the diagonal; coarse levels ~20% sparser, the same iterations).
+//    The level-0 aggregates' quality mu (Notay) is at worst 35 / 48 / 65 (Poisson: 5.2).
+//    Splitting those of mu > 6 by their Fiedler vector flattens the two-level rate (0.56 /
+//    0.60 at 1e5 / 1e6) but level 1 then contracts badly (the stationary V diverges at
+//    1e6, worse with more or l1-weighted coarse sweeps: with R = P^T the coarse correction
+//    of a nonsymmetric operator is an oblique projection; K-cycle 0.55); in BiCGSTAB, splitting mu > 10: 8 / 10 / 12 iterations instead of
+//    11 / 13 / 15 at the same time (the local eigenproblems cost what the solve saves).
+//    Not kept; the lead for a flat count is a quality control that holds on the Galerkin
+//    levels too, with a flexible outer Krylov method around a K-cycle.
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
 //    that; they stay as options. The nested start (coarse solution prolongated) starts at
 //    a relative residual of ~0.5 instead of 1 but saves no iteration: an option, off.
@@ -291,6 +299,8 @@ class BlockGaussSeidel final : public PairSmoother {
   mutable Pairs old_;
 };
 
+}  // namespace
+
 // Aggregates by strong couplings (serial, in row order: deterministic). Returns the
 // aggregate of each row and the number of aggregates. (Tried: the same three phases on
 // fixed chunks of 32768 rows in parallel, couplings across chunks ignored: one iteration
@@ -398,6 +408,8 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
   }
   return count;
 }
+
+namespace {
 
 // C = A * B for row-major CSR matrices, parallel over row blocks. Each row accumulates in
 // a dense per-thread array in the fixed order of A's row and B's rows, and its columns are
@@ -1050,14 +1062,24 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
 KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                        std::int64_t max_iterations, double max_seconds, const Amg& precond,
                        int keep, const std::function<bool(std::int64_t, double)>& progress,
-                       const double* measure) {
+                       const double* measure, GcrWorkspace* workspace) {
   const auto t0 = Clock::now();
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
   const auto m = static_cast<std::size_t>(std::max(1, keep));
-  std::vector<Pairs> c(m, Pairs(sz)), v(m, Pairs(sz));
+  GcrWorkspace local;
+  GcrWorkspace& ws = workspace ? *workspace : local;
+  // (Re)sized only when the shape changes: every vector is written before it is read.
+  for (auto* set : {&ws.c, &ws.v}) {
+    if (set->size() != m) set->resize(m);
+    for (Pairs& p : *set)
+      if (p.size() != sz) p.assign(sz, 0.0);
+  }
+  if (ws.r.size() != sz) ws.r.assign(sz, 0.0);
+  std::vector<Pairs>& c = ws.c;
+  std::vector<Pairs>& v = ws.v;
+  Pairs& r = ws.r;
   std::vector<std::array<double, 2>> vv(m);
-  Pairs r(sz);
   KrylovReport rep;
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;

@@ -154,6 +154,11 @@ void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, 
 /// unknown, may be null) of (w_i x_i)^2.
 std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* w = nullptr);
 
+/// The aggregation of one level (Amg's, exposed for diagnostics): rows coupled by
+/// |a_ij a_ji| >= theta^2 |a_ii a_jj| grouped around roots; agg gets each row's aggregate,
+/// the return value is their number. Deterministic (serial, in row order).
+std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg);
+
 /// Search directions kept by the GCR of the K-cycle solver.
 inline constexpr int kGcrKeep = 4;
 
@@ -182,13 +187,20 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
                             const std::function<bool(std::int64_t, double)>& progress = {},
                             const double* measure = nullptr, KrylovWorkspace* workspace = nullptr);
 
+/// GCR's kept directions (c: preconditioned, v: their images) and residual, kept by a
+/// solver so that repeated solves allocate nothing (sized on first use).
+struct GcrWorkspace {
+  std::vector<Pairs> c, v;
+  Pairs r;
+};
+
 /// Flexible GCR on both columns (each its own coefficients), keeping the last `keep`
 /// search directions (ORTHOMIN(keep)): one preconditioner pass and one SpMV per iteration;
 /// the preconditioner may change from one application to the next (K-cycle).
 KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                        std::int64_t max_iterations, double max_seconds, const Amg& precond,
                        int keep, const std::function<bool(std::int64_t, double)>& progress = {},
-                       const double* measure = nullptr);
+                       const double* measure = nullptr, GcrWorkspace* workspace = nullptr);
 
 /// Stationary iteration x <- x + M^-1 (b - A x) with V-cycles.
 KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,

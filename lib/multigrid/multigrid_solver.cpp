@@ -58,6 +58,7 @@ struct MultigridSolver::Impl {
   std::vector<double> scale, inv_scale;
   detail::Pairs b, xp;           // the right side and iterate as pairs (solve())
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
+  detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
   std::unique_ptr<detail::Amg> amg;
   std::uint64_t smoother_bytes = 0;
   double setup_seconds = 0.0;
@@ -129,10 +130,15 @@ struct MultigridSolver::Impl {
     for (const auto& ph : amg->setup_phases()) phases.push_back(ph);
     b.assign(2 * n, 0.0);
     xp.assign(2 * n, 0.0);
-    if (options.cycle != MultigridOptions::Cycle::K)
+    if (options.cycle != MultigridOptions::Cycle::K) {
       for (auto* v : {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.s,
                       &krylov.z, &krylov.t})
         v->assign(2 * n, 0.0);
+    } else {
+      gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
+      gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
+      gcr.r.assign(2 * n, 0.0);
+    }
     setup_seconds = since(t0);
   }
 };
@@ -213,7 +219,8 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
       impl_->options.cycle == MultigridOptions::Cycle::K
           ? detail::gcr_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
                               control.max_iterations, control.max_seconds, *impl_->amg,
-                              detail::kGcrKeep, control.progress, impl_->inv_scale.data())
+                              detail::kGcrKeep, control.progress, impl_->inv_scale.data(),
+                              &impl_->gcr)
           : detail::bicgstab_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
                                    control.max_iterations, control.max_seconds,
                                    impl_->amg.get(), control.progress, impl_->inv_scale.data(),

@@ -90,6 +90,30 @@ TEST(Amg, StationaryVCyclesConvergeToo) {
   for (std::size_t k = 1; k < rep.history.size(); ++k) EXPECT_LT(rep.history[k], rep.history[k - 1]);
 }
 
+TEST(Amg, GcrReusesItsWorkspaceAndAgreesWithoutIt) {
+  const auto s = testing::grid_system(90, 0.5);
+  AmgOptions o;
+  o.cycle = 2;  // K-cycle: GCR is its outer method
+  Amg amg(s.a, o, nullptr);
+  std::vector<double> fresh(s.b.size(), 0.0);
+  const auto ref = gcr_pairs(s.a, s.b.data(), fresh.data(), 1e-10, 200, 60, amg, kGcrKeep);
+  ASSERT_TRUE(ref.converged) << ref.status;
+  GcrWorkspace ws;
+  std::vector<const double*> first;
+  for (int solve = 0; solve < 2; ++solve) {
+    std::vector<double> x(s.b.size(), 0.0);
+    const auto rep = gcr_pairs(s.a, s.b.data(), x.data(), 1e-10, 200, 60, amg, kGcrKeep, {}, nullptr, &ws);
+    EXPECT_EQ(x, fresh);  // leftovers of the last solve change nothing
+    EXPECT_EQ(rep.history, ref.history);
+    std::vector<const double*> now{ws.r.data()};
+    for (const auto& p : ws.c) now.push_back(p.data());
+    for (const auto& p : ws.v) now.push_back(p.data());
+    if (solve == 0) first = now;
+    else EXPECT_EQ(now, first);  // the second solve allocated nothing
+  }
+  ASSERT_EQ(ws.c.size(), static_cast<std::size_t>(kGcrKeep));
+}
+
 TEST(Amg, NonConvergenceIsAStatus) {
   const auto s = testing::grid_system(80, 0.5);
   std::vector<double> x(s.b.size(), 0.0);
