@@ -103,14 +103,16 @@ std::vector<std::vector<std::int64_t>> tight_clusters(const SparseRowMatrix& a, 
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](std::int64_t i) {
     while (parent[static_cast<std::size_t>(i)] != i)
-      i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+      i = parent[static_cast<std::size_t>(i)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
     return i;
   };
   for (std::int64_t i = 0; i < n; ++i)
     for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q) {
       const std::int64_t j = a.innerIndexPtr()[q];
       if (j <= i) continue;
-      if (std::abs(a.valuePtr()[q]) >= tau * entry(a, i, i) && std::abs(entry(a, j, i)) >= tau * entry(a, j, j)) {
+      if (std::abs(a.valuePtr()[q]) >= tau * entry(a, i, i) &&
+          std::abs(entry(a, j, i)) >= tau * entry(a, j, j)) {
         const std::int64_t fi = find(i), fj = find(j);
         if (fi != fj) parent[static_cast<std::size_t>(std::max(fi, fj))] = std::min(fi, fj);
       }
@@ -155,7 +157,8 @@ Quality aggregate_quality(const SparseRowMatrix& a) {
         an(p, p) += w;
       }
     }
-    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(an, d, Eigen::EigenvaluesOnly);
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(an, d,
+                                                                       Eigen::EigenvaluesOnly);
     const double l2 = es.eigenvalues()(1);  // (0: the constants)
     const double mu = l2 > 0.0 ? 1.0 / l2 : std::numeric_limits<double>::infinity();
     q.worst = std::max(q.worst, mu);
@@ -210,7 +213,8 @@ void run(benchmark::State& st, const SparseRowMatrix& a, Mode mode) {
           Eigen::MatrixXd rhs(static_cast<Eigen::Index>(cl.size()), 2);
           for (std::size_t p = 0; p < cl.size(); ++p)
             for (int col = 0; col < 2; ++col)
-              rhs(static_cast<Eigen::Index>(p), col) = -r[static_cast<std::size_t>(2 * cl[p] + col)];
+              rhs(static_cast<Eigen::Index>(p), col) =
+                  -r[static_cast<std::size_t>(2 * cl[p] + col)];
           const Eigen::MatrixXd d = lus[z].solve(rhs);
           for (std::size_t p = 0; p < cl.size(); ++p)
             for (int col = 0; col < 2; ++col)
@@ -270,10 +274,13 @@ int main(int argc, char** argv) {
     const bool example = c.name.rfind("example1", 0) == 0;
     for (Mode mode : {Mode::VCycle, Mode::TwoLevel, Mode::Clusters}) {
       if (mode == Mode::Clusters && !example) continue;
-      const char* label = mode == Mode::VCycle ? "v_cycle" : mode == Mode::TwoLevel ? "two_level" : "clusters";
+      const char* label = mode == Mode::VCycle     ? "v_cycle"
+                          : mode == Mode::TwoLevel ? "two_level"
+                                                   : "clusters";
       benchmark::RegisterBenchmark((c.name + "/" + label).c_str(),
                                    [&c, mode](benchmark::State& st) {
-                                     if (!c.matrix) c.matrix = std::make_shared<SparseRowMatrix>(c.make());
+                                     if (!c.matrix)
+                                       c.matrix = std::make_shared<SparseRowMatrix>(c.make());
                                      run(st, *c.matrix, mode);
                                    })
           ->Iterations(1)
