@@ -40,9 +40,11 @@
 //    Splitting those of mu > 6 by their Fiedler vector flattens the two-level rate (0.56 /
 //    0.60 at 1e5 / 1e6) but level 1 then contracts badly (the stationary V diverges at
 //    1e6, worse with more or l1-weighted coarse sweeps: with R = P^T the coarse correction
-//    of a nonsymmetric operator is an oblique projection; K-cycle 0.55); in BiCGSTAB,
-//    splitting mu > 10: 8 / 10 / 12 iterations instead of 11 / 13 / 15 at the same time
-//    (the local eigenproblems cost what the solve saves).
+//    of a nonsymmetric operator is an oblique projection; K-cycle 0.55). Splitting mu > 12:
+//    two-level 0.67 / 0.70, V 0.67 / 0.78 (the coarse levels then set the rate; the same
+//    split there changes nothing). In BiCGSTAB, splitting where a variant of mu on A's
+//    symmetric part exceeds 10: 8 / 10 / 12 iterations instead of 11 / 13 / 15 at the same
+//    time (the local eigenproblems cost what the solve saves).
 //    Not kept; the lead for a flat count is a quality control that holds on the Galerkin
 //    levels too, with a flexible outer Krylov method around a K-cycle.
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
