@@ -7,8 +7,8 @@
 //   two_level  the finest level's aggregation and prolongator, the next level solved
 //              exactly (max_levels 2): what the coarse levels add is the difference;
 //   clusters   v_cycle followed by an exact solve on every cluster of rows coupled by
-//              more than 0.35 of both diagonals (the vertices around a lattice point
-//              where F is close to the iso value).
+//              more than 0.35 of both diagonals (clusters side by side: block Jacobi) (the vertices
+//              around a lattice point where F is close to the iso value).
 // With v_cycle, also the quality of the finest level's aggregates (worst_mu, and
 // mu_over_10: the share of aggregates worse than 10; aggregate_quality below).
 // Cases: the scaled matrix of (6) for Example 1 at three lattices, and the 5-point Poisson
@@ -37,6 +37,7 @@
 #include "isoparam/system.hpp"
 #include "isoparam/topology.hpp"
 #include "multigrid/amg.hpp"
+#include "multigrid/scaled_system.hpp"
 
 using namespace isoparam;
 using detail::SparseRowMatrix;
@@ -52,17 +53,7 @@ SparseRowMatrix example1_matrix(std::int64_t n) {
   const Topology t = analyze_topology(s.mesh);
   const BoundaryMap b = map_boundary(s.mesh, t.boundary_loops.at(0), 0.5, BoundaryShape::Disk);
   const ConvexSystem sys = assemble_system(s, net, b, 0.5);
-  const auto rows = static_cast<std::int64_t>(sys.unknowns());
-  SparseRowMatrix a(rows, rows);
-  a.resizeNonZeros(static_cast<std::int64_t>(sys.nonzeros()));
-  for (std::int64_t r = 0; r < rows; ++r) {
-    const auto ur = static_cast<std::size_t>(r);
-    a.outerIndexPtr()[r + 1] = static_cast<int>(sys.row_offsets[ur + 1]);
-    for (std::uint64_t q = sys.row_offsets[ur]; q < sys.row_offsets[ur + 1]; ++q) {
-      a.innerIndexPtr()[q] = static_cast<int>(sys.columns[q]);
-      a.valuePtr()[q] = sys.values[q] * sys.symmetric_scale[ur];
-    }
-  }
+  const SparseRowMatrix a = detail::scaled_copy(sys, sys.symmetric_scale);
   return a;
 }
 
@@ -195,6 +186,7 @@ void run(benchmark::State& st, const SparseRowMatrix& a, Mode mode) {
   std::vector<double> x(n2), r(n2), c(n2);
   constexpr int kCycles = 40, kTail = 10;
   double log_tail = 0.0, seconds = 0.0;
+  bool diverged = false;
   for (auto _ : st) {
     std::mt19937_64 rng(1);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -225,14 +217,19 @@ void run(benchmark::State& st, const SparseRowMatrix& a, Mode mode) {
       for (double v : x) norm += v * v;
       norm = std::sqrt(norm);
       if (!(norm > 0.0) || !std::isfinite(norm)) {
-        st.SkipWithError("the iteration diverged or hit zero");
-        return;
+        diverged = true;
+        break;
       }
       if (k >= kCycles - kTail) log_tail += std::log(norm);  // |e| was 1 after the last step
       for (double& v : x) v /= norm;
     }
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (diverged) {
+      st.SkipWithError("the iteration diverged or hit zero");
+      break;
+    }
   }
+  if (diverged) return;
   // Spread: how many unknowns hold half of the (normalized) error's energy.
   std::vector<double> energy(static_cast<std::size_t>(n));
   for (std::int64_t i = 0; i < n; ++i) {

@@ -11,6 +11,7 @@
 #include "isoparam/error.hpp"
 #include "isoparam/solver.hpp"
 #include "multigrid/amg.hpp"
+#include "multigrid/scaled_system.hpp"
 
 namespace isoparam {
 
@@ -51,6 +52,24 @@ class LineSweepSmoother final : public detail::PairSmoother {
 
 }  // namespace
 
+namespace detail {
+SparseRowMatrix scaled_copy(const ConvexSystem& system, const std::vector<double>& scale) {
+  const std::size_t n = system.unknowns();
+  SparseRowMatrix a(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));
+  a.resizeNonZeros(static_cast<std::int64_t>(system.nonzeros()));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& range) {
+    for (std::size_t r = range.begin(); r < range.end(); ++r) {
+      a.outerIndexPtr()[r + 1] = static_cast<int>(system.row_offsets[r + 1]);
+      for (std::uint64_t q = system.row_offsets[r]; q < system.row_offsets[r + 1]; ++q) {
+        a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
+        a.valuePtr()[q] = system.values[q] * scale[r];
+      }
+    }
+  });
+  return a;
+}
+}  // namespace detail
+
 struct MultigridSolver::Impl {
   const ConvexSystem* sys = nullptr;
   MultigridOptions options;
@@ -78,8 +97,6 @@ struct MultigridSolver::Impl {
     if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
       throw InvalidInput("multigrid: the line-sweep smoother needs the 4*-network; pass it "
                          "or choose the Gauss-Seidel smoother");
-    a.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-    a.resizeNonZeros(static_cast<Eigen::Index>(system.nonzeros()));
     scale.assign(n, 1.0);
     if (system.symmetric_scale.size() == n) scale = system.symmetric_scale;
     inv_scale.resize(n);
@@ -89,16 +106,7 @@ struct MultigridSolver::Impl {
                            std::to_string(r) + " is not a positive finite number");
       inv_scale[r] = 1.0 / scale[r];
     }
-    a.outerIndexPtr()[0] = 0;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& range) {
-      for (std::size_t r = range.begin(); r < range.end(); ++r) {
-        a.outerIndexPtr()[r + 1] = static_cast<int>(system.row_offsets[r + 1]);
-        for (std::uint64_t q = system.row_offsets[r]; q < system.row_offsets[r + 1]; ++q) {
-          a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
-          a.valuePtr()[q] = system.values[q] * scale[r];
-        }
-      }
-    });
+    a = detail::scaled_copy(system, scale);
     if (n == 0) {
       setup_seconds = since(t0);
       return;
