@@ -11,9 +11,13 @@
 //              around a lattice point where F is close to the iso value).
 // With v_cycle, also the quality of the finest level's aggregates (worst_mu, and
 // mu_over_10: the share of aggregates worse than 10; aggregate_quality below).
-// Cases: the scaled matrix of (6) for Example 1 at three lattices, and the 5-point Poisson
-// matrix as the yardstick. Also reports seconds per cycle and the error's spread (the
-// share of unknowns holding half of its energy).
+// Also, with v_cycle, bicgstab_its: BiCGSTAB preconditioned by the cycle (as MultigridSolver
+// runs it) to a relative residual of 1e-10 on a pseudo-random right side.
+// Cases: the scaled matrix of (6) for Example 1 at three lattices (alpha 0.5, and alpha 0:
+// then the matrix is the network's graph Laplacian), a plane of a generic normal at three
+// lattices (the same local geometry at every size), balanced as the solver does and not
+// (MultigridOptions::balance), and the 5-point Poisson matrix as the yardstick. Also reports
+// seconds per cycle and the error's spread (the share of unknowns holding half of its energy).
 //   ./build/bench/contraction_bench
 //   ./build/bench/contraction_bench --benchmark_filter=example1_240
 #include <benchmark/benchmark.h>
@@ -36,6 +40,7 @@
 #include "isoparam/synthetic.hpp"
 #include "isoparam/system.hpp"
 #include "isoparam/topology.hpp"
+#include "isoparam/volume.hpp"
 #include "multigrid/amg.hpp"
 #include "multigrid/scaled_system.hpp"
 
@@ -44,17 +49,41 @@ using detail::SparseRowMatrix;
 
 namespace {
 
-// Row i of (6) times its symmetric scale, as MultigridSolver builds it.
-SparseRowMatrix example1_matrix(std::int64_t n) {
+// Row i of (6) of a field's disk (the surface's one boundary loop to the unit circle,
+// curve parameterization alpha) times its symmetric scale and, with `balance`, its column
+// balance factor, as MultigridSolver builds it (MultigridOptions::balance).
+SparseRowMatrix disk_matrix(const ScalarField& field, double iso, double alpha,
+                            bool balance = true) {
   McOptions mo;
   mo.brick = 64;
-  const IsoSurface s = extract_isosurface(*synthetic::example1(n), synthetic::example1_iso, mo);
+  const IsoSurface s = extract_isosurface(field, iso, mo);
   const FourStarNetwork net = build_network(s);
   const Topology t = analyze_topology(s.mesh);
-  const BoundaryMap b = map_boundary(s.mesh, t.boundary_loops.at(0), 0.5, BoundaryShape::Disk);
-  const ConvexSystem sys = assemble_system(s, net, b, 0.5);
-  const SparseRowMatrix a = detail::scaled_copy(sys, sys.symmetric_scale);
+  const BoundaryMap b = map_boundary(s.mesh, t.boundary_loops.at(0), alpha, BoundaryShape::Disk);
+  const ConvexSystem sys = assemble_system(s, net, b, alpha);
+  SparseRowMatrix a = detail::scaled_copy(sys, sys.symmetric_scale);
+  if (balance) detail::scale_rows(a, detail::column_balance(a));
   return a;
+}
+
+SparseRowMatrix example1_matrix(std::int64_t n, double alpha) {
+  return disk_matrix(*synthetic::example1(n), synthetic::example1_iso, alpha);
+}
+
+// A plane of a generic normal through (near) the centre of an n^3 lattice: no curvature,
+// so the local geometry of the network (vertex spacing, its short edges near lattice
+// points) has the same statistics at every n; only the count of unknowns changes.
+SparseRowMatrix plane_matrix(std::int64_t n, bool balance) {
+  Lattice l;
+  l.dims = {n, n, n};
+  const double nx = 0.31, ny = 0.47, nz = 0.83;
+  const double len = std::sqrt(nx * nx + ny * ny + nz * nz);
+  const double c = 0.5 * static_cast<double>(n - 1) * (nx + ny + nz) / len + 0.123;
+  ProceduralField field(
+      l, [=](double i, double j, double k) { return (nx * i + ny * j + nz * k) / len - c; },
+      "plane " + std::to_string(n) + "^3");
+  field.set_lipschitz(1.0);
+  return disk_matrix(field, 0.0, 0.5, balance);
 }
 
 SparseRowMatrix poisson_matrix(std::int64_t m) {
@@ -247,6 +276,13 @@ void run(benchmark::State& st, const SparseRowMatrix& a, Mode mode) {
   st.counters["half_energy_share"] = static_cast<double>(half) / static_cast<double>(n);
   if (mode == Mode::Clusters) st.counters["clusters"] = static_cast<double>(clusters.size());
   if (mode == Mode::VCycle) {
+    std::mt19937_64 rng(2);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    detail::Pairs b(n2), sol(n2, 0.0);
+    for (double& v : b) v = u(rng);
+    const detail::KrylovReport rep =
+        detail::bicgstab_pairs(a, b.data(), sol.data(), 1e-10, 500, 600.0, &amg);
+    st.counters["bicgstab_its"] = static_cast<double>(rep.iterations);
     const Quality q = aggregate_quality(a);
     st.counters["worst_mu"] = q.worst;
     st.counters["mu_over_10"] = q.share_over_10;
@@ -264,11 +300,21 @@ struct Case {
 int main(int argc, char** argv) {
   static std::vector<Case> cases;
   for (std::int64_t n : {76, 240, 760})
-    cases.push_back({"example1_" + std::to_string(n), nullptr, [n] { return example1_matrix(n); }});
+    cases.push_back(
+        {"example1_" + std::to_string(n), nullptr, [n] { return example1_matrix(n, 0.5); }});
+  for (std::int64_t n : {76, 240, 760})
+    cases.push_back(
+        {"example1_alpha0_" + std::to_string(n), nullptr, [n] { return example1_matrix(n, 0.0); }});
+  for (std::int64_t n : {60, 190, 600}) {
+    cases.push_back({"plane_" + std::to_string(n), nullptr, [n] { return plane_matrix(n, true); }});
+    cases.push_back(
+        {"plane_unbalanced_" + std::to_string(n), nullptr, [n] { return plane_matrix(n, false); }});
+  }
   for (std::int64_t m : {100, 330, 1000})
     cases.push_back({"poisson_" + std::to_string(m), nullptr, [m] { return poisson_matrix(m); }});
   for (Case& c : cases) {
-    const bool example = c.name.rfind("example1", 0) == 0;
+    const bool example =
+        c.name.rfind("example1_", 0) == 0 && c.name.find("alpha0") == std::string::npos;
     for (Mode mode : {Mode::VCycle, Mode::TwoLevel, Mode::Clusters}) {
       if (mode == Mode::Clusters && !example) continue;
       const char* label = mode == Mode::VCycle     ? "v_cycle"

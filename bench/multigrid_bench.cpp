@@ -333,6 +333,12 @@ int main(int argc, char** argv) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
       });
     }
+    // Without the column balance (MultigridOptions::balance), Gauss-Seidel, one thread.
+    MultigridOptions unbalanced = gs;
+    unbalanced.balance = false;
+    reg("multigrid_unbalanced/1", [spec, unbalanced](benchmark::State& st) {
+      run_multigrid(st, spec, 1, unbalanced, "multigrid_unbalanced/1");
+    });
     if (spec.approx_unknowns < 2e6) {
       MultigridOptions w;
       w.cycle = MultigridOptions::Cycle::W;

@@ -45,8 +45,32 @@
 //    split there changes nothing). In BiCGSTAB, splitting where a variant of mu on A's
 //    symmetric part exceeds 10: 8 / 10 / 12 iterations instead of 11 / 13 / 15 at the same
 //    time (the local eigenproblems cost what the solve saves).
-//    Not kept; the lead for a flat count is a quality control that holds on the Galerkin
-//    levels too, with a flexible outer Krylov method around a K-cycle.
+//  - Column balance (MultigridOptions::balance, column_balance below). On a plane of
+//    generic normal, whose local geometry is the same at every size, the two-level rate
+//    still worsened (0.69 / 0.78 / 0.86 at 6.6e3 / 6.9e4 / 6.9e5 unknowns) and its slowest
+//    error was the smoothest there is (e'Ae / e'De = 1e-5): the scaled rows' column sums
+//    differ from their row sums by up to 10%, and R = P^T then restricts smooth residuals
+//    with the wrong weights. Rows times y, A^T y = A 1: 0.68 / 0.77 / 0.78, slowest error
+//    local again (3e-2); one Gauss-Seidel sweep for y does as well as the exact y (a
+//    Jacobi sweep slightly worse: W 13 against 11). BiCGSTAB on the plane 10 / 12 / 15 ->
+//    9 / 11 / 12, with W-cycles 10 / 14 / 20 -> 9 / 11 / 11; ch2better disk 10 -> 9;
+//    Example 1 unchanged (its slowest error is not that one).
+//  - Tried on 2026-12-18, none flatter than the default (Example 1 at 1e4 / 1e5 / 1e6;
+//    default 11 / 13 / 15): Notay's pairwise aggregation with quality control (pairs kept
+//    where mu <= 4..20, two or three passes on the Galerkin operators), plain with K-cycles
+//    in GCR 23 / 28 at 1e4 / 1e5, smoothed 13 / 16 at 1e5 / 1e6 (three passes; two: 11 /
+//    17 at operator complexity 2.5); classical Ruge-Stueben
+//    coarsening with direct interpolation 7 / 10 / 13, operator complexity 2.0 against
+//    1.5, 4.5 s against 3.4 s at 1e6; the hierarchy of the geometric-mean symmetrization
+//    (-sqrt(a_ij a_ji)) as the preconditioner of A 13 / 14 / 15; prolongator damping
+//    4 / (3 rho(D^-1 A)) per level 11 / 12 / 14 (no faster); Gauss-Seidel over all rows in
+//    one block 12 / 13 / 14; exact solves on the finest aggregates as the smoother 10 / 11
+//    / 13 at three times the solve time; a wider edge clamp (a different surface: 0.05)
+//    10 / 10 / 12. The network's graph Laplacian (alpha 0) has a flat two-level rate (0.52
+//    / 0.55 / 0.59) and its V-cycle slows on the coarse levels (0.57 / 0.69 / 0.78), as
+//    5-point Poisson's does (0.42 / 0.51 / 0.58); at alpha 0.5 the finest level adds its
+//    own growth. The lead for a flat count stays a quality control that holds on the
+//    Galerkin levels too, with a flexible outer Krylov method around a K-cycle.
 //  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
 //    that; they stay as options. The nested start (coarse solution prolongated) starts at
 //    a relative residual of ~0.5 instead of 1 but saves no iteration: an option, off.
@@ -410,6 +434,53 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
     ++count;
   }
   return count;
+}
+
+std::vector<double> column_balance(const SparseRowMatrix& a) {
+  constexpr std::int64_t kBlock = 4096;
+  const std::int64_t n = a.rows();
+  const int* ap = a.outerIndexPtr();
+  const int* ac = a.innerIndexPtr();
+  const double* av = a.valuePtr();
+  std::vector<double> y(static_cast<std::size_t>(n), 1.0);
+  const std::int64_t nb = (n + kBlock - 1) / kBlock;
+  using Range = tbb::blocked_range<std::int64_t>;
+  tbb::parallel_for(Range(0, nb, 1), [&](const Range& r) {
+    for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      const std::int64_t lo = blk * kBlock, hi = std::min(n, lo + kBlock);
+      for (std::int64_t i = lo; i < hi; ++i) {
+        double s = 0.0, d = 0.0;
+        for (int q = ap[i]; q < ap[i + 1]; ++q) s += av[q];  // (a 1)_i
+        for (int q = ap[i]; q < ap[i + 1]; ++q) {
+          const std::int64_t j = ac[q];
+          if (j == i) {
+            d = av[q];
+            continue;
+          }
+          const int* b = ac + ap[j];
+          const int* e = ac + ap[j + 1];
+          const int* f = std::lower_bound(b, e, static_cast<int>(i));
+          const double aji = (f != e && *f == i) ? av[f - ac] : 0.0;
+          // Rows of this block before i are updated; every other row counts as 1.
+          s -= aji * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
+        }
+        const double v = d != 0.0 ? s / d : 1.0;
+        y[static_cast<std::size_t>(i)] = std::isfinite(v) ? std::clamp(v, 0.125, 8.0) : 1.0;
+      }
+    }
+  });
+  return y;
+}
+
+void scale_rows(SparseRowMatrix& a, const std::vector<double>& y) {
+  if (static_cast<std::int64_t>(y.size()) != a.rows())
+    throw std::invalid_argument("scale_rows: size mismatch");
+  const int* ap = a.outerIndexPtr();
+  double* av = a.valuePtr();
+  parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t i = r0; i < r1; ++i)
+      for (int q = ap[i]; q < ap[i + 1]; ++q) av[q] *= y[static_cast<std::size_t>(i)];
+  });
 }
 
 namespace {

@@ -159,6 +159,15 @@ std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double
 /// the return value is their number. Deterministic (serial, in row order).
 std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg);
 
+/// Row factors y for the column balance of a: diag(y) a has column sums close to its row
+/// sums, so that its symmetric part is (nearly) a weakly diagonally dominant M-matrix. One
+/// Gauss-Seidel sweep on a^T y = a 1 from y = 1, over fixed blocks of rows (Jacobi across
+/// blocks: the same factors for any number of threads); a needs a structurally symmetric
+/// pattern (a_ji is looked up where a_ij is stored). Factors are clamped to [1/8, 8].
+std::vector<double> column_balance(const SparseRowMatrix& a);
+/// Row i of a times y[i], rows in parallel.
+void scale_rows(SparseRowMatrix& a, const std::vector<double>& y);
+
 /// Search directions kept by the GCR of the K-cycle solver.
 inline constexpr int kGcrKeep = 4;
 

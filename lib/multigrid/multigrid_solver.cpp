@@ -111,7 +111,24 @@ struct MultigridSolver::Impl {
       setup_seconds = since(t0);
       return;
     }
-    phases.emplace_back("scaled_copy", since(t0));
+    double mark = since(t0);  // the end of the last phase recorded
+    auto phase = [&](const char* name) {
+      const double now = since(t0);
+      phases.emplace_back(name, now - mark);
+      mark = now;
+    };
+    phase("scaled_copy");
+    if (options.balance) {
+      // The rows' factors for the column balance (see MultigridOptions::balance); the
+      // stopping measure and the line sweeps' right side follow the final scale.
+      const std::vector<double> y = detail::column_balance(a);
+      detail::scale_rows(a, y);
+      for (std::size_t r = 0; r < n; ++r) {
+        scale[r] *= y[r];
+        inv_scale[r] = 1.0 / scale[r];
+      }
+    }
+    phase("balance");
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
@@ -122,7 +139,7 @@ struct MultigridSolver::Impl {
                        static_cast<std::uint64_t>(n) * 16;
       fine = std::move(s);
     }
-    phases.emplace_back("line_sweep", since(t0) - phases.back().second);
+    phase("line_sweep");
     detail::AmgOptions o;
     o.pre_sweeps = o.post_sweeps = options.sweeps;
     o.strength = options.strength;

@@ -1,11 +1,14 @@
 // Smoothed-aggregation AMG + BiCGSTAB on systems with the structure of (6).
+#include "multigrid/amg.hpp"
+
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <Eigen/SparseLU>
+#include <cmath>
+#include <vector>
 
 #include "grid_system.hpp"
-#include "multigrid/amg.hpp"
 
 namespace isoparam::detail {
 namespace {
@@ -15,7 +18,8 @@ std::vector<double> direct(const testing::GridSystem& s) {
   Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(a);
   const auto n = a.rows();
   Eigen::MatrixX2d b(n, 2);
-  for (Eigen::Index i = 0; i < n; ++i) b.row(i) << s.b[static_cast<std::size_t>(2 * i)], s.b[static_cast<std::size_t>(2 * i + 1)];
+  for (Eigen::Index i = 0; i < n; ++i)
+    b.row(i) << s.b[static_cast<std::size_t>(2 * i)], s.b[static_cast<std::size_t>(2 * i + 1)];
   Eigen::MatrixX2d x = lu.solve(b);
   std::vector<double> out(static_cast<std::size_t>(2 * n));
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -81,13 +85,68 @@ TEST(Amg, BitIdenticalForAnyThreadCount) {
   EXPECT_EQ(a.second, b.second);
 }
 
+// ||column sums - row sums||_2 of diag(y) a.
+double imbalance(const SparseRowMatrix& a, const std::vector<double>& y) {
+  std::vector<double> d(static_cast<std::size_t>(a.rows()), 0.0);
+  for (std::int64_t i = 0; i < a.rows(); ++i)
+    for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q) {
+      const double v = y[static_cast<std::size_t>(i)] * a.valuePtr()[q];
+      d[static_cast<std::size_t>(i)] += v;                     // row sum
+      d[static_cast<std::size_t>(a.innerIndexPtr()[q])] -= v;  // column sum
+    }
+  double s = 0.0;
+  for (double v : d) s += v * v;
+  return std::sqrt(s);
+}
+
+TEST(Amg, ColumnBalanceLeavesASymmetricMatrixAlone) {
+  // alpha 0: every weight 1/2 per curve, the scaled rows 4, -1, -1, -1, -1: symmetric.
+  const auto s = testing::grid_system(40, 0.0);
+  const std::vector<double> y = column_balance(s.a);
+  ASSERT_EQ(static_cast<std::int64_t>(y.size()), s.a.rows());
+  for (double v : y) EXPECT_NEAR(v, 1.0, 1e-12);
+}
+
+TEST(Amg, ColumnBalanceBringsColumnSumsToRowSums) {
+  for (double alpha : {0.5, 1.0, 2.0}) {
+    SCOPED_TRACE(alpha);
+    const auto s = testing::grid_system(60, alpha, 3);
+    const std::vector<double> ones(static_cast<std::size_t>(s.a.rows()), 1.0);
+    const std::vector<double> y = column_balance(s.a);
+    const double before = imbalance(s.a, ones), after = imbalance(s.a, y);
+    EXPECT_GT(before, 0.0);
+    EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
+    for (double v : y) {
+      EXPECT_GE(v, 0.125);
+      EXPECT_LE(v, 8.0);
+    }
+    // scale_rows applies the factors row by row.
+    SparseRowMatrix b = s.a;
+    scale_rows(b, y);
+    EXPECT_NEAR(imbalance(b, ones), after, 1e-12 * before);
+  }
+}
+
+TEST(Amg, ColumnBalanceIsTheSameForAnyThreadCount) {
+  const auto s = testing::grid_system(150, 1.0);  // 2.2e4 rows: several blocks
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    std::vector<double> y;
+    arena.execute([&] { y = column_balance(s.a); });
+    return y;
+  };
+  EXPECT_EQ(run(1), run(2));
+  EXPECT_EQ(run(1), run(tbb::this_task_arena::max_concurrency()));
+}
+
 TEST(Amg, StationaryVCyclesConvergeToo) {
   const auto s = testing::grid_system(80, 1.0);
   Amg amg(s.a, {}, nullptr);
   std::vector<double> x(s.b.size(), 0.0);
   const auto rep = vcycles_pairs(s.a, s.b.data(), x.data(), 1e-9, 300, 60, amg);
   EXPECT_TRUE(rep.converged);
-  for (std::size_t k = 1; k < rep.history.size(); ++k) EXPECT_LT(rep.history[k], rep.history[k - 1]);
+  for (std::size_t k = 1; k < rep.history.size(); ++k)
+    EXPECT_LT(rep.history[k], rep.history[k - 1]);
 }
 
 TEST(Amg, GcrReusesItsWorkspaceAndAgreesWithoutIt) {
@@ -102,14 +161,17 @@ TEST(Amg, GcrReusesItsWorkspaceAndAgreesWithoutIt) {
   std::vector<const double*> first;
   for (int solve = 0; solve < 2; ++solve) {
     std::vector<double> x(s.b.size(), 0.0);
-    const auto rep = gcr_pairs(s.a, s.b.data(), x.data(), 1e-10, 200, 60, amg, kGcrKeep, {}, nullptr, &ws);
+    const auto rep =
+        gcr_pairs(s.a, s.b.data(), x.data(), 1e-10, 200, 60, amg, kGcrKeep, {}, nullptr, &ws);
     EXPECT_EQ(x, fresh);  // leftovers of the last solve change nothing
     EXPECT_EQ(rep.history, ref.history);
     std::vector<const double*> now{ws.r.data()};
     for (const auto& p : ws.c) now.push_back(p.data());
     for (const auto& p : ws.v) now.push_back(p.data());
-    if (solve == 0) first = now;
-    else EXPECT_EQ(now, first);  // the second solve allocated nothing
+    if (solve == 0)
+      first = now;
+    else
+      EXPECT_EQ(now, first);  // the second solve allocated nothing
   }
   ASSERT_EQ(ws.c.size(), static_cast<std::size_t>(kGcrKeep));
 }

@@ -77,17 +77,20 @@ TEST(Multigrid, EqualsDirectOnEverySyntheticDiskAndAlpha) {
     }
 }
 
-TEST(Multigrid, EveryCycleAndTheNestedStartReachTheTolerance) {
+TEST(Multigrid, EveryCycleTheNestedStartAndNoBalanceReachTheTolerance) {
   const Built b = build(testing::example1_surface(48), 1.0);
   std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0});
   DirectSolver d(b.sys);
   ASSERT_TRUE(d.solve(xd, tight()).converged);
   for (const auto cycle : {MultigridOptions::Cycle::V, MultigridOptions::Cycle::W, MultigridOptions::Cycle::K})
-    for (bool nested : {false, true}) {
-      SCOPED_TRACE(std::to_string(static_cast<int>(cycle)) + (nested ? " nested" : ""));
+    for (bool nested : {false, true})
+    for (bool balance : {true, false}) {
+      SCOPED_TRACE(std::to_string(static_cast<int>(cycle)) + (nested ? " nested" : "") +
+                   (balance ? "" : " unbalanced"));
       MultigridOptions o;
       o.cycle = cycle;
       o.nested = nested;
+      o.balance = balance;
       MultigridSolver mg(b.sys, b.net, o);
       std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
       const SolveReport r = mg.solve(x, tight());
@@ -179,8 +182,8 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
     }
     EXPECT_GT(sizes.back(), 10 * sizes.front());
     // 1.9e3 -> 3.1e4 unknowns, where the plain sweep needs 16x more sweeps.
-    // Measured (n = 32, 64, 128): line sweeps 8 8 8 (alpha 0.5) and 6 8 8 (alpha 1); block
-    // Gauss-Seidel 13 13 15 and 11 15 15.
+    // Measured (n = 32, 64, 128) before the column balance: line sweeps 8 8 8 (alpha 0.5)
+    // and 6 8 8 (alpha 1); block Gauss-Seidel 13 13 15 and 11 15 15.
     const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 2 : 5;
     EXPECT_LE(its.back(), its.front() + slack) << alpha << ": " << its.front() << " -> " << its[1] << " -> " << its.back();
   }

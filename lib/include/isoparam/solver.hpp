@@ -166,6 +166,14 @@ struct MultigridOptions {
   /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
   /// the row-scaled system, the threshold halving per level.
   double strength = 0.08;
+  /// Column balance: each row of the scaled system also times a factor that brings its
+  /// column sums close to its row sums (one Gauss-Seidel sweep on the transposed system,
+  /// detail::column_balance). Where they differ, the coarse levels (R = P^T) miss the
+  /// smoothest error of the nonsymmetric matrix, more so the larger the surface: on a
+  /// plane of generic normal (7e5 unknowns) 15 iterations without, 12 with, W-cycles 20
+  /// and 11; 9 instead of 10 on the ch2better disk; the same counts on Example 1
+  /// (bench/contraction_bench.cpp, bench/multigrid_bench.cpp). Costs one pass over (6).
+  bool balance = true;
 };
 
 /// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
@@ -192,7 +200,7 @@ class MultigridSolver {
   std::size_t levels() const;
   /// Unknowns per level, finest first.
   std::vector<std::int64_t> level_sizes() const;
-  /// Setup seconds by phase: scaled_copy, line_sweep (the smoother's factorization),
+  /// Setup seconds by phase: scaled_copy, balance, line_sweep (the smoother's factorization),
   /// aggregate, prolongator, transpose, galerkin, coarse_lu, smoothers.
   std::vector<std::pair<std::string, double>> setup_phases() const;
   /// Bytes of the whole solver per unknown: hierarchy, its copy of (6), smoother and
