@@ -25,11 +25,12 @@
 //  - Smoothers: block Gauss-Seidel over fixed row blocks (Jacobi across blocks), parallel
 //    and independent of the thread count, on every level; or, on level 0, the caller's
 //    (MultigridSolver: the paper's red/black line sweeps). The line sweeps need fewer
-//    cycles (7 / 9 / 11 / 14 against 11 / 13 / 15 / 18 at 1e4 .. 1e7 unknowns) but a
+//    cycles (8 / 10 / 11 / 11 against 11 / 13 / 15 / 17 at 1e4 .. 1e7 unknowns) but a
 //    cycle costs more and so does their setup (the tridiagonal factors): one thread,
-//    1.1e6 unknowns, 6.2 s against 4.0 s; 1e7, 65 s against 48 s. Gauss-Seidel is the
-//    default (bench/results/multigrid_scaling_2026-12-17.txt).
-//  - Why the iterations creep (11 / 13 / 15 / 18): bench/contraction_bench.cpp. The
+//    1.1e6 unknowns, 4.2 s against 3.0 s; 1e7, 38 s against 28 s. Gauss-Seidel is the
+//    default (bench/results/multigrid_scaling_2026-12-18.txt).
+//  - Why the iterations creep (11 / 13 / 15 / 17; 18 at 1e7 without the column balance):
+//    bench/contraction_bench.cpp. The
 //    two-level rate itself worsens with N (0.75 / 0.82 / 0.84 per cycle at 1e4 / 1e5 /
 //    1e6; 0.37 at every size on 5-point Poisson): first on the clusters of three vertices
 //    around a lattice point where F is near the iso value (an exact solve on them: 0.61 at

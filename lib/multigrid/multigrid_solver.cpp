@@ -111,7 +111,7 @@ struct MultigridSolver::Impl {
       setup_seconds = since(t0);
       return;
     }
-    double mark = since(t0);  // the end of the last phase recorded
+    double mark = 0.0;  // the end of the last phase recorded (seconds since t0)
     auto phase = [&](const char* name) {
       const double now = since(t0);
       phases.emplace_back(name, now - mark);

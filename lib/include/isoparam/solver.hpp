@@ -151,10 +151,10 @@ struct MultigridOptions {
     W,  ///< two (a linear preconditioner: BiCGSTAB outside)
     K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
   };
-  /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (7 -> 14
-  /// against 11 -> 18 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
-  /// cost more, and the total was 15-45% higher at 1e5-1e7 unknowns on one and two
-  /// threads (bench/results/multigrid_scaling_2026-12-12.txt).
+  /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (8 -> 11
+  /// against 11 -> 17 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
+  /// cost more, and the total was 12-42% higher at 1e5-1e7 unknowns on one and two
+  /// threads (bench/results/multigrid_scaling_2026-12-18.txt).
   Smoother smoother = Smoother::GaussSeidel;
   Cycle cycle = Cycle::V;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
@@ -178,10 +178,10 @@ struct MultigridOptions {
 
 /// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
-/// symmetric_scale (lib/multigrid/amg.cpp says why this design, with the measurements
+/// symmetric_scale and its balance factor (lib/multigrid/amg.cpp says why this design, with the measurements
 /// that decided it); it stops on (6)'s own relative residual. The hierarchy and the
 /// smoother are built in the constructor. Iterations to 1e-10 on Example 1 at alpha 0.5
-/// (Gauss-Seidel / line sweeps): 11 / 7 at 1e4 unknowns, 18 / 14 at 1e7 (bench/
+/// (Gauss-Seidel / line sweeps): 11 / 8 at 1e4 unknowns, 17 / 11 at 1e7 (bench/
 /// multigrid_bench.cpp). Bit-identical for any number of threads.
 class MultigridSolver {
  public:
