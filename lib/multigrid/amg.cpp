@@ -86,6 +86,7 @@
 
 #include <Eigen/SparseLU>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -264,13 +265,19 @@ class BlockGaussSeidel final : public PairSmoother {
     const int* ptr = a.outerIndexPtr();
     const int* col = a.innerIndexPtr();
     const double* val = a.valuePtr();
-    for (std::int64_t i = 0; i < n; ++i) {
-      double d = 0.0;
-      for (int q = ptr[i]; q < ptr[i + 1]; ++q)
-        if (col[q] == i) d = val[q];
-      if (d == 0.0) throw std::runtime_error("multigrid: zero diagonal in a coarse operator");
-      inv_diag_[static_cast<std::size_t>(i)] = 1.0 / d;
-    }
+    std::atomic<bool> zero{false};  // any zero diagonal (order-free: a flag)
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      bool z = false;
+      for (std::int64_t i = r0; i < r1; ++i) {
+        double d = 0.0;
+        for (int q = ptr[i]; q < ptr[i + 1]; ++q)
+          if (col[q] == i) d = val[q];
+        z |= d == 0.0;
+        inv_diag_[static_cast<std::size_t>(i)] = d != 0.0 ? 1.0 / d : 0.0;
+      }
+      if (z) zero.store(true, std::memory_order_relaxed);
+    });
+    if (zero.load()) throw std::runtime_error("multigrid: zero diagonal in a coarse operator");
     old_.assign(static_cast<std::size_t>(2 * n), 0.0);
   }
   void pre(const double* b, double* x) const override { sweep<false>(b, x, false); }
@@ -407,24 +414,31 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
     ++count;
   }
   // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling).
-  const LargeVector<int> phase1 = agg;
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
-    // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
-    // not pull the row into a neighbouring aggregate.
-    double best = -1.0;
-    int target = -1;
-    auto [sb, se] = nbrs(i);
-    for (const int* p = sb; p != se; ++p) {
-      const int g = phase1[static_cast<std::size_t>(*p)];
-      const double v = std::abs(value_at(i, *p));
-      if (g >= 0 && v > best) {
-        best = v;
-        target = g;
+  // Each row reads phase 1's result and writes only its own entry: rows in parallel, the
+  // same result as in row order.
+  LargeVector<int> phase1(static_cast<std::size_t>(n));
+  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    std::copy(agg.begin() + r0, agg.begin() + r1, phase1.begin() + r0);
+  });
+  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t i = r0; i < r1; ++i) {
+      if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
+      // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
+      // not pull the row into a neighbouring aggregate.
+      double best = -1.0;
+      int target = -1;
+      auto [sb, se] = nbrs(i);
+      for (const int* p = sb; p != se; ++p) {
+        const int g = phase1[static_cast<std::size_t>(*p)];
+        const double v = std::abs(value_at(i, *p));
+        if (g >= 0 && v > best) {
+          best = v;
+          target = g;
+        }
       }
+      agg[static_cast<std::size_t>(i)] = target;
     }
-    agg[static_cast<std::size_t>(i)] = target;
-  }
+  });
   // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
   for (std::int64_t i = 0; i < n; ++i) {
     if (agg[static_cast<std::size_t>(i)] >= 0) continue;
