@@ -336,7 +336,8 @@ class BlockGaussSeidel final : public PairSmoother {
 
 }  // namespace
 
-// Aggregates by strong couplings (serial, in row order: deterministic). Returns the
+// Aggregates by strong couplings (roots serially in row order, the strong graph and phase 2
+// row-parallel: deterministic). Returns the
 // aggregate of each row and the number of aggregates. (Tried: the same three phases on
 // fixed chunks of 32768 rows in parallel, couplings across chunks ignored: one iteration
 // fewer at 1.1e5 unknowns, the same 15 at 1.1e6, but 33 instead of 18 at 1e7, where

@@ -156,7 +156,8 @@ std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double
 
 /// The aggregation of one level (Amg's, exposed for diagnostics): rows coupled by
 /// |a_ij a_ji| >= theta^2 |a_ii a_jj| grouped around roots; agg gets each row's aggregate,
-/// the return value is their number. Deterministic (serial, in row order).
+/// the return value is their number. Deterministic: roots are picked serially in row
+/// order, the rest runs row-parallel with the same result for any thread count.
 std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg);
 
 /// Row factors y for the column balance of a: diag(y) a has column sums close to its row
