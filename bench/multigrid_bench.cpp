@@ -333,11 +333,16 @@ int main(int argc, char** argv) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
       });
     }
-    // Without the column balance (MultigridOptions::balance), Gauss-Seidel, one thread.
+    // Without the column balance (MultigridOptions::balance), one thread.
     MultigridOptions unbalanced = gs;
     unbalanced.balance = false;
     reg("multigrid_unbalanced/1", [spec, unbalanced](benchmark::State& st) {
       run_multigrid(st, spec, 1, unbalanced, "multigrid_unbalanced/1");
+    });
+    MultigridOptions ls_unbalanced = ls;
+    ls_unbalanced.balance = false;
+    reg("multigrid_unbalanced_line_sweep/1", [spec, ls_unbalanced](benchmark::State& st) {
+      run_multigrid(st, spec, 1, ls_unbalanced, "multigrid_unbalanced_line_sweep/1");
     });
     if (spec.approx_unknowns < 2e6) {
       MultigridOptions w;

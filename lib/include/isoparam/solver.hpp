@@ -171,15 +171,16 @@ struct MultigridOptions {
   /// detail::column_balance). Where they differ, the coarse levels (R = P^T) miss the
   /// smoothest error of the nonsymmetric matrix, more so the larger the surface: on a
   /// plane of generic normal (7e5 unknowns) 15 iterations without, 12 with, W-cycles 20
-  /// and 11; 9 instead of 10 on the ch2better disk; the same counts on Example 1
+  /// and 11; 9 instead of 10 on the ch2better disk; on Example 1 the same counts up to
+  /// 1e6 unknowns and 17 instead of 18 at 1e7, with the line sweeps 11 instead of 14
   /// (bench/contraction_bench.cpp, bench/multigrid_bench.cpp). Costs one pass over (6).
   bool balance = true;
 };
 
 /// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
-/// symmetric_scale and its balance factor (lib/multigrid/amg.cpp says why this design, with the measurements
-/// that decided it); it stops on (6)'s own relative residual. The hierarchy and the
+/// symmetric_scale and its balance factor (lib/multigrid/amg.cpp says why this design,
+/// with the measurements that decided it); it stops on (6)'s own relative residual. The hierarchy and the
 /// smoother are built in the constructor. Iterations to 1e-10 on Example 1 at alpha 0.5
 /// (Gauss-Seidel / line sweeps): 11 / 8 at 1e4 unknowns, 17 / 11 at 1e7 (bench/
 /// multigrid_bench.cpp). Bit-identical for any number of threads.
