@@ -84,6 +84,7 @@ SolveControl solve_control(const ParamOptions& o) {
   c.residual_every = o.residual_every;
   c.progress = o.progress;
   c.multigrid_smoother = o.multigrid_smoother;
+  c.multigrid_cycle = o.multigrid_cycle;
   return c;
 }
 
@@ -410,6 +411,7 @@ SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& netw
       try {
         MultigridOptions mo;
         mo.smoother = control.multigrid_smoother;
+        mo.cycle = control.multigrid_cycle;
         MultigridSolver s(system, network, mo);
         SolveControl c = control;
         if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);

@@ -409,5 +409,31 @@ TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
   expect_usage_error("flatten --resample 3 -o e.obj", "NxM");
 }
 
+// The multigrid solver's options from the command line: the paper's line sweeps with
+// W-cycles reach the same uv as the default (Gauss-Seidel, V) in no more iterations; a bad
+// cycle name is an error that names the option.
+TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
+  const Result a = run("flatten synthetic:example1:48 --solver multigrid --report a.json -o a.obj");
+  ASSERT_EQ(a.status, 0) << a.err;
+  const Result b = run(
+      "flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
+      "--multigrid-cycle w --report b.json -o b.obj");
+  ASSERT_EQ(b.status, 0) << b.err;
+  const auto ja = nlohmann::json::parse(read_text(path("a.json")));
+  const auto jb = nlohmann::json::parse(read_text(path("b.json")));
+  for (const auto* j : {&ja, &jb}) {
+    EXPECT_EQ((*j)["solve"]["solver"], "multigrid");
+    EXPECT_TRUE((*j)["solve"]["converged"].get<bool>());
+  }
+  EXPECT_LE(jb["solve"]["iterations"].get<int>(), ja["solve"]["iterations"].get<int>());
+  const MeshWithUv ma = read_mesh(path("a.obj").string()), mb = read_mesh(path("b.obj").string());
+  ASSERT_EQ(ma.uv.size(), mb.uv.size());
+  double diff = 0.0;
+  for (std::size_t i = 0; i < ma.uv.size(); ++i)
+    diff = std::max({diff, std::abs(ma.uv[i][0] - mb.uv[i][0]), std::abs(ma.uv[i][1] - mb.uv[i][1])});
+  EXPECT_LT(diff, 1e-6);
+  expect_usage_error("flatten --solver multigrid --multigrid-cycle x -o e.obj", "--multigrid-cycle");
+}
+
 }  // namespace
 }  // namespace isoparam

@@ -34,6 +34,7 @@ struct FlattenArgs {
   std::string boundary = "disk";
   std::string solver = "auto";
   std::string multigrid_smoother = "gauss-seidel";
+  std::string multigrid_cycle = "v";
   std::string crop;
   std::string raw;
   std::string output;
@@ -114,6 +115,14 @@ int run_flatten(FlattenArgs& a) {
   else
     throw InvalidInput("--multigrid-smoother: '" + a.multigrid_smoother +
                        "' is not line-sweep or gauss-seidel");
+  if (a.multigrid_cycle == "v")
+    opt.param.multigrid_cycle = MultigridCycle::V;
+  else if (a.multigrid_cycle == "w")
+    opt.param.multigrid_cycle = MultigridCycle::W;
+  else if (a.multigrid_cycle == "k")
+    opt.param.multigrid_cycle = MultigridCycle::K;
+  else
+    throw InvalidInput("--multigrid-cycle: '" + a.multigrid_cycle + "' is not v, w or k");
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
   opt.param.max_seconds = a.max_seconds;
@@ -245,6 +254,9 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--multigrid-smoother", args->multigrid_smoother,
                   "Finest-level smoother of the multigrid solver: gauss-seidel (default, "
                   "measured faster) or line-sweep (the paper's red/black line sweeps)");
+  sub->add_option("--multigrid-cycle", args->multigrid_cycle,
+                  "Cycle of the multigrid solver: v (default, measured fastest), w (two coarse "
+                  "visits; with line-sweep the fewest iterations) or k (Notay's K-cycle)");
   sub->add_option("--crop", args->crop,
                   "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
   sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");

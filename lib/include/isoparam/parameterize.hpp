@@ -36,6 +36,13 @@ enum class MultigridSmoother {
   GaussSeidel,  ///< block Gauss-Seidel over fixed row blocks
 };
 
+/// How the multigrid solver visits its coarse levels (solver.hpp, MultigridOptions).
+enum class MultigridCycle {
+  V,  ///< one coarse cycle per level visit
+  W,  ///< two (a linear preconditioner: BiCGSTAB outside)
+  K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
+};
+
 struct ParamOptions {
   double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
   BoundaryShape boundary = BoundaryShape::Disk;
@@ -51,6 +58,9 @@ struct ParamOptions {
   std::int64_t residual_every = 1;
   /// Multigrid solver: its finest-level smoother (default: the measured faster one).
   MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
+  /// Multigrid solver: its cycle (default V, the measured fastest; the line sweeps with W
+  /// need the fewest and flattest iterations).
+  MultigridCycle multigrid_cycle = MultigridCycle::V;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

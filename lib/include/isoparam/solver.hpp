@@ -29,8 +29,9 @@ struct SolveControl {
   /// residual_history then has one entry per check. Must be >= 1.
   std::int64_t residual_every = 1;
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
-  /// The multigrid solver's finest-level smoother, when solve_system runs it.
+  /// The multigrid solver's finest-level smoother and cycle, when solve_system runs it.
   MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
+  MultigridCycle multigrid_cycle = MultigridCycle::V;
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);
@@ -146,11 +147,7 @@ struct MultigridOptions {
   /// LineSweep: the paper's red/black line sweeps on the finest level (needs the network);
   /// GaussSeidel: block Gauss-Seidel over fixed row blocks on every level.
   using Smoother = MultigridSmoother;
-  enum class Cycle {
-    V,  ///< one coarse cycle per level visit
-    W,  ///< two (a linear preconditioner: BiCGSTAB outside)
-    K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
-  };
+  using Cycle = MultigridCycle;
   /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (8 -> 11
   /// against 11 -> 17 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
   /// cost more, and the total was 12-42% higher at 1e5-1e7 unknowns on one and two
