@@ -343,8 +343,9 @@ int main(int argc, char** argv) {
     // 1e7), each cycle dearer.
     MultigridOptions ls_w = ls;
     ls_w.cycle = MultigridOptions::Cycle::W;
-    reg("multigrid_line_sweep_w_cycle/1",
-        [spec, ls_w](benchmark::State& st) { run_multigrid(st, spec, 1, ls_w, "multigrid_line_sweep_w_cycle/1"); });
+    reg("multigrid_line_sweep_w_cycle/1", [spec, ls_w](benchmark::State& st) {
+      run_multigrid(st, spec, 1, ls_w, "multigrid_line_sweep_w_cycle/1");
+    });
     MultigridOptions ls_unbalanced = ls;
     ls_unbalanced.balance = false;
     reg("multigrid_unbalanced_line_sweep/1", [spec, ls_unbalanced](benchmark::State& st) {
@@ -354,7 +355,6 @@ int main(int argc, char** argv) {
       MultigridOptions w;
       w.cycle = MultigridOptions::Cycle::W;
       reg("multigrid_w_cycle/1", [spec, w](benchmark::State& st) { run_multigrid(st, spec, 1, w, "multigrid_w_cycle/1"); });
-
       MultigridOptions nested;
       nested.nested = true;
       reg("multigrid_nested/1", [spec, nested](benchmark::State& st) { run_multigrid(st, spec, 1, nested, "multigrid_nested/1"); });

@@ -415,9 +415,9 @@ TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
 TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
   const Result a = run("flatten synthetic:example1:48 --solver multigrid --report a.json -o a.obj");
   ASSERT_EQ(a.status, 0) << a.err;
-  const Result b = run(
-      "flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
-      "--multigrid-cycle w --report b.json -o b.obj");
+  const Result b =
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
+          "--multigrid-cycle w --report b.json -o b.obj");
   ASSERT_EQ(b.status, 0) << b.err;
   const auto ja = nlohmann::json::parse(read_text(path("a.json")));
   const auto jb = nlohmann::json::parse(read_text(path("b.json")));
@@ -430,9 +430,11 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
   ASSERT_EQ(ma.uv.size(), mb.uv.size());
   double diff = 0.0;
   for (std::size_t i = 0; i < ma.uv.size(); ++i)
-    diff = std::max({diff, std::abs(ma.uv[i][0] - mb.uv[i][0]), std::abs(ma.uv[i][1] - mb.uv[i][1])});
+    diff =
+        std::max({diff, std::abs(ma.uv[i][0] - mb.uv[i][0]), std::abs(ma.uv[i][1] - mb.uv[i][1])});
   EXPECT_LT(diff, 1e-6);
-  expect_usage_error("flatten --solver multigrid --multigrid-cycle x -o e.obj", "--multigrid-cycle");
+  expect_usage_error("flatten --solver multigrid --multigrid-cycle x -o e.obj",
+                     "--multigrid-cycle");
 }
 
 }  // namespace
