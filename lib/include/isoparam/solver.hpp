@@ -177,10 +177,11 @@ struct MultigridOptions {
 /// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
 /// symmetric_scale and its balance factor (lib/multigrid/amg.cpp says why this design,
-/// with the measurements that decided it); it stops on (6)'s own relative residual. The hierarchy and the
-/// smoother are built in the constructor. Iterations to 1e-10 on Example 1 at alpha 0.5
-/// (Gauss-Seidel / line sweeps): 11 / 8 at 1e4 unknowns, 17 / 11 at 1e7 (bench/
-/// multigrid_bench.cpp). Bit-identical for any number of threads.
+/// with the measurements that decided it); it stops on (6)'s own relative residual. The
+/// hierarchy and the smoother are built in the constructor. Iterations to 1e-10 on Example
+/// 1 at alpha 0.5 (Gauss-Seidel / line sweeps / line sweeps with W-cycles): 11 / 8 / 7 at
+/// 1e4 unknowns, 17 / 11 / 10 at 1e7 (bench/multigrid_bench.cpp). Bit-identical for any
+/// number of threads.
 class MultigridSolver {
  public:
   /// With the network, options.smoother may be the paper's line sweeps.
