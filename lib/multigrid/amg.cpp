@@ -122,6 +122,15 @@ void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std::int64_
   }
 }
 
+// a_ij by binary search in row i (columns sorted); 0 where the pattern has no entry.
+double entry(const SparseRowMatrix& a, std::int64_t i, std::int64_t j) {
+  const int* col = a.innerIndexPtr();
+  const int* b = col + a.outerIndexPtr()[i];
+  const int* e = col + a.outerIndexPtr()[i + 1];
+  const int* f = std::lower_bound(b, e, static_cast<int>(j));
+  return (f != e && *f == j) ? a.valuePtr()[f - col] : 0.0;
+}
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -360,14 +369,7 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
   });
   // Both directions need the transpose's values; A's pattern is structurally symmetric on
   // the fine level (network edges) and on Galerkin levels, so look a_ji up by search.
-  auto value_at = [&](std::int64_t j, std::int64_t i) {
-    const int* ptr = a.outerIndexPtr();
-    const int* col = a.innerIndexPtr();
-    const int* b = col + ptr[j];
-    const int* e = col + ptr[j + 1];
-    const int* f = std::lower_bound(b, e, static_cast<int>(i));
-    return (f != e && *f == i) ? a.valuePtr()[f - col] : 0.0;
-  };
+  auto value_at = [&](std::int64_t j, std::int64_t i) { return entry(a, j, i); };
   // The strong graph, rows in parallel: marks over A's pattern, then compacted.
   LargeVector<char> is_strong(static_cast<std::size_t>(a.nonZeros()), 0);
   LargeVector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
@@ -473,12 +475,8 @@ std::vector<double> column_balance(const SparseRowMatrix& a) {
             d = av[q];
             continue;
           }
-          const int* b = ac + ap[j];
-          const int* e = ac + ap[j + 1];
-          const int* f = std::lower_bound(b, e, static_cast<int>(i));
-          const double aji = (f != e && *f == i) ? av[f - ac] : 0.0;
           // Rows of this block before i are updated; every other row counts as 1.
-          s -= aji * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
+          s -= entry(a, j, i) * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
         }
         const double v = d != 0.0 ? s / d : 1.0;
         y[static_cast<std::size_t>(i)] = std::isfinite(v) ? std::clamp(v, 0.125, 8.0) : 1.0;
