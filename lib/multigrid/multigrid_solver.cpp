@@ -23,12 +23,13 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 // phases X-even .. Z-odd, post-smoothing the reverse order.
 // The multigrid works on the row-scaled system S A x = S b (S = diag(symmetric_scale));
 // a line sweep solves rows exactly, so it is the same on A x = b with b = S^-1 (S b): the
-// smoother divides the right side by the scale and sweeps (6) itself.
+// sweep is built with S^-1 as its right-side scale and sweeps (6) itself, in place on the
+// cycle's iterate (no rescaling or copy pass).
 class LineSweepSmoother final : public detail::PairSmoother {
  public:
   LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
                     const std::vector<double>& inv_scale)
-      : sweep_(sys, net), n_(sys.unknowns()), inv_scale_(inv_scale), b_(sys.unknowns()) {}
+      : sweep_(sys, net, inv_scale), n_(sys.unknowns()) {}
   void pre(const double* b, double* x) const override { run(b, x, false); }
   void post(const double* b, double* x) const override { run(b, x, true); }
   std::string name() const override { return "line-sweep"; }
@@ -38,16 +39,11 @@ class LineSweepSmoother final : public detail::PairSmoother {
   void run(const double* b, double* x, bool reverse) const {
     // Vec2 is two doubles: the interleaved pairs are the same bytes.
     static_assert(sizeof(Vec2) == 2 * sizeof(double));
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_, 8192), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i < r.end(); ++i)
-        b_[i] = {b[2 * i] * inv_scale_[i], b[2 * i + 1] * inv_scale_[i]};
-    });
-    sweep_.smooth(b_, std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse);
+    sweep_.smooth(std::span<const Vec2>(reinterpret_cast<const Vec2*>(b), n_),
+                  std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse);
   }
   LineSweepSolver sweep_;
   std::size_t n_;
-  const std::vector<double>& inv_scale_;
-  mutable std::vector<Vec2> b_;
 };
 
 }  // namespace
@@ -132,11 +128,11 @@ struct MultigridSolver::Impl {
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
-      // Rows (56 B each, two per unknown), Sherman-Morrison vector, pieces, state copy.
+      // Rows (56 B each, two per unknown) and the Sherman-Morrison vector (8 B per row),
+      // pieces, the plain sweep's state array (unknowns and boundary).
       smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 64 +
                        static_cast<std::uint64_t>(s->sweep().pieces()) * 48 +
-                       static_cast<std::uint64_t>(n + system.boundary.size()) * 32 +
-                       static_cast<std::uint64_t>(n) * 16;
+                       static_cast<std::uint64_t>(n + system.boundary.size()) * 16;
       fine = std::move(s);
     }
     phase("line_sweep");

@@ -51,19 +51,26 @@ constexpr std::uint32_t kChunkRows = 2048;
 template <class T>
 using DefaultInitAllocator = detail::LargeAllocator<T, true>;
 
+// A line row j of a piece, 2 x_j - w-_j x_{j-1} - w+_j x_{j+1} = ow0 x_o0 + ow1 x_o1 (+ 2 b_j),
+// is stored divided by its Thomas pivot d_j, so the forward recurrence is one multiply and
+// one subtract on its critical path, y_j = t_j - l_j y_{j-1} with t_j = p0 x_o0 + p1 x_o1
+// (+ c b_j) computed off it; the backward one is x_j = y_j - g_j x_{j+1} with x_{j+1} kept
+// in registers. (Before: y_j = (t_j - lower_j y_{j-1}) / d_j and x_{j+1} reloaded, about
+// 1.3x slower in cache.)
 struct Row {
   std::uint32_t self;    // state index of this row's vertex
   std::uint32_t o0, o1;  // state indices of its neighbours in its other plane
-  std::uint32_t pad;
-  double lower;          // coefficient of x_{j-1} (-w-_j); unused in a piece's row 0
-  double inv_d, g;       // Thomas factors
-  double ow0, ow1;       // weights of o0, o1
+  std::uint32_t fixed;   // bit 0: o0 is a boundary vertex, bit 1: o1 is (the smoother skips them)
+  double l;              // lower_j / d_j (lower = -w-_j); 0 in a piece's row 0
+  double g;              // upper_j / d_j (upper = -w+_j); 0 in a piece's last row
+  double p0, p1;         // ow0 / d_j, ow1 / d_j
+  double c;              // 2 s_j / d_j: the smoother's right side b_j enters as c b_j
 };
 
 struct Piece {
   std::uint32_t begin, end;   // rows
   std::uint32_t left, right;  // Dirichlet ends (state indices); periodic: row 0's vertex
-  double wl, wr;              // their weights (0 for periodic pieces)
+  double wl, wr;              // their weights over the end rows' pivots (0 for periodic pieces)
   double sm, v_last;          // Sherman-Morrison scalars (periodic)
   bool periodic;
 };
@@ -78,61 +85,89 @@ struct LineSweepSolver::Impl {
   std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
   std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
   std::vector<Vec2> state;                       // unknowns, then fixed boundary values
-  mutable detail::LargeVector<Vec2> smooth_state;  // smoother: unknowns, then zeros
   std::vector<double> partial;                   // residual scratch
   std::size_t periodic = 0;
   double setup_seconds = 0.0;
 
-  // One piece's tridiagonal solve on the state array x. kRhs: the smoother form, rows
-  // 2 x_j - w- x_{j-1} - w+ x_{j+1} = (other plane) + 2 b_j with the fixed values in x
-  // zero (b holds them, as in A x = b); otherwise b is unused and the fixed values are the
-  // boundary uv.
-  template <bool kRhs>
-  void solve_piece(const Piece& p, Vec2* x, const Vec2* b) const {
-    const Row* r = rows.data() + p.begin;
-    const std::uint32_t m = p.end - p.begin;
-    double yu = 0.0, yv = 0.0;
-    for (std::uint32_t j = 0; j < m; ++j) {
-      const Row& q = r[j];
-      double bu = q.ow0 * x[q.o0][0] + q.ow1 * x[q.o1][0];
-      double bv = q.ow0 * x[q.o0][1] + q.ow1 * x[q.o1][1];
-      if constexpr (kRhs) {
-        bu += 2.0 * b[q.self][0];
-        bv += 2.0 * b[q.self][1];
-      }
-      if (j == 0) {
-        bu += p.wl * x[p.left][0];
-        bv += p.wl * x[p.left][1];
-      }
-      if (j + 1 == m) {
-        bu += p.wr * x[p.right][0];
-        bv += p.wr * x[p.right][1];
-      }
-      yu = (bu - q.lower * yu) * q.inv_d;
-      yv = (bv - q.lower * yv) * q.inv_d;
-      x[q.self] = {yu, yv};
+  // The tridiagonal solves of L pieces at once, on the state array x, their recurrences
+  // interleaved: one piece's Thomas recurrences are a chain of dependent multiply-subtracts
+  // (latency bound), two independent pieces fill the pipeline (measured in
+  // bench/solver_bench BM_SweepOnly). Lane k runs its own piece to its own length; the
+  // arithmetic of each piece is exactly that of a one-lane solve, so the pairing changes no
+  // bit. kRhs: the smoother form, rows = (other plane) + 2 b_j (scaled: c b_j), on x of the
+  // unknowns only (boundary values are zero in A x = b: fixed neighbours and the ends are
+  // skipped); otherwise b is unused and x is the whole state, fixed boundary uv included.
+  template <bool kRhs, int L>
+  void solve_pieces(const Piece* const* p, Vec2* x, const Vec2* b) const {
+    const Row* r[L];
+    std::uint32_t m[L];
+    double yu[L], yv[L];
+    std::uint32_t longest = 0;
+    for (int k = 0; k < L; ++k) {
+      r[k] = rows.data() + p[k]->begin;
+      m[k] = p[k]->end - p[k]->begin;
+      yu[k] = yv[k] = 0.0;
+      longest = std::max(longest, m[k]);
     }
-    for (std::uint32_t j = m - 1; j-- > 0;) {
-      Vec2& xj = x[r[j].self];
-      const Vec2& xn = x[r[j + 1].self];
-      xj[0] -= r[j].g * xn[0];
-      xj[1] -= r[j].g * xn[1];
+    for (std::uint32_t j = 0; j < longest; ++j) {
+      for (int k = 0; k < L; ++k) {
+        if (j >= m[k]) continue;
+        const Row& q = r[k][j];
+        double tu, tv;
+        if constexpr (kRhs) {
+          // A fixed neighbour reads row's own vertex with weight 0 (no branch).
+          const std::uint32_t i0 = (q.fixed & 1u) ? q.self : q.o0;
+          const std::uint32_t i1 = (q.fixed & 2u) ? q.self : q.o1;
+          const double w0 = (q.fixed & 1u) ? 0.0 : q.p0;
+          const double w1 = (q.fixed & 2u) ? 0.0 : q.p1;
+          tu = w0 * x[i0][0] + w1 * x[i1][0] + q.c * b[q.self][0];
+          tv = w0 * x[i0][1] + w1 * x[i1][1] + q.c * b[q.self][1];
+        } else {
+          tu = q.p0 * x[q.o0][0] + q.p1 * x[q.o1][0];
+          tv = q.p0 * x[q.o0][1] + q.p1 * x[q.o1][1];
+          if (j == 0) {
+            tu += p[k]->wl * x[p[k]->left][0];
+            tv += p[k]->wl * x[p[k]->left][1];
+          }
+          if (j + 1 == m[k]) {
+            tu += p[k]->wr * x[p[k]->right][0];
+            tv += p[k]->wr * x[p[k]->right][1];
+          }
+        }
+        yu[k] = tu - q.l * yu[k];
+        yv[k] = tv - q.l * yv[k];
+        x[q.self] = {yu[k], yv[k]};
+      }
     }
-    if (p.periodic) {
-      const Vec2& x0 = x[r[0].self];
-      const Vec2& xl = x[r[m - 1].self];
-      const double su = (x0[0] + p.v_last * xl[0]) * p.sm;
-      const double sv = (x0[1] + p.v_last * xl[1]) * p.sm;
-      const double* zz = z.data() + p.begin;
-      for (std::uint32_t j = 0; j < m; ++j) {
-        Vec2& xj = x[r[j].self];
+    // Backward: yu, yv hold each piece's last value x_{m-1}.
+    for (std::uint32_t s = 1; s < longest; ++s) {
+      for (int k = 0; k < L; ++k) {
+        if (s >= m[k]) continue;
+        const Row& q = r[k][m[k] - 1 - s];
+        Vec2& xj = x[q.self];
+        yu[k] = xj[0] - q.g * yu[k];
+        yv[k] = xj[1] - q.g * yv[k];
+        xj = {yu[k], yv[k]};
+      }
+    }
+    for (int k = 0; k < L; ++k) {
+      if (!p[k]->periodic) continue;
+      const Row* rk = r[k];
+      const Vec2& x0 = x[rk[0].self];
+      const Vec2& xl = x[rk[m[k] - 1].self];
+      const double su = (x0[0] + p[k]->v_last * xl[0]) * p[k]->sm;
+      const double sv = (x0[1] + p[k]->v_last * xl[1]) * p[k]->sm;
+      const double* zz = z.data() + p[k]->begin;
+      for (std::uint32_t j = 0; j < m[k]; ++j) {
+        Vec2& xj = x[rk[j].self];
         xj[0] -= su * zz[j];
         xj[1] -= sv * zz[j];
       }
     }
   }
 
-  // Six phases in order (reverse: Z-odd first); x is a state array (unknowns, then fixed).
+  // Six phases in order (reverse: Z-odd first). The pieces of a chunk are solved two at a
+  // time, in order (the last alone when their count is odd).
   template <bool kRhs>
   void sweep_on(Vec2* x, const Vec2* b, bool reverse) const {
     for (int k = 0; k < 6; ++k) {
@@ -143,9 +178,18 @@ struct LineSweepSolver::Impl {
       tbb::parallel_for(
           tbb::blocked_range<std::uint32_t>(c0, c1, 1),
           [&](const tbb::blocked_range<std::uint32_t>& range) {
-            for (std::uint32_t c = range.begin(); c < range.end(); ++c)
-              for (std::uint32_t p = chunk_begin[c]; p < chunk_begin[c + 1]; ++p)
-                solve_piece<kRhs>(pieces[p], x, b);
+            for (std::uint32_t c = range.begin(); c < range.end(); ++c) {
+              std::uint32_t p = chunk_begin[c];
+              const std::uint32_t e = chunk_begin[c + 1];
+              for (; p + 2 <= e; p += 2) {
+                const Piece* two[2] = {&pieces[p], &pieces[p + 1]};
+                solve_pieces<kRhs, 2>(two, x, b);
+              }
+              if (p < e) {
+                const Piece* one[1] = {&pieces[p]};
+                solve_pieces<kRhs, 1>(one, x, b);
+              }
+            }
           },
           tbb::simple_partitioner());
     }
@@ -159,7 +203,8 @@ struct LineSweepSolver::Impl {
   }
 };
 
-LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork& net)
+LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork& net,
+                                 std::span<const double> smoother_scale)
     : impl_(std::make_unique<Impl>()) {
   const auto t0 = Clock::now();
   Impl& s = *impl_;
@@ -167,6 +212,15 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   const std::size_t n = sys.unknowns();
   if (net.num_vertices != sys.num_vertices)
     throw InvalidInput("line sweep: the network and the system come from different surfaces");
+  if (!smoother_scale.empty()) {
+    if (smoother_scale.size() != n)
+      throw InvalidInput("line sweep: " + std::to_string(smoother_scale.size()) +
+                         " smoother right-side scales for " + std::to_string(n) + " unknowns");
+    for (std::size_t i = 0; i < n; ++i)
+      if (!(std::isfinite(smoother_scale[i]) && smoother_scale[i] > 0.0))
+        throw InvalidInput("line sweep: smoother right-side scale " + std::to_string(i) +
+                           " is not a positive finite number");
+  }
   // State index of every vertex on the network: unknowns first, then boundary vertices.
   auto state_index = [&](std::uint32_t v) -> std::uint32_t {
     if (sys.vertex_unknown[v] != kNone) return sys.vertex_unknown[v];
@@ -246,9 +300,9 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       row.self = r;
       row.o0 = state_index(nb[2 * other]);
       row.o1 = state_index(nb[2 * other + 1]);
-      row.ow0 = w[2 * other];
-      row.ow1 = w[2 * other + 1];
-      row.lower = lower[j];
+      row.fixed = (row.o0 >= n ? 1u : 0u) | (row.o1 >= n ? 2u : 0u);
+      row.p0 = w[2 * other];  // divided by the pivot below
+      row.p1 = w[2 * other + 1];
       rows[out.rows++] = row;
       if (j == 0 && !periodic) p.wl = w[2 * slot];
       if (j + 1 == m && !periodic) p.wr = w[2 * slot + 1];
@@ -269,9 +323,15 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       throw InvalidInput("line sweep: the tridiagonal system of a line through vertex " +
                          std::to_string(seq[0]) + " is singular (non-finite weights?)");
     for (std::size_t j = 0; j < m; ++j) {
-      rows[p.begin + j].inv_d = inv_d[j];
-      rows[p.begin + j].g = g[j];
+      Row& row = rows[p.begin + j];
+      row.l = lower[j] * inv_d[j];
+      row.g = g[j];
+      row.p0 *= inv_d[j];
+      row.p1 *= inv_d[j];
+      row.c = 2.0 * inv_d[j] * (smoother_scale.empty() ? 1.0 : smoother_scale[row.self]);
     }
+    p.wl *= inv_d[0];
+    p.wr *= inv_d[m - 1];
     std::copy(zz.begin(), zz.end(), zout + p.begin);
     out.pieces.push_back(p);
   };
@@ -362,7 +422,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   }
   s.phase_chunk[6] = static_cast<std::uint32_t>(s.chunk_begin.size());
   s.chunk_begin.push_back(static_cast<std::uint32_t>(s.pieces.size()));
-  s.smooth_state.assign(s.state.size(), Vec2{0.0, 0.0});
   s.setup_seconds = seconds_since(t0);
 }
 
@@ -382,15 +441,8 @@ void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool re
     throw InvalidInput("line sweep smoother: " + std::to_string(x.size()) + " values and " +
                        std::to_string(b.size()) + " right sides for " + std::to_string(n) +
                        " unknowns");
-  Vec2* st = s.smooth_state.data();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& r) {
-    std::copy(x.begin() + static_cast<std::ptrdiff_t>(r.begin()),
-              x.begin() + static_cast<std::ptrdiff_t>(r.end()), st + r.begin());
-  });
-  s.sweep_on<true>(st, b.data(), reverse);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& r) {
-    std::copy(st + r.begin(), st + r.end(), x.begin() + static_cast<std::ptrdiff_t>(r.begin()));
-  });
+  // In place on x: the rows skip fixed neighbours (Row::fixed), so no state copy is needed.
+  s.sweep_on<true>(x.data(), b.data(), reverse);
 }
 
 void LineSweepSolver::sweep(std::span<Vec2> x) {

@@ -53,7 +53,11 @@ SolveControl solve_control(const ParamOptions& options);
 /// kMinWeight) converge much slower still.
 class LineSweepSolver {
  public:
-  LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network);
+  /// smoother_scale: empty, or one positive factor d_i per unknown; smooth() then sweeps
+  /// A x = D b (D = diag(d)), so a caller that holds a row-scaled right side S b passes
+  /// d = 1 / S and needs no rescaling pass.
+  LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network,
+                  std::span<const double> smoother_scale = {});
   ~LineSweepSolver();
   LineSweepSolver(LineSweepSolver&&) noexcept;
   LineSweepSolver& operator=(LineSweepSolver&&) noexcept;
@@ -62,10 +66,10 @@ class LineSweepSolver {
   SolveReport solve(std::span<Vec2> x, const SolveControl& control);
   /// One sweep on x (no residual, no report), for tests and contraction measurements.
   void sweep(std::span<Vec2> x);
-  /// One sweep on A x = b for any right side b (A: the matrix of (6); the boundary values
-  /// are then zero, b carries them): the multigrid smoother. reverse: the six phases in
-  /// the opposite order (Z-odd first), for post-smoothing. Not safe to call concurrently
-  /// on one solver (one workspace).
+  /// One sweep on A x = D b for any right side b (A: the matrix of (6); the boundary values
+  /// are then zero, b carries them; D: the smoother_scale, identity when empty), in place
+  /// on x: the multigrid smoother. reverse: the six phases in the opposite order (Z-odd
+  /// first), for post-smoothing. Uses no workspace: safe to call concurrently on distinct x.
   void smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse) const;
 
   double setup_seconds() const;
