@@ -14,6 +14,7 @@
 //                        outside, reported as setup_s. Threads: a tbb::task_arena of <thr>.
 //   Cgnr/<size>          solve() from the centre; Eigen's setup outside (setup_s).
 //   SweepOnly, Residual  one sweep / one residual evaluation, for throughput (rows/s).
+//   SmoothOnly           one sweep in the multigrid smoother's form (A x = D b, in place).
 //
 // Projections. A full solve is measured at sizes 0 and 1. At sizes 2 and 3 the sweep would
 // need ~1e5 and ~1e6 sweeps (minutes to hours) and CGNR likewise, so the run is bounded
@@ -274,6 +275,30 @@ void BM_SweepOnly(benchmark::State& st) {
                                                  benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The multigrid's use of the sweep: one smoothing sweep on A x = D b in place (D: a
+// right-side scale, as the multigrid passes its row scaling), b and D not constant.
+void BM_SmoothOnly(benchmark::State& st) {
+  const Problem& p = problem(static_cast<std::size_t>(st.range(0)));
+  tbb::task_arena arena(static_cast<int>(st.range(1)));
+  const std::size_t n = p.system.unknowns();
+  std::vector<double> d(n);
+  std::vector<Vec2> b(n), x = centre(p.system);
+  for (std::size_t i = 0; i < n; ++i) {
+    d[i] = 1.0 + 0.5 * std::sin(0.1 * static_cast<double>(i));
+    b[i] = {std::cos(0.01 * static_cast<double>(i)), std::sin(0.02 * static_cast<double>(i))};
+  }
+  std::unique_ptr<LineSweepSolver> solver;
+  arena.execute([&] { solver = std::make_unique<LineSweepSolver>(p.system, p.network, d); });
+  bool reverse = false;
+  for (auto _ : st) {
+    arena.execute([&] { solver->smooth(b, x, reverse); });
+    reverse = !reverse;
+  }
+  benchmark::DoNotOptimize(x.data());
+  st.counters["rows_per_s"] = benchmark::Counter(static_cast<double>(solver->rows()),
+                                                 benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_Residual(benchmark::State& st) {
   const Problem& p = problem(static_cast<std::size_t>(st.range(0)));
   tbb::task_arena arena(static_cast<int>(st.range(1)));
@@ -295,6 +320,8 @@ BENCHMARK(BM_Direct)->DenseRange(0, 3)->ArgName("size")->Iterations(1)->UseRealT
 BENCHMARK(BM_Cgnr)->DenseRange(0, 3)->ArgName("size")->Iterations(1)->UseRealTime()
     ->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SweepOnly)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
+    ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SmoothOnly)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
     ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Residual)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
     ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);

@@ -128,11 +128,12 @@ struct MultigridSolver::Impl {
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
-      // Rows (56 B each, two per unknown) and the Sherman-Morrison vector (8 B per row),
-      // pieces, the plain sweep's state array (unknowns and boundary).
-      smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 64 +
+      // Rows (40 B each, two per unknown) and the Sherman-Morrison vector (8 B per row),
+      // pieces, the plain sweep's state array (unknowns and boundary), the right-side scale.
+      smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 48 +
                        static_cast<std::uint64_t>(s->sweep().pieces()) * 48 +
-                       static_cast<std::uint64_t>(n + system.boundary.size()) * 16;
+                       static_cast<std::uint64_t>(n + system.boundary.size()) * 16 +
+                       static_cast<std::uint64_t>(n) * 8;
       fine = std::move(s);
     }
     phase("line_sweep");

@@ -57,15 +57,22 @@ using DefaultInitAllocator = detail::LargeAllocator<T, true>;
 // (+ c b_j) computed off it; the backward one is x_j = y_j - g_j x_{j+1} with x_{j+1} kept
 // in registers. (Before: y_j = (t_j - lower_j y_{j-1}) / d_j and x_{j+1} reloaded, about
 // 1.3x slower in cache.)
+//
+// The sweep streams its rows (two per unknown), so their size is its memory traffic; a row
+// is 40 bytes. Both weight pairs sum to one (convex_weights: the larger is one minus the
+// smaller), so with q = 1 / d_j: p1 = ow1 q = q - p0 and g = -w+ q = -q - l, and they are
+// not stored. The line matrices are factored with w+ = 1 - w- for the same reason, so the
+// factors and the rows agree; either differs from (6)'s stored weight by at most an ulp
+// of the row, which moves the plain sweep's fixed point by a relative residual of ~1e-16.
 struct Row {
   std::uint32_t self;    // state index of this row's vertex
-  std::uint32_t o0, o1;  // state indices of its neighbours in its other plane
-  std::uint32_t fixed;   // bit 0: o0 is a boundary vertex, bit 1: o1 is (the smoother skips them)
-  double l;              // lower_j / d_j (lower = -w-_j); 0 in a piece's row 0
-  double g;              // upper_j / d_j (upper = -w+_j); 0 in a piece's last row
-  double p0, p1;         // ow0 / d_j, ow1 / d_j
-  double c;              // 2 s_j / d_j: the smoother's right side b_j enters as c b_j
+  std::uint32_t o0, o1;  // state indices of its neighbours in its other plane (>= n: fixed)
+  std::uint32_t pad;
+  double l;              // lower_j q (lower = -w-_j); 0 in a piece's row 0
+  double p0;             // ow0 q
+  double q;              // 1 / d_j
 };
+static_assert(sizeof(Row) == 40);
 
 struct Piece {
   std::uint32_t begin, end;   // rows
@@ -79,6 +86,10 @@ struct Piece {
 
 struct LineSweepSolver::Impl {
   const ConvexSystem* sys = nullptr;
+  std::uint32_t unknowns = 0;
+  // The smoother's right-side factors c_j = 2 d_self / pivot, one per row in row order (a
+  // stream, where d gathered by the row's vertex would be one more scattered read).
+  std::vector<double, DefaultInitAllocator<double>> rhs_factor;
   std::vector<Row, DefaultInitAllocator<Row>> rows;
   std::vector<double, DefaultInitAllocator<double>> z;  // Sherman-Morrison vector, per row
   std::vector<Piece> pieces;
@@ -99,6 +110,9 @@ struct LineSweepSolver::Impl {
   // skipped); otherwise b is unused and x is the whole state, fixed boundary uv included.
   template <bool kRhs, int L>
   void solve_pieces(const Piece* const* p, Vec2* x, const Vec2* b) const {
+    const std::uint32_t n = unknowns;
+    const double* cf[L];
+    for (int k = 0; k < L; ++k) cf[k] = rhs_factor.data() + p[k]->begin;
     const Row* r[L];
     std::uint32_t m[L];
     double yu[L], yv[L];
@@ -114,17 +128,21 @@ struct LineSweepSolver::Impl {
         if (j >= m[k]) continue;
         const Row& q = r[k][j];
         double tu, tv;
+        const double p1 = q.q - q.p0;
         if constexpr (kRhs) {
-          // A fixed neighbour reads row's own vertex with weight 0 (no branch).
-          const std::uint32_t i0 = (q.fixed & 1u) ? q.self : q.o0;
-          const std::uint32_t i1 = (q.fixed & 2u) ? q.self : q.o1;
-          const double w0 = (q.fixed & 1u) ? 0.0 : q.p0;
-          const double w1 = (q.fixed & 2u) ? 0.0 : q.p1;
-          tu = w0 * x[i0][0] + w1 * x[i1][0] + q.c * b[q.self][0];
-          tv = w0 * x[i0][1] + w1 * x[i1][1] + q.c * b[q.self][1];
+          // A fixed neighbour (state index >= n) reads the row's own vertex with weight 0:
+          // selects, no branch.
+          const bool f0 = q.o0 >= n, f1 = q.o1 >= n;
+          const std::uint32_t i0 = f0 ? q.self : q.o0;
+          const std::uint32_t i1 = f1 ? q.self : q.o1;
+          const double w0 = f0 ? 0.0 : q.p0;
+          const double w1 = f1 ? 0.0 : p1;
+          const double c = cf[k][j];
+          tu = w0 * x[i0][0] + w1 * x[i1][0] + c * b[q.self][0];
+          tv = w0 * x[i0][1] + w1 * x[i1][1] + c * b[q.self][1];
         } else {
-          tu = q.p0 * x[q.o0][0] + q.p1 * x[q.o1][0];
-          tv = q.p0 * x[q.o0][1] + q.p1 * x[q.o1][1];
+          tu = q.p0 * x[q.o0][0] + p1 * x[q.o1][0];
+          tv = q.p0 * x[q.o0][1] + p1 * x[q.o1][1];
           if (j == 0) {
             tu += p[k]->wl * x[p[k]->left][0];
             tv += p[k]->wl * x[p[k]->left][1];
@@ -145,8 +163,9 @@ struct LineSweepSolver::Impl {
         if (s >= m[k]) continue;
         const Row& q = r[k][m[k] - 1 - s];
         Vec2& xj = x[q.self];
-        yu[k] = xj[0] - q.g * yu[k];
-        yv[k] = xj[1] - q.g * yv[k];
+        const double g = -q.q - q.l;
+        yu[k] = xj[0] - g * yu[k];
+        yv[k] = xj[1] - g * yv[k];
         xj = {yu[k], yv[k]};
       }
     }
@@ -210,6 +229,10 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   Impl& s = *impl_;
   s.sys = &sys;
   const std::size_t n = sys.unknowns();
+  if (n + sys.boundary.size() >= kNone)
+    throw InvalidInput("line sweep: " + std::to_string(n + sys.boundary.size()) +
+                       " unknowns and boundary vertices do not fit 32-bit state indices");
+  s.unknowns = static_cast<std::uint32_t>(n);
   if (net.num_vertices != sys.num_vertices)
     throw InvalidInput("line sweep: the network and the system come from different surfaces");
   if (!smoother_scale.empty()) {
@@ -264,6 +287,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     }
     s.rows.resize(base);  // uninitialized: every row is written by its phase
     s.z.resize(base);     // written by every piece (zeros for open ones)
+    s.rhs_factor.resize(base);
   }
   auto build_phase = [&](int phase, PhaseOut& out) {
   std::vector<double> lower, diag, upper, inv_d, g, zz;
@@ -295,17 +319,15 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       const auto& w = sys.weights[r];
       const auto& nb = sys.neighbours[r];
       lower[j] = -w[2 * slot];
-      upper[j] = -w[2 * slot + 1];
+      upper[j] = -(1.0 - w[2 * slot]);  // w+ = 1 - w- (see Row)
       Row row{};
       row.self = r;
       row.o0 = state_index(nb[2 * other]);
       row.o1 = state_index(nb[2 * other + 1]);
-      row.fixed = (row.o0 >= n ? 1u : 0u) | (row.o1 >= n ? 2u : 0u);
       row.p0 = w[2 * other];  // divided by the pivot below
-      row.p1 = w[2 * other + 1];
       rows[out.rows++] = row;
       if (j == 0 && !periodic) p.wl = w[2 * slot];
-      if (j + 1 == m && !periodic) p.wr = w[2 * slot + 1];
+      if (j + 1 == m && !periodic) p.wr = 1.0 - w[2 * slot];
     }
     bool ok;
     if (periodic) {
@@ -325,10 +347,10 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     for (std::size_t j = 0; j < m; ++j) {
       Row& row = rows[p.begin + j];
       row.l = lower[j] * inv_d[j];
-      row.g = g[j];
       row.p0 *= inv_d[j];
-      row.p1 *= inv_d[j];
-      row.c = 2.0 * inv_d[j] * (smoother_scale.empty() ? 1.0 : smoother_scale[row.self]);
+      row.q = inv_d[j];
+      s.rhs_factor[out.base + p.begin + j] =
+          2.0 * inv_d[j] * (smoother_scale.empty() ? 1.0 : smoother_scale[row.self]);
     }
     p.wl *= inv_d[0];
     p.wr *= inv_d[m - 1];
@@ -441,7 +463,8 @@ void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool re
     throw InvalidInput("line sweep smoother: " + std::to_string(x.size()) + " values and " +
                        std::to_string(b.size()) + " right sides for " + std::to_string(n) +
                        " unknowns");
-  // In place on x: the rows skip fixed neighbours (Row::fixed), so no state copy is needed.
+  // In place on x: the rows skip fixed neighbours (state index >= n), so no state copy is
+  // needed.
   s.sweep_on<true>(x.data(), b.data(), reverse);
 }
 
