@@ -136,15 +136,19 @@ void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, Mult
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   SolveReport r;
   double bytes = 0, levels = 0;
+  std::vector<std::pair<std::string, double>> phases;
   for (auto _ : st) {
     std::vector<Vec2> x(c.sys.unknowns(), Vec2{0, 0});
     MultigridSolver mg(c.sys, c.net, o);
     r = mg.solve(x, SolveControl{});
     bytes = mg.bytes_per_unknown();
     levels = static_cast<double>(mg.levels());
+    phases = mg.setup_phases();
     benchmark::DoNotOptimize(x.data());
   }
   record(st, spec, label, c.sys, r, bytes, levels);
+  // The setup's phases (MultigridSolver::setup_phases), in seconds: setup_<phase>.
+  for (const auto& [name, seconds] : phases) st.counters["setup_" + name] = seconds;
 }
 
 void run_lu(benchmark::State& st, const CaseSpec& spec) {

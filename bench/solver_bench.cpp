@@ -53,6 +53,7 @@
 
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/network.hpp"
+#include "core/large_alloc.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/system.hpp"
@@ -271,6 +272,8 @@ void BM_SweepOnly(benchmark::State& st) {
   std::vector<Vec2> x = centre(p.system);
   for (auto _ : st) arena.execute([&] { solver->sweep(x); });
   benchmark::DoNotOptimize(x.data());
+  st.counters["pieces"] = static_cast<double>(solver->pieces());
+  st.counters["periodic"] = static_cast<double>(solver->periodic_pieces());
   st.counters["rows_per_s"] = benchmark::Counter(static_cast<double>(solver->rows()),
                                                  benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -281,8 +284,9 @@ void BM_SmoothOnly(benchmark::State& st) {
   const Problem& p = problem(static_cast<std::size_t>(st.range(0)));
   tbb::task_arena arena(static_cast<int>(st.range(1)));
   const std::size_t n = p.system.unknowns();
-  std::vector<double> d(n);
-  std::vector<Vec2> b(n), x = centre(p.system);
+  // Huge-page vectors, as the multigrid's (scattered reads over 4 KB pages miss the TLB).
+  detail::LargeVector<double> d(n);
+  detail::LargeVector<Vec2> b(n), x(n, Vec2{0, 0});
   for (std::size_t i = 0; i < n; ++i) {
     d[i] = 1.0 + 0.5 * std::sin(0.1 * static_cast<double>(i));
     b[i] = {std::cos(0.01 * static_cast<double>(i)), std::sin(0.02 * static_cast<double>(i))};

@@ -387,6 +387,62 @@ TEST(Solvers, SweepIsBitIdenticalForAnyThreadCount) {
   EXPECT_EQ(r1, r2);
 }
 
+// The multigrid's use of the sweep: smooth() on A x = D b (A: (6)'s matrix, boundary
+// values zero, D: the right-side scale) in place. Its sweeps converge to that system's
+// solution (checked on A's own entries, not on the sweep's rows), bit-identically on any
+// number of threads, and a bad scale is refused.
+TEST(Solvers, SmootherSolvesTheScaledSystemInPlace) {
+  const Prepared p = prepare(testing::example1_surface(), 0.5);
+  const std::size_t n = p.sys.unknowns();
+  std::vector<double> d(n);
+  std::vector<Vec2> b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    d[i] = 1.0 + 0.75 * std::sin(0.37 * static_cast<double>(i));
+    b[i] = {std::cos(0.11 * static_cast<double>(i)), 0.5 - std::sin(0.05 * static_cast<double>(i))};
+  }
+  const LineSweepSolver smoother(p.sys, p.net, d);
+  // ||A x - D b|| / ||D b||, both components.
+  auto residual = [&](const std::vector<Vec2>& x) {
+    double rr = 0.0, bb = 0.0;
+    for (std::size_t r = 0; r < n; ++r)
+      for (int c = 0; c < 2; ++c) {
+        double v = -d[r] * b[r][c];
+        for (std::uint64_t q = p.sys.row_offsets[r]; q < p.sys.row_offsets[r + 1]; ++q)
+          v += p.sys.values[q] * x[p.sys.columns[q]][c];
+        rr += v * v;
+        bb += d[r] * b[r][c] * d[r] * b[r][c];
+      }
+    return std::sqrt(rr / bb);
+  };
+  std::vector<Vec2> x = start(p.sys);
+  double res = residual(x);
+  EXPECT_NEAR(res, 1.0, 1e-12);
+  int sweeps = 0;
+  for (; sweeps < 200'000 && res > 1e-11; ++sweeps) {
+    smoother.smooth(b, x, sweeps % 2 == 1);  // forward and reverse, as the cycle uses them
+    if (sweeps % 100 == 99) res = residual(x);
+  }
+  EXPECT_LE(res, 1e-11) << "after " << sweeps << " sweeps";
+  // The same bits on one and two threads.
+  auto run = [&](int threads) {
+    std::vector<Vec2> y = start(p.sys);
+    tbb::task_arena(threads).execute([&] {
+      for (int k = 0; k < 25; ++k) smoother.smooth(b, y, k % 2 == 1);
+    });
+    return y;
+  };
+  EXPECT_TRUE(run(1) == run(2));
+  // Bad scales and sizes.
+  std::vector<double> bad = d;
+  bad[n / 2] = 0.0;
+  EXPECT_THROW(LineSweepSolver(p.sys, p.net, bad), InvalidInput);
+  bad[n / 2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(LineSweepSolver(p.sys, p.net, bad), InvalidInput);
+  EXPECT_THROW(LineSweepSolver(p.sys, p.net, std::vector<double>(n - 1, 1.0)), InvalidInput);
+  std::vector<Vec2> wrong(n - 1);
+  EXPECT_THROW(smoother.smooth(b, wrong, false), InvalidInput);
+}
+
 TEST(Solvers, LeastSquaresOf5IsNotTheSolutionOf6) {
   // Theorem 3 claims the solution of (6) is the least-squares solution of (5). It is not:
   // the normal equations of (5) couple second neighbours along the lines. Measured here
