@@ -350,6 +350,15 @@ int main(int argc, char** argv) {
     reg("multigrid_line_sweep_w_cycle/1", [spec, ls_w](benchmark::State& st) {
       run_multigrid(st, spec, 1, ls_w, "multigrid_line_sweep_w_cycle/1");
     });
+    // The same with the finest level smoothed once, after the coarse correction.
+    MultigridOptions ls_w_post = ls_w;
+    ls_w_post.fine_pre_sweeps = 0;
+    reg("multigrid_line_sweep_w_post/1", [spec, ls_w_post](benchmark::State& st) {
+      run_multigrid(st, spec, 1, ls_w_post, "multigrid_line_sweep_w_post/1");
+    });
+    reg("multigrid_line_sweep_w_post/2", [spec, ls_w_post](benchmark::State& st) {
+      run_multigrid(st, spec, 2, ls_w_post, "multigrid_line_sweep_w_post/2");
+    });
     MultigridOptions ls_unbalanced = ls;
     ls_unbalanced.balance = false;
     reg("multigrid_unbalanced_line_sweep/1", [spec, ls_unbalanced](benchmark::State& st) {

@@ -969,17 +969,21 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     coarse_solve(l, b, x);
     return;
   }
-  if (opt_.pre_sweeps > 0) {
+  const int npre = (l == 0 && opt_.fine_pre_sweeps >= 0) ? opt_.fine_pre_sweeps : opt_.pre_sweeps;
+  const int npost =
+      (l == 0 && opt_.fine_post_sweeps >= 0) ? opt_.fine_post_sweeps : opt_.post_sweeps;
+  if (npre > 0) {
     lev.smoother->pre_from_zero(b, x, n);
-    for (int s = 1; s < opt_.pre_sweeps; ++s) lev.smoother->pre(b, x);
+    for (int s = 1; s < npre; ++s) lev.smoother->pre(b, x);
+    residual_pairs(lev.a(), b, x, lev.res.data());
+    spmv_pairs(lev.r, lev.res.data(), lev.bc.data());
   } else {
-    std::fill(x, x + 2 * n, 0.0);
+    // From x = 0 the residual is b: restrict it directly, and the prolongation sets x.
+    spmv_pairs(lev.r, b, lev.bc.data());
   }
-  residual_pairs(lev.a(), b, x, lev.res.data());
-  spmv_pairs(lev.r, lev.res.data(), lev.bc.data());
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
-  prolong_add(lev.p, lev.xc.data(), x, true);
-  for (int s = 0; s < opt_.post_sweeps; ++s) lev.smoother->post(b, x);
+  prolong_add(lev.p, lev.xc.data(), x, npre > 0);
+  for (int s = 0; s < npost; ++s) lev.smoother->post(b, x);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -98,6 +98,8 @@ struct AmgOptions {
   std::int64_t coarse_size = 1500;  ///< direct solve at or below this many unknowns
   int max_levels = 25;
   int pre_sweeps = 1, post_sweeps = 1;
+  /// The finest level's own counts (-1: pre_sweeps, post_sweeps).
+  int fine_pre_sweeps = -1, fine_post_sweeps = -1;
   /// How a coarse level is solved inside a cycle: 0 V (one cycle), 1 W (two), 2 K (two
   /// steps of GCR preconditioned by the coarse cycle, Notay's K-cycle; the second step only
   /// when the first left more than kcycle_threshold of the residual).

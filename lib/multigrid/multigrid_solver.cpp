@@ -90,6 +90,12 @@ struct MultigridSolver::Impl {
     if (options.sweeps < 1 || options.sweeps > 16)
       throw InvalidInput("multigrid: sweeps must be in 1..16, got " +
                          std::to_string(options.sweeps));
+    for (const int f : {options.fine_pre_sweeps, options.fine_post_sweeps})
+      if (f < -1 || f > 16)
+        throw InvalidInput("multigrid: the finest level's sweeps must be in 0..16 (or -1: "
+                           "sweeps), got " + std::to_string(f));
+    if (options.fine_pre_sweeps == 0 && options.fine_post_sweeps == 0)
+      throw InvalidInput("multigrid: the finest level needs a pre- or a post-smoothing step");
     if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
       throw InvalidInput("multigrid: the line-sweep smoother needs the 4*-network; pass it "
                          "or choose the Gauss-Seidel smoother");
@@ -139,6 +145,8 @@ struct MultigridSolver::Impl {
     phase("line_sweep");
     detail::AmgOptions o;
     o.pre_sweeps = o.post_sweeps = options.sweeps;
+    o.fine_pre_sweeps = options.fine_pre_sweeps;
+    o.fine_post_sweeps = options.fine_post_sweeps;
     o.strength = options.strength;
     o.cycle = options.cycle == MultigridOptions::Cycle::V   ? 0
               : options.cycle == MultigridOptions::Cycle::W ? 1

@@ -103,6 +103,46 @@ TEST(Multigrid, EveryCycleTheNestedStartAndNoBalanceReachTheTolerance) {
     }
 }
 
+// The finest level's own smoothing counts: post-smoothing only (the cycle then starts from
+// the coarse correction of b itself) and pre-smoothing only still reach the direct
+// solution, with either smoother and cycle; the same bits on one and two threads; nonsense
+// counts are refused.
+TEST(Multigrid, FinestLevelSweepCountsReachTheTolerance) {
+  const Built b = build(testing::example1_surface(48), 0.5);
+  std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0});
+  ASSERT_TRUE(DirectSolver(b.sys).solve(xd, tight()).converged);
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel})
+    for (const auto cycle : {MultigridOptions::Cycle::V, MultigridOptions::Cycle::W})
+      for (const auto& [pre, post] : {std::pair{0, 1}, std::pair{1, 0}, std::pair{2, 1}}) {
+        SCOPED_TRACE(std::to_string(static_cast<int>(smoother)) + " cycle " +
+                     std::to_string(static_cast<int>(cycle)) + " pre " + std::to_string(pre) +
+                     " post " + std::to_string(post));
+        MultigridOptions o;
+        o.smoother = smoother;
+        o.cycle = cycle;
+        o.fine_pre_sweeps = pre;
+        o.fine_post_sweeps = post;
+        auto run = [&](int threads) {
+          std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+          SolveReport r;
+          tbb::task_arena(threads).execute([&] { r = MultigridSolver(b.sys, b.net, o).solve(x, tight()); });
+          EXPECT_TRUE(r.converged) << r.status;
+          return x;
+        };
+        const std::vector<Vec2> x1 = run(1);
+        EXPECT_LE(max_diff(x1, xd), testing::tol::kUvAgreement);
+        EXPECT_EQ(x1, run(2));
+      }
+  MultigridOptions none;
+  none.fine_pre_sweeps = none.fine_post_sweeps = 0;
+  EXPECT_THROW(MultigridSolver(b.sys, b.net, none), InvalidInput);
+  MultigridOptions bad;
+  bad.fine_post_sweeps = -2;
+  EXPECT_THROW(MultigridSolver(b.sys, b.net, bad), InvalidInput);
+  bad.fine_post_sweeps = 17;
+  EXPECT_THROW(MultigridSolver(b.sys, b.net, bad), InvalidInput);
+}
+
 TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
   const Built b = build(testing::example1_surface(32), 0.5);
   std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});

@@ -159,6 +159,10 @@ struct MultigridOptions {
   Smoother smoother = Smoother::GaussSeidel;
   Cycle cycle = Cycle::V;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
+  /// The finest level's pre- and post-smoothing steps (-1: sweeps). 0 pre-steps with the
+  /// line sweeps and W-cycles: the cycle starts from the coarse correction of the residual
+  /// and one line sweep follows it.
+  int fine_pre_sweeps = -1, fine_post_sweeps = -1;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
   /// it starts at a relative residual of ~0.5 instead of 1 but saved no iteration, and the
