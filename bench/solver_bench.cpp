@@ -15,6 +15,7 @@
 //   Cgnr/<size>          solve() from the centre; Eigen's setup outside (setup_s).
 //   SweepOnly, Residual  one sweep / one residual evaluation, for throughput (rows/s).
 //   SmoothOnly           one sweep in the multigrid smoother's form (A x = D b, in place).
+//   SweepSetup           the sweep's construction (rows, pieces, factorizations).
 //
 // Projections. A full solve is measured at sizes 0 and 1. At sizes 2 and 3 the sweep would
 // need ~1e5 and ~1e6 sweeps (minutes to hours) and CGNR likewise, so the run is bounded
@@ -303,6 +304,20 @@ void BM_SmoothOnly(benchmark::State& st) {
                                                  benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The sweep's setup: its rows, pieces and factorizations (the multigrid's line_sweep phase).
+void BM_SweepSetup(benchmark::State& st) {
+  const Problem& p = problem(static_cast<std::size_t>(st.range(0)));
+  tbb::task_arena arena(static_cast<int>(st.range(1)));
+  for (auto _ : st) {
+    arena.execute([&] {
+      LineSweepSolver solver(p.system, p.network);
+      benchmark::DoNotOptimize(solver.rows());
+    });
+  }
+  st.counters["unknowns_per_s"] = benchmark::Counter(
+      static_cast<double>(p.system.unknowns()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_Residual(benchmark::State& st) {
   const Problem& p = problem(static_cast<std::size_t>(st.range(0)));
   tbb::task_arena arena(static_cast<int>(st.range(1)));
@@ -326,6 +341,8 @@ BENCHMARK(BM_Cgnr)->DenseRange(0, 3)->ArgName("size")->Iterations(1)->UseRealTim
 BENCHMARK(BM_SweepOnly)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
     ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SmoothOnly)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
+    ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SweepSetup)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
     ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Residual)->ArgsProduct({{1, 2, 3}, {1, 2}})->ArgNames({"size", "threads"})
     ->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
