@@ -60,6 +60,11 @@ double seconds_since(Clock::time_point t0) {
 
 constexpr std::uint32_t kNone = kNoVertex;
 constexpr std::uint32_t kChunkRows = 2048;
+// Rows: the setup's prefetch distance. Its inputs per row (the vertex's lines, the
+// unknown's weights and neighbours) are scattered reads; fetching them 8 rows ahead halved
+// the setup at 1.1e6 unknowns (bench/solver_bench BM_SweepSetup: 182 -> 88 ms on one
+// thread); 16 rows ahead, or a second stage for the neighbours' numbers, did less.
+constexpr std::size_t kSetupAhead = 8;
 
 // Leaves trivially constructible elements uninitialized on resize, on huge pages: the row
 // arrays are written in parallel by the phases, so their pages are first touched there, not
@@ -325,6 +330,14 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     inv_d.assign(m, 0.0);
     g.assign(m, 0.0);
     for (std::size_t j = 0; j < m; ++j) {
+      if (j + kSetupAhead < m) {
+        // The row's inputs are scattered by vertex and unknown: fetch a few rows ahead.
+        const std::uint32_t va = seq[j + kSetupAhead];
+        const std::uint32_t ra = sys.vertex_unknown[va];
+        __builtin_prefetch(&net.line_of[va]);
+        __builtin_prefetch(&sys.neighbours[ra]);
+        __builtin_prefetch(&sys.weights[ra]);
+      }
       const std::uint32_t v = seq[j];
       const std::uint32_t r = sys.vertex_unknown[v];
       // The slot of this line's plane in the vertex (its planes are in increasing family).
