@@ -154,8 +154,10 @@ struct MultigridOptions {
   using Cycle = MultigridCycle;
   /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (8 -> 11
   /// against 11 -> 17 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
-  /// cost more, and the total was 12-42% higher at 1e5-1e7 unknowns on one and two
-  /// threads (bench/results/multigrid_scaling_2026-12-18.txt).
+  /// cost more: the total was 8-46% higher at 1e5-1e7 unknowns on one and two threads
+  /// (bench/results/multigrid_scaling_2026-12-18b.txt). With W-cycles and
+  /// fine_pre_sweeps = 0 the line sweeps tie it at 1e6 and 1e7 and lose by 8-12% on the
+  /// ch2better disk (bench/results/multigrid_w_post_1e7_2026-12-18.txt).
   Smoother smoother = Smoother::GaussSeidel;
   Cycle cycle = Cycle::V;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
