@@ -920,7 +920,9 @@ void Amg::coarse_solve(std::size_t l, const double* b, double* x) const {
     double* e = lev.k_c1.data();
     residual_pairs(lev.a(), b, x, r);
     cycle(l, r, e);
-    for (std::int64_t i = 0; i < 2 * n; ++i) x[i] += e[i];
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) x[i] += e[i];
+    });
     return;
   }
   // K-cycle: two steps of GCR on A_l x = b preconditioned by cycle(l), each column (u, v)

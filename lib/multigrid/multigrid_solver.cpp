@@ -134,12 +134,12 @@ struct MultigridSolver::Impl {
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
-      // Rows (40 B each, two per unknown) and the Sherman-Morrison vector (8 B per row),
-      // pieces, the plain sweep's state array (unknowns and boundary), the right-side scale.
-      smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 48 +
+      // Rows (40 B each, two per unknown), the Sherman-Morrison vector and the right-side
+      // factors (8 B per row each), pieces, the plain sweep's state array (unknowns and
+      // boundary).
+      smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 56 +
                        static_cast<std::uint64_t>(s->sweep().pieces()) * 48 +
-                       static_cast<std::uint64_t>(n + system.boundary.size()) * 16 +
-                       static_cast<std::uint64_t>(n) * 8;
+                       static_cast<std::uint64_t>(n + system.boundary.size()) * 16;
       fine = std::move(s);
     }
     phase("line_sweep");

@@ -89,7 +89,7 @@ struct Row {
   std::uint32_t self;    // state index of this row's vertex
   std::uint32_t o0, o1;  // state indices of its neighbours in its other plane (>= n: fixed)
   std::uint32_t pad;
-  double l;              // lower_j q (lower = -w-_j); 0 in a piece's row 0
+  double l;              // lower_j q (lower = -w-_j); unused in a piece's row 0 (y_{-1} = 0)
   double p0;             // ow0 q
   double q;              // 1 / d_j
 };
