@@ -52,9 +52,9 @@
 #include <mutex>
 #include <vector>
 
+#include "core/large_alloc.hpp"
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/network.hpp"
-#include "core/large_alloc.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/system.hpp"
