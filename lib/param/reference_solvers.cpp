@@ -85,6 +85,7 @@ SolveControl solve_control(const ParamOptions& o) {
   c.progress = o.progress;
   c.multigrid_smoother = o.multigrid_smoother;
   c.multigrid_cycle = o.multigrid_cycle;
+  c.multigrid_fine_pre_sweeps = o.multigrid_fine_pre_sweeps;
   return c;
 }
 
@@ -412,6 +413,7 @@ SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& netw
         MultigridOptions mo;
         mo.smoother = control.multigrid_smoother;
         mo.cycle = control.multigrid_cycle;
+        mo.fine_pre_sweeps = control.multigrid_fine_pre_sweeps;
         MultigridSolver s(system, network, mo);
         SolveControl c = control;
         if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -426,15 +427,30 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
     EXPECT_TRUE((*j)["solve"]["converged"].get<bool>());
   }
   EXPECT_LE(jb["solve"]["iterations"].get<int>(), ja["solve"]["iterations"].get<int>());
-  const MeshWithUv ma = read_mesh(path("a.obj").string()), mb = read_mesh(path("b.obj").string());
-  ASSERT_EQ(ma.uv.size(), mb.uv.size());
-  double diff = 0.0;
-  for (std::size_t i = 0; i < ma.uv.size(); ++i)
-    diff =
-        std::max({diff, std::abs(ma.uv[i][0] - mb.uv[i][0]), std::abs(ma.uv[i][1] - mb.uv[i][1])});
-  EXPECT_LT(diff, 1e-6);
+  const MeshWithUv ma = read_mesh(path("a.obj").string());
+  // The largest uv difference from a's result (infinite when the vertex counts differ).
+  auto diff_from_a = [&](const char* obj) {
+    const MeshWithUv m = read_mesh(path(obj).string());
+    if (m.uv.size() != ma.uv.size()) return std::numeric_limits<double>::infinity();
+    double diff = 0.0;
+    for (std::size_t i = 0; i < ma.uv.size(); ++i)
+      diff = std::max({diff, std::abs(ma.uv[i][0] - m.uv[i][0]), std::abs(ma.uv[i][1] - m.uv[i][1])});
+    return diff;
+  };
+  EXPECT_LT(diff_from_a("b.obj"), 1e-6);
   expect_usage_error("flatten --solver multigrid --multigrid-cycle x -o e.obj",
                      "--multigrid-cycle");
+  // The flat configuration: W-cycles, the finest level smoothed once after the correction.
+  const Result c =
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
+          "--multigrid-cycle w --multigrid-fine-pre 0 --report c.json -o c.obj");
+  ASSERT_EQ(c.status, 0) << c.err;
+  const auto jc = nlohmann::json::parse(read_text(path("c.json")));
+  EXPECT_TRUE(jc["solve"]["converged"].get<bool>());
+  EXPECT_LE(jc["solve"]["iterations"].get<int>(), ja["solve"]["iterations"].get<int>());
+  EXPECT_LT(diff_from_a("c.obj"), 1e-6);
+  expect_usage_error("flatten --solver multigrid --multigrid-fine-pre 17 -o e.obj",
+                     "--multigrid-fine-pre");
 }
 
 }  // namespace

@@ -35,6 +35,7 @@ struct FlattenArgs {
   std::string solver = "auto";
   std::string multigrid_smoother = "gauss-seidel";
   std::string multigrid_cycle = "v";
+  int multigrid_fine_pre = -1;
   std::string crop;
   std::string raw;
   std::string output;
@@ -123,6 +124,10 @@ int run_flatten(FlattenArgs& a) {
     opt.param.multigrid_cycle = MultigridCycle::K;
   else
     throw InvalidInput("--multigrid-cycle: '" + a.multigrid_cycle + "' is not v, w or k");
+  if (a.multigrid_fine_pre < -1 || a.multigrid_fine_pre > 16)
+    throw InvalidInput("--multigrid-fine-pre: " + std::to_string(a.multigrid_fine_pre) +
+                       " is not in 0..16 (or -1: one step, as on every level)");
+  opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre;
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
   opt.param.max_seconds = a.max_seconds;
@@ -257,6 +262,11 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--multigrid-cycle", args->multigrid_cycle,
                   "Cycle of the multigrid solver: v (default, measured fastest), w (two coarse "
                   "visits; with line-sweep the fewest iterations) or k (Notay's K-cycle)");
+  sub->add_option("--multigrid-fine-pre", args->multigrid_fine_pre,
+                  "Smoothing steps before the coarse correction on the finest level: -1 "
+                  "(default: one, as on every level) or 0..16; 0 with --multigrid-smoother "
+                  "line-sweep --multigrid-cycle w ties the default's time with flat iteration "
+                  "counts");
   sub->add_option("--crop", args->crop,
                   "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
   sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");

@@ -61,6 +61,10 @@ struct ParamOptions {
   /// Multigrid solver: its cycle (default V, the measured fastest; the line sweeps with W
   /// need the fewest and flattest iterations).
   MultigridCycle multigrid_cycle = MultigridCycle::V;
+  /// Multigrid solver: smoothing steps before the coarse correction on the finest level
+  /// (-1: one, as on every level; 0 with the line sweeps and W-cycles: as fast as the
+  /// default with flat iteration counts, MultigridOptions::fine_pre_sweeps).
+  int multigrid_fine_pre_sweeps = -1;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

@@ -32,6 +32,7 @@ struct SolveControl {
   /// The multigrid solver's finest-level smoother and cycle, when solve_system runs it.
   MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
   MultigridCycle multigrid_cycle = MultigridCycle::V;
+  int multigrid_fine_pre_sweeps = -1;  ///< MultigridOptions::fine_pre_sweeps
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);
