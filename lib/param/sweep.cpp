@@ -109,7 +109,8 @@ struct LineSweepSolver::Impl {
   const ConvexSystem* sys = nullptr;
   std::uint32_t unknowns = 0;
   // The smoother's right-side factors c_j = 2 d_self / pivot, one per row in row order (a
-  // stream, where d gathered by the row's vertex would be one more scattered read).
+  // stream, where d gathered by the row's vertex would be one more scattered read); only
+  // with a smoother scale: without one c_j = 2 / pivot comes from the row.
   std::vector<double, DefaultInitAllocator<double>> rhs_factor;
   std::vector<Row, DefaultInitAllocator<Row>> rows;
   std::vector<double, DefaultInitAllocator<double>> z;  // Sherman-Morrison vector, per row
@@ -132,8 +133,9 @@ struct LineSweepSolver::Impl {
   template <bool kRhs, int L>
   void solve_pieces(const Piece* const* p, Vec2* x, const Vec2* b) const {
     const std::uint32_t n = unknowns;
+    const bool scaled = !rhs_factor.empty();
     const double* cf[L];
-    for (int k = 0; k < L; ++k) cf[k] = rhs_factor.data() + p[k]->begin;
+    for (int k = 0; k < L; ++k) cf[k] = rhs_factor.data() + (scaled ? p[k]->begin : 0);
     const Row* r[L];
     std::uint32_t m[L];
     double yu[L], yv[L];
@@ -158,7 +160,7 @@ struct LineSweepSolver::Impl {
           const std::uint32_t i1 = f1 ? q.self : q.o1;
           const double w0 = f0 ? 0.0 : q.p0;
           const double w1 = f1 ? 0.0 : p1;
-          const double c = cf[k][j];
+          const double c = scaled ? cf[k][j] : 2.0 * q.q;
           tu = w0 * x[i0][0] + w1 * x[i1][0] + c * b[q.self][0];
           tv = w0 * x[i0][1] + w1 * x[i1][1] + c * b[q.self][1];
         } else {
@@ -308,7 +310,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     }
     s.rows.resize(base);  // uninitialized: every row is written by its phase
     s.z.resize(base);     // written by every piece (zeros for open ones)
-    s.rhs_factor.resize(base);
+    if (!smoother_scale.empty()) s.rhs_factor.resize(base);
   }
   auto build_phase = [&](int phase, PhaseOut& out) {
   std::vector<double> lower, diag, upper, inv_d, g, zz;
@@ -378,8 +380,8 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       row.l = lower[j] * inv_d[j];
       row.p0 *= inv_d[j];
       row.q = inv_d[j];
-      s.rhs_factor[out.base + p.begin + j] =
-          2.0 * inv_d[j] * (smoother_scale.empty() ? 1.0 : smoother_scale[row.self]);
+      if (!smoother_scale.empty())
+        s.rhs_factor[out.base + p.begin + j] = 2.0 * inv_d[j] * smoother_scale[row.self];
     }
     p.wl *= inv_d[0];
     p.wr *= inv_d[m - 1];

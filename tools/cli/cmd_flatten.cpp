@@ -124,9 +124,6 @@ int run_flatten(FlattenArgs& a) {
     opt.param.multigrid_cycle = MultigridCycle::K;
   else
     throw InvalidInput("--multigrid-cycle: '" + a.multigrid_cycle + "' is not v, w or k");
-  if (a.multigrid_fine_pre < -1 || a.multigrid_fine_pre > 16)
-    throw InvalidInput("--multigrid-fine-pre: " + std::to_string(a.multigrid_fine_pre) +
-                       " is not in 0..16 (or -1: one step, as on every level)");
   opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre;
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
@@ -266,7 +263,8 @@ Subcommand add_flatten_command(CLI::App& root) {
                   "Smoothing steps before the coarse correction on the finest level: -1 "
                   "(default: one, as on every level) or 0..16; 0 with --multigrid-smoother "
                   "line-sweep --multigrid-cycle w ties the default's time with flat iteration "
-                  "counts");
+                  "counts")
+      ->check(CLI::Range(-1, 16));
   sub->add_option("--crop", args->crop,
                   "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
   sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");
