@@ -234,8 +234,8 @@ void print_table() {
       auto it = rows.find(k);
       return it == rows.end() ? nullptr : &it->second;
     };
-    for (const auto& [label, key] : {std::pair<const char*, const char*>{"line sweep", "multigrid"},
-                                     {"Gauss-Seidel", "multigrid_gauss_seidel"}}) {
+    for (const auto& [label, key] : {std::pair<const char*, const char*>{"default (line sweep, W)", "multigrid"},
+                                     {"Gauss-Seidel, V", "multigrid_gauss_seidel"}}) {
       const Row* m1 = get(std::string(key) + "/1");
       if (!m1) continue;
       const Row* m2 = get(std::string(key) + "/2");
@@ -322,53 +322,51 @@ int main(int argc, char** argv) {
           ->Repetitions(what == "warmup" ? 1 : reps)
           ->UseRealTime();
     };
-    MultigridOptions ls;
-    ls.smoother = MultigridOptions::Smoother::LineSweep;
+    // The default (MultigridOptions{}: the paper's line sweeps, W-cycles, the finest level
+    // smoothed once after the coarse correction).
+    const MultigridOptions def;
     // An untimed-in-the-table first solve: builds the case and warms the allocator (the
     // first large allocations of a process fault their pages in; later ones reuse them),
     // so the order of the runs below does not favour the later ones.
-    reg("warmup", [spec, ls](benchmark::State& st) { run_multigrid(st, spec, 2, ls, "warmup"); });
-    MultigridOptions gs;
-    gs.smoother = MultigridOptions::Smoother::GaussSeidel;
+    reg("warmup", [spec, def](benchmark::State& st) { run_multigrid(st, spec, 2, def, "warmup"); });
+    const MultigridOptions gs = MultigridOptions::gauss_seidel_v();
     for (int threads : {1, 2}) {
       const std::string t = "/" + std::to_string(threads);
-      reg("multigrid" + t, [spec, threads, ls, t](benchmark::State& st) { run_multigrid(st, spec, threads, ls, "multigrid" + t); });
+      reg("multigrid" + t, [spec, threads, def, t](benchmark::State& st) { run_multigrid(st, spec, threads, def, "multigrid" + t); });
       reg("multigrid_gauss_seidel" + t, [spec, threads, gs, t](benchmark::State& st) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
       });
     }
+    // The line sweeps before and after the coarse correction, with V- and W-cycles.
+    MultigridOptions ls_v = def;
+    ls_v.cycle = MultigridOptions::Cycle::V;
+    ls_v.fine_pre_sweeps = -1;
+    reg("multigrid_line_sweep_v/1", [spec, ls_v](benchmark::State& st) {
+      run_multigrid(st, spec, 1, ls_v, "multigrid_line_sweep_v/1");
+    });
+    MultigridOptions ls_w = def;
+    ls_w.fine_pre_sweeps = -1;
+    reg("multigrid_line_sweep_w_pre/1", [spec, ls_w](benchmark::State& st) {
+      run_multigrid(st, spec, 1, ls_w, "multigrid_line_sweep_w_pre/1");
+    });
     // Without the column balance (MultigridOptions::balance), one thread.
-    MultigridOptions unbalanced = gs;
+    MultigridOptions unbalanced = def;
     unbalanced.balance = false;
     reg("multigrid_unbalanced/1", [spec, unbalanced](benchmark::State& st) {
       run_multigrid(st, spec, 1, unbalanced, "multigrid_unbalanced/1");
     });
-    // The line sweeps with W-cycles: the flattest count (Example 1: 7, 8, 8, 10 from 1e4 to
-    // 1e7), each cycle dearer.
-    MultigridOptions ls_w = ls;
-    ls_w.cycle = MultigridOptions::Cycle::W;
-    reg("multigrid_line_sweep_w_cycle/1", [spec, ls_w](benchmark::State& st) {
-      run_multigrid(st, spec, 1, ls_w, "multigrid_line_sweep_w_cycle/1");
-    });
-    // The same with the finest level smoothed once, after the coarse correction.
-    MultigridOptions ls_w_post = ls_w;
-    ls_w_post.fine_pre_sweeps = 0;
-    reg("multigrid_line_sweep_w_post/1", [spec, ls_w_post](benchmark::State& st) {
-      run_multigrid(st, spec, 1, ls_w_post, "multigrid_line_sweep_w_post/1");
-    });
-    reg("multigrid_line_sweep_w_post/2", [spec, ls_w_post](benchmark::State& st) {
-      run_multigrid(st, spec, 2, ls_w_post, "multigrid_line_sweep_w_post/2");
-    });
-    MultigridOptions ls_unbalanced = ls;
-    ls_unbalanced.balance = false;
-    reg("multigrid_unbalanced_line_sweep/1", [spec, ls_unbalanced](benchmark::State& st) {
-      run_multigrid(st, spec, 1, ls_unbalanced, "multigrid_unbalanced_line_sweep/1");
+    MultigridOptions gs_unbalanced = gs;
+    gs_unbalanced.balance = false;
+    reg("multigrid_gauss_seidel_unbalanced/1", [spec, gs_unbalanced](benchmark::State& st) {
+      run_multigrid(st, spec, 1, gs_unbalanced, "multigrid_gauss_seidel_unbalanced/1");
     });
     if (spec.approx_unknowns < 2e6) {
-      MultigridOptions w;
+      MultigridOptions w = gs;
       w.cycle = MultigridOptions::Cycle::W;
-      reg("multigrid_w_cycle/1", [spec, w](benchmark::State& st) { run_multigrid(st, spec, 1, w, "multigrid_w_cycle/1"); });
-      MultigridOptions nested;
+      reg("multigrid_gauss_seidel_w/1", [spec, w](benchmark::State& st) {
+        run_multigrid(st, spec, 1, w, "multigrid_gauss_seidel_w/1");
+      });
+      MultigridOptions nested = def;
       nested.nested = true;
       reg("multigrid_nested/1", [spec, nested](benchmark::State& st) { run_multigrid(st, spec, 1, nested, "multigrid_nested/1"); });
       reg("sparselu/1", [spec](benchmark::State& st) { run_lu(st, spec); });

@@ -158,6 +158,7 @@ struct MultigridSolver::Impl {
                          "); solve with --solver direct");
     }
     for (const auto& ph : amg->setup_phases()) phases.push_back(ph);
+    mark = since(t0);
     b.assign(2 * n, 0.0);
     xp.assign(2 * n, 0.0);
     if (options.cycle != MultigridOptions::Cycle::K) {
@@ -169,6 +170,7 @@ struct MultigridSolver::Impl {
       gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
       gcr.r.assign(2 * n, 0.0);
     }
+    phase("workspace");
     setup_seconds = since(t0);
   }
 };

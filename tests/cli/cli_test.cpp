@@ -410,23 +410,40 @@ TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
   expect_usage_error("flatten --resample 3 -o e.obj", "NxM");
 }
 
-// The multigrid solver's options from the command line: the paper's line sweeps with
-// W-cycles reach the same uv as the default (Gauss-Seidel, V) in no more iterations; a bad
-// cycle name is an error that names the option.
+// The multigrid solver's options from the command line. The default is the paper's line
+// sweeps with W-cycles and no pre-smoothing on the finest level: spelling that out gives
+// the same bits; Gauss-Seidel (with V-cycles and one pre-step unless told otherwise)
+// reaches the same uv within the tolerance in no fewer iterations; bad values are errors
+// that name the option.
 TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
   const Result a = run("flatten synthetic:example1:48 --solver multigrid --report a.json -o a.obj");
   ASSERT_EQ(a.status, 0) << a.err;
-  const Result b =
-      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
-          "--multigrid-cycle w --report b.json -o b.obj");
+  const Result b = run(
+      "flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
+      "--report b.json -o b.obj");
   ASSERT_EQ(b.status, 0) << b.err;
+  const Result c =
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
+          "--multigrid-cycle w --multigrid-fine-pre 0 --report c.json -o c.obj");
+  ASSERT_EQ(c.status, 0) << c.err;
+  // Gauss-Seidel without finest-level pre-smoothing when asked for: the smoother's defaults
+  // yield to the options.
+  const Result d = run(
+      "flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
+      "--multigrid-fine-pre 0 --report d.json -o d.obj");
+  ASSERT_EQ(d.status, 0) << d.err;
   const auto ja = nlohmann::json::parse(read_text(path("a.json")));
   const auto jb = nlohmann::json::parse(read_text(path("b.json")));
-  for (const auto* j : {&ja, &jb}) {
+  const auto jc = nlohmann::json::parse(read_text(path("c.json")));
+  const auto jd = nlohmann::json::parse(read_text(path("d.json")));
+  for (const auto* j : {&ja, &jb, &jc, &jd}) {
     EXPECT_EQ((*j)["solve"]["solver"], "multigrid");
     EXPECT_TRUE((*j)["solve"]["converged"].get<bool>());
   }
-  EXPECT_LE(jb["solve"]["iterations"].get<int>(), ja["solve"]["iterations"].get<int>());
+  EXPECT_LE(ja["solve"]["iterations"].get<int>(), jb["solve"]["iterations"].get<int>());
+  EXPECT_EQ(jc["solve"]["iterations"], ja["solve"]["iterations"]);
+  EXPECT_EQ(jc["solve"]["relative_residual"], ja["solve"]["relative_residual"]);
+  EXPECT_NE(jd["solve"]["relative_residual"], jb["solve"]["relative_residual"]);
   const MeshWithUv ma = read_mesh(path("a.obj").string());
   // The largest uv difference from a's result (infinite when the vertex counts differ).
   auto diff_from_a = [&](const char* obj) {
@@ -438,17 +455,10 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
     return diff;
   };
   EXPECT_LT(diff_from_a("b.obj"), 1e-6);
+  EXPECT_EQ(diff_from_a("c.obj"), 0.0);
+  EXPECT_LT(diff_from_a("d.obj"), 1e-6);
   expect_usage_error("flatten --solver multigrid --multigrid-cycle x -o e.obj",
                      "--multigrid-cycle");
-  // The flat configuration: W-cycles, the finest level smoothed once after the correction.
-  const Result c =
-      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
-          "--multigrid-cycle w --multigrid-fine-pre 0 --report c.json -o c.obj");
-  ASSERT_EQ(c.status, 0) << c.err;
-  const auto jc = nlohmann::json::parse(read_text(path("c.json")));
-  EXPECT_TRUE(jc["solve"]["converged"].get<bool>());
-  EXPECT_LE(jc["solve"]["iterations"].get<int>(), ja["solve"]["iterations"].get<int>());
-  EXPECT_LT(diff_from_a("c.obj"), 1e-6);
   expect_usage_error("flatten --solver multigrid --multigrid-fine-pre 17 -o e.obj",
                      "--multigrid-fine-pre");
 }

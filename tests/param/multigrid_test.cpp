@@ -19,6 +19,13 @@
 namespace isoparam {
 namespace {
 
+// Each smoother with its measured best cycle: the default (line sweeps, W, no finest-level
+// pre-smoothing) or Gauss-Seidel with V-cycles.
+MultigridOptions options_for(MultigridOptions::Smoother smoother) {
+  return smoother == MultigridOptions::Smoother::LineSweep ? MultigridOptions{}
+                                                           : MultigridOptions::gauss_seidel_v();
+}
+
 struct Built {
   IsoSurface surface;
   FourStarNetwork net;
@@ -59,8 +66,7 @@ TEST(Multigrid, EqualsDirectOnEverySyntheticDiskAndAlpha) {
       DirectSolver d(b.sys);
       ASSERT_TRUE(d.solve(xd, tight()).converged);
       for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
-        MultigridOptions o;
-        o.smoother = smoother;
+        MultigridOptions o = options_for(smoother);
         MultigridSolver mg(b.sys, b.net, o);
         std::vector<Vec2> xm(b.sys.unknowns(), Vec2{0, 0});
         const SolveReport r = mg.solve(xm, tight());
@@ -117,8 +123,7 @@ TEST(Multigrid, FinestLevelSweepCountsReachTheTolerance) {
         SCOPED_TRACE(std::to_string(static_cast<int>(smoother)) + " cycle " +
                      std::to_string(static_cast<int>(cycle)) + " pre " + std::to_string(pre) +
                      " post " + std::to_string(post));
-        MultigridOptions o;
-        o.smoother = smoother;
+        MultigridOptions o = options_for(smoother);
         o.cycle = cycle;
         o.fine_pre_sweeps = pre;
         o.fine_post_sweeps = post;
@@ -157,8 +162,7 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
 TEST(Multigrid, RepeatedSolvesReuseTheWorkspaceAndAgree) {
   const Built b = build(testing::example1_surface(40), 0.5);
   for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
-    MultigridOptions o;
-    o.smoother = smoother;
+    MultigridOptions o = options_for(smoother);
     MultigridSolver mg(b.sys, b.net, o);
     std::vector<Vec2> x1(b.sys.unknowns(), Vec2{0, 0}), x2 = x1;
     const SolveReport r1 = mg.solve(x1, tight());
@@ -174,7 +178,8 @@ TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
   MultigridOptions ls;
   ls.smoother = MultigridOptions::Smoother::LineSweep;
   EXPECT_THROW(MultigridSolver(b.sys, ls), InvalidInput);
-  EXPECT_NO_THROW(MultigridSolver(b.sys, MultigridOptions{}));
+  EXPECT_THROW(MultigridSolver(b.sys, MultigridOptions{}), InvalidInput);  // the default
+  EXPECT_NO_THROW(MultigridSolver(b.sys, MultigridOptions::gauss_seidel_v()));
   MultigridOptions o;
   o.sweeps = 0;
   EXPECT_THROW(MultigridSolver(b.sys, b.net, o), InvalidInput);
@@ -183,8 +188,7 @@ TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
 TEST(Multigrid, BitIdenticalForAnyThreadCount) {
   const Built b = build(testing::example1_surface(48), 0.5);
   for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
-    MultigridOptions o;
-    o.smoother = smoother;
+    MultigridOptions o = options_for(smoother);
     auto run = [&](int threads) {
       std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
       SolveReport r;
@@ -205,11 +209,10 @@ TEST(Multigrid, BitIdenticalForAnyThreadCount) {
 TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
   for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel})
   for (double alpha : {0.5, 1.0}) {
-    MultigridOptions o;
-    o.smoother = smoother;
+    MultigridOptions o = options_for(smoother);
     std::vector<std::int64_t> its;
     std::vector<std::size_t> sizes;
-    for (std::int64_t n : {32, 64, 128}) {
+    for (std::int64_t n : {64, 128, 256}) {
       const Built b = build(testing::example1_surface(n), alpha);
       std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
       MultigridSolver mg(b.sys, b.net, o);
@@ -221,9 +224,10 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
       sizes.push_back(b.sys.unknowns());
     }
     EXPECT_GT(sizes.back(), 10 * sizes.front());
-    // 1.9e3 -> 3.1e4 unknowns, where the plain sweep needs 16x more sweeps.
-    // Measured (n = 32, 64, 128) before the column balance: line sweeps 8 8 8 (alpha 0.5)
-    // and 6 8 8 (alpha 1); block Gauss-Seidel 13 13 15 and 11 15 15.
+    // 7.5e3 -> 1.3e5 unknowns, where the plain sweep needs 16x more sweeps. (From n = 32,
+    // 1.8e3 unknowns, the hierarchy has two levels, nearly a direct solve.) Measured
+    // (n = 64, 128, 256): the default 8 9 9 (alpha 0.5) and 11 10 11 (alpha 1);
+    // Gauss-Seidel with V-cycles 12 12 14 and 14 14 17.
     const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 2 : 5;
     EXPECT_LE(its.back(), its.front() + slack) << alpha << ": " << its.front() << " -> " << its[1] << " -> " << its.back();
   }

@@ -33,9 +33,9 @@ struct FlattenArgs {
   double alpha = 0.5;
   std::string boundary = "disk";
   std::string solver = "auto";
-  std::string multigrid_smoother = "gauss-seidel";
-  std::string multigrid_cycle = "v";
-  int multigrid_fine_pre = -1;
+  std::string multigrid_smoother = "line-sweep";
+  std::optional<std::string> multigrid_cycle;  // unset: the smoother's best (w / v)
+  std::optional<int> multigrid_fine_pre;       // unset: the smoother's best (0 / -1)
   std::string crop;
   std::string raw;
   std::string output;
@@ -109,22 +109,27 @@ int run_flatten(FlattenArgs& a) {
   else if (a.boundary == "square") opt.param.boundary = BoundaryShape::Square;
   else throw UsageError("flatten: --boundary must be disk or square, got '" + a.boundary + "'");
   opt.param.solver = parse_solver(a.solver);
+  // A cycle or finest-level count not given follows the smoother: the line sweeps with W
+  // and no pre-smoothing on the finest level, Gauss-Seidel with V and one (the measured
+  // best of each, MultigridOptions).
+  bool line_sweep = true;
   if (a.multigrid_smoother == "line-sweep")
     opt.param.multigrid_smoother = MultigridSmoother::LineSweep;
   else if (a.multigrid_smoother == "gauss-seidel")
-    opt.param.multigrid_smoother = MultigridSmoother::GaussSeidel;
+    opt.param.multigrid_smoother = MultigridSmoother::GaussSeidel, line_sweep = false;
   else
     throw InvalidInput("--multigrid-smoother: '" + a.multigrid_smoother +
                        "' is not line-sweep or gauss-seidel");
-  if (a.multigrid_cycle == "v")
+  const std::string cycle = a.multigrid_cycle.value_or(line_sweep ? "w" : "v");
+  if (cycle == "v")
     opt.param.multigrid_cycle = MultigridCycle::V;
-  else if (a.multigrid_cycle == "w")
+  else if (cycle == "w")
     opt.param.multigrid_cycle = MultigridCycle::W;
-  else if (a.multigrid_cycle == "k")
+  else if (cycle == "k")
     opt.param.multigrid_cycle = MultigridCycle::K;
   else
-    throw InvalidInput("--multigrid-cycle: '" + a.multigrid_cycle + "' is not v, w or k");
-  opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre;
+    throw InvalidInput("--multigrid-cycle: '" + cycle + "' is not v, w or k");
+  opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre.value_or(line_sweep ? 0 : -1);
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
   opt.param.max_seconds = a.max_seconds;
@@ -254,16 +259,16 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--solver", args->solver,
                   "auto (default), direct, multigrid, sweep (the paper's line sweeps), cgnr, lsq5");
   sub->add_option("--multigrid-smoother", args->multigrid_smoother,
-                  "Finest-level smoother of the multigrid solver: gauss-seidel (default, "
-                  "measured faster) or line-sweep (the paper's red/black line sweeps)");
+                  "Finest-level smoother of the multigrid solver: line-sweep (default: the "
+                  "paper's red/black line sweeps; flat iteration counts) or gauss-seidel "
+                  "(block Gauss-Seidel)");
   sub->add_option("--multigrid-cycle", args->multigrid_cycle,
-                  "Cycle of the multigrid solver: v (default, measured fastest), w (two coarse "
-                  "visits; with line-sweep the fewest iterations) or k (Notay's K-cycle)");
+                  "Cycle of the multigrid solver: v (one coarse visit), w (two) or k (Notay's "
+                  "K-cycle); default w with line-sweep, v with gauss-seidel");
   sub->add_option("--multigrid-fine-pre", args->multigrid_fine_pre,
-                  "Smoothing steps before the coarse correction on the finest level: -1 "
-                  "(default: one, as on every level) or 0..16; 0 with --multigrid-smoother "
-                  "line-sweep --multigrid-cycle w ties the default's time with flat iteration "
-                  "counts")
+                  "Smoothing steps before the coarse correction on the finest level: -1 (one, "
+                  "as on every level) or 0..16; default 0 with line-sweep (one sweep after the "
+                  "coarse correction), -1 with gauss-seidel")
       ->check(CLI::Range(-1, 16));
   sub->add_option("--crop", args->crop,
                   "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");

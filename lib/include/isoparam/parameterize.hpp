@@ -56,15 +56,13 @@ struct ParamOptions {
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
   /// Sweep solver: residual check (and progress call) every this many sweeps, >= 1.
   std::int64_t residual_every = 1;
-  /// Multigrid solver: its finest-level smoother (default: the measured faster one).
-  MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
-  /// Multigrid solver: its cycle (default V, the measured fastest; the line sweeps with W
-  /// need the fewest and flattest iterations).
-  MultigridCycle multigrid_cycle = MultigridCycle::V;
-  /// Multigrid solver: smoothing steps before the coarse correction on the finest level
-  /// (-1: one, as on every level; 0 with the line sweeps and W-cycles: as fast as the
-  /// default with flat iteration counts, MultigridOptions::fine_pre_sweeps).
-  int multigrid_fine_pre_sweeps = -1;
+  /// Multigrid solver: its finest-level smoother, cycle and finest-level pre-smoothing
+  /// steps (-1: one, as on every level). The defaults are MultigridOptions's: the paper's
+  /// line sweeps, W-cycles, no pre-smoothing on the finest level (flat iteration counts);
+  /// Gauss-Seidel goes with V and -1 (MultigridOptions::gauss_seidel_v()).
+  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
+  MultigridCycle multigrid_cycle = MultigridCycle::W;
+  int multigrid_fine_pre_sweeps = 0;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

@@ -29,10 +29,11 @@ struct SolveControl {
   /// residual_history then has one entry per check. Must be >= 1.
   std::int64_t residual_every = 1;
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
-  /// The multigrid solver's finest-level smoother and cycle, when solve_system runs it.
-  MultigridSmoother multigrid_smoother = MultigridSmoother::GaussSeidel;
-  MultigridCycle multigrid_cycle = MultigridCycle::V;
-  int multigrid_fine_pre_sweeps = -1;  ///< MultigridOptions::fine_pre_sweeps
+  /// The multigrid solver's finest-level smoother, cycle and finest-level pre-smoothing
+  /// steps, when solve_system runs it (defaults: MultigridOptions's).
+  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
+  MultigridCycle multigrid_cycle = MultigridCycle::W;
+  int multigrid_fine_pre_sweeps = 0;  ///< MultigridOptions::fine_pre_sweeps
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);
@@ -153,19 +154,20 @@ struct MultigridOptions {
   /// GaussSeidel: block Gauss-Seidel over fixed row blocks on every level.
   using Smoother = MultigridSmoother;
   using Cycle = MultigridCycle;
-  /// Block Gauss-Seidel by default: with the line sweeps the cycle count is lower (8 -> 11
-  /// against 11 -> 17 from 1e4 to 1e7 unknowns on Example 1) but a cycle and the setup
-  /// cost more: the total was 8-46% higher at 1e5-1e7 unknowns on one and two threads
-  /// (bench/results/multigrid_scaling_2026-12-18b.txt). With W-cycles and
-  /// fine_pre_sweeps = 0 the line sweeps tie it at 1e6 and 1e7 and lose by 8-12% on the
-  /// ch2better disk (bench/results/multigrid_w_post_1e7_2026-12-18.txt).
-  Smoother smoother = Smoother::GaussSeidel;
-  Cycle cycle = Cycle::V;
+  /// The default: the paper's line sweeps on the finest level, W-cycles, and on the
+  /// finest level one line sweep after the coarse correction and none before. Its
+  /// iteration count is flat (Example 1: 9 / 11 / 9 / 11 at 1e4 / 1e5 / 1e6 / 1e7
+  /// unknowns) where Gauss-Seidel with V-cycles creeps (11 / 13 / 15 / 17), and it takes
+  /// the same time within this VM's run-to-run spread (bench/results/
+  /// multigrid_scaling_2026-12-18c.txt, multigrid_default_2026-12-18.txt).
+  /// gauss_seidel_v() is the best configuration without the network.
+  Smoother smoother = Smoother::LineSweep;
+  Cycle cycle = Cycle::W;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
-  /// The finest level's pre- and post-smoothing steps (-1: sweeps). 0 pre-steps with the
-  /// line sweeps and W-cycles: the cycle starts from the coarse correction of the residual
-  /// and one line sweep follows it.
-  int fine_pre_sweeps = -1, fine_post_sweeps = -1;
+  /// The finest level's pre- and post-smoothing steps (-1: sweeps). 0 pre-steps (the
+  /// default): the cycle restricts the residual at once, and one smoothing step follows
+  /// the coarse correction.
+  int fine_pre_sweeps = 0, fine_post_sweeps = -1;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
   /// it starts at a relative residual of ~0.5 instead of 1 but saved no iteration, and the
@@ -183,6 +185,15 @@ struct MultigridOptions {
   /// 1e6 unknowns and 17 instead of 18 at 1e7, with the line sweeps 11 instead of 14
   /// (bench/contraction_bench.cpp, bench/multigrid_bench.cpp). Costs one pass over (6).
   bool balance = true;
+  /// Block Gauss-Seidel on every level with V-cycles, one pre- and one post-step: needs no
+  /// network (the constructor without it), the default before the line sweeps.
+  static MultigridOptions gauss_seidel_v() {
+    MultigridOptions o;
+    o.smoother = Smoother::GaussSeidel;
+    o.cycle = Cycle::V;
+    o.fine_pre_sweeps = -1;
+    return o;
+  }
 };
 
 /// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
@@ -190,15 +201,15 @@ struct MultigridOptions {
 /// symmetric_scale and its balance factor (lib/multigrid/amg.cpp says why this design,
 /// with the measurements that decided it); it stops on (6)'s own relative residual. The
 /// hierarchy and the smoother are built in the constructor. Iterations to 1e-10 on Example
-/// 1 at alpha 0.5 (Gauss-Seidel / line sweeps / line sweeps with W-cycles): 11 / 8 / 7 at
-/// 1e4 unknowns, 17 / 11 / 10 at 1e7 (bench/multigrid_bench.cpp). Bit-identical for any
-/// number of threads.
+/// 1 at alpha 0.5 (the default / Gauss-Seidel with V-cycles): 9 / 11 at 1e4 unknowns,
+/// 11 / 17 at 1e7 (bench/multigrid_bench.cpp). Bit-identical for any number of threads.
 class MultigridSolver {
  public:
   /// With the network, options.smoother may be the paper's line sweeps.
   MultigridSolver(const ConvexSystem& system, const FourStarNetwork& network,
                   const MultigridOptions& options = {});
-  /// Without: block Gauss-Seidel on every level (options.smoother must be GaussSeidel).
+  /// Without: block Gauss-Seidel on every level (options.smoother must be GaussSeidel,
+  /// e.g. MultigridOptions::gauss_seidel_v(); the default options throw InvalidInput).
   explicit MultigridSolver(const ConvexSystem& system, const MultigridOptions& options = {});
   ~MultigridSolver();
   MultigridSolver(MultigridSolver&&) noexcept;
