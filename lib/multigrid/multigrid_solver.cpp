@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -238,15 +239,22 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   const std::size_t n = sys.unknowns();
   detail::Pairs& b = impl_->b;
   detail::Pairs& xp = impl_->xp;
-  bool zero_start = true;
-  for (std::size_t i = 0; i < n; ++i) {
-    b[2 * i] = sys.rhs[i][0] * impl_->scale[i];
-    b[2 * i + 1] = sys.rhs[i][1] * impl_->scale[i];
-    xp[2 * i] = x[i][0];
-    xp[2 * i + 1] = x[i][1];
-    zero_start &= x[i][0] == 0.0 && x[i][1] == 0.0;
-  }
-  if (zero_start && impl_->options.nested) impl_->amg->nested_start(b.data(), xp.data());
+  // The right side and the start as pairs, rows in parallel (each writes its own; the
+  // flag only ever goes from true to false).
+  std::atomic<bool> zero_start{true};
+  const std::vector<double>& scale = impl_->scale;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+    bool zero = true;
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      b[2 * i] = sys.rhs[i][0] * scale[i];
+      b[2 * i + 1] = sys.rhs[i][1] * scale[i];
+      xp[2 * i] = x[i][0];
+      xp[2 * i + 1] = x[i][1];
+      zero &= x[i][0] == 0.0 && x[i][1] == 0.0;
+    }
+    if (!zero) zero_start.store(false, std::memory_order_relaxed);
+  });
+  if (zero_start.load() && impl_->options.nested) impl_->amg->nested_start(b.data(), xp.data());
   const detail::KrylovReport k =
       impl_->options.cycle == MultigridOptions::Cycle::K
           ? detail::gcr_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
@@ -257,7 +265,9 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
                                    control.max_iterations, control.max_seconds,
                                    impl_->amg.get(), control.progress, impl_->inv_scale.data(),
                                    &impl_->krylov);
-  for (std::size_t i = 0; i < n; ++i) x[i] = {xp[2 * i], xp[2 * i + 1]};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i < range.end(); ++i) x[i] = {xp[2 * i], xp[2 * i + 1]};
+  });
   rep.iterations = k.iterations;
   rep.residual_history = k.history;
   rep.relative_residual = relative_residual(sys, x);  // the common measure of every solver
