@@ -25,11 +25,17 @@
 //  - Smoothers: block Gauss-Seidel over fixed row blocks (Jacobi across blocks), parallel
 //    and independent of the thread count, on every level; or, on level 0, the caller's
 //    (MultigridSolver: the paper's red/black line sweeps). The line sweeps need fewer
-//    cycles (8 / 10 / 11 / 11 against 11 / 13 / 15 / 17 at 1e4 .. 1e7 unknowns) but a
-//    cycle costs more and so does their setup (the tridiagonal factors): one thread,
-//    1.1e6 unknowns, 4.2 s against 3.0 s; 1e7, 38 s against 28 s. Gauss-Seidel is the
-//    default (bench/results/multigrid_scaling_2026-12-18.txt).
-//  - Why the iterations creep (11 / 13 / 15 / 17; 18 at 1e7 without the column balance):
+//    cycles (8 / 10 / 11 / 11 against 11 / 13 / 15 / 17 at 1e4 .. 1e7 unknowns), with
+//    V-cycles at a higher cost per cycle and a setup of their own (the tridiagonal
+//    factors): one thread, 1.1e6 unknowns, 4.2 s against 3.0 s; 1e7, 38 s against 28 s
+//    (bench/results/multigrid_scaling_2026-12-18.txt). After the faster sweep kernel
+//    (lib/param/sweep.cpp), with W-cycles and the finest level smoothed once after the
+//    coarse correction (no pre-smoothing there: the cycle restricts b at once), they take
+//    the time of Gauss-Seidel V-cycles within this VM's spread and their count stays flat
+//    (9 / 11 / 9 / 11): MultigridSolver's default since 2026-12-18
+//    (bench/results/multigrid_scaling_2026-12-18c.txt, _d.txt).
+//  - Why Gauss-Seidel's iterations creep (11 / 13 / 15 / 17; 18 at 1e7 without the
+//    column balance):
 //    bench/contraction_bench.cpp. The
 //    two-level rate itself worsens with N (0.75 / 0.82 / 0.84 per cycle at 1e4 / 1e5 /
 //    1e6; 0.37 at every size on 5-point Poisson): first on the clusters of three vertices
@@ -72,8 +78,9 @@
 //    5-point Poisson's does (0.42 / 0.51 / 0.58); at alpha 0.5 the finest level adds its
 //    own growth. The lead for a flat count stays a quality control that holds on the
 //    Galerkin levels too, with a flexible outer Krylov method around a K-cycle.
-//  - W- and K-cycles (two coarse visits) cut iterations by a quarter and cost more than
-//    that; they stay as options. The nested start (coarse solution prolongated) starts at
+//  - With Gauss-Seidel, W- and K-cycles (two coarse visits) cut iterations by a quarter
+//    and cost more than that. (Tried with the default: W-cycles on level 1 only, V below:
+//    10 instead of 9 iterations at 1.1e6, no faster.) The nested start (coarse solution prolongated) starts at
 //    a relative residual of ~0.5 instead of 1 but saves no iteration: an option, off.
 //  - Guards: a level whose aggregation stalls (fewer than 1.6 rows per aggregate) is
 //    re-aggregated with every coupling strong; below an operator with more than 30

@@ -135,12 +135,10 @@ struct MultigridSolver::Impl {
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
-      // Rows (40 B each, two per unknown), the Sherman-Morrison vector and the right-side
-      // factors (8 B per row each), pieces, the plain sweep's state array (unknowns and
-      // boundary).
-      smoother_bytes = static_cast<std::uint64_t>(s->sweep().rows()) * 56 +
-                       static_cast<std::uint64_t>(s->sweep().pieces()) * 48 +
-                       static_cast<std::uint64_t>(n + system.boundary.size()) * 16;
+      // Rows (40 B each, two per unknown), their right-side factors (8 B), the periodic
+      // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
+      // in place).
+      smoother_bytes = s->sweep().bytes();
       fine = std::move(s);
     }
     phase("line_sweep");

@@ -98,6 +98,7 @@ static_assert(sizeof(Row) == 40);
 struct Piece {
   std::uint32_t begin, end;   // rows
   std::uint32_t left, right;  // Dirichlet ends (state indices); periodic: row 0's vertex
+  std::uint32_t z;            // periodic: its Sherman-Morrison vector, z[z .. z + end - begin)
   double wl, wr;              // their weights over the end rows' pivots (0 for periodic pieces)
   double sm, v_last;          // Sherman-Morrison scalars (periodic)
   bool periodic;
@@ -113,12 +114,17 @@ struct LineSweepSolver::Impl {
   // with a smoother scale: without one c_j = 2 / pivot comes from the row.
   std::vector<double, DefaultInitAllocator<double>> rhs_factor;
   std::vector<Row, DefaultInitAllocator<Row>> rows;
-  std::vector<double, DefaultInitAllocator<double>> z;  // Sherman-Morrison vector, per row
+  // The periodic pieces' Sherman-Morrison vectors, one value per row of theirs (open
+  // pieces, nearly all, have none: 8 bytes per row saved).
+  std::vector<double> z;
   std::vector<Piece> pieces;
   std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
   std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
-  std::vector<Vec2> state;                       // unknowns, then fixed boundary values
-  std::vector<double> partial;                   // residual scratch
+  // The plain solver's: unknowns then fixed boundary values, and the residual's scratch;
+  // made by its first sweep() or solve() (the smoother, in place on the cycle's iterate,
+  // needs neither: 16 bytes per unknown saved).
+  std::vector<Vec2> state;
+  std::vector<double> partial;
   std::size_t periodic = 0;
   double setup_seconds = 0.0;
 
@@ -199,7 +205,7 @@ struct LineSweepSolver::Impl {
       const Vec2& xl = x[rk[m[k] - 1].self];
       const double su = (x0[0] + p[k]->v_last * xl[0]) * p[k]->sm;
       const double sv = (x0[1] + p[k]->v_last * xl[1]) * p[k]->sm;
-      const double* zz = z.data() + p[k]->begin;
+      const double* zz = z.data() + p[k]->z;
       for (std::uint32_t j = 0; j < m[k]; ++j) {
         Vec2& xj = x[rk[j].self];
         xj[0] -= su * zz[j];
@@ -239,6 +245,14 @@ struct LineSweepSolver::Impl {
 
   void sweep() { sweep_on<false>(state.data(), nullptr, false); }
 
+  void make_state() {
+    if (!state.empty() || sys->unknowns() + sys->boundary.size() == 0) return;
+    const std::size_t n = sys->unknowns();
+    state.assign(n + sys->boundary.size(), Vec2{0.0, 0.0});
+    for (std::size_t i = 0; i < sys->boundary.size(); ++i) state[n + i] = sys->boundary_uv[i];
+    partial.assign(detail::residual_blocks(*sys), 0.0);
+  }
+
   double residual() {
     return detail::relative_residual(*sys, std::span<const Vec2>(state.data(), sys->unknowns()),
                                      partial);
@@ -275,9 +289,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     throw InvalidInput("line sweep: network vertex " + std::to_string(v) +
                        " is neither an unknown nor a boundary vertex of the system");
   };
-  s.state.assign(n + sys.boundary.size(), Vec2{0.0, 0.0});
-  for (std::size_t i = 0; i < sys.boundary.size(); ++i) s.state[n + i] = sys.boundary_uv[i];
-  s.partial.assign(detail::residual_blocks(sys), 0.0);
 
   // Lines are sorted by family then plane; gather them per phase = 2 * family + colour.
   std::array<std::vector<std::uint32_t>, 6> phase_lines;
@@ -290,9 +301,10 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   // order: the same arrays for any thread count. An error is rethrown for the first
   // phase, in phase order, that has one.
   struct PhaseOut {
-    std::size_t base = 0;   // the phase's first row in s.rows (and s.z)
+    std::size_t base = 0;   // the phase's first row in s.rows
     std::uint32_t rows = 0;  // rows written so far
     std::vector<Piece> pieces;
+    std::vector<double> z;  // its periodic pieces' Sherman-Morrison vectors
     std::size_t periodic = 0;
     std::exception_ptr error;
   };
@@ -309,7 +321,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       }
     }
     s.rows.resize(base);  // uninitialized: every row is written by its phase
-    s.z.resize(base);     // written by every piece (zeros for open ones)
     if (!smoother_scale.empty()) s.rhs_factor.resize(base);
   }
   auto build_phase = [&](int phase, PhaseOut& out) {
@@ -323,7 +334,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     Piece p{};
     p.begin = out.rows;
     Row* const rows = s.rows.data() + out.base;
-    double* const zout = s.z.data() + out.base;
     p.end = p.begin + static_cast<std::uint32_t>(m);
     p.periodic = periodic;
     lower.assign(m, 0.0);
@@ -364,10 +374,11 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     if (periodic) {
       zz.assign(m, 0.0);
       ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
+      p.z = static_cast<std::uint32_t>(out.z.size());  // within the phase, until concatenated
+      out.z.insert(out.z.end(), zz.begin(), zz.end());
       p.left = p.right = rows[p.begin].self;
       ++out.periodic;
     } else {
-      zz.assign(m, 0.0);
       ok = detail::factor_tridiagonal(lower, diag, upper, inv_d, g);
       p.left = state_index(left);
       p.right = state_index(right);
@@ -385,7 +396,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     }
     p.wl *= inv_d[0];
     p.wr *= inv_d[m - 1];
-    std::copy(zz.begin(), zz.end(), zout + p.begin);
     out.pieces.push_back(p);
   };
 
@@ -454,9 +464,12 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     PhaseOut& out = outs[static_cast<std::size_t>(phase)];
     const auto row0 = static_cast<std::uint32_t>(out.base);
     const std::size_t first_piece = s.pieces.size();
+    const auto z0 = static_cast<std::uint32_t>(s.z.size());
+    s.z.insert(s.z.end(), out.z.begin(), out.z.end());
     for (Piece p : out.pieces) {
       p.begin += row0;
       p.end += row0;
+      if (p.periodic) p.z += z0;
       s.pieces.push_back(p);
     }
     s.periodic += out.periodic;
@@ -487,6 +500,14 @@ std::size_t LineSweepSolver::pieces() const { return impl_->pieces.size(); }
 std::size_t LineSweepSolver::periodic_pieces() const { return impl_->periodic; }
 std::size_t LineSweepSolver::rows() const { return impl_->rows.size(); }
 
+std::size_t LineSweepSolver::bytes() const {
+  const Impl& s = *impl_;
+  return s.rows.capacity() * sizeof(Row) + s.rhs_factor.capacity() * sizeof(double) +
+         s.z.capacity() * sizeof(double) + s.pieces.capacity() * sizeof(Piece) +
+         s.chunk_begin.capacity() * sizeof(std::uint32_t) + s.state.capacity() * sizeof(Vec2) +
+         s.partial.capacity() * sizeof(double);
+}
+
 void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse) const {
   const Impl& s = *impl_;
   const std::size_t n = s.sys->unknowns();
@@ -505,6 +526,7 @@ void LineSweepSolver::sweep(std::span<Vec2> x) {
   if (x.size() != n)
     throw InvalidInput("line sweep: " + std::to_string(x.size()) + " values for " +
                        std::to_string(n) + " unknowns");
+  s.make_state();
   std::copy(x.begin(), x.end(), s.state.begin());
   s.sweep();
   std::copy(s.state.begin(), s.state.begin() + static_cast<std::ptrdiff_t>(n), x.begin());
@@ -521,6 +543,7 @@ SolveReport LineSweepSolver::solve(std::span<Vec2> x, const SolveControl& contro
   rep.solver = "sweep";
   rep.setup_seconds = s.setup_seconds;
   const auto t0 = Clock::now();
+  s.make_state();
   std::copy(x.begin(), x.end(), s.state.begin());
   double res = s.residual();
   rep.status = "max_iterations";

@@ -78,6 +78,9 @@ class LineSweepSolver {
   std::size_t pieces() const;           ///< tridiagonal systems per sweep
   std::size_t periodic_pieces() const;  ///< of those, periodic ones
   std::size_t rows() const;             ///< line rows per sweep (twice the unknowns)
+  /// Bytes held: 40 per row (48 with a smoother scale), the periodic pieces' 8 per row,
+  /// the pieces; after the first sweep() or solve(), 16 per unknown and boundary vertex.
+  std::size_t bytes() const;
 
  private:
   struct Impl;
@@ -159,7 +162,7 @@ struct MultigridOptions {
   /// iteration count is flat (Example 1: 9 / 11 / 9 / 11 at 1e4 / 1e5 / 1e6 / 1e7
   /// unknowns) where Gauss-Seidel with V-cycles creeps (11 / 13 / 15 / 17), and it takes
   /// the same time within this VM's run-to-run spread (bench/results/
-  /// multigrid_scaling_2026-12-18c.txt, multigrid_default_2026-12-18.txt).
+  /// multigrid_scaling_2026-12-18c.txt and _d.txt).
   /// gauss_seidel_v() is the best configuration without the network.
   Smoother smoother = Smoother::LineSweep;
   Cycle cycle = Cycle::W;
