@@ -1039,10 +1039,10 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   const auto sz = static_cast<std::size_t>(2 * n);
   KrylovWorkspace local;
   KrylovWorkspace& ws = workspace ? *workspace : local;
-  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.s, &ws.z, &ws.t})
+  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.z, &ws.t})
     if (vec->size() != sz) vec->assign(sz, 0.0);
-  Pairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &s = ws.s,
-                     &z = ws.z, &t = ws.t;
+  // s = r - alpha v is kept in r (r is not read again before r = s - omega t).
+  Pairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &z = ws.z, &t = ws.t;
   std::fill(p.begin(), p.end(), 0.0);  // the recurrences start from p = v = 0
   std::fill(v.begin(), v.end(), 0.0);
   KrylovReport rep;
@@ -1111,15 +1111,14 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
         n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, y.data(), vp, i0, i1); },
         [&](std::int64_t i) { return std::array<double, 2>{rh[2 * i] * vp[2 * i], rh[2 * i + 1] * vp[2 * i + 1]}; });
     for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
-    double* sp = s.data();
+    double* sp = r.data();  // s, in place of r
     parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-      const double* rq = r.data();
       for (std::int64_t i = r0; i < r1; ++i) {
-        sp[2 * i] = rq[2 * i] - alpha[0] * vp[2 * i];
-        sp[2 * i + 1] = rq[2 * i + 1] - alpha[1] * vp[2 * i + 1];
+        sp[2 * i] -= alpha[0] * vp[2 * i];
+        sp[2 * i + 1] -= alpha[1] * vp[2 * i + 1];
       }
     });
-    apply_m(s, z);
+    apply_m(r, z);
     double* tp = t.data();
     // t = A z with t . s and t . t (columns u, v) in the same pass.
     const auto tst = fused_block_sums<4>(
@@ -1139,7 +1138,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
             for (int c = 0; c < 2; ++c) {
               const std::int64_t k = 2 * i + c;
               x[k] += alpha[c] * yp[k] + omega[c] * zp[k];
-              rp[k] = sp[k] - omega[c] * tp[k];
+              rp[k] = sp[k] - omega[c] * tp[k];  // rp == sp: in place
             }
         },
         [&](std::int64_t i) {

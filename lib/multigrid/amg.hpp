@@ -185,10 +185,10 @@ struct KrylovReport {
 /// Preconditioned BiCGSTAB on both columns at once (each its own scalars; one SpMV and
 /// one preconditioner pass serve both). Stops when ||B - AX||_F / ||B||_F <= tol.
 /// `precond` == nullptr: unpreconditioned.
-/// BiCGSTAB's eight pair vectors, kept by a solver so that repeated solves allocate
-/// nothing (sized on first use).
+/// BiCGSTAB's seven pair vectors (s shares r's), kept by a solver so that repeated solves
+/// allocate nothing (sized on first use).
 struct KrylovWorkspace {
-  Pairs r, rhat, p, v, y, s, z, t;
+  Pairs r, rhat, p, v, y, z, t;
 };
 
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,

@@ -161,8 +161,8 @@ struct MultigridSolver::Impl {
     b.assign(2 * n, 0.0);
     xp.assign(2 * n, 0.0);
     if (options.cycle != MultigridOptions::Cycle::K) {
-      for (auto* v : {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.s,
-                      &krylov.z, &krylov.t})
+      for (auto* v : {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z,
+                      &krylov.t})
         v->assign(2 * n, 0.0);
     } else {
       gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
@@ -210,10 +210,10 @@ double MultigridSolver::bytes_per_unknown() const {
   if (!impl_->amg || n == 0) return 0.0;
   // Hierarchy + this solver's copy of (6) + smoother + the Krylov method's vectors.
   const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0 + n * 16.0;
-  // BiCGSTAB's eight pair vectors (GCR's kept directions), plus b and x as pairs.
+  // BiCGSTAB's seven pair vectors (GCR's kept directions), plus b and x as pairs.
   const double krylov_vectors = (impl_->options.cycle == MultigridOptions::Cycle::K
                                      ? 2.0 * detail::kGcrKeep + 1.0
-                                     : 8.0) +
+                                     : 7.0) +
                                 2.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
