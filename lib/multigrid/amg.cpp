@@ -506,42 +506,75 @@ void scale_rows(SparseRowMatrix& a, const std::vector<double>& y) {
 
 namespace {
 
-// C = A * B for row-major CSR matrices, parallel over row blocks. Each row accumulates in
-// a dense per-thread array in the fixed order of A's row and B's rows, and its columns are
-// sorted, so the result is the same for any number of threads. Blocks write their rows
-// into one scratch buffer at offsets from an upper bound on their entries (the products
-// they form), then the rows are packed into C: no per-block vectors (their first touch on
-// small pages was a third of the product's time at 1.1e6 unknowns).
-SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
+// Rows of a CSR matrix, for spgemm's right factor.
+struct CsrRows {
+  const int* ptr;
+  const int* col;
+  const double* val;
+  explicit CsrRows(const SparseRowMatrix& m) : ptr(m.outerIndexPtr()), col(m.innerIndexPtr()), val(m.valuePtr()) {}
+  std::int64_t begin(std::int64_t k) const { return ptr[k]; }
+  std::int64_t end(std::int64_t k) const { return ptr[k + 1]; }
+};
+
+// A product's rows where spgemm computed them: each block of rows from its own offset
+// (an upper bound on the block's entries), row i at begin[i], nnz[i] entries; the gaps
+// between blocks are never written. A P, read once by R (A P), stays in this form: no
+// packed copy (at 1e7 unknowns 1.4 GB of fresh memory less, whose first touch is what it
+// costs).
+struct BlockedRows {
+  std::int64_t rows = 0, cols = 0;
+  std::vector<int, LargeAllocator<int, true>> col_store;
+  std::vector<double, LargeAllocator<double, true>> val_store;
+  LargeVector<std::int64_t> first;  // row i's first entry
+  LargeVector<int> nnz;             // row i's entries
+  std::vector<std::int64_t> block_nnz;  // prefix sums of the blocks' entries
+};
+
+struct BlockedRowsView {
+  const int* col;
+  const double* val;
+  const std::int64_t* first;
+  const int* nnz;
+  explicit BlockedRowsView(const BlockedRows& m)
+      : col(m.col_store.data()), val(m.val_store.data()), first(m.first.data()), nnz(m.nnz.data()) {}
+  std::int64_t begin(std::int64_t k) const { return first[k]; }
+  std::int64_t end(std::int64_t k) const { return first[k] + nnz[k]; }
+};
+
+// C = A * B, A row-major CSR, B's rows through `b` (CsrRows or BlockedRowsView), parallel
+// over row blocks. Each row accumulates in the fixed order of A's row and B's rows (a
+// stable sort of few products, or a dense per-thread array), and its columns are sorted,
+// so the result is the same for any number of threads. Blocks write their rows into one
+// buffer at offsets from an upper bound on their entries (the products they form): no
+// per-block vectors (their first touch on small pages was a third of the product's time at
+// 1.1e6 unknowns). pack() makes it CSR.
+template <class B>
+BlockedRows spgemm_blocked(const SparseRowMatrix& a, const B& b, std::int64_t m) {
   const std::int64_t n = a.rows();
-  const std::int64_t m = b.cols();
   const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
   const double* av = a.valuePtr();
-  const int* bp = b.outerIndexPtr();
-  const int* bc = b.innerIndexPtr();
-  const double* bv = b.valuePtr();
-  // Upper bounds per block, then their offsets into the scratch buffer.
+  BlockedRows out;
+  out.rows = n;
+  out.cols = m;
+  // Upper bounds per block, then their offsets into the buffer.
   std::vector<std::int64_t> bound(static_cast<std::size_t>(nblocks) + 1, 0);
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
       std::int64_t k = 0;
-      for (int q = ap[lo]; q < ap[hi]; ++q) k += bp[ac[q] + 1] - bp[ac[q]];
+      for (int q = ap[lo]; q < ap[hi]; ++q) k += b.end(ac[q]) - b.begin(ac[q]);
       bound[static_cast<std::size_t>(blk + 1)] = k;
     }
   });
   for (std::int64_t blk = 0; blk < nblocks; ++blk)
     bound[static_cast<std::size_t>(blk + 1)] += bound[static_cast<std::size_t>(blk)];
-  LargeAllocator<int, true> int_alloc;
-  LargeAllocator<double, true> dbl_alloc;
-  std::vector<int, LargeAllocator<int, true>> scratch_cols(int_alloc);
-  std::vector<double, LargeAllocator<double, true>> scratch_vals(dbl_alloc);
-  scratch_cols.resize(static_cast<std::size_t>(bound.back()));
-  scratch_vals.resize(static_cast<std::size_t>(bound.back()));
-  LargeVector<int> row_nnz(static_cast<std::size_t>(n));
-  std::vector<std::int64_t> block_nnz(static_cast<std::size_t>(nblocks) + 1, 0);
+  out.col_store.resize(static_cast<std::size_t>(bound.back()));
+  out.val_store.resize(static_cast<std::size_t>(bound.back()));
+  out.first.resize(static_cast<std::size_t>(n));
+  out.nnz.resize(static_cast<std::size_t>(n));
+  out.block_nnz.assign(static_cast<std::size_t>(nblocks) + 1, 0);
   // Dense accumulators of B's width, one per thread (allocated once, reset row by row: a
   // row's result does not depend on which thread computes it).
   struct Scratch {
@@ -561,23 +594,25 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
     std::vector<int>& touched = sc.touched;
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      int* out_c = scratch_cols.data() + bound[static_cast<std::size_t>(blk)];
-      double* out_v = scratch_vals.data() + bound[static_cast<std::size_t>(blk)];
+      const std::int64_t base = bound[static_cast<std::size_t>(blk)];
+      int* out_c = out.col_store.data() + base;
+      double* out_v = out.val_store.data() + base;
       std::int64_t o = 0;
       for (std::int64_t i = lo; i < hi; ++i) {
+        out.first[static_cast<std::size_t>(i)] = base + o;
         // A row of few products (A P: ~12) is summed by a stable sort of its products by
         // column (equal columns keep the product order, as in the dense accumulator), which
         // stays in cache; longer rows use the dense accumulator.
         std::int64_t products = 0;
-        for (int q = ap[i]; q < ap[i + 1]; ++q) products += bp[ac[q] + 1] - bp[ac[q]];
+        for (int q = ap[i]; q < ap[i + 1]; ++q) products += b.end(ac[q]) - b.begin(ac[q]);
         if (products <= kSortedRowProducts) {
           std::pair<int, double> prod[kSortedRowProducts];
           int np = 0;
           for (int q = ap[i]; q < ap[i + 1]; ++q) {
             const double w = av[q];
             const int k = ac[q];
-            for (int z = bp[k]; z < bp[k + 1]; ++z) {
-              std::pair<int, double> e{bc[z], w * bv[z]};
+            for (std::int64_t z = b.begin(k); z < b.end(k); ++z) {
+              std::pair<int, double> e{b.col[z], w * b.val[z]};
               int y = np++;
               for (; y > 0 && prod[y - 1].first > e.first; --y) prod[y] = prod[y - 1];
               prod[y] = e;
@@ -593,20 +628,20 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
             ++o;
             ++cnt;
           }
-          row_nnz[static_cast<std::size_t>(i)] = cnt;
+          out.nnz[static_cast<std::size_t>(i)] = cnt;
           continue;
         }
         touched.clear();
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
           const double w = av[q];
           const int k = ac[q];
-          for (int z = bp[k]; z < bp[k + 1]; ++z) {
-            const int j = bc[z];
+          for (std::int64_t z = b.begin(k); z < b.end(k); ++z) {
+            const int j = b.col[z];
             if (!used[static_cast<std::size_t>(j)]) {
               used[static_cast<std::size_t>(j)] = 1;
               touched.push_back(j);
             }
-            acc[static_cast<std::size_t>(j)] += w * bv[z];
+            acc[static_cast<std::size_t>(j)] += w * b.val[z];
           }
         }
         if (touched.size() <= 32) {  // rows have a few dozen entries: insertion sort
@@ -623,16 +658,23 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
           acc[static_cast<std::size_t>(j)] = 0.0;
           used[static_cast<std::size_t>(j)] = 0;
         }
-        row_nnz[static_cast<std::size_t>(i)] = static_cast<int>(touched.size());
+        out.nnz[static_cast<std::size_t>(i)] = static_cast<int>(touched.size());
       }
-      block_nnz[static_cast<std::size_t>(blk + 1)] = o;
+      out.block_nnz[static_cast<std::size_t>(blk + 1)] = o;
     }
   });
   for (std::int64_t blk = 0; blk < nblocks; ++blk)
-    block_nnz[static_cast<std::size_t>(blk + 1)] += block_nnz[static_cast<std::size_t>(blk)];
-  const std::int64_t nnz = block_nnz.back();
+    out.block_nnz[static_cast<std::size_t>(blk + 1)] += out.block_nnz[static_cast<std::size_t>(blk)];
+  return out;
+}
+
+// The blocked rows packed into CSR (blocks in parallel).
+SparseRowMatrix pack(const BlockedRows& m) {
+  const std::int64_t n = m.rows;
+  const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
+  const std::int64_t nnz = m.block_nnz.back();
   if (nnz > std::numeric_limits<int>::max()) throw std::runtime_error("multigrid: operator too large");
-  SparseRowMatrix c(n, m);
+  SparseRowMatrix c(n, m.cols);
   c.resizeNonZeros(nnz);
   int* cp = c.outerIndexPtr();
   int* cc = c.innerIndexPtr();
@@ -640,19 +682,25 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const SparseRowMatrix& b) {
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      const std::int64_t src = bound[static_cast<std::size_t>(blk)];
-      const std::int64_t dst = block_nnz[static_cast<std::size_t>(blk)];
-      const std::int64_t len = block_nnz[static_cast<std::size_t>(blk + 1)] - dst;
-      std::copy_n(scratch_cols.data() + src, len, cc + dst);
-      std::copy_n(scratch_vals.data() + src, len, cv + dst);
+      const std::int64_t src = m.first[static_cast<std::size_t>(lo)];
+      const std::int64_t dst = m.block_nnz[static_cast<std::size_t>(blk)];
+      const std::int64_t len = m.block_nnz[static_cast<std::size_t>(blk + 1)] - dst;
+      std::copy_n(m.col_store.data() + src, len, cc + dst);
+      std::copy_n(m.val_store.data() + src, len, cv + dst);
       std::int64_t o = dst;
       for (std::int64_t i = lo; i < hi; ++i) {
-        o += row_nnz[static_cast<std::size_t>(i)];
+        o += m.nnz[static_cast<std::size_t>(i)];
         cp[i + 1] = static_cast<int>(o);
       }
     }
   });
   return c;
+}
+
+// The Galerkin operator R A P: A P stays in its blocked rows (above), R (A P) is packed.
+SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a, const SparseRowMatrix& p) {
+  const BlockedRows ap = spgemm_blocked(a, CsrRows(p), p.cols());
+  return pack(spgemm_blocked(r, BlockedRowsView(ap), p.cols()));
 }
 
 // The smoothed prolongator P = (I - omega D^-1 A) P0 (P0 piecewise constant on the
@@ -794,7 +842,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     tick(1);
     SparseRowMatrix r = transpose(p);
     tick(2);
-    next_op = spgemm(r, spgemm(A, p));
+    next_op = galerkin(r, A, p);
     tick(3);
     lev.p = std::move(p);
     lev.r = std::move(r);
