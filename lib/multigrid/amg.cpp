@@ -846,7 +846,10 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     tick(3);
     lev.p = std::move(p);
     lev.r = std::move(r);
-    lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
+    // The residual after pre-smoothing; the finest level without pre-smoothing restricts b
+    // itself (16 bytes per unknown less).
+    const int pre = (l == 0 && opt.fine_pre_sweeps >= 0) ? opt.fine_pre_sweeps : opt.pre_sweeps;
+    if (pre > 0) lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
     lev.bc.assign(static_cast<std::size_t>(2 * nc), 0.0);
     lev.xc.assign(static_cast<std::size_t>(2 * nc), 0.0);
   }
@@ -1087,27 +1090,39 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   const auto sz = static_cast<std::size_t>(2 * n);
   KrylovWorkspace local;
   KrylovWorkspace& ws = workspace ? *workspace : local;
+  // Every vector is written before it is read (r by the residual, rhat from r, p and v
+  // zeroed, y and z by the preconditioner, t by the product).
   for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.z, &ws.t})
-    if (vec->size() != sz) vec->assign(sz, 0.0);
+    if (vec->size() != sz) vec->resize(sz);
   // s = r - alpha v is kept in r (r is not read again before r = s - omega t).
-  Pairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &z = ws.z, &t = ws.t;
-  std::fill(p.begin(), p.end(), 0.0);  // the recurrences start from p = v = 0
-  std::fill(v.begin(), v.end(), 0.0);
+  RawPairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &z = ws.z, &t = ws.t;
+  // Fills and copies row-parallel (they first touch fresh pages).
+  auto fill_zero = [&](RawPairs& q) {
+    double* d = q.data();
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) { std::fill(d + 2 * r0, d + 2 * r1, 0.0); });
+  };
+  auto copy = [&](const RawPairs& from, RawPairs& to) {
+    const double* f = from.data();
+    double* d = to.data();
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) { std::copy(f + 2 * r0, f + 2 * r1, d + 2 * r0); });
+  };
+  fill_zero(p);  // the recurrences start from p = v = 0
+  fill_zero(v);
   KrylovReport rep;
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;
   residual_pairs(a, b, x, r.data());
-  rhat = r;
+  copy(r, rhat);
   std::array<double, 2> rho{1.0, 1.0}, alpha{1.0, 1.0}, omega{1.0, 1.0};
-  auto relres = [&](const Pairs& rr) {
+  auto relres = [&](const RawPairs& rr) {
     const auto q = norms2_pairs(rr.data(), n, measure);
     return std::sqrt(q[0] + q[1]) / bnorm;
   };
   double rel = relres(r);
   rep.history.push_back(rel);
-  auto apply_m = [&](const Pairs& in, Pairs& out) {
+  auto apply_m = [&](const RawPairs& in, RawPairs& out) {
     if (precond) precond->apply(in.data(), out.data());
-    else out = in;
+    else copy(in, out);
   };
   // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
   std::array<double, 2> rho_next = dots_pairs(rhat.data(), r.data(), n);
@@ -1126,9 +1141,9 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       }
     }
     if (restart) {  // Lost bi-orthogonality: restart with the current residual as shadow.
-      rhat = r;
-      std::fill(p.begin(), p.end(), 0.0);
-      std::fill(v.begin(), v.end(), 0.0);
+      copy(r, rhat);
+      fill_zero(p);
+      fill_zero(v);
       rho = {1.0, 1.0};
       alpha = {1.0, 1.0};
       omega = {1.0, 1.0};

@@ -72,6 +72,10 @@ SparseRowMatrix transpose(const SparseRowMatrix& m);
 
 /// A vector of n (u, v) pairs, interleaved: x[2*i] is u_i, x[2*i+1] is v_i.
 using Pairs = LargeVector<double>;
+/// The same, left unwritten by resize(): for vectors written before they are read, whose
+/// pages are then first touched by the parallel loops that write them (not by a serial
+/// zeroing pass at setup: at 1e7 unknowns the Krylov vectors are 1.4 GB).
+using RawPairs = std::vector<double, LargeAllocator<double, true>>;
 
 /// The fine-level smoother can be swapped (the paper's line sweeps); it must improve the
 /// solution of A x = b for any b (not only the boundary right-hand side).
@@ -188,7 +192,7 @@ struct KrylovReport {
 /// BiCGSTAB's seven pair vectors (s shares r's), kept by a solver so that repeated solves
 /// allocate nothing (sized on first use).
 struct KrylovWorkspace {
-  Pairs r, rhat, p, v, y, z, t;
+  RawPairs r, rhat, p, v, y, z, t;
 };
 
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,

@@ -72,7 +72,7 @@ struct MultigridSolver::Impl {
   MultigridOptions options;
   detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
   std::vector<double> scale, inv_scale;
-  detail::Pairs b, xp;           // the right side and iterate as pairs (solve())
+  detail::RawPairs b, xp;        // the right side and iterate as pairs (written by solve())
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
   detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
   std::unique_ptr<detail::Amg> amg;
@@ -158,12 +158,14 @@ struct MultigridSolver::Impl {
     }
     for (const auto& ph : amg->setup_phases()) phases.push_back(ph);
     mark = since(t0);
-    b.assign(2 * n, 0.0);
-    xp.assign(2 * n, 0.0);
+    // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
+    // so their pages are first touched there.
+    b.resize(2 * n);
+    xp.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
       for (auto* v : {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z,
                       &krylov.t})
-        v->assign(2 * n, 0.0);
+        v->resize(2 * n);
     } else {
       gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
       gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
@@ -235,8 +237,8 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
     return rep;
   }
   const std::size_t n = sys.unknowns();
-  detail::Pairs& b = impl_->b;
-  detail::Pairs& xp = impl_->xp;
+  detail::RawPairs& b = impl_->b;
+  detail::RawPairs& xp = impl_->xp;
   // The right side and the start as pairs, rows in parallel (each writes its own; the
   // flag only ever goes from true to false).
   std::atomic<bool> zero_start{true};
