@@ -789,8 +789,9 @@ struct Amg::Coarse {
   mutable Eigen::MatrixX2d rhs, sol;
 };
 
-Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const PairSmoother> fine_smoother)
-    : fine_(std::move(fine_smoother)), opt_(opt) {
+Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
+         const std::function<std::shared_ptr<const PairSmoother>()>& make_fine_smoother)
+    : opt_(opt) {
   if (a.rows() != a.cols()) throw std::invalid_argument("multigrid: matrix is not square");
   phases_ = {{"aggregate", 0.0}, {"prolongator", 0.0}, {"transpose", 0.0},
              {"galerkin", 0.0}, {"coarse_lu", 0.0}, {"smoothers", 0.0}};
@@ -862,6 +863,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const 
     if (opt.cycle == 2)
       for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->assign(sz, 0.0);
   }
+  if (make_fine_smoother && levels_.size() > 1) fine_ = make_fine_smoother();
   for (std::size_t l = 0; l + 1 < levels_.size(); ++l) {
     Level& lev = *levels_[l];
     if (l == 0 && fine_) {

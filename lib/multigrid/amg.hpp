@@ -118,8 +118,13 @@ struct AmgLevelInfo {
 
 class Amg {
  public:
-  /// `fine_smoother` (may be null: block Gauss-Seidel) is used on level 0 only.
-  Amg(const SparseRowMatrix& a, const AmgOptions& opt, std::shared_ptr<const PairSmoother> fine_smoother);
+  /// `make_fine_smoother` (may be empty: block Gauss-Seidel) makes level 0's smoother; it
+  /// is called once the coarse levels are built (the hierarchy's products then run before
+  /// the smoother's arrays exist: measured 0.22-0.31 s against 0.38-0.40 s for the
+  /// Galerkin products at 1.1e6 unknowns on two threads with the line sweeps made first,
+  /// bench/results/multigrid_scaling_2026-12-18e.txt).
+  Amg(const SparseRowMatrix& a, const AmgOptions& opt,
+      const std::function<std::shared_ptr<const PairSmoother>()>& make_fine_smoother);
   ~Amg();
   Amg(const Amg&) = delete;
   Amg& operator=(const Amg&) = delete;

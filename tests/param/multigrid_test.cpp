@@ -178,8 +178,9 @@ TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
   MultigridOptions ls;
   ls.smoother = MultigridOptions::Smoother::LineSweep;
   EXPECT_THROW(MultigridSolver(b.sys, ls), InvalidInput);
-  EXPECT_THROW(MultigridSolver(b.sys, MultigridOptions{}), InvalidInput);  // the default
+  EXPECT_THROW(MultigridSolver(b.sys, MultigridOptions{}), InvalidInput);  // line sweeps
   EXPECT_NO_THROW(MultigridSolver(b.sys, MultigridOptions::gauss_seidel_v()));
+  EXPECT_NO_THROW(MultigridSolver{b.sys});  // its default: Gauss-Seidel with V-cycles
   MultigridOptions o;
   o.sweeps = 0;
   EXPECT_THROW(MultigridSolver(b.sys, b.net, o), InvalidInput);

@@ -211,9 +211,10 @@ class MultigridSolver {
   /// With the network, options.smoother may be the paper's line sweeps.
   MultigridSolver(const ConvexSystem& system, const FourStarNetwork& network,
                   const MultigridOptions& options = {});
-  /// Without: block Gauss-Seidel on every level (options.smoother must be GaussSeidel,
-  /// e.g. MultigridOptions::gauss_seidel_v(); the default options throw InvalidInput).
-  explicit MultigridSolver(const ConvexSystem& system, const MultigridOptions& options = {});
+  /// Without: block Gauss-Seidel on every level (options.smoother must be GaussSeidel:
+  /// by default MultigridOptions::gauss_seidel_v(); line-sweep options throw InvalidInput).
+  explicit MultigridSolver(const ConvexSystem& system,
+                           const MultigridOptions& options = MultigridOptions::gauss_seidel_v());
   ~MultigridSolver();
   MultigridSolver(MultigridSolver&&) noexcept;
   MultigridSolver& operator=(MultigridSolver&&) noexcept;
