@@ -30,10 +30,11 @@
 //    factors): one thread, 1.1e6 unknowns, 4.2 s against 3.0 s; 1e7, 38 s against 28 s
 //    (bench/results/multigrid_scaling_2026-12-18.txt). After the faster sweep kernel
 //    (lib/param/sweep.cpp), with W-cycles and the finest level smoothed once after the
-//    coarse correction (no pre-smoothing there: the cycle restricts b at once), they take
-//    the time of Gauss-Seidel V-cycles within this VM's spread and their count stays flat
-//    (9 / 11 / 9 / 11): MultigridSolver's default since 2026-12-18
-//    (bench/results/multigrid_scaling_2026-12-18c.txt, _d.txt).
+//    coarse correction (no pre-smoothing there: the cycle restricts b at once), their
+//    count stays flat (9 / 11 / 9 / 11) and on one thread they take the time of
+//    Gauss-Seidel V-cycles up to 1e6 unknowns; Gauss-Seidel stays 5-18% faster on two
+//    threads and at 1e7 (bench/results/multigrid_scaling_2026-12-18f.txt). They are
+//    MultigridSolver's default since 2026-12-18: the flat count, and the paper's method.
 //  - Why Gauss-Seidel's iterations creep (11 / 13 / 15 / 17; 18 at 1e7 without the
 //    column balance):
 //    bench/contraction_bench.cpp. The

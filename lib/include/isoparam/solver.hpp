@@ -160,10 +160,11 @@ struct MultigridOptions {
   /// The default: the paper's line sweeps on the finest level, W-cycles, and on the
   /// finest level one line sweep after the coarse correction and none before. Its
   /// iteration count is flat (Example 1: 9 / 11 / 9 / 11 at 1e4 / 1e5 / 1e6 / 1e7
-  /// unknowns) where Gauss-Seidel with V-cycles creeps (11 / 13 / 15 / 17), and it takes
-  /// the same time within this VM's run-to-run spread (bench/results/
-  /// multigrid_scaling_2026-12-18c.txt and _d.txt).
-  /// gauss_seidel_v() is the best configuration without the network.
+  /// unknowns) where Gauss-Seidel with V-cycles creeps (11 / 13 / 15 / 17). On one
+  /// thread it takes Gauss-Seidel's time up to 1e6 unknowns; gauss_seidel_v() is faster
+  /// by 5-18% on two threads and by 12-15% at 1e7 on the 2-core VM of bench/results
+  /// (multigrid_scaling_2026-12-18f.txt, multigrid_1e7_interleaved_2026-12-18.txt), and
+  /// is the configuration without the network.
   Smoother smoother = Smoother::LineSweep;
   Cycle cycle = Cycle::W;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
