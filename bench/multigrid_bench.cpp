@@ -234,8 +234,9 @@ void print_table() {
       auto it = rows.find(k);
       return it == rows.end() ? nullptr : &it->second;
     };
-    for (const auto& [label, key] : {std::pair<const char*, const char*>{"default (line sweep, W)", "multigrid"},
-                                     {"Gauss-Seidel, V", "multigrid_gauss_seidel"}}) {
+    for (const auto& [label, key] :
+         {std::pair<const char*, const char*>{"default (line sweep, W)", "multigrid"},
+          {"Gauss-Seidel, V", "multigrid_gauss_seidel"}}) {
       const Row* m1 = get(std::string(key) + "/1");
       if (!m1) continue;
       const Row* m2 = get(std::string(key) + "/2");
@@ -332,7 +333,9 @@ int main(int argc, char** argv) {
     const MultigridOptions gs = MultigridOptions::gauss_seidel_v();
     for (int threads : {1, 2}) {
       const std::string t = "/" + std::to_string(threads);
-      reg("multigrid" + t, [spec, threads, def, t](benchmark::State& st) { run_multigrid(st, spec, threads, def, "multigrid" + t); });
+      reg("multigrid" + t, [spec, threads, def, t](benchmark::State& st) {
+        run_multigrid(st, spec, threads, def, "multigrid" + t);
+      });
       reg("multigrid_gauss_seidel" + t, [spec, threads, gs, t](benchmark::State& st) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
       });

@@ -81,8 +81,9 @@
 //    Galerkin levels too, with a flexible outer Krylov method around a K-cycle.
 //  - With Gauss-Seidel, W- and K-cycles (two coarse visits) cut iterations by a quarter
 //    and cost more than that. (Tried with the default: W-cycles on level 1 only, V below:
-//    10 instead of 9 iterations at 1.1e6, no faster.) The nested start (coarse solution prolongated) starts at
-//    a relative residual of ~0.5 instead of 1 but saves no iteration: an option, off.
+//    10 instead of 9 iterations at 1.1e6, no faster.) The nested start (coarse solution
+//    prolongated) starts at a relative residual of ~0.5 instead of 1 but saves no iteration: an
+//    option, off.
 //  - Guards: a level whose aggregation stalls (fewer than 1.6 rows per aggregate) is
 //    re-aggregated with every coupling strong; below an operator with more than 30
 //    non-zeros per row, aggregation is plain (no fill growth).
@@ -512,7 +513,8 @@ struct CsrRows {
   const int* ptr;
   const int* col;
   const double* val;
-  explicit CsrRows(const SparseRowMatrix& m) : ptr(m.outerIndexPtr()), col(m.innerIndexPtr()), val(m.valuePtr()) {}
+  explicit CsrRows(const SparseRowMatrix& m)
+      : ptr(m.outerIndexPtr()), col(m.innerIndexPtr()), val(m.valuePtr()) {}
   std::int64_t begin(std::int64_t k) const { return ptr[k]; }
   std::int64_t end(std::int64_t k) const { return ptr[k + 1]; }
 };
@@ -526,8 +528,8 @@ struct BlockedRows {
   std::int64_t rows = 0, cols = 0;
   std::vector<int, LargeAllocator<int, true>> col_store;
   std::vector<double, LargeAllocator<double, true>> val_store;
-  LargeVector<std::int64_t> first;  // row i's first entry
-  LargeVector<int> nnz;             // row i's entries
+  LargeVector<std::int64_t> first;      // row i's first entry
+  LargeVector<int> nnz;                 // row i's entries
   std::vector<std::int64_t> block_nnz;  // prefix sums of the blocks' entries
 };
 
@@ -537,7 +539,10 @@ struct BlockedRowsView {
   const std::int64_t* first;
   const int* nnz;
   explicit BlockedRowsView(const BlockedRows& m)
-      : col(m.col_store.data()), val(m.val_store.data()), first(m.first.data()), nnz(m.nnz.data()) {}
+      : col(m.col_store.data()),
+        val(m.val_store.data()),
+        first(m.first.data()),
+        nnz(m.nnz.data()) {}
   std::int64_t begin(std::int64_t k) const { return first[k]; }
   std::int64_t end(std::int64_t k) const { return first[k] + nnz[k]; }
 };
@@ -665,7 +670,8 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const B& b, std::int64_t m)
     }
   });
   for (std::int64_t blk = 0; blk < nblocks; ++blk)
-    out.block_nnz[static_cast<std::size_t>(blk + 1)] += out.block_nnz[static_cast<std::size_t>(blk)];
+    out.block_nnz[static_cast<std::size_t>(blk + 1)] +=
+        out.block_nnz[static_cast<std::size_t>(blk)];
   return out;
 }
 
@@ -699,7 +705,8 @@ SparseRowMatrix pack(const BlockedRows& m) {
 }
 
 // The Galerkin operator R A P: A P stays in its blocked rows (above), R (A P) is packed.
-SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a, const SparseRowMatrix& p) {
+SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
+                         const SparseRowMatrix& p) {
   const BlockedRows ap = spgemm_blocked(a, CsrRows(p), p.cols());
   return pack(spgemm_blocked(r, BlockedRowsView(ap), p.cols()));
 }
@@ -1102,12 +1109,15 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   // Fills and copies row-parallel (they first touch fresh pages).
   auto fill_zero = [&](RawPairs& q) {
     double* d = q.data();
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) { std::fill(d + 2 * r0, d + 2 * r1, 0.0); });
+    parallel_rows(
+        n, [&](std::int64_t r0, std::int64_t r1) { std::fill(d + 2 * r0, d + 2 * r1, 0.0); });
   };
   auto copy = [&](const RawPairs& from, RawPairs& to) {
     const double* f = from.data();
     double* d = to.data();
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) { std::copy(f + 2 * r0, f + 2 * r1, d + 2 * r0); });
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      std::copy(f + 2 * r0, f + 2 * r1, d + 2 * r0);
+    });
   };
   fill_zero(p);  // the recurrences start from p = v = 0
   fill_zero(v);
@@ -1124,8 +1134,10 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   double rel = relres(r);
   rep.history.push_back(rel);
   auto apply_m = [&](const RawPairs& in, RawPairs& out) {
-    if (precond) precond->apply(in.data(), out.data());
-    else copy(in, out);
+    if (precond)
+      precond->apply(in.data(), out.data());
+    else
+      copy(in, out);
   };
   // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
   std::array<double, 2> rho_next = dots_pairs(rhat.data(), r.data(), n);

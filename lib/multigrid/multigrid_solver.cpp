@@ -5,8 +5,8 @@
 
 #include <atomic>
 #include <chrono>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 
@@ -73,7 +73,7 @@ struct MultigridSolver::Impl {
   MultigridOptions options;
   detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
   std::vector<double> scale, inv_scale;
-  detail::RawPairs b, xp;        // the right side and iterate as pairs (written by solve())
+  detail::RawPairs b, xp;          // the right side and iterate as pairs (written by solve())
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
   detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
   std::unique_ptr<detail::Amg> amg;
@@ -176,8 +176,8 @@ struct MultigridSolver::Impl {
     b.resize(2 * n);
     xp.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
-      for (auto* v : {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z,
-                      &krylov.t})
+      for (auto* v :
+           {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z, &krylov.t})
         v->resize(2 * n);
     } else {
       gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
@@ -226,10 +226,9 @@ double MultigridSolver::bytes_per_unknown() const {
   // Hierarchy + this solver's copy of (6) + smoother + the Krylov method's vectors.
   const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0 + n * 16.0;
   // BiCGSTAB's seven pair vectors (GCR's kept directions), plus b and x as pairs.
-  const double krylov_vectors = (impl_->options.cycle == MultigridOptions::Cycle::K
-                                     ? 2.0 * detail::kGcrKeep + 1.0
-                                     : 7.0) +
-                                2.0;
+  const double krylov_vectors =
+      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 7.0) +
+      2.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
 }

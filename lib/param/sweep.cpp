@@ -301,7 +301,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   // order: the same arrays for any thread count. An error is rethrown for the first
   // phase, in phase order, that has one.
   struct PhaseOut {
-    std::size_t base = 0;   // the phase's first row in s.rows
+    std::size_t base = 0;    // the phase's first row in s.rows
     std::uint32_t rows = 0;  // rows written so far
     std::vector<Piece> pieces;
     std::vector<double> z;  // its periodic pieces' Sherman-Morrison vectors

@@ -418,9 +418,9 @@ TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
 TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
   const Result a = run("flatten synthetic:example1:48 --solver multigrid --report a.json -o a.obj");
   ASSERT_EQ(a.status, 0) << a.err;
-  const Result b = run(
-      "flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
-      "--report b.json -o b.obj");
+  const Result b =
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
+          "--report b.json -o b.obj");
   ASSERT_EQ(b.status, 0) << b.err;
   const Result c =
       run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother line-sweep "
@@ -428,9 +428,9 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
   ASSERT_EQ(c.status, 0) << c.err;
   // Gauss-Seidel without finest-level pre-smoothing when asked for: the smoother's defaults
   // yield to the options.
-  const Result d = run(
-      "flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
-      "--multigrid-fine-pre 0 --report d.json -o d.obj");
+  const Result d =
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
+          "--multigrid-fine-pre 0 --report d.json -o d.obj");
   ASSERT_EQ(d.status, 0) << d.err;
   const auto ja = nlohmann::json::parse(read_text(path("a.json")));
   const auto jb = nlohmann::json::parse(read_text(path("b.json")));
@@ -451,7 +451,8 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
     if (m.uv.size() != ma.uv.size()) return std::numeric_limits<double>::infinity();
     double diff = 0.0;
     for (std::size_t i = 0; i < ma.uv.size(); ++i)
-      diff = std::max({diff, std::abs(ma.uv[i][0] - m.uv[i][0]), std::abs(ma.uv[i][1] - m.uv[i][1])});
+      diff =
+          std::max({diff, std::abs(ma.uv[i][0] - m.uv[i][0]), std::abs(ma.uv[i][1] - m.uv[i][1])});
     return diff;
   };
   EXPECT_LT(diff_from_a("b.obj"), 1e-6);
