@@ -159,6 +159,31 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
   EXPECT_EQ(r.iterations, 0);
 }
 
+// The setup's phases (MultigridSolver::setup_phases) account for all of it, none negative:
+// with the line sweeps built inside the hierarchy's setup, their time is moved out of its
+// "smoothers" phase into "line_sweep".
+TEST(Multigrid, SetupPhasesAddUpToTheSetup) {
+  const Built b = build(testing::example1_surface(64), 0.5);
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
+    MultigridSolver mg(b.sys, b.net, options_for(smoother));
+    double sum = 0.0, line_sweep = -1.0;
+    bool workspace = false;
+    for (const auto& [name, seconds] : mg.setup_phases()) {
+      EXPECT_GE(seconds, 0.0) << name;
+      sum += seconds;
+      if (name == "line_sweep") line_sweep = seconds;
+      workspace |= name == "workspace";
+    }
+    EXPECT_TRUE(workspace);
+    EXPECT_NEAR(sum, mg.setup_seconds(), 0.05 * mg.setup_seconds() + 1e-3);
+    if (smoother == MultigridOptions::Smoother::LineSweep) {
+      EXPECT_GT(line_sweep, 0.0);
+    } else {
+      EXPECT_EQ(line_sweep, 0.0);
+    }
+  }
+}
+
 TEST(Multigrid, RepeatedSolvesReuseTheWorkspaceAndAgree) {
   const Built b = build(testing::example1_surface(40), 0.5);
   for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {

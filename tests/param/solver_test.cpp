@@ -287,6 +287,8 @@ TEST(Solvers, SweepHasPeriodicAndOpenPiecesAndSolvesItsLinesExactly) {
   LineSweepSolver sweep(p.sys, p.net);
   EXPECT_GT(sweep.periodic_pieces(), 0u);  // closed lines in planes z = k > 0
   EXPECT_GT(sweep.pieces(), sweep.periodic_pieces());
+  const std::size_t before = sweep.bytes();
+  EXPECT_GE(before, sweep.rows() * 40);  // the rows, at least
   // Starting at the solution, a sweep leaves it there (to round-off): each line solve
   // reproduces the rows of (6) exactly.
   std::vector<Vec2> x = start(p.sys);
@@ -294,6 +296,9 @@ TEST(Solvers, SweepHasPeriodicAndOpenPiecesAndSolvesItsLinesExactly) {
   std::vector<Vec2> y = x;
   sweep.sweep(y);
   EXPECT_LE(max_diff(x, y), 1e-13);
+  // The plain solver's state array (unknowns, then the fixed boundary) is made by its first
+  // sweep: a smoother, which never sweeps on its own, holds none.
+  EXPECT_GE(sweep.bytes(), before + 16 * (p.sys.unknowns() + p.sys.boundary.size()));
 }
 
 TEST(Solvers, StatusesNotExceptions) {
