@@ -802,7 +802,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     : opt_(opt) {
   if (a.rows() != a.cols()) throw std::invalid_argument("multigrid: matrix is not square");
   phases_ = {{"aggregate", 0.0}, {"prolongator", 0.0}, {"transpose", 0.0},
-             {"galerkin", 0.0}, {"coarse_lu", 0.0}, {"smoothers", 0.0}};
+             {"galerkin", 0.0}, {"coarse_lu", 0.0}, {"fine_smoother", 0.0}, {"smoothers", 0.0}};
   auto t_phase = Clock::now();
   auto tick = [&](std::size_t k) {
     const auto now = Clock::now();
@@ -857,8 +857,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     lev.r = std::move(r);
     // The residual after pre-smoothing; the finest level without pre-smoothing restricts b
     // itself (16 bytes per unknown less).
-    const int pre = (l == 0 && opt.fine_pre_sweeps >= 0) ? opt.fine_pre_sweeps : opt.pre_sweeps;
-    if (pre > 0) lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
+    if (opt.pre_at(static_cast<std::size_t>(l)) > 0) lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
     lev.bc.assign(static_cast<std::size_t>(2 * nc), 0.0);
     lev.xc.assign(static_cast<std::size_t>(2 * nc), 0.0);
   }
@@ -871,7 +870,11 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     if (opt.cycle == 2)
       for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->assign(sz, 0.0);
   }
-  if (make_fine_smoother && levels_.size() > 1) fine_ = make_fine_smoother();
+  if (make_fine_smoother && levels_.size() > 1) {
+    tick(6);  // the coarse levels' cycle vectors above count with the smoothers
+    fine_ = make_fine_smoother();
+    tick(5);
+  }
   for (std::size_t l = 0; l + 1 < levels_.size(); ++l) {
     Level& lev = *levels_[l];
     if (l == 0 && fine_) {
@@ -881,7 +884,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
       lev.smoother = lev.own_smoother.get();
     }
   }
-  tick(5);
+  tick(6);
 }
 
 Amg::~Amg() = default;
@@ -1039,9 +1042,8 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     coarse_solve(l, b, x);
     return;
   }
-  const int npre = (l == 0 && opt_.fine_pre_sweeps >= 0) ? opt_.fine_pre_sweeps : opt_.pre_sweeps;
-  const int npost =
-      (l == 0 && opt_.fine_post_sweeps >= 0) ? opt_.fine_post_sweeps : opt_.post_sweeps;
+  const int npre = opt_.pre_at(l);
+  const int npost = opt_.post_at(l);
   if (npre > 0) {
     lev.smoother->pre_from_zero(b, x, n);
     for (int s = 1; s < npre; ++s) lev.smoother->pre(b, x);

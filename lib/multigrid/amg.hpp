@@ -104,6 +104,11 @@ struct AmgOptions {
   int pre_sweeps = 1, post_sweeps = 1;
   /// The finest level's own counts (-1: pre_sweeps, post_sweeps).
   int fine_pre_sweeps = -1, fine_post_sweeps = -1;
+  /// Level l's pre- and post-smoothing steps.
+  int pre_at(std::size_t l) const { return l == 0 && fine_pre_sweeps >= 0 ? fine_pre_sweeps : pre_sweeps; }
+  int post_at(std::size_t l) const {
+    return l == 0 && fine_post_sweeps >= 0 ? fine_post_sweeps : post_sweeps;
+  }
   /// How a coarse level is solved inside a cycle: 0 V (one cycle), 1 W (two), 2 K (two
   /// steps of GCR preconditioned by the coarse cycle, Notay's K-cycle; the second step only
   /// when the first left more than kcycle_threshold of the residual).
@@ -141,7 +146,8 @@ class Amg {
   std::uint64_t bytes() const;
   double operator_complexity() const;
   /// Setup seconds by phase, summed over levels: aggregate, prolongator, transpose,
-  /// galerkin (the two products), coarse_lu, smoothers.
+  /// galerkin (the two products), coarse_lu, fine_smoother (make_fine_smoother's),
+  /// smoothers (the Gauss-Seidel ones).
   const std::vector<std::pair<std::string, double>>& setup_phases() const { return phases_; }
 
  private:

@@ -133,18 +133,16 @@ struct MultigridSolver::Impl {
       }
     }
     phase("balance");
-    // The line sweeps, made by the hierarchy once its coarse levels are built (amg.hpp).
-    double line_sweep_seconds = 0.0;
+    // The line sweeps, made by the hierarchy once its coarse levels are built (amg.hpp);
+    // their setup is its "fine_smoother" phase, reported as "line_sweep".
     std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       make_fine = [&]() -> std::shared_ptr<const detail::PairSmoother> {
-        const auto t1 = Clock::now();
         auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
         // Rows (40 B each, two per unknown), their right-side factors (8 B), the periodic
         // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
         // in place).
         smoother_bytes = s->sweep().bytes();
-        line_sweep_seconds = since(t1);
         return s;
       };
     }
@@ -158,18 +156,12 @@ struct MultigridSolver::Impl {
                                                             : 2;
     try {
       amg = std::make_unique<detail::Amg>(a, o, make_fine);
-    } catch (const InvalidInput&) {  // the line sweeps' own checks (network, weights)
-      throw;
     } catch (const std::runtime_error& e) {  // a singular coarse operator, too many entries
       throw InvalidInput(std::string("multigrid: the hierarchy cannot be built (") + e.what() +
                          "); solve with --solver direct");
     }
-    // The hierarchy's phases, its "smoothers" without the line sweeps' own setup.
-    phases.emplace_back("line_sweep", line_sweep_seconds);
-    for (auto ph : amg->setup_phases()) {
-      if (ph.first == "smoothers") ph.second -= line_sweep_seconds;
-      phases.push_back(ph);
-    }
+    for (const auto& [name, seconds] : amg->setup_phases())
+      phases.emplace_back(name == "fine_smoother" ? "line_sweep" : name, seconds);
     mark = since(t0);
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.

@@ -18,6 +18,7 @@
 #include "isoparam/distance.hpp"
 #include "isoparam/render.hpp"
 #include "isoparam/resample.hpp"
+#include "isoparam/solver.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -34,8 +35,8 @@ struct FlattenArgs {
   std::string boundary = "disk";
   std::string solver = "auto";
   std::string multigrid_smoother = "line-sweep";
-  std::optional<std::string> multigrid_cycle;  // unset: the smoother's best (w / v)
-  std::optional<int> multigrid_fine_pre;       // unset: the smoother's best (0 / -1)
+  std::optional<std::string> multigrid_cycle;  // unset: the smoother's preset
+  std::optional<int> multigrid_fine_pre;       // unset: the smoother's preset
   std::string crop;
   std::string raw;
   std::string output;
@@ -109,27 +110,27 @@ int run_flatten(FlattenArgs& a) {
   else if (a.boundary == "square") opt.param.boundary = BoundaryShape::Square;
   else throw UsageError("flatten: --boundary must be disk or square, got '" + a.boundary + "'");
   opt.param.solver = parse_solver(a.solver);
-  // A cycle or finest-level count not given follows the smoother: the line sweeps with W
-  // and no pre-smoothing on the finest level, Gauss-Seidel with V and one (the measured
-  // best of each, MultigridOptions).
-  bool line_sweep = true;
-  if (a.multigrid_smoother == "line-sweep")
-    opt.param.multigrid_smoother = MultigridSmoother::LineSweep;
-  else if (a.multigrid_smoother == "gauss-seidel")
-    opt.param.multigrid_smoother = MultigridSmoother::GaussSeidel, line_sweep = false;
-  else
+  // A cycle or finest-level count not given follows the smoother's preset
+  // (MultigridOptions{} for the line sweeps, gauss_seidel_v() for Gauss-Seidel).
+  MultigridOptions preset;
+  if (a.multigrid_smoother == "gauss-seidel")
+    preset = MultigridOptions::gauss_seidel_v();
+  else if (a.multigrid_smoother != "line-sweep")
     throw InvalidInput("--multigrid-smoother: '" + a.multigrid_smoother +
                        "' is not line-sweep or gauss-seidel");
-  const std::string cycle = a.multigrid_cycle.value_or(line_sweep ? "w" : "v");
-  if (cycle == "v")
-    opt.param.multigrid_cycle = MultigridCycle::V;
-  else if (cycle == "w")
-    opt.param.multigrid_cycle = MultigridCycle::W;
-  else if (cycle == "k")
-    opt.param.multigrid_cycle = MultigridCycle::K;
-  else
-    throw InvalidInput("--multigrid-cycle: '" + cycle + "' is not v, w or k");
-  opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre.value_or(line_sweep ? 0 : -1);
+  opt.param.multigrid_smoother = preset.smoother;
+  opt.param.multigrid_cycle = preset.cycle;
+  if (a.multigrid_cycle) {
+    if (*a.multigrid_cycle == "v")
+      opt.param.multigrid_cycle = MultigridCycle::V;
+    else if (*a.multigrid_cycle == "w")
+      opt.param.multigrid_cycle = MultigridCycle::W;
+    else if (*a.multigrid_cycle == "k")
+      opt.param.multigrid_cycle = MultigridCycle::K;
+    else
+      throw InvalidInput("--multigrid-cycle: '" + *a.multigrid_cycle + "' is not v, w or k");
+  }
+  opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre.value_or(preset.fine_pre_sweeps);
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
   opt.param.max_seconds = a.max_seconds;

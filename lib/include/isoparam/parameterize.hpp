@@ -43,6 +43,13 @@ enum class MultigridCycle {
   K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
 };
 
+/// The multigrid solver's default finest-level smoother, cycle and finest-level
+/// pre-smoothing steps: MultigridOptions, SolveControl and ParamOptions all start from them
+/// (solver.hpp says why).
+inline constexpr MultigridSmoother kDefaultMultigridSmoother = MultigridSmoother::LineSweep;
+inline constexpr MultigridCycle kDefaultMultigridCycle = MultigridCycle::W;
+inline constexpr int kDefaultMultigridFinePreSweeps = 0;
+
 struct ParamOptions {
   double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
   BoundaryShape boundary = BoundaryShape::Disk;
@@ -60,9 +67,9 @@ struct ParamOptions {
   /// steps (-1: one, as on every level). The defaults are MultigridOptions's: the paper's
   /// line sweeps, W-cycles, no pre-smoothing on the finest level (flat iteration counts);
   /// Gauss-Seidel goes with V and -1 (MultigridOptions::gauss_seidel_v()).
-  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
-  MultigridCycle multigrid_cycle = MultigridCycle::W;
-  int multigrid_fine_pre_sweeps = 0;
+  MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
+  MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
+  int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

@@ -31,9 +31,9 @@ struct SolveControl {
   std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
   /// The multigrid solver's finest-level smoother, cycle and finest-level pre-smoothing
   /// steps, when solve_system runs it (defaults: MultigridOptions's).
-  MultigridSmoother multigrid_smoother = MultigridSmoother::LineSweep;
-  MultigridCycle multigrid_cycle = MultigridCycle::W;
-  int multigrid_fine_pre_sweeps = 0;  ///< MultigridOptions::fine_pre_sweeps
+  MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
+  MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
+  int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;  ///< MultigridOptions's
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);
@@ -165,13 +165,13 @@ struct MultigridOptions {
   /// by 5-18% on two threads and by 12-15% at 1e7 on the 2-core VM of bench/results
   /// (multigrid_scaling_2026-12-18f.txt, multigrid_1e7_interleaved_2026-12-18.txt), and
   /// is the configuration without the network.
-  Smoother smoother = Smoother::LineSweep;
-  Cycle cycle = Cycle::W;
+  Smoother smoother = kDefaultMultigridSmoother;
+  Cycle cycle = kDefaultMultigridCycle;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
   /// The finest level's pre- and post-smoothing steps (-1: sweeps). 0 pre-steps (the
   /// default): the cycle restricts the residual at once, and one smoothing step follows
   /// the coarse correction.
-  int fine_pre_sweeps = 0, fine_post_sweeps = -1;
+  int fine_pre_sweeps = kDefaultMultigridFinePreSweeps, fine_post_sweeps = -1;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
   /// it starts at a relative residual of ~0.5 instead of 1 but saved no iteration, and the
@@ -226,8 +226,9 @@ class MultigridSolver {
   std::size_t levels() const;
   /// Unknowns per level, finest first.
   std::vector<std::int64_t> level_sizes() const;
-  /// Setup seconds by phase: scaled_copy, balance, line_sweep (the smoother's factorization),
-  /// aggregate, prolongator, transpose, galerkin, coarse_lu, smoothers.
+  /// Setup seconds by phase, adding up to setup_seconds(): scaled_copy, balance, aggregate,
+  /// prolongator, transpose, galerkin, coarse_lu, line_sweep (the smoother's factorization,
+  /// made after the hierarchy), smoothers, workspace.
   std::vector<std::pair<std::string, double>> setup_phases() const;
   /// Bytes of the whole solver per unknown: hierarchy, its copy of (6), smoother and
   /// Krylov workspace.
