@@ -41,8 +41,8 @@
 #include "isoparam/system.hpp"
 #include "isoparam/topology.hpp"
 #include "isoparam/volume.hpp"
-#include "multigrid/amg.hpp"
-#include "multigrid/scaled_system.hpp"
+#include "solve/amg.hpp"
+#include "solve/scaled_system.hpp"
 
 using namespace isoparam;
 using detail::SparseRowMatrix;

@@ -52,7 +52,7 @@
 #include <mutex>
 #include <vector>
 
-#include "core/large_alloc.hpp"
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/network.hpp"
 #include "isoparam/solver.hpp"

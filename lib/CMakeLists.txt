@@ -1,31 +1,57 @@
-# One folder per stage; every .cpp in a stage folder belongs to the library.
-# OpenVDB is used only by volume/vdb.cpp and mc peers in bench/.
-file(GLOB_RECURSE ISOPARAM_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/volume/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/mc/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/mesh/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/network/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/param/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/quality/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/resample/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/multigrid/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/disks/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
-file(GLOB_RECURSE ISOPARAM_HEADERS CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/include/isoparam/*.hpp)
+# The library's stages, bottom to top, in the order the data flows. Each stage is an object
+# library with its public headers in <stage>/include/isoparam/ and its sources in <stage>/;
+# it links only the stages below it, so its include path holds only their headers and an
+# include that runs upward does not compile. The stages' objects make one library,
+# isoparam::isoparam, which is what consumers link (static or shared).
+set(ISOPARAM_STAGES)
 
-add_library(isoparam ${ISOPARAM_SOURCES} ${ISOPARAM_HEADERS})
+# isoparam_stage(NAME [STAGES lower stages...] [LIBS external targets...])
+function(isoparam_stage name)
+  cmake_parse_arguments(S "" "" "STAGES;LIBS" ${ARGN})
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  file(GLOB_RECURSE _hdr CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.hpp)
+  set(_t isoparam_${name})
+  add_library(${_t} OBJECT ${_src} ${_hdr})
+  target_compile_features(${_t} PUBLIC cxx_std_20)
+  set_target_properties(${_t} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(${_t} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${name}/include>)
+  set(_lower)
+  foreach(_s ${S_STAGES})
+    list(APPEND _lower isoparam_${_s})
+  endforeach()
+  target_link_libraries(${_t} PUBLIC ${_lower} TBB::tbb
+    PRIVATE ${S_LIBS} $<BUILD_INTERFACE:isoparam_warnings>)
+  set(ISOPARAM_STAGES ${ISOPARAM_STAGES} ${name} PARENT_SCOPE)
+endfunction()
+
+isoparam_stage(util     LIBS nlohmann_json::nlohmann_json)
+isoparam_stage(volume   STAGES util LIBS ZLIB::ZLIB $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb)
+isoparam_stage(mesh     STAGES util)
+isoparam_stage(mc       STAGES volume mesh)
+isoparam_stage(network  STAGES mc)
+isoparam_stage(quality  STAGES mesh LIBS nlohmann_json::nlohmann_json)
+isoparam_stage(viz      STAGES quality LIBS PNG::PNG TIFF::TIFF ZLIB::ZLIB)
+isoparam_stage(solve    STAGES network LIBS Eigen3::Eigen)
+isoparam_stage(disks    STAGES network)
+isoparam_stage(resample STAGES solve quality viz LIBS Eigen3::Eigen)
+isoparam_stage(pipeline STAGES solve disks resample quality viz LIBS nlohmann_json::nlohmann_json)
+
+set(_objects)
+set(_includes)
+foreach(_s ${ISOPARAM_STAGES})
+  list(APPEND _objects $<TARGET_OBJECTS:isoparam_${_s}>)
+  list(APPEND _includes $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${_s}/include>)
+endforeach()
+
+add_library(isoparam ${_objects})
 add_library(isoparam::isoparam ALIAS isoparam)
 target_compile_features(isoparam PUBLIC cxx_std_20)
-target_include_directories(isoparam
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(isoparam PUBLIC ${_includes} $<INSTALL_INTERFACE:include>)
 target_link_libraries(isoparam
   PUBLIC TBB::tbb
   PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF nlohmann_json::nlohmann_json
-          $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb Threads::Threads
-          $<BUILD_INTERFACE:isoparam_warnings>)
+          $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb Threads::Threads)
 set_target_properties(isoparam PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME isoparam)
 
 include(GNUInstallDirs)
@@ -34,7 +60,9 @@ install(TARGETS isoparam EXPORT isoparamTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/isoparam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+foreach(_s ${ISOPARAM_STAGES})
+  install(DIRECTORY ${_s}/include/isoparam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endforeach()
 install(EXPORT isoparamTargets NAMESPACE isoparam:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/isoparam)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/isoparamConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/isoparamConfig.cmake

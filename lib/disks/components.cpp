@@ -9,7 +9,8 @@
 
 #include "isoparam/disks.hpp"
 #include "isoparam/error.hpp"
-#include "isoparam/mesh_io.hpp"
+#include "isoparam/format.hpp"
+#include "isoparam/vec.hpp"
 
 namespace isoparam {
 

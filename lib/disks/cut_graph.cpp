@@ -18,10 +18,10 @@
 #include <string>
 #include <utility>
 
-#include "disks/detail/mesh_graph.hpp"
+#include "detail/mesh_graph.hpp"
 #include "isoparam/disks.hpp"
 #include "isoparam/error.hpp"
-#include "isoparam/mesh_io.hpp"
+#include "isoparam/vec.hpp"
 
 namespace isoparam {
 

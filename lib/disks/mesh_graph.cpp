@@ -1,5 +1,5 @@
 // Internal mesh graph helpers of the disks stage (detail/mesh_graph.hpp).
-#include "disks/detail/mesh_graph.hpp"
+#include "detail/mesh_graph.hpp"
 
 #include <tbb/parallel_sort.h>
 

@@ -16,9 +16,10 @@
 #include <cmath>
 #include <string>
 
-#include "disks/detail/mesh_graph.hpp"
+#include "detail/mesh_graph.hpp"
 #include "isoparam/error.hpp"
-#include "isoparam/mesh_io.hpp"
+#include "isoparam/format.hpp"
+#include "isoparam/vec.hpp"
 
 namespace isoparam {
 

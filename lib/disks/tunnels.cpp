@@ -27,7 +27,8 @@
 
 #include "isoparam/disks.hpp"
 #include "isoparam/error.hpp"
-#include "isoparam/mesh_io.hpp"
+#include "isoparam/format.hpp"
+#include "isoparam/vec.hpp"
 #include "isoparam/topology.hpp"
 
 namespace isoparam {

@@ -19,7 +19,7 @@
 #include <string>
 
 #include "isoparam/error.hpp"
-#include "mc/table.hpp"
+#include "table.hpp"
 
 namespace isoparam {
 

@@ -1,4 +1,4 @@
-#include "mc/table.hpp"
+#include "table.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "mesh/format.hpp"
+#include "format.hpp"
 
 #include <fcntl.h>
 #include <sys/mman.h>

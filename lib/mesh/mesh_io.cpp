@@ -3,15 +3,9 @@
 #include <charconv>
 
 #include "isoparam/error.hpp"
-#include "mesh/format.hpp"
+#include "format.hpp"
 
 namespace isoparam {
-
-std::string format_double(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
 
 void write_mesh(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& opt) {
   const std::string ext = detail::extension_of(path);

@@ -6,7 +6,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
-#include "mesh/format.hpp"
+#include "format.hpp"
 
 namespace isoparam {
 

@@ -21,8 +21,9 @@
 #include <string>
 
 #include "isoparam/error.hpp"
-#include "quality/detail/json_text.hpp"
-#include "quality/detail/quality_json.hpp"
+#include "isoparam/format.hpp"
+#include "isoparam/detail/json_text.hpp"
+#include "isoparam/detail/quality_json.hpp"
 
 namespace isoparam {
 

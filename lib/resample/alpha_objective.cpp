@@ -7,6 +7,7 @@
 
 #include "isoparam/alpha_search.hpp"
 #include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
 
 namespace isoparam {
 

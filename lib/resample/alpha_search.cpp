@@ -10,6 +10,7 @@
 #include <string>
 
 #include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
 
 namespace isoparam {
 

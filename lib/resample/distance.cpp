@@ -23,7 +23,8 @@
 #include <string>
 
 #include "isoparam/error.hpp"
-#include "isoparam/mesh_io.hpp"  // format_double
+#include "isoparam/format.hpp"
+#include "isoparam/vec.hpp"  // format_double
 
 namespace isoparam {
 

@@ -13,7 +13,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/resample.hpp"
-#include "render/detail/image_io.hpp"
+#include "isoparam/detail/image_io.hpp"
 
 namespace isoparam {
 

@@ -9,8 +9,9 @@
 #include <string>
 
 #include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
 #include "isoparam/resample.hpp"
-#include "render/detail/image_io.hpp"
+#include "isoparam/detail/image_io.hpp"
 
 namespace isoparam {
 

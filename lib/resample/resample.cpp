@@ -20,6 +20,7 @@
 #include <string>
 
 #include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
 
 namespace isoparam {
 

@@ -36,8 +36,9 @@
 #include <vector>
 
 #include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
 #include "isoparam/volume_io.hpp"
-#include "volume/detail/io_util.hpp"
+#include "detail/io_util.hpp"
 
 namespace isoparam {
 namespace detail {
@@ -647,12 +648,6 @@ Volume decode(const NrrdHeader& h, DataSource& src, std::uint64_t offset, const 
     read_gzip_data(src, offset, h, expected, buf);
   }
   return Volume(lat, buf.finish(h.big_endian.value_or(false)), name);
-}
-
-std::string format_double(double x) {
-  std::array<char, 64> b{};
-  const auto r = std::to_chars(b.data(), b.data() + b.size(), x);  // shortest round trip
-  return std::string(b.data(), r.ptr);
 }
 
 std::string header_text(const Volume& v, bool gzip, const std::string& data_file) {

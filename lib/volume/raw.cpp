@@ -8,7 +8,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
-#include "volume/detail/io_util.hpp"
+#include "detail/io_util.hpp"
 
 namespace isoparam {
 

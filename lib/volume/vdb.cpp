@@ -34,8 +34,8 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
-#include "volume/detail/io_util.hpp"
-#include "volume/detail/vdb_check.hpp"
+#include "detail/io_util.hpp"
+#include "detail/vdb_check.hpp"
 
 namespace isoparam {
 namespace {

@@ -9,7 +9,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/network.hpp"
-#include "param/test_surfaces.hpp"
+#include "solve/test_surfaces.hpp"
 
 namespace isoparam {
 namespace {

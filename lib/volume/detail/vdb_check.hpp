@@ -38,7 +38,7 @@
 #include <vector>
 
 #include "isoparam/error.hpp"
-#include "volume/detail/io_util.hpp"
+#include "io_util.hpp"
 
 namespace isoparam::detail::vdb {
 

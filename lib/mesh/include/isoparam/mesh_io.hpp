@@ -1,0 +1,60 @@
+#pragma once
+// Mesh writers and readers. Numbers in text formats use the shortest form that reads back
+// to the same double (std::to_chars), so other tools can check results to full precision;
+// binary PLY stores doubles as they are. Writers go through a large buffer (meshes of
+// millions of vertices) and validate before they create the file.
+//
+// PLY as written:
+//   element vertex N: double x, y, z [int i, int j, int k, uchar kind] [double u, v]
+//   element face F:   list uchar uint vertex_indices
+// OBJ as written: "v x y z" lines, then one "vt u v" per vertex when uv is given, then
+// "f a/a b/b c/c" (with uv) or "f a b c", 1-based.
+#include <array>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "isoparam/format.hpp"  // format_double, for the writers' users
+#include "isoparam/mesh.hpp"
+#include "isoparam/vec.hpp"
+
+namespace isoparam {
+
+struct MeshWriteOptions {
+  bool binary = true;                    ///< PLY only: binary little endian, else ascii
+  std::span<const VertexTag> tags = {};  ///< PLY: per-vertex i,j,k,kind (OBJ: ignored)
+  std::span<const Vec2> uv = {};         ///< OBJ: one vt per v; PLY: u, v properties
+};
+
+/// Writes by extension (.ply or .obj, any case); another extension throws InvalidInput
+/// listing the supported ones. Throws InvalidInput (before creating the file) if tags or
+/// uv are given with a size other than the vertex count, a triangle refers to a missing
+/// vertex, or a position or uv is not finite. Throws IoError naming the path if the file
+/// cannot be written, and removes the partial file.
+void write_mesh(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& = {});
+void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& = {});
+void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& = {});
+
+/// What read_mesh returns.
+struct MeshWithUv {
+  TriMesh mesh;
+  std::vector<Vec2> uv;         ///< one per vertex, or empty if the file has none
+  std::vector<VertexTag> tags;  ///< PLY with i, j, k, kind properties; else empty
+};
+
+/// Reads by extension (.obj or .ply, any case).
+///  - OBJ: v (extra numbers ignored), vt, f with the forms a, a/b, a/b/c, a//c, negative
+///    (relative) indices; polygons are triangulated as fans; other statements ignored.
+///    uv[k] belongs to v[k] when every face corner's vt index equals its v index (or no
+///    face names a vt and there is one vt per v, in order), or, more generally, when the
+///    corners give each vertex one consistent vt. Per-corner texture coordinates (seams)
+///    read without uv.
+///  - PLY: ascii, binary_little_endian and binary_big_endian; x, y, z of any numeric type;
+///    optional u, v (or s, t, or texture_u, texture_v) and i, j, k, kind; face lists
+///    (vertex_indices or vertex_index) triangulated as fans; other elements skipped.
+/// Throws IoError if the file cannot be read, InvalidInput naming the file and the line
+/// (text) or byte offset (binary) for malformed content: bad numbers, truncated data,
+/// indices out of range, faces with fewer than 3 vertices, non-finite coordinates.
+MeshWithUv read_mesh(const std::string& path);
+
+}  // namespace isoparam

@@ -1,0 +1,591 @@
+// The chain from a volume to parameterized, packed disks (charts.hpp: flatten_disks) and
+// its report.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <exception>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "isoparam/charts.hpp"
+#include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
+#include "isoparam/vec.hpp"
+#include "isoparam/surface_ops.hpp"
+#include "isoparam/detail/json_text.hpp"
+#include "isoparam/detail/quality_json.hpp"
+
+namespace isoparam {
+
+void DisksOptions::validate() const {
+  const bool all_empty = crop.size(0) == 0 && crop.size(1) == 0 && crop.size(2) == 0;
+  if (crop.empty() && !all_empty)
+    throw InvalidInput("disks: the crop box " + crop.to_string() +
+                       " is empty along some axis (half-open: x0 <= i < x1); leave it unset "
+                       "for the whole volume");
+  if (!mc.region.empty())
+    throw InvalidInput("disks: set DisksOptions::crop, not mc.region (got region " +
+                       mc.region.to_string() + ")");
+  mc.validate();
+  if (close_tunnels) tunnels.validate();
+  if (smooth) shroud.validate();
+  components.validate();
+  if (!(min_piece_fraction >= 0.0 && min_piece_fraction < 1.0))
+    throw InvalidInput("disks: min_piece_fraction must be in [0, 1), got " +
+                       format_double(min_piece_fraction));
+  cut_graph.validate();
+  param.validate();
+  quality.validate();
+  pack.validate();
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string describe(const ComponentInfo& c) {
+  std::string s = std::to_string(c.triangles) + " triangles, ";
+  s += c.boundary_loops == 0 ? std::string("closed")
+                             : std::to_string(c.boundary_loops) + " boundary loop" +
+                                   (c.boundary_loops == 1 ? "" : "s");
+  s += ", genus " + std::to_string(c.genus) + " (euler " + std::to_string(c.euler) + ")";
+  return s;
+}
+
+struct Piece {
+  std::string name;
+  IsoSurface surface;
+  bool auto_cut = false;  ///< produced by an automatic cut already
+};
+
+/// The side of a piece relative to a plane cut: its area-weighted centroid.
+std::string side_name(const IsoSurface& s, const PlaneCut& cut) {
+  double a = 0, x = 0;
+  Vec3 n = cut.normal;
+  double d = cut.offset;
+  if (cut.lattice) {
+    n = {0, 0, 0};
+    n[cut.plane.family] = 1.0;
+    d = s.lattice.origin[cut.plane.family] +
+        s.lattice.spacing[cut.plane.family] * static_cast<double>(cut.plane.index);
+  }
+  for (const Triangle& t : s.mesh.triangles) {
+    const Vec3& p = s.mesh.positions[t[0]];
+    const Vec3& q = s.mesh.positions[t[1]];
+    const Vec3& r = s.mesh.positions[t[2]];
+    const Vec3 u{q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v{r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+    const Vec3 c{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    const double w = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    a += w;
+    for (std::size_t f = 0; f < 3; ++f) x += w * n[f] * (p[f] + q[f] + r[f]) / 3.0;
+  }
+  const bool above = a > 0 && x / a > d;
+  if (cut.lattice) {
+    const char* nm = cut.plane.family == 0 ? "x" : cut.plane.family == 1 ? "y" : "z";
+    return std::string(nm) + (above ? " > " : " < ") + std::to_string(cut.plane.index);
+  }
+  return std::string(above ? "above" : "below") + " " + cut.describe();
+}
+
+/// The components of a cut surface as separate pieces (each with its tags), largest first.
+std::vector<IsoSurface> split_components(const IsoSurface& s, Topology& topo) {
+  topo = analyze_topology(s.mesh);
+  std::vector<IsoSurface> out;
+  if (topo.components.size() == 1 && topo.isolated_vertices == 0) {
+    out.push_back(s);
+    return out;
+  }
+  for (std::uint32_t c = 0; c < topo.components.size(); ++c)
+    out.push_back(select_component(s, topo, c));
+  return out;
+}
+
+/// The lattice plane through the middle of the piece's bounding box, across its shortest
+/// side (in world units).
+LatticePlane middle_plane(const IsoSurface& s, const ComponentInfo& info) {
+  std::uint8_t axis = 0;
+  for (std::uint8_t a = 1; a < 3; ++a)
+    if (info.bbox_max[a] - info.bbox_min[a] < info.bbox_max[axis] - info.bbox_min[axis]) axis = a;
+  const double mid = 0.5 * (info.bbox_min[axis] + info.bbox_max[axis]);
+  const double idx = std::round((mid - s.lattice.origin[axis]) / s.lattice.spacing[axis]);
+  return LatticePlane{axis, static_cast<std::int32_t>(idx)};
+}
+
+DisksStep step(std::string action, std::string target, std::string detail,
+               std::vector<std::pair<std::string, double>> numbers = {}) {
+  return DisksStep{std::move(action), std::move(target), std::move(detail), std::move(numbers)};
+}
+
+std::string num(double x) { return format_double(x); }
+
+/// What one chart's parameterization did besides the chart itself.
+struct ChartWork {
+  std::exception_ptr error;
+  double quality_seconds = 0.0;
+  bool resolved = false;  ///< solved again by the direct solver
+  std::string first_solver;
+  std::uint64_t flipped_first = 0, flipped_exact = 0;
+};
+
+Parameterization parameterize_chart(const Chart& ch, const ParamOptions& param) {
+  try {
+    return parameterize(ch.surface, param);
+  } catch (const TopologyError& e) {
+    throw TopologyError("disks: " + ch.name + ": " + e.what());
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("disks: " + ch.name + ": " + e.what());
+  }
+}
+
+/// Parameterizes and measures one disk (see DisksOptions::exact_if_flipped).
+void make_chart(Piece& piece, const DisksOptions& options, Chart& ch, ChartWork& w) {
+  ch.name = piece.name;
+  ch.surface = std::move(piece.surface);
+  Parameterization pz = parameterize_chart(ch, options.param);
+  ch.uv = std::move(pz.uv);
+  ch.boundary = std::move(pz.boundary);
+  ch.unknowns = pz.unknowns;
+  ch.solve = std::move(pz.solve);
+  Clock::time_point tq = Clock::now();
+  ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
+  w.quality_seconds = since(tq);
+  if (options.exact_if_flipped && ch.quality.flipped > 0 &&
+      options.param.solver != SolverKind::Direct && ch.unknowns <= 2'000'000) {
+    ParamOptions exact = options.param;
+    exact.solver = SolverKind::Direct;
+    Parameterization pe = parameterize_chart(ch, exact);
+    tq = Clock::now();
+    QualityReport qe = quality(ch.surface.mesh, pe.uv, options.quality);
+    w.quality_seconds += since(tq);
+    w.resolved = true;
+    w.first_solver = ch.solve.solver;
+    w.flipped_first = ch.quality.flipped;
+    w.flipped_exact = qe.flipped;
+    if (qe.flipped < ch.quality.flipped) {
+      ch.uv = std::move(pe.uv);
+      ch.boundary = std::move(pe.boundary);
+      ch.solve = std::move(pe.solve);
+      ch.quality = std::move(qe);
+    }
+  }
+  const Topology t = analyze_topology(ch.surface.mesh);
+  ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
+  ch.euler = t.euler;
+  ch.area = t.components.empty() ? 0.0 : t.components.front().area;
+}
+
+}  // namespace
+
+DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptions& options) {
+  if (!std::isfinite(iso))
+    throw InvalidInput("disks: the isovalue must be finite, got " + num(iso));
+  options.validate();
+  const Clock::time_point t_start = Clock::now();
+  DisksResult res;
+  res.input_description = field.describe();
+  res.input_lattice = field.lattice();
+  res.iso = iso;
+  res.options = options;
+
+  // Volume side: close tunnels in the mask.
+  const ScalarField* src = &field;
+  double ext_iso = iso;
+  std::optional<Volume> closed;
+  if (options.close_tunnels) {
+    Clock::time_point t0 = Clock::now();
+    const auto* vol = dynamic_cast<const Volume*>(&field);
+    std::optional<Volume> dense;
+    if (!vol) {
+      dense = materialize(field);
+      vol = &*dense;
+    }
+    TunnelClosingOptions to = options.tunnels;
+    to.iso = iso;
+    to.mc = options.mc;
+    closed = close_tunnels(*vol, to, &res.tunnels);
+    src = &*closed;
+    ext_iso = 0.5;
+    const TunnelClosingReport& tr = res.tunnels;
+    res.steps.push_back(step(
+        "close_tunnels", "mask F > " + num(iso),
+        "closing by balls of radius up to " + std::to_string(to.max_radius) + " voxels added " +
+            std::to_string(tr.changed_voxels) + " voxels (budget " + std::to_string(tr.budget) +
+            "): genus of component " + std::to_string(to.component) + " " +
+            std::to_string(tr.genus_before) + " -> " + std::to_string(tr.genus_after) +
+            (tr.changed_voxels ? " in the box " + tr.changed_box.to_string() : std::string()) +
+            "; the mask is then extracted at 0.5",
+        {{"changed_voxels", static_cast<double>(tr.changed_voxels)},
+         {"budget", static_cast<double>(tr.budget)},
+         {"genus_before", static_cast<double>(tr.genus_before)},
+         {"genus_after", static_cast<double>(tr.genus_after)},
+         {"radii_tried", static_cast<double>(tr.steps.size())}}));
+    res.timings.close_tunnels = since(t0);
+  }
+
+  // Extract.
+  Clock::time_point t0 = Clock::now();
+  McOptions mc = options.mc;
+  const bool whole = options.crop.empty();
+  if (!whole) {
+    mc.region = options.crop.intersect(field.lattice().box());
+    if (mc.region.empty())
+      throw InvalidInput("disks: the crop box " + options.crop.to_string() +
+                         " does not meet the lattice " + field.lattice().box().to_string() +
+                         " of " + field.describe());
+  }
+  IsoSurface surface = extract_isosurface(*src, ext_iso, mc);
+  res.timings.extract = since(t0);
+  if (surface.mesh.triangles.empty())
+    throw InvalidInput("disks: the surface of " + field.describe() + " at iso " + num(iso) +
+                       (whole ? std::string() : " inside the crop " + mc.region.to_string()) +
+                       " is empty; pick an isovalue inside the data range");
+  res.steps.push_back(step("extract", whole ? "volume" : "crop " + mc.region.to_string(),
+                           std::to_string(surface.mesh.num_vertices()) + " vertices, " +
+                               std::to_string(surface.mesh.num_triangles()) + " triangles at iso " +
+                               num(ext_iso),
+                           {{"vertices", static_cast<double>(surface.mesh.num_vertices())},
+                            {"triangles", static_cast<double>(surface.mesh.num_triangles())},
+                            {"cell_vertices", static_cast<double>(surface.stats.cell_vertices)}}));
+
+  if (options.smooth) {
+    t0 = Clock::now();
+    res.shroud = smooth_shroud(surface, options.shroud);
+    res.timings.smooth = since(t0);
+    const ShroudReport& sr = res.shroud;
+    res.steps.push_back(step(
+        "smooth", "surface",
+        std::string(options.shroud.energy == ShroudEnergy::Membrane ? "membrane" : "umbrella") +
+            " energy " + num(sr.energy_initial) + " -> " + num(sr.energy_final) + " in " +
+            std::to_string(sr.iterations) + " iterations (" + std::to_string(sr.colours) +
+            " colours), vertices moved along their lattice edges by at most " + num(sr.max_move),
+        {{"energy_initial", sr.energy_initial},
+         {"energy_final", sr.energy_final},
+         {"iterations", static_cast<double>(sr.iterations)},
+         {"max_move", sr.max_move},
+         {"clamped", static_cast<double>(sr.clamped)}}));
+  }
+
+  t0 = Clock::now();
+  res.topology = analyze_topology(surface.mesh);
+  const Topology& topo = res.topology;
+  res.components = choose_components(surface, topo, options.components);
+  res.timings.topology = since(t0);
+  {
+    double kept = 0, all = 0;
+    for (std::uint32_t c = 0; c < topo.components.size(); ++c) all += topo.components[c].area;
+    for (std::uint32_t c : res.components) kept += topo.components[c].area;
+    std::string list;
+    for (std::size_t i = 0; i < res.components.size() && i < 8; ++i)
+      list += (i ? ", " : "") + std::to_string(res.components[i]);
+    if (res.components.size() > 8) list += ", ...";
+    res.steps.push_back(step(
+        "components", "surface",
+        std::to_string(topo.components.size()) + " components; kept " +
+            std::to_string(res.components.size()) + " (" + options.components.describe() + ": " +
+            list + "), dropped " + std::to_string(topo.components.size() - res.components.size()) +
+            " (" + num(all > 0 ? 100.0 * (all - kept) / all : 0.0) + "% of the area)",
+        {{"components", static_cast<double>(topo.components.size())},
+         {"kept", static_cast<double>(res.components.size())},
+         {"dropped", static_cast<double>(topo.components.size() - res.components.size())},
+         {"dropped_area", all - kept}}));
+  }
+
+  // Per component: cuts, pieces, disks.
+  t0 = Clock::now();
+  std::vector<Piece> disks;
+  for (const std::uint32_t c : res.components) {
+    const ComponentInfo& info = topo.components[c];
+    const std::string cname = "component " + std::to_string(c);
+    if (!info.manifold || !info.oriented)
+      throw TopologyError("disks: " + cname + " (" + describe(info) + ") is " +
+                          (!info.manifold ? "not a manifold" : "not consistently oriented") +
+                          ", so it cannot be cut into disks; choose another component "
+                          "(--component K) or another isovalue");
+    std::vector<Piece> pieces;
+    pieces.push_back({cname,
+                      topo.components.size() == 1 && topo.isolated_vertices == 0
+                          ? surface
+                          : select_component(surface, topo, c),
+                      false});
+    for (const PlaneCut& cut : options.cuts) {
+      std::vector<Piece> next;
+      for (Piece& p : pieces) {
+        CutSurface cs = apply_plane_cut(p.surface, cut);
+        if (cs.cut_edges == 0) {
+          res.steps.push_back(step("cut_plane", p.name, cut.describe() + " does not cross it"));
+          next.push_back(std::move(p));
+          continue;
+        }
+        Topology t;
+        std::vector<IsoSurface> parts = split_components(cs.surface, t);
+        res.steps.push_back(
+            step("cut_plane", p.name,
+                 cut.describe() + ": " + std::to_string(cs.cut_edges) + " network edges (length " +
+                     num(cs.cut_length) + ") cut, " + std::to_string(cs.duplicated_vertices) +
+                     " vertices duplicated, " + std::to_string(parts.size()) + " pieces",
+                 {{"cut_edges", static_cast<double>(cs.cut_edges)},
+                  {"cut_length", cs.cut_length},
+                  {"duplicated_vertices", static_cast<double>(cs.duplicated_vertices)},
+                  {"pieces", static_cast<double>(parts.size())}}));
+        std::vector<std::string> names;
+        for (IsoSurface& part : parts) {
+          std::string nm = p.name + ", " + side_name(part, cut);
+          const auto same = static_cast<std::size_t>(std::count(names.begin(), names.end(), nm));
+          names.push_back(nm);
+          if (same) nm += " #" + std::to_string(same + 1);
+          next.push_back({nm, std::move(part), p.auto_cut});
+        }
+      }
+      pieces = std::move(next);
+    }
+    // Make each piece a disk (dropping the small ones).
+    std::deque<Piece> work(std::make_move_iterator(pieces.begin()),
+                           std::make_move_iterator(pieces.end()));
+    while (!work.empty()) {
+      Piece p = std::move(work.front());
+      work.pop_front();
+      const Topology t = analyze_topology(p.surface.mesh);
+      if (t.components.size() != 1) {
+        Topology tt;
+        std::vector<IsoSurface> parts = split_components(p.surface, tt);
+        for (std::size_t k = 0; k < parts.size(); ++k)
+          work.push_back({p.name + " #" + std::to_string(k + 1), std::move(parts[k]), p.auto_cut});
+        continue;
+      }
+      const double a = t.components.front().area;
+      if (a < options.min_piece_fraction * info.area) {
+        res.steps.push_back(step(
+            "drop_piece", p.name,
+            "dropped: area " + num(a) + " is below " + num(options.min_piece_fraction * 100.0) +
+                "% of " + cname + "'s " + num(info.area),
+            {{"area", a}, {"vertices", static_cast<double>(p.surface.mesh.num_vertices())}}));
+        continue;
+      }
+      const ComponentInfo& pi = t.components.front();
+      if (!t.is_manifold() || !t.is_oriented())
+        throw TopologyError("disks: " + p.name + " (" + describe(pi) +
+                            ") is not an oriented manifold: " + t.summary());
+      if (t.is_disk()) {
+        disks.push_back(std::move(p));
+        continue;
+      }
+      if (pi.boundary_loops == 0 && pi.genus == 0) {
+        if (!options.auto_cut_closed || p.auto_cut)
+          throw TopologyError(
+              "disks: " + p.name + " is closed with genus 0 (" + describe(pi) +
+              "): no cut graph opens a sphere into a disk; cut it along a plane (--cut-plane "
+              "x=I through its middle, DisksOptions::cuts)" +
+              (p.auto_cut ? std::string(" (the automatic middle cut did not open it)")
+                          : std::string(" or allow the automatic middle cut (auto_cut_closed)")));
+        const LatticePlane plane = middle_plane(p.surface, pi);
+        PlaneCut cut;
+        cut.plane = plane;
+        CutSurface cs = cut_along_lattice_plane(p.surface, plane);
+        Topology tt;
+        std::vector<IsoSurface> parts = split_components(cs.surface, tt);
+        res.steps.push_back(
+            step("auto_cut", p.name,
+                 "closed genus-0 piece cut at " + cut.describe() +
+                     " (the middle of its shortest side): " + std::to_string(cs.cut_edges) +
+                     " network edges (length " + num(cs.cut_length) + "), " +
+                     std::to_string(parts.size()) + " pieces",
+                 {{"cut_edges", static_cast<double>(cs.cut_edges)},
+                  {"cut_length", cs.cut_length},
+                  {"pieces", static_cast<double>(parts.size())}}));
+        if (cs.cut_edges == 0)
+          throw TopologyError("disks: " + p.name + " is closed with genus 0 and the middle plane " +
+                              cut.describe() + " does not cross it; pass --cut-plane");
+        std::vector<std::string> names;
+        for (IsoSurface& part : parts) {
+          std::string nm = p.name + ", " + side_name(part, cut);
+          const auto same = static_cast<std::size_t>(std::count(names.begin(), names.end(), nm));
+          names.push_back(nm);
+          if (same) nm += " #" + std::to_string(same + 1);
+          work.push_back({nm, std::move(part), true});
+        }
+        continue;
+      }
+      if (!options.cut_handles)
+        throw TopologyError(
+            "disks: " + p.name + " is not a disk (" + describe(pi) + "): it has " +
+            (pi.genus > 0 ? std::to_string(pi.genus) + " handle(s)" : std::string()) +
+            (pi.genus > 0 && pi.boundary_loops > 1 ? " and " : "") +
+            (pi.boundary_loops > 1 ? std::to_string(pi.boundary_loops) + " boundary loops"
+                                   : std::string()) +
+            "; allow cut graphs (--disks auto, DisksOptions::cut_handles) or close "
+            "the tunnels in the mask (--close-tunnels)");
+      DiskCut dc = cut_to_disk(p.surface, options.cut_graph);
+      const CutGraph& g = dc.graph;
+      auto v3 = [](const Vec3& v) {
+        return "(" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + ")";
+      };
+      res.steps.push_back(step(
+          "cut_graph", p.name,
+          "genus " + std::to_string(g.genus) + ", " + std::to_string(g.boundary_loops) +
+              " boundary loops: " + std::to_string(dc.cut_edges) + " " +
+              (g.network_only ? "network" : "mesh") + " edges cut (length " + num(g.length) + ", " +
+              std::to_string(g.arcs.size()) + " arcs, " + std::to_string(g.base_points.size()) +
+              " base points) within " + v3(g.bbox_min) + " - " + v3(g.bbox_max),
+          {{"genus", static_cast<double>(g.genus)},
+           {"boundary_loops", static_cast<double>(g.boundary_loops)},
+           {"handles_removed", static_cast<double>(g.genus)},
+           {"cut_edges", static_cast<double>(dc.cut_edges)},
+           {"cut_length", g.length},
+           {"arcs", static_cast<double>(g.arcs.size())},
+           {"duplicated_vertices", static_cast<double>(dc.duplicated_vertices)}}));
+      disks.push_back({p.name, std::move(dc.disk), p.auto_cut});
+    }
+  }
+  res.timings.cut = since(t0);
+  if (disks.empty())
+    throw TopologyError(
+        "disks: no piece is left to flatten (every piece was below "
+        "min_piece_fraction); lower it or choose other components");
+
+  // Parameterize and measure each disk, the charts in parallel (each is independent; an
+  // error is reported for the first failing chart in chart order).
+  t0 = Clock::now();
+  res.charts.resize(disks.size());
+  std::vector<ChartWork> work(disks.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, disks.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                        try {
+                          make_chart(disks[i], options, res.charts[i], work[i]);
+                        } catch (...) {
+                          work[i].error = std::current_exception();
+                        }
+                      }
+                    });
+  for (const ChartWork& w : work)
+    if (w.error) std::rethrow_exception(w.error);
+  res.timings.parameterize = since(t0);
+  for (std::size_t i = 0; i < res.charts.size(); ++i) {
+    const Chart& ch = res.charts[i];
+    const ChartWork& w = work[i];
+    res.timings.quality += w.quality_seconds;
+    if (w.resolved)
+      res.steps.push_back(
+          step("resolve_exact", ch.name,
+               "the " + w.first_solver + " solution flipped " + std::to_string(w.flipped_first) +
+                   " triangles, the direct solve " + std::to_string(w.flipped_exact) +
+                   (w.flipped_exact < w.flipped_first ? ": the direct one is kept"
+                                                      : ": the first is kept"),
+               {{"flipped_first", static_cast<double>(w.flipped_first)},
+                {"flipped_exact", static_cast<double>(w.flipped_exact)}}));
+    res.steps.push_back(step("parameterize", ch.name,
+                             std::to_string(ch.unknowns) + " unknowns, " + ch.solve.solver + " " +
+                                 ch.solve.status + " in " + std::to_string(ch.solve.iterations) +
+                                 " iterations (residual " + num(ch.solve.relative_residual) +
+                                 "), " + std::to_string(ch.quality.flipped) + " flipped triangles",
+                             {{"unknowns", static_cast<double>(ch.unknowns)},
+                              {"iterations", static_cast<double>(ch.solve.iterations)},
+                              {"seconds", ch.solve.setup_seconds + ch.solve.solve_seconds},
+                              {"flipped", static_cast<double>(ch.quality.flipped)}}));
+  }
+  t0 = Clock::now();
+  res.packed = pack_charts(res.charts, options.pack);
+  res.timings.pack = since(t0);
+  res.timings.total = since(t_start);
+  return res;
+}
+
+std::string DisksResult::report_json() const {
+  using json = nlohmann::ordered_json;
+  auto number = [](double x) { return std::isfinite(x) ? json(x) : json(); };
+  auto arr3 = [](const auto& a) { return json::array({a[0], a[1], a[2]}); };
+  json j;
+  j["input"] = {{"description", input_description},
+                {"dims", arr3(input_lattice.dims)},
+                {"spacing", arr3(input_lattice.spacing)},
+                {"origin", arr3(input_lattice.origin)},
+                {"iso", number(iso)},
+                {"crop", options.crop.empty() ? json() : json(options.crop.to_string())}};
+  json chosen = json::array();
+  for (std::uint32_t c : components) chosen.push_back(c);
+  json list = json::array();
+  for (std::size_t c = 0; c < topology.components.size() && c < 32; ++c) {
+    const ComponentInfo& ci = topology.components[c];
+    list.push_back({{"index", c},
+                    {"vertices", ci.vertices},
+                    {"triangles", ci.triangles},
+                    {"area", number(ci.area)},
+                    {"boundary_loops", ci.boundary_loops},
+                    {"euler", ci.euler},
+                    {"genus", ci.genus},
+                    {"bbox_min", arr3(ci.bbox_min)},
+                    {"bbox_max", arr3(ci.bbox_max)}});
+  }
+  j["topology"] = {{"vertices", topology.vertices},
+                   {"triangles", topology.triangles},
+                   {"components", topology.components.size()},
+                   {"boundary_loops", topology.boundary_loops.size()},
+                   {"euler", topology.euler},
+                   {"chosen", chosen},
+                   {"largest_components", list}};
+  json steps_j = json::array();
+  for (const DisksStep& s : steps) {
+    json o = {{"action", s.action}, {"target", s.target}, {"detail", s.detail}};
+    for (const auto& [k, v] : s.numbers) o[k] = number(v);
+    steps_j.push_back(std::move(o));
+  }
+  j["steps"] = std::move(steps_j);
+  json charts_j = json::array();
+  std::uint64_t nv = 0, nt = 0, flipped = 0;
+  for (std::size_t c = 0; c < charts.size(); ++c) {
+    const Chart& ch = charts[c];
+    nv += ch.surface.mesh.num_vertices();
+    nt += ch.surface.mesh.num_triangles();
+    flipped += ch.quality.flipped;
+    json pl;
+    if (c < packed.placements.size()) {
+      const ChartPlacement& p = packed.placements[c];
+      pl = {{"scale", number(p.scale)},
+            {"offset", json::array({number(p.offset[0]), number(p.offset[1])})},
+            {"size", json::array({number(p.size[0]), number(p.size[1])})}};
+    }
+    charts_j.push_back({{"name", ch.name},
+                        {"vertices", ch.surface.mesh.num_vertices()},
+                        {"triangles", ch.surface.mesh.num_triangles()},
+                        {"boundary_loops", ch.boundary_loops},
+                        {"euler", ch.euler},
+                        {"area", number(ch.area)},
+                        {"unknowns", ch.unknowns},
+                        {"boundary_vertices", ch.boundary.size()},
+                        {"placement", pl},
+                        {"solve",
+                         {{"solver", ch.solve.solver},
+                          {"iterations", ch.solve.iterations},
+                          {"relative_residual", number(ch.solve.relative_residual)},
+                          {"converged", ch.solve.converged},
+                          {"status", ch.solve.status},
+                          {"seconds", number(ch.solve.setup_seconds + ch.solve.solve_seconds)}}},
+                        {"quality", detail::quality_json(ch.quality)}});
+  }
+  j["charts"] = std::move(charts_j);
+  j["pack"] = {{"fill", number(packed.fill)}, {"gap", number(options.pack.gap)}};
+  j["totals"] = {
+      {"charts", charts.size()}, {"vertices", nv}, {"triangles", nt}, {"flipped", flipped}};
+  j["timings"] = {{"close_tunnels", number(timings.close_tunnels)},
+                  {"extract", number(timings.extract)},
+                  {"smooth", number(timings.smooth)},
+                  {"topology", number(timings.topology)},
+                  {"cut", number(timings.cut)},
+                  {"parameterize", number(timings.parameterize)},
+                  {"quality", number(timings.quality)},
+                  {"pack", number(timings.pack)},
+                  {"total", number(timings.total)}};
+  return detail::dump_json(j);
+}
+
+}  // namespace isoparam

@@ -1,0 +1,103 @@
+#pragma once
+// The paper's parameterization of a disk-shaped isosurface: boundary onto a circle or a
+// square by eq. (1), interior by system (6) over the 4*-network, solved by one of the
+// solvers below. This header is the contract between the solver stage and the callers
+// (flatten(), the CLI, benchmarks).
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/vec.hpp"  // Vec2
+
+namespace isoparam {
+
+enum class BoundaryShape : std::uint8_t { Disk, Square };
+enum class SolverKind : std::uint8_t {
+  Auto,           ///< the fastest solver that reaches the requested tolerance (rule:
+                  ///< choose_solver() in solver.hpp)
+  Direct,         ///< sparse LU of (6) (Eigen::SparseLU)
+  Sweep,          ///< the paper's line sweeps: tridiagonal solves along the lines, red/black parallel
+  Cgnr,           ///< conjugate gradients on the normal equations of (6) (Eigen LSCG)
+  LeastSquares5,  ///< least-squares solution of the over-determined system (5) (reference)
+  Multigrid,      ///< BiCGSTAB preconditioned by smoothed-aggregation AMG: O(N) (lib/multigrid)
+};
+std::string to_string(SolverKind);
+/// "auto", "direct", "sweep", "cgnr", "lsq5", "multigrid"; throws InvalidInput listing the names.
+SolverKind parse_solver(const std::string&);
+
+/// The finest-level smoother of the multigrid solver (solver.hpp, MultigridOptions).
+enum class MultigridSmoother {
+  LineSweep,    ///< the paper's red/black line sweeps
+  GaussSeidel,  ///< block Gauss-Seidel over fixed row blocks
+};
+
+/// How the multigrid solver visits its coarse levels (solver.hpp, MultigridOptions).
+enum class MultigridCycle {
+  V,  ///< one coarse cycle per level visit
+  W,  ///< two (a linear preconditioner: BiCGSTAB outside)
+  K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
+};
+
+/// The multigrid solver's default finest-level smoother, cycle and finest-level
+/// pre-smoothing steps: MultigridOptions, SolveControl and ParamOptions all start from them
+/// (solver.hpp says why).
+inline constexpr MultigridSmoother kDefaultMultigridSmoother = MultigridSmoother::LineSweep;
+inline constexpr MultigridCycle kDefaultMultigridCycle = MultigridCycle::W;
+inline constexpr int kDefaultMultigridFinePreSweeps = 0;
+
+struct ParamOptions {
+  double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
+  BoundaryShape boundary = BoundaryShape::Disk;
+  SolverKind solver = SolverKind::Auto;
+  double tolerance = 1e-10;      ///< stop at relative residual ||b - Ax|| / ||b|| <= tolerance
+  std::int64_t max_iterations = 1'000'000;
+  double max_seconds = 600.0;
+  /// Square boundary: indices (into the boundary loop, in loop order) of the four corners;
+  /// default rule: default_square_corners() in system.hpp (quarter points of eq. (1)).
+  std::optional<std::array<std::uint32_t, 4>> square_corners{};
+  std::function<bool(std::int64_t iteration, double residual)> progress{};  ///< false: stop
+  /// Sweep solver: residual check (and progress call) every this many sweeps, >= 1.
+  std::int64_t residual_every = 1;
+  /// Multigrid solver: its finest-level smoother, cycle and finest-level pre-smoothing
+  /// steps (-1: one, as on every level). The defaults are MultigridOptions's: the paper's
+  /// line sweeps, W-cycles, no pre-smoothing on the finest level (flat iteration counts);
+  /// Gauss-Seidel goes with V and -1 (MultigridOptions::gauss_seidel_v()).
+  MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
+  MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
+  int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;
+  /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
+  /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
+  void validate() const;
+};
+
+struct SolveReport {
+  std::string solver;
+  std::int64_t iterations = 0;
+  double relative_residual = 0.0;  ///< of system (6), u and v together
+  double setup_seconds = 0.0;
+  double solve_seconds = 0.0;
+  bool converged = false;
+  std::string status;  ///< "converged", "max_iterations", "max_seconds", "cancelled", "breakdown"
+  std::vector<double> residual_history;  ///< per iteration (sweep / cycle), where the solver has one
+  /// Where the solver solves a system other than (6) (LeastSquares5: the normal equations
+  /// of (5)), that system's relative residual, which `converged` then refers to; NaN else.
+  double own_relative_residual = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct Parameterization {
+  std::vector<Vec2> uv;                 ///< one per mesh vertex
+  std::vector<std::uint32_t> boundary;  ///< the boundary loop, in order
+  SolveReport solve;
+  std::uint64_t unknowns = 0;           ///< interior edge vertices (rows of (6))
+};
+
+/// Parameterizes a disk (one component, one boundary loop, chi = 1). Throws TopologyError
+/// with what was found (components, boundary loops, genus) and what to do otherwise.
+Parameterization parameterize(const IsoSurface& surface, const ParamOptions& = {});
+
+}  // namespace isoparam

@@ -1,0 +1,284 @@
+// MultigridSolver (solver.hpp): system (6) handed to a Krylov method preconditioned by the
+// aggregation multigrid of amg.cpp, the paper's line sweeps smoothing the finest level.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+
+#include "isoparam/error.hpp"
+#include "isoparam/solver.hpp"
+#include "amg.hpp"
+#include "scaled_system.hpp"
+
+namespace isoparam {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The paper's red/black line sweep as the fine-level smoother: pre-smoothing runs the
+// phases X-even .. Z-odd, post-smoothing the reverse order.
+// The multigrid works on the row-scaled system S A x = S b (S = diag(symmetric_scale));
+// a line sweep solves rows exactly, so it is the same on A x = b with b = S^-1 (S b): the
+// sweep is built with S^-1 as its right-side scale and sweeps (6) itself, in place on the
+// cycle's iterate (no rescaling or copy pass).
+class LineSweepSmoother final : public detail::PairSmoother {
+ public:
+  LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
+                    const std::vector<double>& inv_scale)
+      : sweep_(sys, net, inv_scale), n_(sys.unknowns()) {}
+  void pre(const double* b, double* x) const override { run(b, x, false); }
+  void post(const double* b, double* x) const override { run(b, x, true); }
+  std::string name() const override { return "line-sweep"; }
+  const LineSweepSolver& sweep() const { return sweep_; }
+
+ private:
+  void run(const double* b, double* x, bool reverse) const {
+    // Vec2 is two doubles: the interleaved pairs are the same bytes.
+    static_assert(sizeof(Vec2) == 2 * sizeof(double));
+    sweep_.smooth(std::span<const Vec2>(reinterpret_cast<const Vec2*>(b), n_),
+                  std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse);
+  }
+  LineSweepSolver sweep_;
+  std::size_t n_;
+};
+
+}  // namespace
+
+namespace detail {
+SparseRowMatrix scaled_copy(const ConvexSystem& system, const std::vector<double>& scale) {
+  const std::size_t n = system.unknowns();
+  SparseRowMatrix a(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));
+  a.resizeNonZeros(static_cast<std::int64_t>(system.nonzeros()));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& range) {
+    for (std::size_t r = range.begin(); r < range.end(); ++r) {
+      a.outerIndexPtr()[r + 1] = static_cast<int>(system.row_offsets[r + 1]);
+      for (std::uint64_t q = system.row_offsets[r]; q < system.row_offsets[r + 1]; ++q) {
+        a.innerIndexPtr()[q] = static_cast<int>(system.columns[q]);
+        a.valuePtr()[q] = system.values[q] * scale[r];
+      }
+    }
+  });
+  return a;
+}
+}  // namespace detail
+
+struct MultigridSolver::Impl {
+  const ConvexSystem* sys = nullptr;
+  MultigridOptions options;
+  detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
+  std::vector<double> scale, inv_scale;
+  detail::RawPairs b, xp;          // the right side and iterate as pairs (written by solve())
+  detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
+  detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
+  std::unique_ptr<detail::Amg> amg;
+  std::uint64_t smoother_bytes = 0;
+  double setup_seconds = 0.0;
+  std::vector<std::pair<std::string, double>> phases;
+
+  void build(const ConvexSystem& system, const FourStarNetwork* net) {
+    const auto t0 = Clock::now();
+    sys = &system;
+    const std::size_t n = system.unknowns();
+    if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+        n >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
+      throw InvalidInput("multigrid: system too large for 32-bit indices (" + std::to_string(n) +
+                         " unknowns); use --solver sweep");
+    if (options.sweeps < 1 || options.sweeps > 16)
+      throw InvalidInput("multigrid: sweeps must be in 1..16, got " +
+                         std::to_string(options.sweeps));
+    for (const int f : {options.fine_pre_sweeps, options.fine_post_sweeps})
+      if (f < -1 || f > 16)
+        throw InvalidInput("multigrid: the finest level's sweeps must be in 0..16 (or -1: "
+                           "sweeps), got " + std::to_string(f));
+    if (options.fine_pre_sweeps == 0 && options.fine_post_sweeps == 0)
+      throw InvalidInput("multigrid: the finest level needs a pre- or a post-smoothing step");
+    if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
+      throw InvalidInput("multigrid: the line-sweep smoother needs the 4*-network; pass it "
+                         "or choose the Gauss-Seidel smoother");
+    scale.assign(n, 1.0);
+    if (system.symmetric_scale.size() == n) scale = system.symmetric_scale;
+    inv_scale.resize(n);
+    for (std::size_t r = 0; r < n; ++r) {
+      if (!(std::isfinite(scale[r]) && scale[r] > 0.0))
+        throw InvalidInput("multigrid: row scale " + std::to_string(scale[r]) + " of unknown " +
+                           std::to_string(r) + " is not a positive finite number");
+      inv_scale[r] = 1.0 / scale[r];
+    }
+    a = detail::scaled_copy(system, scale);
+    if (n == 0) {
+      setup_seconds = since(t0);
+      return;
+    }
+    double mark = 0.0;  // the end of the last phase recorded (seconds since t0)
+    auto phase = [&](const char* name) {
+      const double now = since(t0);
+      phases.emplace_back(name, now - mark);
+      mark = now;
+    };
+    phase("scaled_copy");
+    if (options.balance) {
+      // The rows' factors for the column balance (see MultigridOptions::balance); the
+      // stopping measure and the line sweeps' right side follow the final scale.
+      const std::vector<double> y = detail::column_balance(a);
+      detail::scale_rows(a, y);
+      for (std::size_t r = 0; r < n; ++r) {
+        scale[r] *= y[r];
+        inv_scale[r] = 1.0 / scale[r];
+      }
+    }
+    phase("balance");
+    // The line sweeps, made by the hierarchy once its coarse levels are built (amg.hpp);
+    // their setup is its "fine_smoother" phase, reported as "line_sweep".
+    std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
+    if (options.smoother == MultigridOptions::Smoother::LineSweep) {
+      make_fine = [&]() -> std::shared_ptr<const detail::PairSmoother> {
+        auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
+        // Rows (40 B each, two per unknown), their right-side factors (8 B), the periodic
+        // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
+        // in place).
+        smoother_bytes = s->sweep().bytes();
+        return s;
+      };
+    }
+    detail::AmgOptions o;
+    o.pre_sweeps = o.post_sweeps = options.sweeps;
+    o.fine_pre_sweeps = options.fine_pre_sweeps;
+    o.fine_post_sweeps = options.fine_post_sweeps;
+    o.strength = options.strength;
+    o.cycle = options.cycle == MultigridOptions::Cycle::V   ? 0
+              : options.cycle == MultigridOptions::Cycle::W ? 1
+                                                            : 2;
+    try {
+      amg = std::make_unique<detail::Amg>(a, o, make_fine);
+    } catch (const std::runtime_error& e) {  // a singular coarse operator, too many entries
+      throw InvalidInput(std::string("multigrid: the hierarchy cannot be built (") + e.what() +
+                         "); solve with --solver direct");
+    }
+    for (const auto& [name, seconds] : amg->setup_phases())
+      phases.emplace_back(name == "fine_smoother" ? "line_sweep" : name, seconds);
+    mark = since(t0);
+    // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
+    // so their pages are first touched there.
+    b.resize(2 * n);
+    xp.resize(2 * n);
+    if (options.cycle != MultigridOptions::Cycle::K) {
+      for (auto* v :
+           {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z, &krylov.t})
+        v->resize(2 * n);
+    } else {
+      gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
+      gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
+      gcr.r.assign(2 * n, 0.0);
+    }
+    phase("workspace");
+    setup_seconds = since(t0);
+  }
+};
+
+MultigridSolver::MultigridSolver(const ConvexSystem& system, const FourStarNetwork& network,
+                                 const MultigridOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  impl_->build(system, &network);
+}
+
+MultigridSolver::MultigridSolver(const ConvexSystem& system, const MultigridOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  impl_->build(system, nullptr);
+}
+
+MultigridSolver::~MultigridSolver() = default;
+MultigridSolver::MultigridSolver(MultigridSolver&&) noexcept = default;
+MultigridSolver& MultigridSolver::operator=(MultigridSolver&&) noexcept = default;
+
+double MultigridSolver::setup_seconds() const { return impl_->setup_seconds; }
+std::size_t MultigridSolver::levels() const { return impl_->amg ? impl_->amg->levels().size() : 0; }
+
+std::vector<std::pair<std::string, double>> MultigridSolver::setup_phases() const {
+  return impl_->phases;
+}
+
+std::vector<std::int64_t> MultigridSolver::level_sizes() const {
+  std::vector<std::int64_t> s;
+  if (impl_->amg)
+    for (const auto& l : impl_->amg->levels()) s.push_back(l.rows);
+  return s;
+}
+
+double MultigridSolver::bytes_per_unknown() const {
+  const auto n = static_cast<double>(impl_->sys->unknowns());
+  if (!impl_->amg || n == 0) return 0.0;
+  // Hierarchy + this solver's copy of (6) + smoother + the Krylov method's vectors.
+  const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0 + n * 16.0;
+  // BiCGSTAB's seven pair vectors (GCR's kept directions), plus b and x as pairs.
+  const double krylov_vectors =
+      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 7.0) +
+      2.0;
+  return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
+         krylov_vectors * 2.0 * 8.0;
+}
+
+SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& control) {
+  control.validate();
+  const ConvexSystem& sys = *impl_->sys;
+  if (x.size() != sys.unknowns())
+    throw InvalidInput("multigrid solver: " + std::to_string(x.size()) + " values for " +
+                       std::to_string(sys.unknowns()) + " unknowns");
+  SolveReport rep;
+  rep.solver = "multigrid";
+  rep.setup_seconds = impl_->setup_seconds;
+  const auto t0 = Clock::now();
+  if (sys.unknowns() == 0) {
+    rep.converged = true;
+    rep.status = "converged";
+    return rep;
+  }
+  const std::size_t n = sys.unknowns();
+  detail::RawPairs& b = impl_->b;
+  detail::RawPairs& xp = impl_->xp;
+  // The right side and the start as pairs, rows in parallel (each writes its own; the
+  // flag only ever goes from true to false).
+  std::atomic<bool> zero_start{true};
+  const std::vector<double>& scale = impl_->scale;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+    bool zero = true;
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      b[2 * i] = sys.rhs[i][0] * scale[i];
+      b[2 * i + 1] = sys.rhs[i][1] * scale[i];
+      xp[2 * i] = x[i][0];
+      xp[2 * i + 1] = x[i][1];
+      zero &= x[i][0] == 0.0 && x[i][1] == 0.0;
+    }
+    if (!zero) zero_start.store(false, std::memory_order_relaxed);
+  });
+  if (zero_start.load() && impl_->options.nested) impl_->amg->nested_start(b.data(), xp.data());
+  const detail::KrylovReport k =
+      impl_->options.cycle == MultigridOptions::Cycle::K
+          ? detail::gcr_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
+                              control.max_iterations, control.max_seconds, *impl_->amg,
+                              detail::kGcrKeep, control.progress, impl_->inv_scale.data(),
+                              &impl_->gcr)
+          : detail::bicgstab_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
+                                   control.max_iterations, control.max_seconds,
+                                   impl_->amg.get(), control.progress, impl_->inv_scale.data(),
+                                   &impl_->krylov);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i < range.end(); ++i) x[i] = {xp[2 * i], xp[2 * i + 1]};
+  });
+  rep.iterations = k.iterations;
+  rep.residual_history = k.history;
+  rep.relative_residual = relative_residual(sys, x);  // the common measure of every solver
+  rep.converged = std::isfinite(rep.relative_residual) && rep.relative_residual <= control.tolerance;
+  rep.status = rep.converged ? "converged" : (k.status == "converged" ? "max_iterations" : k.status);
+  rep.solve_seconds = since(t0);
+  return rep;
+}
+
+}  // namespace isoparam

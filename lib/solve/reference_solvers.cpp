@@ -1,0 +1,457 @@
+// Reference solvers of (6): sparse LU, CG on the normal equations, and the least-squares
+// solution of (5); and the dispatch (solver.hpp).
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "isoparam/error.hpp"
+#include "isoparam/solver.hpp"
+#include "residual.hpp"
+
+namespace isoparam {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+using RowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+using ColMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+/// (6) as an Eigen row-major matrix (copies the CSR arrays).
+RowMatrix to_eigen(const ConvexSystem& sys) {
+  const std::size_t n = sys.unknowns();
+  if (sys.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+      n >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw InvalidInput("reference solvers: system (6) has " + std::to_string(sys.nonzeros()) +
+                       " non-zeros, more than Eigen's 32-bit indices hold; use the sweep solver");
+  RowMatrix a(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  a.resizeNonZeros(static_cast<Eigen::Index>(sys.nonzeros()));
+  for (std::size_t r = 0; r <= n; ++r) a.outerIndexPtr()[r] = static_cast<int>(sys.row_offsets[r]);
+  for (std::size_t k = 0; k < sys.nonzeros(); ++k) {
+    a.innerIndexPtr()[k] = static_cast<int>(sys.columns[k]);
+    a.valuePtr()[k] = sys.values[k];
+  }
+  return a;
+}
+
+Eigen::MatrixX2d rhs_matrix(const ConvexSystem& sys) {
+  Eigen::MatrixX2d b(static_cast<Eigen::Index>(sys.unknowns()), 2);
+  for (std::size_t r = 0; r < sys.unknowns(); ++r) {
+    b(static_cast<Eigen::Index>(r), 0) = sys.rhs[r][0];
+    b(static_cast<Eigen::Index>(r), 1) = sys.rhs[r][1];
+  }
+  return b;
+}
+
+void to_span(const Eigen::MatrixX2d& m, std::span<Vec2> x) {
+  for (std::size_t r = 0; r < x.size(); ++r)
+    x[r] = {m(static_cast<Eigen::Index>(r), 0), m(static_cast<Eigen::Index>(r), 1)};
+}
+void check_size(const ConvexSystem& sys, std::span<const Vec2> x, const char* who) {
+  if (x.size() != sys.unknowns())
+    throw InvalidInput(std::string(who) + ": " + std::to_string(x.size()) + " values for " +
+                       std::to_string(sys.unknowns()) + " unknowns");
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+void SolveControl::validate() const {
+  if (!(std::isfinite(tolerance) && tolerance >= 0.0))
+    throw InvalidInput("solver: tolerance " + std::to_string(tolerance) +
+                       " must be a finite number >= 0");
+  if (max_iterations < 0)
+    throw InvalidInput("solver: max_iterations must be >= 0");
+  if (!(max_seconds > 0.0))
+    throw InvalidInput("solver: max_seconds must be > 0");
+  if (residual_every < 1) throw InvalidInput("solver: residual_every must be >= 1");
+}
+
+SolveControl solve_control(const ParamOptions& o) {
+  SolveControl c;
+  c.tolerance = o.tolerance;
+  c.max_iterations = o.max_iterations;
+  c.max_seconds = o.max_seconds;
+  c.residual_every = o.residual_every;
+  c.progress = o.progress;
+  c.multigrid_smoother = o.multigrid_smoother;
+  c.multigrid_cycle = o.multigrid_cycle;
+  c.multigrid_fine_pre_sweeps = o.multigrid_fine_pre_sweeps;
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// Direct.
+
+struct DirectSolver::Impl {
+  const ConvexSystem* sys = nullptr;
+  ColMatrix a;
+  Eigen::SparseLU<ColMatrix, Eigen::COLAMDOrdering<int>> lu;
+  bool ok = false;
+  double setup_seconds = 0.0;
+};
+
+namespace {
+// The common start of a factorizing solver's report, and the report of a factorization
+// that failed in the setup (x is left as it came).
+SolveReport start_report(const char* solver, double setup_seconds) {
+  SolveReport rep;
+  rep.solver = solver;
+  rep.setup_seconds = setup_seconds;
+  return rep;
+}
+SolveReport breakdown(SolveReport rep, const ConvexSystem& sys, std::span<const Vec2> x,
+                      Clock::time_point t0) {
+  rep.status = "breakdown";
+  rep.relative_residual = relative_residual(sys, x);
+  rep.solve_seconds = seconds_since(t0);
+  return rep;
+}
+}  // namespace
+
+DirectSolver::DirectSolver(const ConvexSystem& sys) : impl_(std::make_unique<Impl>()) {
+  const auto t0 = Clock::now();
+  impl_->sys = &sys;
+  impl_->a = to_eigen(sys);
+  if (sys.unknowns() > 0) {
+    impl_->lu.analyzePattern(impl_->a);
+    impl_->lu.factorize(impl_->a);
+    impl_->ok = impl_->lu.info() == Eigen::Success;
+  } else {
+    impl_->ok = true;
+  }
+  impl_->setup_seconds = seconds_since(t0);
+}
+DirectSolver::~DirectSolver() = default;
+DirectSolver::DirectSolver(DirectSolver&&) noexcept = default;
+DirectSolver& DirectSolver::operator=(DirectSolver&&) noexcept = default;
+double DirectSolver::setup_seconds() const { return impl_->setup_seconds; }
+
+SolveReport DirectSolver::solve(std::span<Vec2> x, const SolveControl& control) {
+  control.validate();
+  const ConvexSystem& sys = *impl_->sys;
+  check_size(sys, x, "direct solver");
+  const auto t0 = Clock::now();
+  SolveReport rep = start_report("direct", impl_->setup_seconds);
+  if (!impl_->ok) return breakdown(rep, sys, x, t0);
+  if (sys.unknowns() > 0) {
+    const Eigen::MatrixX2d b = rhs_matrix(sys);
+    Eigen::MatrixX2d xm = impl_->lu.solve(b);
+    to_span(xm, x);
+    rep.iterations = 1;
+    rep.relative_residual = relative_residual(sys, x);
+    rep.residual_history.push_back(rep.relative_residual);
+    // Iterative refinement: a few steps where round-off left the residual above the
+    // tolerance (each costs one sparse product and one pair of triangular solves).
+    for (int step = 0; step < 3 && rep.relative_residual > control.tolerance &&
+                       rep.iterations < std::max<std::int64_t>(1, control.max_iterations);
+         ++step) {
+      const Eigen::MatrixX2d r = b - impl_->a * xm;
+      const Eigen::MatrixX2d dx = impl_->lu.solve(r);
+      const Eigen::MatrixX2d trial = xm + dx;
+      std::vector<Vec2> xt(x.size());
+      to_span(trial, xt);
+      const double res = relative_residual(sys, xt);
+      ++rep.iterations;
+      rep.residual_history.push_back(res);
+      if (!(res < rep.relative_residual)) break;  // no more progress
+      xm = trial;
+      std::copy(xt.begin(), xt.end(), x.begin());
+      rep.relative_residual = res;
+    }
+  } else {
+    rep.relative_residual = 0.0;
+  }
+  rep.converged = rep.relative_residual <= control.tolerance;
+  rep.status = rep.converged ? "converged" : std::isfinite(rep.relative_residual)
+                                                 ? "max_iterations"
+                                                 : "breakdown";
+  rep.solve_seconds = seconds_since(t0);
+  return rep;
+}
+
+// ---------------------------------------------------------------------------------------
+// CG on the normal equations.
+
+struct CgnrSolver::Impl {
+  const ConvexSystem* sys = nullptr;
+  RowMatrix a;
+  Eigen::LeastSquaresConjugateGradient<RowMatrix> cg;
+  std::vector<double> partial;
+  std::vector<Vec2> xs;
+  double setup_seconds = 0.0;
+};
+
+CgnrSolver::CgnrSolver(const ConvexSystem& sys) : impl_(std::make_unique<Impl>()) {
+  const auto t0 = Clock::now();
+  impl_->sys = &sys;
+  impl_->a = to_eigen(sys);
+  impl_->cg.compute(impl_->a);
+  impl_->partial.assign(detail::residual_blocks(sys), 0.0);
+  impl_->xs.resize(sys.unknowns());
+  impl_->setup_seconds = seconds_since(t0);
+}
+CgnrSolver::~CgnrSolver() = default;
+CgnrSolver::CgnrSolver(CgnrSolver&&) noexcept = default;
+CgnrSolver& CgnrSolver::operator=(CgnrSolver&&) noexcept = default;
+double CgnrSolver::setup_seconds() const { return impl_->setup_seconds; }
+
+SolveReport CgnrSolver::solve(std::span<Vec2> x, const SolveControl& control) {
+  control.validate();
+  Impl& s = *impl_;
+  const ConvexSystem& sys = *s.sys;
+  check_size(sys, x, "cgnr solver");
+  SolveReport rep;
+  rep.solver = "cgnr";
+  rep.setup_seconds = s.setup_seconds;
+  const auto t0 = Clock::now();
+  const auto n = static_cast<Eigen::Index>(sys.unknowns());
+  Eigen::VectorXd b[2], xv[2];
+  for (int c = 0; c < 2; ++c) {
+    b[c].resize(n);
+    xv[c].resize(n);
+    for (Eigen::Index r = 0; r < n; ++r) {
+      b[c][r] = sys.rhs[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+      xv[c][r] = x[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+    }
+  }
+  auto residual = [&] {
+    for (Eigen::Index r = 0; r < n; ++r) s.xs[static_cast<std::size_t>(r)] = {xv[0][r], xv[1][r]};
+    return detail::relative_residual(sys, s.xs, s.partial);
+  };
+  double res = residual();
+  rep.status = "max_iterations";
+  // Chunks: Eigen's LSCG has no time cap or hook and stops on its own criterion, so it runs
+  // in chunks, each restarted from the last iterate. A restart discards the Krylov space
+  // (measured: restarting every few thousand iterations costs 2-20x in iterations), so
+  // after a short probe chunk that measures the time per iteration, a chunk is as long as
+  // a quarter of the remaining time allows: restarts happen, in practice, only where the
+  // inner tolerance has to be tightened. The time cap is looked at between chunks.
+  std::int64_t chunk = 200;
+  double inner_tol = std::max(control.tolerance, std::numeric_limits<double>::epsilon());
+  std::int64_t it = 0;
+  if (res <= control.tolerance) {
+    rep.converged = true;
+    rep.status = "converged";
+  }
+  while (!rep.converged && it < control.max_iterations) {
+    const std::int64_t step = std::min(chunk, control.max_iterations - it);
+    s.cg.setMaxIterations(static_cast<Eigen::Index>(step));
+    s.cg.setTolerance(inner_tol);
+    std::int64_t done = 0;
+    bool inner_met = true;
+    const auto tc = Clock::now();
+    for (int c = 0; c < 2; ++c) {
+      xv[c] = s.cg.solveWithGuess(b[c], xv[c]);
+      done = std::max<std::int64_t>(done, static_cast<std::int64_t>(s.cg.iterations()));
+      if (s.cg.info() != Eigen::Success) inner_met = false;
+    }
+    it += std::max<std::int64_t>(done, 1);
+    {
+      const double per_iteration = seconds_since(tc) / static_cast<double>(std::max<std::int64_t>(done, 1));
+      const double left = control.max_seconds - seconds_since(t0);
+      chunk = static_cast<std::int64_t>(
+          std::clamp(0.25 * left / std::max(per_iteration, 1e-12), 200.0, 1e12));
+    }
+    res = residual();
+    if (detail::residual_says_stop(rep, res, it, control)) break;
+    if (seconds_since(t0) > control.max_seconds) {
+      rep.status = "max_seconds";
+      break;
+    }
+    if (inner_met) {
+      // Eigen's criterion (normal-equation residual) was met before ours: tighten it.
+      if (inner_tol <= 1e-30) {
+        rep.status = "breakdown";  // stagnation at round-off
+        break;
+      }
+      inner_tol *= 0.01;
+    }
+  }
+  for (Eigen::Index r = 0; r < n; ++r) x[static_cast<std::size_t>(r)] = {xv[0][r], xv[1][r]};
+  rep.iterations = it;
+  rep.relative_residual = res;
+  rep.solve_seconds = seconds_since(t0);
+  return rep;
+}
+
+// ---------------------------------------------------------------------------------------
+// Least squares of (5).
+
+struct LeastSquares5Solver::Impl {
+  const ConvexSystem* sys = nullptr;
+  ColMatrix normal;           // M^T M
+  Eigen::MatrixX2d normal_rhs;  // M^T c
+  Eigen::SimplicialLDLT<ColMatrix> ldlt;
+  bool ok = false;
+  double setup_seconds = 0.0;
+};
+
+LeastSquares5Solver::LeastSquares5Solver(const ConvexSystem& sys)
+    : impl_(std::make_unique<Impl>()) {
+  const auto t0 = Clock::now();
+  impl_->sys = &sys;
+  const std::size_t n = sys.unknowns();
+  // M: row 2r + s is x_r - w-_s x_{P-_s} - w+_s x_{P+_s} = (fixed neighbours' terms).
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(n * 6);
+  Eigen::MatrixX2d c = Eigen::MatrixX2d::Zero(static_cast<Eigen::Index>(2 * n), 2);
+  for (std::size_t r = 0; r < n; ++r)
+    for (int s = 0; s < 2; ++s) {
+      const auto row = static_cast<int>(2 * r + static_cast<std::size_t>(s));
+      trip.emplace_back(row, static_cast<int>(r), 1.0);
+      for (int k = 0; k < 2; ++k) {
+        const std::uint32_t v = sys.neighbours[r][static_cast<std::size_t>(2 * s + k)];
+        const double w = sys.weights[r][static_cast<std::size_t>(2 * s + k)];
+        if (sys.vertex_unknown[v] != kNoVertex) {
+          trip.emplace_back(row, static_cast<int>(sys.vertex_unknown[v]), -w);
+        } else {
+          const Vec2& uv = sys.boundary_uv[sys.vertex_boundary[v]];
+          c(row, 0) += w * uv[0];
+          c(row, 1) += w * uv[1];
+        }
+      }
+    }
+  ColMatrix m(static_cast<Eigen::Index>(2 * n), static_cast<Eigen::Index>(n));
+  m.setFromTriplets(trip.begin(), trip.end());
+  impl_->normal = ColMatrix(m.transpose() * m);
+  impl_->normal_rhs = m.transpose() * c;
+  if (n > 0) {
+    impl_->ldlt.compute(impl_->normal);
+    impl_->ok = impl_->ldlt.info() == Eigen::Success;
+  } else {
+    impl_->ok = true;
+  }
+  impl_->setup_seconds = seconds_since(t0);
+}
+LeastSquares5Solver::~LeastSquares5Solver() = default;
+LeastSquares5Solver::LeastSquares5Solver(LeastSquares5Solver&&) noexcept = default;
+LeastSquares5Solver& LeastSquares5Solver::operator=(LeastSquares5Solver&&) noexcept = default;
+double LeastSquares5Solver::setup_seconds() const { return impl_->setup_seconds; }
+
+SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& control) {
+  control.validate();
+  const ConvexSystem& sys = *impl_->sys;
+  check_size(sys, x, "lsq5 solver");
+  const auto t0 = Clock::now();
+  SolveReport rep = start_report("lsq5", impl_->setup_seconds);
+  if (!impl_->ok) return breakdown(rep, sys, x, t0);
+  if (sys.unknowns() > 0) {
+    const Eigen::MatrixX2d xm = impl_->ldlt.solve(impl_->normal_rhs);
+    to_span(xm, x);
+    const double bn = impl_->normal_rhs.norm();
+    const double rn = (impl_->normal_rhs - impl_->normal * xm).norm();
+    rep.own_relative_residual = bn > 0.0 ? rn / bn : rn;
+    rep.iterations = 1;
+  } else {
+    rep.own_relative_residual = 0.0;
+  }
+  rep.relative_residual = relative_residual(sys, x);
+  rep.converged = rep.own_relative_residual <= std::max(control.tolerance, 1e-12);
+  rep.status = rep.converged ? "converged" : "breakdown";
+  rep.solve_seconds = seconds_since(t0);
+  return rep;
+}
+
+// ---------------------------------------------------------------------------------------
+
+namespace {
+// Auto picks multigrid above kAutoMultigridUnknowns (bench/multigrid_bench.cpp, Example 1,
+// alpha 0.5, 1e-10, one thread; the table is in README.md): 1.1e4 unknowns 0.016 s against
+// the LU's 0.053 s, 1.1e5 0.22 s / 1.2 s, 1.1e6 4.5 s / 37.5 s, 1e7 50 s (the LU's fill
+// grows like N^1.4). Below 2e4 the LU is exact, robust and takes milliseconds.
+// Multigrid in Auto stops after kAutoMultigridIterations (it needs ~10 at alpha 0.5 and 1;
+// ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds) and the
+// LU finishes the solve up to kAutoDirectFallbackUnknowns.
+constexpr std::size_t kAutoMultigridUnknowns = 20'000;
+constexpr std::int64_t kAutoMultigridIterations = 200;
+constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
+}  // namespace
+
+SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control) {
+  // The rule, from bench/solver_bench.cpp on Example 1 at alpha 0.5 to relative residual
+  // 1e-10 (process CPU seconds, 2-core VM; 1e5 and 1e6 iterative counts projected):
+  //   unknowns   direct (LU)   sweep (paper)         CGNR
+  //   3.5e3      0.011         0.33   (5.5e3 sweeps) 0.38  (5.3e3 iterations)
+  //   1.1e4      0.058         3.2    (1.6e4)        3.8   (1.7e4)
+  //   1.1e5      1.5           ~1e3   (~1.5e5)       ~1e3  (~1.9e5)
+  //   1.1e6      46            ~1e5   (~1.4e6)       ~1e5  (~2.1e6)
+  // The sweep count grows like unknowns^0.96 and CGNR's like unknowns^1.04, so sparse LU
+  // (which grows like unknowns^1.5 here) is the fastest at every size measured, by 30x at
+  // 1e4 and over 1000x at 1e6, and at any tolerance (it is exact up to round-off). Auto is
+  // therefore the direct solve; the sweep only where Eigen's 32-bit indices cannot hold
+  // the system.
+  // Multigrid (lib/multigrid: BiCGSTAB + a smoothed-aggregation V-cycle with the paper's
+  // line sweeps) is linear in the unknowns and beats the LU from ~1e4 unknowns; above
+  // kAutoMultigridUnknowns Auto uses it, and solve_system falls back to the LU if
+  // multigrid stops early.
+  (void)control;
+  if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    return SolverKind::Sweep;
+  if (system.unknowns() > kAutoMultigridUnknowns) return SolverKind::Multigrid;
+  return SolverKind::Direct;
+}
+
+SolveReport solve_system(const ConvexSystem& system, const FourStarNetwork& network,
+                         SolverKind kind, std::span<Vec2> x, const SolveControl& control) {
+  control.validate();
+  const bool automatic = kind == SolverKind::Auto;
+  if (automatic) kind = choose_solver(system, control);
+  switch (kind) {
+    case SolverKind::Multigrid: {
+      SolveReport rep;
+      try {
+        MultigridOptions mo;
+        mo.smoother = control.multigrid_smoother;
+        mo.cycle = control.multigrid_cycle;
+        mo.fine_pre_sweeps = control.multigrid_fine_pre_sweeps;
+        MultigridSolver s(system, network, mo);
+        SolveControl c = control;
+        if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);
+        rep = s.solve(x, c);
+      } catch (const InvalidInput& e) {
+        // The hierarchy could not be built: an error when asked for by name, otherwise
+        // the LU below takes over.
+        if (!automatic || system.unknowns() > kAutoDirectFallbackUnknowns) throw;
+        rep.solver = "multigrid";
+        rep.status = std::string("breakdown: ") + e.what();
+      }
+      if (rep.converged || !automatic || rep.status == "cancelled" ||
+          system.unknowns() > kAutoDirectFallbackUnknowns)
+        return rep;
+      // Auto promised the tolerance: finish with the exact solve.
+      DirectSolver d(system);
+      SolveReport dr = d.solve(x, control);
+      dr.setup_seconds += rep.setup_seconds + rep.solve_seconds;
+      dr.status += " (after multigrid: " + rep.status + ")";
+      return dr;
+    }
+    case SolverKind::Sweep: {
+      LineSweepSolver s(system, network);
+      return s.solve(x, control);
+    }
+    case SolverKind::Cgnr: {
+      CgnrSolver s(system);
+      return s.solve(x, control);
+    }
+    case SolverKind::LeastSquares5: {
+      LeastSquares5Solver s(system);
+      return s.solve(x, control);
+    }
+    case SolverKind::Direct:
+    case SolverKind::Auto: break;
+  }
+  DirectSolver s(system);
+  return s.solve(x, control);
+}
+
+}  // namespace isoparam

@@ -1,0 +1,371 @@
+// Assembly of system (6), its residual, and the final uv (system.hpp).
+//
+// Assembly runs in three passes so that it is parallel and its result independent of the
+// thread count: (1) per row, in parallel, the four weights and up to five (column, value)
+// entries, or an error code; (2) a serial scan that throws the first error by row order
+// and prefix-sums the row sizes; (3) a parallel fill of the CSR arrays.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "isoparam/error.hpp"
+#include "isoparam/system.hpp"
+#include "residual.hpp"
+
+namespace isoparam {
+
+namespace {
+
+constexpr std::uint32_t kNone = kNoVertex;
+
+std::string vertex_text(const IsoSurface& s, std::uint32_t v) {
+  const VertexTag& t = s.tags[v];
+  const Vec3& p = s.mesh.positions[v];
+  std::ostringstream o;
+  static const char* kinds[] = {"x-edge", "y-edge", "z-edge", "cell"};
+  o << "vertex " << v << " (" << kinds[static_cast<int>(t.kind) & 3] << " at " << t.i << ","
+    << t.j << "," << t.k << ", position " << p[0] << "," << p[1] << "," << p[2] << ")";
+  return o.str();
+}
+
+enum class RowError : std::uint8_t { None, MissingNeighbour, ZeroLength, NotFinite, Unmapped };
+
+struct RowScratch {
+  std::array<std::uint32_t, 5> col;
+  std::array<double, 5> val;
+  double min_weight = 1.0;
+  double max_log_ratio = 0.0;  // max over both planes of |ln d+ - ln d-|
+  std::uint8_t count = 0;
+  RowError error = RowError::None;
+  std::uint8_t error_slot = 0;  // neighbour slot (0..3) the error is about
+};
+
+}  // namespace
+
+ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& net,
+                             const BoundaryMap& bmap, double alpha) {
+  if (!std::isfinite(alpha))
+    throw InvalidInput("system (6): alpha is not finite; pass a finite real");
+  const TriMesh& mesh = surface.mesh;
+  const std::size_t nv = mesh.num_vertices();
+  if (net.num_vertices != nv || surface.tags.size() != nv)
+    throw InvalidInput("system (6): the network was built from a different surface (" +
+                       std::to_string(net.num_vertices) + " vs " + std::to_string(nv) +
+                       " vertices)");
+  if (bmap.uv.size() != bmap.loop.size())
+    throw InvalidInput("system (6): the boundary map has " + std::to_string(bmap.uv.size()) +
+                       " uv for " + std::to_string(bmap.loop.size()) + " loop vertices");
+  ConvexSystem sys;
+  sys.alpha = alpha;
+  sys.num_vertices = static_cast<std::uint32_t>(nv);
+  sys.boundary = bmap.loop;
+  sys.boundary_uv = bmap.uv;
+  sys.vertex_boundary.assign(nv, kNone);
+  for (std::size_t i = 0; i < bmap.loop.size(); ++i) {
+    const std::uint32_t v = bmap.loop[i];
+    if (v >= nv)
+      throw InvalidInput("system (6): boundary vertex " + std::to_string(v) + " out of range");
+    if (sys.vertex_boundary[v] != kNone)
+      throw InvalidInput("system (6): " + vertex_text(surface, v) +
+                         " appears twice in the boundary loop (the boundary is pinched: "
+                         "not a disk)");
+    if (!surface.tags[v].on_edge() || !net.on_boundary[v])
+      throw InvalidInput("system (6): boundary loop " + vertex_text(surface, v) +
+                         " is not a boundary vertex of the 4*-network");
+    sys.vertex_boundary[v] = static_cast<std::uint32_t>(i);
+  }
+
+  // Unknowns: interior edge vertices, in increasing id.
+  sys.vertex_unknown.assign(nv, kNone);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (!surface.tags[v].on_edge()) continue;
+    if (net.on_boundary[v]) {
+      if (sys.vertex_boundary[v] == kNone)
+        throw InvalidInput("system (6): " + vertex_text(surface, v) +
+                           " is on the mesh boundary but not on the boundary loop given (the "
+                           "surface has more than one boundary loop?)");
+      continue;
+    }
+    sys.vertex_unknown[v] = static_cast<std::uint32_t>(sys.unknown_vertex.size());
+    sys.unknown_vertex.push_back(v);
+  }
+  const std::size_t n = sys.unknown_vertex.size();
+  sys.neighbours.resize(n);
+  sys.weights.resize(n);
+  sys.rhs.assign(n, Vec2{0.0, 0.0});
+  sys.symmetric_scale.assign(n, 1.0);
+
+  // Pass 1: weights and entries per row.
+  std::vector<RowScratch> rows(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    for (std::size_t r = range.begin(); r < range.end(); ++r) {
+      const std::uint32_t v = sys.unknown_vertex[r];
+      RowScratch& row = rows[r];
+      const auto& nb = net.neighbour[v];
+      sys.neighbours[r] = nb;
+      const Vec3& p = mesh.positions[v];
+      double d[4] = {0, 0, 0, 0};
+      for (std::uint8_t s = 0; s < 4; ++s) {
+        if (nb[s] == kNone) {
+          row.error = RowError::MissingNeighbour;
+          row.error_slot = s;
+          break;
+        }
+        const Vec3& q = mesh.positions[nb[s]];
+        d[s] = std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+        if (!std::isfinite(d[s])) {
+          row.error = RowError::NotFinite;
+          row.error_slot = s;
+          break;
+        }
+        if (!(d[s] > 0.0)) {
+          row.error = RowError::ZeroLength;
+          row.error_slot = s;
+          break;
+        }
+        if (surface.tags[nb[s]].on_edge() && net.on_boundary[nb[s]] &&
+            sys.vertex_boundary[nb[s]] == kNone) {
+          row.error = RowError::Unmapped;
+          row.error_slot = s;
+          break;
+        }
+      }
+      if (row.error != RowError::None) continue;
+      std::array<double, 4> w{};
+      for (int s = 0; s < 2; ++s) {
+        const CurveWeights cw = convex_weights(d[2 * s], d[2 * s + 1], alpha);
+        w[2 * s] = cw.minus;
+        w[2 * s + 1] = cw.plus;
+        row.min_weight = std::min({row.min_weight, cw.minus, cw.plus});
+        row.max_log_ratio =
+            std::max(row.max_log_ratio, std::abs(std::log(d[2 * s + 1]) - std::log(d[2 * s])));
+      }
+      sys.weights[r] = w;
+      {
+        // ln c_k = ln 2 + ln(d-^-alpha + d+^-alpha), by log-sum-exp (no overflow for any
+        // alpha the weights allow); s = exp of the mean of the two, kept finite.
+        double lc = 0.0;
+        for (int k = 0; k < 2; ++k) {
+          const double a0 = -alpha * std::log(d[2 * k]), a1 = -alpha * std::log(d[2 * k + 1]);
+          const double hi = std::max(a0, a1);
+          lc += std::log(2.0) + hi + std::log1p(std::exp(-std::abs(a0 - a1)));
+        }
+        sys.symmetric_scale[r] = std::exp(std::clamp(0.5 * lc, -600.0, 600.0));
+      }
+      // Entries: the diagonal, then the unknown neighbours; fixed ones go to the rhs.
+      row.col[0] = static_cast<std::uint32_t>(r);
+      row.val[0] = 1.0;
+      row.count = 1;
+      Vec2 b{0.0, 0.0};
+      for (int s = 0; s < 4; ++s) {
+        const double a = 0.5 * w[s];
+        const std::uint32_t u = sys.vertex_unknown[nb[s]];
+        if (u != kNone) {
+          std::uint8_t k = 0;
+          while (k < row.count && row.col[k] != u) ++k;
+          if (k == row.count) {
+            row.col[k] = u;
+            row.val[k] = 0.0;
+            ++row.count;
+          }
+          row.val[k] -= a;
+        } else {
+          const Vec2& uv = sys.boundary_uv[sys.vertex_boundary[nb[s]]];
+          b[0] += a * uv[0];
+          b[1] += a * uv[1];
+        }
+      }
+      sys.rhs[r] = b;
+      // Sort the (at most five) entries by column.
+      for (std::uint8_t i = 1; i < row.count; ++i)
+        for (std::uint8_t k = i; k > 0 && row.col[k - 1] > row.col[k]; --k) {
+          std::swap(row.col[k - 1], row.col[k]);
+          std::swap(row.val[k - 1], row.val[k]);
+        }
+    }
+  });
+
+  // Pass 2: first error in row order, and the row offsets.
+  sys.row_offsets.assign(n + 1, 0);
+  for (std::size_t r = 0; r < n; ++r) {
+    const RowScratch& row = rows[r];
+    if (row.error != RowError::None) {
+      const std::uint32_t v = sys.unknown_vertex[r];
+      const int s = row.error_slot;
+      const auto plane = vertex_planes(surface.tags[v])[static_cast<std::size_t>(s / 2)];
+      const char* fam = plane.family == 0 ? "x" : plane.family == 1 ? "y" : "z";
+      const std::string where = " in the plane " + std::string(fam) + " = " +
+                                std::to_string(plane.index);
+      switch (row.error) {
+        case RowError::MissingNeighbour:
+          throw InvalidInput("system (6): interior " + vertex_text(surface, v) + " has no " +
+                             (s % 2 ? "next" : "previous") + " network neighbour" + where +
+                             " (Theorem 2 violated: interior vertices need valence 4)");
+        case RowError::ZeroLength:
+          throw InvalidInput("system (6): the network edge from " + vertex_text(surface, v) +
+                             " to " + vertex_text(surface, net.neighbour[v][s]) + where +
+                             " has zero length (coincident points); the weights |a,b,c| need "
+                             "distinct points: extract with an edge clamp >= 1e-3 or merge "
+                             "the duplicate vertices");
+        case RowError::NotFinite:
+          throw InvalidInput("system (6): " + vertex_text(surface, v) + " or its neighbour " +
+                             std::to_string(net.neighbour[v][s]) + where +
+                             " has a non-finite position");
+        case RowError::Unmapped:
+          throw InvalidInput("system (6): " + vertex_text(surface, net.neighbour[v][s]) +
+                             " is on the mesh boundary but not on the boundary loop given");
+        case RowError::None: break;
+      }
+    }
+    sys.row_offsets[r + 1] = sys.row_offsets[r] + row.count;
+  }
+  // Weights too small to carry (kMinWeight): report the first such row and the largest
+  // |alpha| this surface takes, ln(1 / kMinWeight) / max |ln(d+ / d-)| (the smallest
+  // weight being about (d_short / d_long)^|alpha|).
+  std::size_t worst = n;
+  double max_log_ratio = 0.0;
+  for (std::size_t r = 0; r < n; ++r) {
+    sys.min_weight = std::min(sys.min_weight, rows[r].min_weight);
+    max_log_ratio = std::max(max_log_ratio, rows[r].max_log_ratio);
+    if (worst == n && rows[r].min_weight < kMinWeight) worst = r;
+  }
+  if (worst < n) {
+    std::ostringstream m;
+    m << "system (6): alpha = " << alpha << " makes the weight |a,b,c| of "
+      << vertex_text(surface, sys.unknown_vertex[worst]) << " " << rows[worst].min_weight
+      << ", below " << kMinWeight << " (its network edges' lengths differ by a factor "
+      << std::exp(rows[worst].max_log_ratio) << "): (6) would be numerically singular. Use "
+      << "|alpha| <= " << std::log(1.0 / kMinWeight) / max_log_ratio << " for this surface";
+    throw InvalidInput(m.str());
+  }
+  // Pass 3: fill.
+  sys.columns.resize(sys.row_offsets[n]);
+  sys.values.resize(sys.row_offsets[n]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+    for (std::size_t r = range.begin(); r < range.end(); ++r) {
+      const std::uint64_t o = sys.row_offsets[r];
+      for (std::uint8_t k = 0; k < rows[r].count; ++k) {
+        sys.columns[o + k] = rows[r].col[k];
+        sys.values[o + k] = rows[r].val[k];
+      }
+    }
+  });
+  double bb = 0.0;
+  for (const Vec2& b : sys.rhs) bb += b[0] * b[0] + b[1] * b[1];
+  sys.rhs_norm = std::sqrt(bb);
+
+  // Cell vertices: their mesh neighbours, from the triangles.
+  std::vector<std::uint64_t> pairs;
+  for (const Triangle& t : mesh.triangles)
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t c = t[e];
+      if (surface.tags[c].on_edge()) continue;
+      for (int o = 1; o < 3; ++o) {
+        const std::uint32_t w = t[(e + o) % 3];
+        if (w != c) pairs.push_back((std::uint64_t{c} << 32) | w);
+      }
+    }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  for (std::size_t i = 0; i < pairs.size();) {
+    const auto c = static_cast<std::uint32_t>(pairs[i] >> 32);
+    sys.cell_vertices.push_back(c);
+    for (; i < pairs.size() && (pairs[i] >> 32) == c; ++i) {
+      const auto w = static_cast<std::uint32_t>(pairs[i] & 0xffffffffu);
+      if (!surface.tags[w].on_edge())
+        throw InvalidInput("system (6): cell " + vertex_text(surface, c) +
+                           " is adjacent to cell " + vertex_text(surface, w) +
+                           "; a cell vertex's row is the mean of its edge-vertex neighbours "
+                           "(marching cubes never joins two cell vertices)");
+      if (sys.vertex_unknown[w] == kNone && sys.vertex_boundary[w] == kNone)
+        throw InvalidInput("system (6): cell " + vertex_text(surface, c) + " has neighbour " +
+                           vertex_text(surface, w) + " that is neither interior nor boundary");
+      sys.cell_neighbours.push_back(w);
+    }
+    sys.cell_offsets.push_back(static_cast<std::uint32_t>(sys.cell_neighbours.size()));
+  }
+  return sys;
+}
+
+namespace detail {
+
+double relative_residual(const ConvexSystem& sys, std::span<const Vec2> x,
+                         std::span<double> partial) {
+  const std::size_t n = sys.unknowns();
+  if (x.size() != n)
+    throw InvalidInput("relative_residual: " + std::to_string(x.size()) + " values for " +
+                       std::to_string(n) + " unknowns");
+  const std::size_t blocks = residual_blocks(sys);
+  // Fixed blocks, each summed in row order, then the blocks in order: the same bits for
+  // any number of threads.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const auto& range) {
+    for (std::size_t b = range.begin(); b < range.end(); ++b) {
+      double s = 0.0;
+      const std::size_t end = std::min(n, (b + 1) * kResidualBlock);
+      for (std::size_t r = b * kResidualBlock; r < end; ++r) {
+        double ru = sys.rhs[r][0], rv = sys.rhs[r][1];
+        for (std::uint64_t k = sys.row_offsets[r]; k < sys.row_offsets[r + 1]; ++k) {
+          const Vec2& xc = x[sys.columns[k]];
+          ru -= sys.values[k] * xc[0];
+          rv -= sys.values[k] * xc[1];
+        }
+        s += ru * ru + rv * rv;
+      }
+      partial[b] = s;
+    }
+  });
+  double s = 0.0;
+  for (std::size_t b = 0; b < blocks; ++b) s += partial[b];
+  const double num = std::sqrt(s);
+  if (sys.rhs_norm > 0.0) return num / sys.rhs_norm;
+  return num;  // rhs zero: the absolute residual (0 for the exact solution x = 0)
+}
+
+}  // namespace detail
+
+double relative_residual(const ConvexSystem& sys, std::span<const Vec2> x) {
+  std::vector<double> partial(detail::residual_blocks(sys));
+  return detail::relative_residual(sys, x, partial);
+}
+
+std::vector<Vec2> compose_uv(const ConvexSystem& sys, std::span<const Vec2> x) {
+  if (x.size() != sys.unknowns())
+    throw InvalidInput("compose_uv: " + std::to_string(x.size()) + " values for " +
+                       std::to_string(sys.unknowns()) + " unknowns");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Vec2> uv(sys.num_vertices, Vec2{nan, nan});
+  for (std::size_t r = 0; r < sys.unknowns(); ++r) uv[sys.unknown_vertex[r]] = x[r];
+  for (std::size_t i = 0; i < sys.boundary.size(); ++i) uv[sys.boundary[i]] = sys.boundary_uv[i];
+  for (std::size_t c = 0; c < sys.cell_vertices.size(); ++c) {
+    Vec2 m{0.0, 0.0};
+    const std::uint32_t b = sys.cell_offsets[c], e = sys.cell_offsets[c + 1];
+    for (std::uint32_t k = b; k < e; ++k) {
+      m[0] += uv[sys.cell_neighbours[k]][0];
+      m[1] += uv[sys.cell_neighbours[k]][1];
+    }
+    const double inv = 1.0 / static_cast<double>(e - b);
+    uv[sys.cell_vertices[c]] = {m[0] * inv, m[1] * inv};
+  }
+  return uv;
+}
+
+UvDistance uv_distance(std::span<const Vec2> a, std::span<const Vec2> b) {
+  if (a.size() != b.size())
+    throw InvalidInput("uv_distance: sizes differ (" + std::to_string(a.size()) + " vs " +
+                       std::to_string(b.size()) + ")");
+  UvDistance d;
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double e = std::hypot(a[i][0] - b[i][0], a[i][1] - b[i][1]);
+    d.max = std::max(d.max, e);
+    s += e * e;
+  }
+  d.rms = a.empty() ? 0.0 : std::sqrt(s / static_cast<double>(a.size()));
+  return d;
+}
+
+}  // namespace isoparam

@@ -1,0 +1,56 @@
+#include "isoparam/detail/large_alloc.hpp"
+
+#include <cstdlib>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+namespace isoparam::detail {
+namespace {
+
+std::size_t round_up(std::size_t bytes) {
+  return (bytes + kLargePage - 1) / kLargePage * kLargePage;
+}
+
+}  // namespace
+
+void* large_allocate(std::size_t bytes) {
+  if (bytes == 0) bytes = 1;
+#if defined(__linux__)
+  if (bytes >= kLargePage) {
+    if (bytes > static_cast<std::size_t>(-1) - 2 * kLargePage) throw std::bad_alloc();
+    const std::size_t size = round_up(bytes);
+    // Map one granule more, then cut the head and tail so the block starts on a 2 MiB
+    // boundary (huge pages back only aligned 2 MiB ranges).
+    void* raw = ::mmap(nullptr, size + kLargePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (raw == MAP_FAILED) throw std::bad_alloc();
+    const auto base = reinterpret_cast<std::uintptr_t>(raw);
+    const std::uintptr_t aligned = (base + kLargePage - 1) / kLargePage * kLargePage;
+    if (aligned > base) ::munmap(raw, aligned - base);
+    const std::uintptr_t tail = aligned + size;
+    const std::uintptr_t end = base + size + kLargePage;
+    if (end > tail) ::munmap(reinterpret_cast<void*>(tail), end - tail);
+    void* p = reinterpret_cast<void*>(aligned);
+#if defined(MADV_HUGEPAGE)
+    ::madvise(p, size, MADV_HUGEPAGE);  // advice only: failure leaves 4 KiB pages
+#endif
+    return p;
+  }
+#endif
+  return ::operator new(bytes);
+}
+
+void large_free(void* p, std::size_t bytes) noexcept {
+  if (p == nullptr) return;
+  if (bytes == 0) bytes = 1;
+#if defined(__linux__)
+  if (bytes >= kLargePage) {
+    ::munmap(p, round_up(bytes));
+    return;
+  }
+#endif
+  ::operator delete(p);
+}
+
+}  // namespace isoparam::detail

@@ -1,0 +1,189 @@
+// Smoothed-aggregation AMG + BiCGSTAB on systems with the structure of (6).
+#include "solve/amg.hpp"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <Eigen/SparseLU>
+#include <cmath>
+#include <vector>
+
+#include "grid_system.hpp"
+
+namespace isoparam::detail {
+namespace {
+
+std::vector<double> direct(const testing::GridSystem& s) {
+  Eigen::SparseMatrix<double> a = detail::to_eigen(s.a);
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(a);
+  const auto n = a.rows();
+  Eigen::MatrixX2d b(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i)
+    b.row(i) << s.b[static_cast<std::size_t>(2 * i)], s.b[static_cast<std::size_t>(2 * i + 1)];
+  Eigen::MatrixX2d x = lu.solve(b);
+  std::vector<double> out(static_cast<std::size_t>(2 * n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    out[static_cast<std::size_t>(2 * i)] = x(i, 0);
+    out[static_cast<std::size_t>(2 * i + 1)] = x(i, 1);
+  }
+  return out;
+}
+
+TEST(Amg, MatchesTheDirectSolveForSeveralAlphas) {
+  for (double alpha : {-0.25, 0.0, 0.5, 1.0, 2.0}) {
+    SCOPED_TRACE(alpha);
+    const auto s = testing::grid_system(60, alpha, 3);
+    AmgOptions o;
+    o.coarse_size = 200;
+    Amg amg(s.a, o, nullptr);
+    EXPECT_GE(amg.levels().size(), 2u);
+    std::vector<double> x(s.b.size(), 0.0);
+    const auto rep = bicgstab_pairs(s.a, s.b.data(), x.data(), 1e-12, 200, 60, &amg);
+    EXPECT_TRUE(rep.converged) << rep.status;
+    EXPECT_LE(rep.relative_residual, 1e-12);
+    const auto ref = direct(s);
+    double err = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) err = std::max(err, std::abs(x[i] - ref[i]));
+    EXPECT_LT(err, 1e-9);
+  }
+}
+
+TEST(Amg, IterationsStayFlatAsTheProblemGrows) {
+  std::vector<std::int64_t> its;
+  for (int m : {34, 102, 318}) {
+    const auto s = testing::grid_system(m, 0.5);
+    AmgOptions o;
+    o.coarse_size = 300;
+    Amg amg(s.a, o, nullptr);
+    std::vector<double> x(s.b.size(), 0.0);
+    const auto rep = bicgstab_pairs(s.a, s.b.data(), x.data(), 1e-10, 500, 60, &amg);
+    ASSERT_TRUE(rep.converged);
+    its.push_back(rep.iterations);
+    EXPECT_LT(amg.operator_complexity(), 2.0);
+  }
+  // 1e3 -> 1e5 unknowns: a plain sweep would need ~100x more sweeps; here a few more.
+  EXPECT_LE(its.back(), its.front() + 6) << its.front() << " -> " << its.back();
+}
+
+TEST(Amg, BitIdenticalForAnyThreadCount) {
+  const auto s = testing::grid_system(150, 0.5);
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    std::vector<double> x(s.b.size(), 0.0);
+    KrylovReport rep;
+    arena.execute([&] {
+      AmgOptions o;
+      o.smoother_block = 512;
+      Amg amg(s.a, o, nullptr);
+      rep = bicgstab_pairs(s.a, s.b.data(), x.data(), 1e-10, 100, 60, &amg);
+    });
+    return std::pair{x, rep.history};
+  };
+  const auto a = run(1), b = run(2), c = run(tbb::this_task_arena::max_concurrency());
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_EQ(a.first, c.first);
+  EXPECT_EQ(a.second, b.second);
+}
+
+// ||column sums - row sums||_2 of diag(y) a.
+double imbalance(const SparseRowMatrix& a, const std::vector<double>& y) {
+  std::vector<double> d(static_cast<std::size_t>(a.rows()), 0.0);
+  for (std::int64_t i = 0; i < a.rows(); ++i)
+    for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q) {
+      const double v = y[static_cast<std::size_t>(i)] * a.valuePtr()[q];
+      d[static_cast<std::size_t>(i)] += v;                     // row sum
+      d[static_cast<std::size_t>(a.innerIndexPtr()[q])] -= v;  // column sum
+    }
+  double s = 0.0;
+  for (double v : d) s += v * v;
+  return std::sqrt(s);
+}
+
+TEST(Amg, ColumnBalanceLeavesASymmetricMatrixAlone) {
+  // alpha 0: every weight 1/2 per curve, the scaled rows 4, -1, -1, -1, -1: symmetric.
+  const auto s = testing::grid_system(40, 0.0);
+  const std::vector<double> y = column_balance(s.a);
+  ASSERT_EQ(static_cast<std::int64_t>(y.size()), s.a.rows());
+  for (double v : y) EXPECT_NEAR(v, 1.0, 1e-12);
+}
+
+TEST(Amg, ColumnBalanceBringsColumnSumsToRowSums) {
+  for (double alpha : {0.5, 1.0, 2.0}) {
+    SCOPED_TRACE(alpha);
+    const auto s = testing::grid_system(60, alpha, 3);
+    const std::vector<double> ones(static_cast<std::size_t>(s.a.rows()), 1.0);
+    const std::vector<double> y = column_balance(s.a);
+    const double before = imbalance(s.a, ones), after = imbalance(s.a, y);
+    EXPECT_GT(before, 0.0);
+    EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
+    for (double v : y) {
+      EXPECT_GE(v, 0.125);
+      EXPECT_LE(v, 8.0);
+    }
+    // scale_rows applies the factors row by row.
+    SparseRowMatrix b = s.a;
+    scale_rows(b, y);
+    EXPECT_NEAR(imbalance(b, ones), after, 1e-12 * before);
+  }
+}
+
+TEST(Amg, ColumnBalanceIsTheSameForAnyThreadCount) {
+  const auto s = testing::grid_system(150, 1.0);  // 2.2e4 rows: several blocks
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    std::vector<double> y;
+    arena.execute([&] { y = column_balance(s.a); });
+    return y;
+  };
+  EXPECT_EQ(run(1), run(2));
+  EXPECT_EQ(run(1), run(tbb::this_task_arena::max_concurrency()));
+}
+
+TEST(Amg, StationaryVCyclesConvergeToo) {
+  const auto s = testing::grid_system(80, 1.0);
+  Amg amg(s.a, {}, nullptr);
+  std::vector<double> x(s.b.size(), 0.0);
+  const auto rep = vcycles_pairs(s.a, s.b.data(), x.data(), 1e-9, 300, 60, amg);
+  EXPECT_TRUE(rep.converged);
+  for (std::size_t k = 1; k < rep.history.size(); ++k)
+    EXPECT_LT(rep.history[k], rep.history[k - 1]);
+}
+
+TEST(Amg, GcrReusesItsWorkspaceAndAgreesWithoutIt) {
+  const auto s = testing::grid_system(90, 0.5);
+  AmgOptions o;
+  o.cycle = 2;  // K-cycle: GCR is its outer method
+  Amg amg(s.a, o, nullptr);
+  std::vector<double> fresh(s.b.size(), 0.0);
+  const auto ref = gcr_pairs(s.a, s.b.data(), fresh.data(), 1e-10, 200, 60, amg, kGcrKeep);
+  ASSERT_TRUE(ref.converged) << ref.status;
+  GcrWorkspace ws;
+  std::vector<const double*> first;
+  for (int solve = 0; solve < 2; ++solve) {
+    std::vector<double> x(s.b.size(), 0.0);
+    const auto rep =
+        gcr_pairs(s.a, s.b.data(), x.data(), 1e-10, 200, 60, amg, kGcrKeep, {}, nullptr, &ws);
+    EXPECT_EQ(x, fresh);  // leftovers of the last solve change nothing
+    EXPECT_EQ(rep.history, ref.history);
+    std::vector<const double*> now{ws.r.data()};
+    for (const auto& p : ws.c) now.push_back(p.data());
+    for (const auto& p : ws.v) now.push_back(p.data());
+    if (solve == 0)
+      first = now;
+    else
+      EXPECT_EQ(now, first);  // the second solve allocated nothing
+  }
+  ASSERT_EQ(ws.c.size(), static_cast<std::size_t>(kGcrKeep));
+}
+
+TEST(Amg, NonConvergenceIsAStatus) {
+  const auto s = testing::grid_system(80, 0.5);
+  std::vector<double> x(s.b.size(), 0.0);
+  const auto rep = bicgstab_pairs(s.a, s.b.data(), x.data(), 1e-14, 3, 60, nullptr);
+  EXPECT_FALSE(rep.converged);
+  EXPECT_EQ(rep.status, "max_iterations");
+  EXPECT_EQ(rep.iterations, 3);
+}
+
+}  // namespace
+}  // namespace isoparam::detail
