@@ -1,5 +1,5 @@
 // MultigridSolver (solver.hpp): system (6) handed to a Krylov method preconditioned by the
-// aggregation multigrid of amg.cpp, the paper's line sweeps smoothing the finest level.
+// aggregation multigrid of amg.hpp, the paper's line sweeps smoothing the finest level.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 

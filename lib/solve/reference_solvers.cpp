@@ -365,35 +365,22 @@ SolveReport LeastSquares5Solver::solve(std::span<Vec2> x, const SolveControl& co
 // ---------------------------------------------------------------------------------------
 
 namespace {
-// Auto picks multigrid above kAutoMultigridUnknowns (bench/multigrid_bench.cpp, Example 1,
-// alpha 0.5, 1e-10, one thread; the table is in README.md): 1.1e4 unknowns 0.016 s against
-// the LU's 0.053 s, 1.1e5 0.22 s / 1.2 s, 1.1e6 4.5 s / 37.5 s, 1e7 50 s (the LU's fill
-// grows like N^1.4). Below 2e4 the LU is exact, robust and takes milliseconds.
-// Multigrid in Auto stops after kAutoMultigridIterations (it needs ~10 at alpha 0.5 and 1;
-// ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds) and the
-// LU finishes the solve up to kAutoDirectFallbackUnknowns.
+// SolverKind::Auto: the multigrid (MultigridSolver with the control's smoother, cycle and
+// finest-level counts: by default the paper's line sweeps with W-cycles) above
+// kAutoMultigridUnknowns, the sparse LU below, where it is exact and takes milliseconds.
+// In Auto the multigrid stops after kAutoMultigridIterations (it needs about 10 at alpha 0.5
+// and 1; ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds); if it
+// stops short of the tolerance, or its hierarchy cannot be built (InvalidInput), the LU
+// finishes the solve, up to kAutoDirectFallbackUnknowns. The measurements behind the
+// threshold: docs/design.md ("Which solver").
 constexpr std::size_t kAutoMultigridUnknowns = 20'000;
 constexpr std::int64_t kAutoMultigridIterations = 200;
 constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
 }  // namespace
 
 SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control) {
-  // The rule, from bench/solver_bench.cpp on Example 1 at alpha 0.5 to relative residual
-  // 1e-10 (process CPU seconds, 2-core VM; 1e5 and 1e6 iterative counts projected):
-  //   unknowns   direct (LU)   sweep (paper)         CGNR
-  //   3.5e3      0.011         0.33   (5.5e3 sweeps) 0.38  (5.3e3 iterations)
-  //   1.1e4      0.058         3.2    (1.6e4)        3.8   (1.7e4)
-  //   1.1e5      1.5           ~1e3   (~1.5e5)       ~1e3  (~1.9e5)
-  //   1.1e6      46            ~1e5   (~1.4e6)       ~1e5  (~2.1e6)
-  // The sweep count grows like unknowns^0.96 and CGNR's like unknowns^1.04, so sparse LU
-  // (which grows like unknowns^1.5 here) is the fastest at every size measured, by 30x at
-  // 1e4 and over 1000x at 1e6, and at any tolerance (it is exact up to round-off). Auto is
-  // therefore the direct solve; the sweep only where Eigen's 32-bit indices cannot hold
-  // the system.
-  // Multigrid (lib/multigrid: BiCGSTAB + a smoothed-aggregation V-cycle with the paper's
-  // line sweeps) is linear in the unknowns and beats the LU from ~1e4 unknowns; above
-  // kAutoMultigridUnknowns Auto uses it, and solve_system falls back to the LU if
-  // multigrid stops early.
+  // The paper's sweep only where Eigen's 32-bit indices (the LU, and the multigrid's
+  // matrices) cannot hold the system; otherwise by size, as above.
   (void)control;
   if (system.nonzeros() >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
     return SolverKind::Sweep;

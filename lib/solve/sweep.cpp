@@ -9,20 +9,9 @@
 // are grouped into chunks of at least kChunkRows rows, the unit of parallel work; a chunk
 // solves its pieces two at a time, their recurrences interleaved.
 //
-// Speed (bench/solver_bench BM_SweepOnly, BM_SmoothOnly, Example 1 at 1.1e6 unknowns, one
-// thread, 2-core EPYC VM). One sweep took 37 ms with 56-byte rows holding d_j and upper_j
-// and one piece at a time; rows over their pivots and two interleaved pieces made it 27 ms,
-// the 40-byte rows 21 ms (17-28 ms over the day: this VM's memory bandwidth varies). In
-// cache (1.1e4 unknowns) the first two steps doubled the throughput, 135 -> 273 M rows/s.
-// The smoother form costs more (~33 ms): the gathers of b at each row's own vertex are the
-// hot spot (perf annotate). Tried and dropped, with no gain beyond noise:
-//   - software prefetch of the gathers 8, 16 or 32 rows ahead (16: slower);
-//   - other vertex orders: marching-cubes bricks of 4, 8, 16 or 32 cells (the unknowns
-//     follow the mesh vertex ids), a Morton order of the unknowns (the sweep 26 -> 24 ms,
-//     the smoother unchanged, the residual 7.9 -> 10 ms);
-//   - numbering the whole multigrid in the order the sweep meets the unknowns (half of the
-//     rows then touch their own vertex in sequence): the smoother no faster, and the
-//     hierarchy built on that order took 12 cycles instead of 11 and a slower setup.
+// Speed: rows stored over their Thomas pivots (one multiply-subtract on each recurrence's
+// critical path), two pieces interleaved, 40-byte rows; the measurements, and the orders and
+// prefetches tried and dropped, are in docs/design.md ("The line-sweep kernel").
 //
 // Determinism. Within a phase no piece reads a value another piece of the phase writes
 // (lines of one family and plane parity never share a vertex, and their rows read only
@@ -62,8 +51,7 @@ constexpr std::uint32_t kNone = kNoVertex;
 constexpr std::uint32_t kChunkRows = 2048;
 // Rows: the setup's prefetch distance. Its inputs per row (the vertex's lines, the
 // unknown's weights and neighbours) are scattered reads; fetching them 8 rows ahead halved
-// the setup at 1.1e6 unknowns (bench/solver_bench BM_SweepSetup: 182 -> 88 ms on one
-// thread); 16 rows ahead, or a second stage for the neighbours' numbers, did less.
+// the setup (BM_SweepSetup in bench/solver_bench.cpp; 16 rows ahead did less).
 constexpr std::size_t kSetupAhead = 8;
 
 // Leaves trivially constructible elements uninitialized on resize, on huge pages: the row

@@ -24,7 +24,7 @@ enum class SolverKind : std::uint8_t {
   Sweep,          ///< the paper's line sweeps: tridiagonal solves along the lines, red/black parallel
   Cgnr,           ///< conjugate gradients on the normal equations of (6) (Eigen LSCG)
   LeastSquares5,  ///< least-squares solution of the over-determined system (5) (reference)
-  Multigrid,      ///< BiCGSTAB preconditioned by smoothed-aggregation AMG: O(N) (lib/multigrid)
+  Multigrid,      ///< BiCGSTAB preconditioned by smoothed-aggregation AMG: O(N) (MultigridSolver)
 };
 std::string to_string(SolverKind);
 /// "auto", "direct", "sweep", "cgnr", "lsq5", "multigrid"; throws InvalidInput listing the names.

@@ -49,9 +49,9 @@ SolveControl solve_control(const ParamOptions& options);
 /// here; all solver memory is allocated here.
 ///
 /// Convergence is that of a block Gauss-Seidel iteration: the sweep count to a fixed
-/// residual grows about in proportion to the unknowns (measured ~unknowns^0.96: 1.6e4
-/// sweeps for 1.1e4 unknowns on Example 1 at alpha 0.5, as the paper's ~15,000 for 1e4),
-/// and ill-conditioned systems (large alpha with vertices close to lattice points, see
+/// residual grows about in proportion to the unknowns (1.6e4 sweeps for 1.1e4 unknowns on
+/// Example 1 at alpha 0.5, as the paper's ~15,000 for 1e4; docs/design.md), and
+/// ill-conditioned systems (large alpha with vertices close to lattice points, see
 /// kMinWeight) converge much slower still.
 class LineSweepSolver {
  public:
@@ -132,10 +132,8 @@ class CgnrSolver {
 /// couple second neighbours along the lines, (6) does not), so the report's
 /// relative_residual, that of (6) at this solution as for every solver, is not small on a
 /// curved surface; own_relative_residual is that of the normal equations solved, and
-/// `converged` refers to it. Measured (tests/param/solver_test.cpp): on Example 1 (n = 32)
-/// the two solutions differ by 0.12 (alpha 0), 0.22 (0.5) and 0.27 (1) at most in uv on
-/// the unit disk (RMS 0.07 to 0.16), and (6)'s relative residual at the (5) solution is
-/// 1e-2; even on a flat 9 x 9 grid cut they differ by 0.02.
+/// `converged` refers to it. The gap on Example 1 and on a flat grid is in docs/design.md
+/// and asserted by tests/solve/solver_test.cpp.
 class LeastSquares5Solver {
  public:
   explicit LeastSquares5Solver(const ConvexSystem& system);
@@ -150,8 +148,8 @@ class LeastSquares5Solver {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Choices of the multigrid solver (the defaults are the measured best; bench/
-/// multigrid_bench.cpp compares them).
+/// Choices of the multigrid solver (bench/multigrid_bench.cpp compares them; docs/design.md
+/// has the measurements behind the defaults).
 struct MultigridOptions {
   /// LineSweep: the paper's red/black line sweeps on the finest level (needs the network);
   /// GaussSeidel: block Gauss-Seidel over fixed row blocks on every level.
@@ -159,12 +157,9 @@ struct MultigridOptions {
   using Cycle = MultigridCycle;
   /// The default: the paper's line sweeps on the finest level, W-cycles, and on the
   /// finest level one line sweep after the coarse correction and none before. Its
-  /// iteration count is flat (Example 1: 9 / 11 / 9 / 11 at 1e4 / 1e5 / 1e6 / 1e7
-  /// unknowns) where Gauss-Seidel with V-cycles creeps (11 / 13 / 15 / 17). On one
-  /// thread it takes Gauss-Seidel's time up to 1e6 unknowns; gauss_seidel_v() is faster
-  /// by 5-18% on two threads and by 12-15% at 1e7 on the 2-core VM of bench/results
-  /// (multigrid_scaling_2026-12-18f.txt, multigrid_1e7_interleaved_2026-12-18.txt), and
-  /// is the configuration without the network.
+  /// iteration count stays flat from 1e4 to 1e7 unknowns where Gauss-Seidel with V-cycles
+  /// creeps; gauss_seidel_v() can be faster on two threads, and is the configuration
+  /// without the network.
   Smoother smoother = kDefaultMultigridSmoother;
   Cycle cycle = kDefaultMultigridCycle;
   int sweeps = 1;  ///< pre- and post-smoothing steps on each level
@@ -174,8 +169,7 @@ struct MultigridOptions {
   int fine_pre_sweeps = kDefaultMultigridFinePreSweeps, fine_post_sweeps = -1;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
-  /// it starts at a relative residual of ~0.5 instead of 1 but saved no iteration, and the
-  /// time did not improve beyond run-to-run noise (bench/results/multigrid_scaling_*).
+  /// it starts at a relative residual of ~0.5 instead of 1 but saves no iteration.
   bool nested = false;
   /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
   /// the row-scaled system, the threshold halving per level.
@@ -183,11 +177,8 @@ struct MultigridOptions {
   /// Column balance: each row of the scaled system also times a factor that brings its
   /// column sums close to its row sums (one Gauss-Seidel sweep on the transposed system,
   /// detail::column_balance). Where they differ, the coarse levels (R = P^T) miss the
-  /// smoothest error of the nonsymmetric matrix, more so the larger the surface: on a
-  /// plane of generic normal (7e5 unknowns) 15 iterations without, 12 with, W-cycles 20
-  /// and 11; 9 instead of 10 on the ch2better disk; on Example 1 the same counts up to
-  /// 1e6 unknowns and 17 instead of 18 at 1e7, with the line sweeps 11 instead of 14
-  /// (bench/contraction_bench.cpp, bench/multigrid_bench.cpp). Costs one pass over (6).
+  /// smoothest error of the nonsymmetric matrix, more so the larger the surface. Costs one
+  /// pass over (6).
   bool balance = true;
   /// Block Gauss-Seidel on every level with V-cycles, one pre- and one post-step: needs no
   /// network (the constructor without it), the default before the line sweeps.
@@ -202,11 +193,9 @@ struct MultigridOptions {
 
 /// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
-/// symmetric_scale and its balance factor (lib/multigrid/amg.cpp says why this design,
-/// with the measurements that decided it); it stops on (6)'s own relative residual. The
-/// hierarchy and the smoother are built in the constructor. Iterations to 1e-10 on Example
-/// 1 at alpha 0.5 (the default / Gauss-Seidel with V-cycles): 9 / 11 at 1e4 unknowns,
-/// 11 / 17 at 1e7 (bench/multigrid_bench.cpp). Bit-identical for any number of threads.
+/// symmetric_scale and its balance factor (docs/design.md says why this design, with the
+/// measurements that decided it); it stops on (6)'s own relative residual. The hierarchy
+/// and the smoother are built in the constructor. Bit-identical for any number of threads.
 class MultigridSolver {
  public:
   /// With the network, options.smoother may be the paper's line sweeps.
@@ -240,8 +229,9 @@ class MultigridSolver {
 };
 
 /// What SolverKind::Auto runs for a system of this size: multigrid above 2e4 unknowns,
-/// the direct solve below (the rule and its measurements are in
-/// lib/param/reference_solvers.cpp), the sweep only beyond 32-bit indices.
+/// the direct solve below, the sweep only beyond 32-bit indices (docs/design.md). In
+/// solve_system, Auto's multigrid stops after 200 iterations and the LU finishes a solve it
+/// left short of the tolerance (up to 3e6 unknowns); the report's status says so.
 SolverKind choose_solver(const ConvexSystem& system, const SolveControl& control);
 
 /// Setup + solve with the named solver (Auto: choose_solver); setup_seconds in the report.

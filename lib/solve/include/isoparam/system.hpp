@@ -123,7 +123,7 @@ struct ConvexSystem {
   /// -1/d of each edge: symmetric (d is the edge's, the same from both ends). Row r times
   /// s_r is symmetric up to the ratio of the vertex's two planes (measured within ~5x on
   /// Example 1, where the rows themselves differ by 1e3): what smoothed aggregation needs
-  /// (lib/multigrid/amg.cpp). Empty for systems not built by assemble_system (scale 1).
+  /// (docs/design.md). Empty for systems not built by assemble_system (scale 1).
   std::vector<double> symmetric_scale;
 
   std::size_t unknowns() const { return unknown_vertex.size(); }

@@ -3,14 +3,11 @@
 // and more are mapped on their own and, on Linux, advised as transparent huge pages
 // (madvise(MADV_HUGEPAGE); a no-op where THP is off or the kernel lacks it).
 //
-// Why (measured on the 2-core VM of bench/results, Example 1, one thread, multigrid setup +
-// solve, the first solve in a fresh process): with 4 KiB pages the first touch of fresh
-// memory (page faults) and the TLB misses of the solver's random column accesses cost
-// 0.46 s at 1.1e5 unknowns and 3.7 s at 1.1e6; with the arrays below on huge pages 0.28 s
-// and 3.2 s (glibc's malloc told to use huge pages for the whole process,
-// GLIBC_TUNABLES=glibc.malloc.hugetlb=1, gives about the same). A library cannot set the
-// process's malloc tunables, so its own big arrays ask for huge pages themselves; the
-// advice is per mapping, no global state. Smaller blocks go to operator new.
+// Why: the first touch of fresh memory and the TLB misses of the solvers' random column
+// accesses cost a large part of a multigrid solve on 4 KiB pages (docs/design.md has the
+// figures). A library cannot set its host's malloc tunables, so its own big arrays ask for
+// huge pages themselves; the advice is per mapping, no global state. Smaller blocks go to
+// operator new.
 #include <cstddef>
 #include <cstdint>
 #include <new>
