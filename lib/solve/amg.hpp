@@ -1,6 +1,6 @@
 #pragma once
 // Smoothed-aggregation algebraic multigrid for system (6), u and v together, used as the
-// preconditioner of a two-column BiCGSTAB (see amg.cpp for why this design).
+// preconditioner of a two-column BiCGSTAB (docs/design.md says why this design).
 //
 // Invariants:
 //  - deterministic: every reduction is over fixed blocks summed in order, every smoother
@@ -124,10 +124,8 @@ struct AmgLevelInfo {
 class Amg {
  public:
   /// `make_fine_smoother` (may be empty: block Gauss-Seidel) makes level 0's smoother; it
-  /// is called once the coarse levels are built (the hierarchy's products then run before
-  /// the smoother's arrays exist: measured 0.22-0.31 s against 0.38-0.40 s for the
-  /// Galerkin products at 1.1e6 unknowns on two threads with the line sweeps made first,
-  /// bench/results/multigrid_scaling_2026-12-18e.txt).
+  /// is called once the coarse levels are built, so the hierarchy's products run before the
+  /// smoother's arrays exist (faster Galerkin products: docs/design.md).
   Amg(const SparseRowMatrix& a, const AmgOptions& opt,
       const std::function<std::shared_ptr<const PairSmoother>()>& make_fine_smoother);
   ~Amg();

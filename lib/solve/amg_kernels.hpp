@@ -1,0 +1,102 @@
+#pragma once
+// The multigrid's shared kernels (amg_*.cpp, krylov.cpp): row-parallel loops over fixed
+// row blocks, the pair SpMV, entry lookup and deterministic block sums. Internal to
+// lib/solve; in their own namespace so that no other file's helpers of the same name meet
+// them.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "amg.hpp"
+
+namespace isoparam::detail::amg_kernels {
+
+inline constexpr std::int64_t kRowBlock = 4096;   // rows per parallel task in SpMV-like loops
+inline constexpr std::int64_t kSumBlock = 16384;  // pairs per partial sum in reductions
+
+template <class F>
+void parallel_rows(std::int64_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, kRowBlock),
+                    [&](const tbb::blocked_range<std::int64_t>& r) { f(r.begin(), r.end()); });
+}
+
+// y = A x on rows [r0, r1).
+inline void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std::int64_t r0, std::int64_t r1) {
+  const int* ptr = a.outerIndexPtr();
+  const int* col = a.innerIndexPtr();
+  const double* val = a.valuePtr();
+  for (std::int64_t i = r0; i < r1; ++i) {
+    double su = 0.0, sv = 0.0;
+    for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+      const double w = val[q];
+      su += w * x[2 * col[q]];
+      sv += w * x[2 * col[q] + 1];
+    }
+    y[2 * i] = su;
+    y[2 * i + 1] = sv;
+  }
+}
+
+// a_ij by binary search in row i (columns sorted); 0 where the pattern has no entry.
+inline double entry(const SparseRowMatrix& a, std::int64_t i, std::int64_t j) {
+  const int* col = a.innerIndexPtr();
+  const int* b = col + a.outerIndexPtr()[i];
+  const int* e = col + a.outerIndexPtr()[i + 1];
+  const int* f = std::lower_bound(b, e, static_cast<int>(j));
+  return (f != e && *f == j) ? a.valuePtr()[f - col] : 0.0;
+}
+
+// Deterministic sums over pairs: fixed blocks of kSumBlock pairs, partial sums added in
+// block order. `pre(i0, i1)` runs on a block's rows before its terms are summed: a pass that
+// writes a vector (an SpMV, an update) and the sums that read it share one sweep over memory.
+template <std::size_t K, class Pre, class F>
+std::array<double, K> fused_block_sums(std::int64_t n, Pre&& pre, F&& term) {
+  const std::int64_t nb = (n + kSumBlock - 1) / kSumBlock;
+  std::vector<std::array<double, K>> part(static_cast<std::size_t>(nb));
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nb, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      const std::int64_t b = blk * kSumBlock, e = std::min(n, b + kSumBlock);
+      pre(b, e);
+      std::array<double, K> acc{};
+      for (std::int64_t i = b; i < e; ++i) {
+        const std::array<double, K> t = term(i);
+        for (std::size_t k = 0; k < K; ++k) acc[k] += t[k];
+      }
+      part[static_cast<std::size_t>(blk)] = acc;
+    }
+  });
+  std::array<double, K> sum{};
+  for (const auto& p : part)
+    for (std::size_t k = 0; k < K; ++k) sum[k] += p[k];
+  return sum;
+}
+
+template <class F>
+std::array<double, 2> block_sums(std::int64_t n, F&& term) {
+  return fused_block_sums<2>(n, [](std::int64_t, std::int64_t) {}, std::forward<F>(term));
+}
+
+/// Dot products of the u and v columns of x and y, over fixed blocks in order.
+std::array<double, 2> dots_pairs(const double* x, const double* y, std::int64_t n);
+
+/// Block Gauss-Seidel over fixed blocks of `block` rows (Gauss-Seidel inside a block, Jacobi
+/// across blocks): the coarse levels' smoother, and the finest one without a network.
+std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, std::int64_t block);
+
+/// The smoothed prolongator P = (I - omega D^-1 A) P0 of the aggregation `agg` (nc
+/// aggregates); omega = 0 gives the piecewise constant P0.
+SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
+                                     std::int64_t nc, double omega);
+
+/// The Galerkin operator R A P (deterministic for any thread count).
+SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
+                         const SparseRowMatrix& p);
+
+}  // namespace isoparam::detail::amg_kernels

@@ -1,0 +1,318 @@
+// The Krylov methods around the multigrid (amg.hpp): BiCGSTAB and flexible GCR on both
+// columns at once, and the stationary cycle iteration; every reduction is a fixed-block
+// sum, so the iterates are the same bits for any thread count.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <functional>
+
+#include "amg.hpp"
+#include "amg_kernels.hpp"
+
+namespace isoparam::detail {
+using namespace amg_kernels;
+
+// ---------------------------------------------------------------------------------------
+// Shared by the Krylov methods and the stationary iteration.
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// ||W b||_F; for a zero right side x = 0 is the solution and rep says converged.
+double rhs_norm(const double* b, double* x, std::int64_t n, const double* measure, KrylovReport& rep) {
+  const auto bn = norms2_pairs(b, n, measure);
+  const double bnorm = std::sqrt(bn[0] + bn[1]);
+  if (bnorm == 0.0) {
+    std::fill(x, x + 2 * n, 0.0);
+    rep.converged = true;
+    rep.status = "converged";
+  }
+  return bnorm;
+}
+
+// The checks at the top of an iteration: the caps and the caller's progress callback;
+// sets rep.status for the time cap and cancellation (max_iterations is preset).
+bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_iterations,
+                 double max_seconds, const std::function<bool(std::int64_t, double)>& progress,
+                 double rel) {
+  if (rep.iterations >= max_iterations) return true;
+  if (seconds_since(t0) > max_seconds) {
+    rep.status = "max_seconds";
+    return true;
+  }
+  if (progress && !progress(rep.iterations, rel)) {
+    rep.status = "cancelled";
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                            std::int64_t max_iterations, double max_seconds, const Amg* precond,
+                            const std::function<bool(std::int64_t, double)>& progress,
+                            const double* measure, KrylovWorkspace* workspace) {
+  const auto t0 = Clock::now();
+  const std::int64_t n = a.rows();
+  const auto sz = static_cast<std::size_t>(2 * n);
+  KrylovWorkspace local;
+  KrylovWorkspace& ws = workspace ? *workspace : local;
+  // Every vector is written before it is read (r by the residual, rhat from r, p and v
+  // zeroed, y and z by the preconditioner, t by the product).
+  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.z, &ws.t})
+    if (vec->size() != sz) vec->resize(sz);
+  // s = r - alpha v is kept in r (r is not read again before r = s - omega t).
+  RawPairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &z = ws.z, &t = ws.t;
+  // Fills and copies row-parallel (they first touch fresh pages).
+  auto fill_zero = [&](RawPairs& q) {
+    double* d = q.data();
+    parallel_rows(
+        n, [&](std::int64_t r0, std::int64_t r1) { std::fill(d + 2 * r0, d + 2 * r1, 0.0); });
+  };
+  auto copy = [&](const RawPairs& from, RawPairs& to) {
+    const double* f = from.data();
+    double* d = to.data();
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      std::copy(f + 2 * r0, f + 2 * r1, d + 2 * r0);
+    });
+  };
+  fill_zero(p);  // the recurrences start from p = v = 0
+  fill_zero(v);
+  KrylovReport rep;
+  const double bnorm = rhs_norm(b, x, n, measure, rep);
+  if (bnorm == 0.0) return rep;
+  residual_pairs(a, b, x, r.data());
+  copy(r, rhat);
+  std::array<double, 2> rho{1.0, 1.0}, alpha{1.0, 1.0}, omega{1.0, 1.0};
+  auto relres = [&](const RawPairs& rr) {
+    const auto q = norms2_pairs(rr.data(), n, measure);
+    return std::sqrt(q[0] + q[1]) / bnorm;
+  };
+  double rel = relres(r);
+  rep.history.push_back(rel);
+  auto apply_m = [&](const RawPairs& in, RawPairs& out) {
+    if (precond)
+      precond->apply(in.data(), out.data());
+    else
+      copy(in, out);
+  };
+  // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
+  std::array<double, 2> rho_next = dots_pairs(rhat.data(), r.data(), n);
+  rep.status = "max_iterations";
+  while (rel > tol) {
+    if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
+    const auto rho_new = rho_next;
+    std::array<double, 2> beta{};
+    bool restart = false;
+    for (int c = 0; c < 2; ++c) {
+      if (rho_new[c] == 0.0 || rho[c] == 0.0 || omega[c] == 0.0) {
+        beta[c] = 0.0;
+        restart |= rho_new[c] == 0.0;
+      } else {
+        beta[c] = (rho_new[c] / rho[c]) * (alpha[c] / omega[c]);
+      }
+    }
+    if (restart) {  // Lost bi-orthogonality: restart with the current residual as shadow.
+      copy(r, rhat);
+      fill_zero(p);
+      fill_zero(v);
+      rho = {1.0, 1.0};
+      alpha = {1.0, 1.0};
+      omega = {1.0, 1.0};
+      rho_next = dots_pairs(rhat.data(), r.data(), n);
+      if (rho_next[0] + rho_next[1] == 0.0) {
+        rep.status = "breakdown";
+        break;
+      }
+      continue;
+    }
+    {
+      double* pp = p.data();
+      const double* rp = r.data();
+      const double* vp = v.data();
+      const std::array<double, 2> bo{beta[0] * omega[0], beta[1] * omega[1]};
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = r0; i < r1; ++i) {
+          pp[2 * i] = rp[2 * i] + beta[0] * pp[2 * i] - bo[0] * vp[2 * i];
+          pp[2 * i + 1] = rp[2 * i + 1] + beta[1] * pp[2 * i + 1] - bo[1] * vp[2 * i + 1];
+        }
+      });
+    }
+    rho = rho_new;
+    apply_m(p, y);
+    const double* rh = rhat.data();
+    double* vp = v.data();
+    const auto rv = fused_block_sums<2>(
+        n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, y.data(), vp, i0, i1); },
+        [&](std::int64_t i) { return std::array<double, 2>{rh[2 * i] * vp[2 * i], rh[2 * i + 1] * vp[2 * i + 1]}; });
+    for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
+    double* sp = r.data();  // s, in place of r
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = r0; i < r1; ++i) {
+        sp[2 * i] -= alpha[0] * vp[2 * i];
+        sp[2 * i + 1] -= alpha[1] * vp[2 * i + 1];
+      }
+    });
+    apply_m(r, z);
+    double* tp = t.data();
+    // t = A z with t . s and t . t (columns u, v) in the same pass.
+    const auto tst = fused_block_sums<4>(
+        n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, z.data(), tp, i0, i1); },
+        [&](std::int64_t i) {
+          return std::array<double, 4>{tp[2 * i] * sp[2 * i], tp[2 * i + 1] * sp[2 * i + 1],
+                                       tp[2 * i] * tp[2 * i], tp[2 * i + 1] * tp[2 * i + 1]};
+        });
+    for (int c = 0; c < 2; ++c) omega[c] = tst[2 + c] != 0.0 ? tst[c] / tst[2 + c] : 0.0;
+    // x and r updated, with ||W r||^2 and rhat . r of the new r in the same pass.
+    double* rp = r.data();
+    const double *yp = y.data(), *zp = z.data();
+    const auto upd = fused_block_sums<4>(
+        n,
+        [&](std::int64_t i0, std::int64_t i1) {
+          for (std::int64_t i = i0; i < i1; ++i)
+            for (int c = 0; c < 2; ++c) {
+              const std::int64_t k = 2 * i + c;
+              x[k] += alpha[c] * yp[k] + omega[c] * zp[k];
+              rp[k] = sp[k] - omega[c] * tp[k];  // rp == sp: in place
+            }
+        },
+        [&](std::int64_t i) {
+          const double w = measure ? measure[i] : 1.0;
+          const double u = w * rp[2 * i], vv = w * rp[2 * i + 1];
+          return std::array<double, 4>{u * u, vv * vv, rh[2 * i] * rp[2 * i], rh[2 * i + 1] * rp[2 * i + 1]};
+        });
+    rho_next = {upd[2], upd[3]};
+    ++rep.iterations;
+    rel = std::sqrt(upd[0] + upd[1]) / bnorm;
+    rep.history.push_back(rel);
+  }
+  // Report the true residual, not the recurrence's.
+  residual_pairs(a, b, x, r.data());
+  rep.relative_residual = relres(r);
+  rep.converged = rep.relative_residual <= tol;
+  if (rep.converged) rep.status = "converged";
+  return rep;
+}
+
+KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
+                       int keep, const std::function<bool(std::int64_t, double)>& progress,
+                       const double* measure, GcrWorkspace* workspace) {
+  const auto t0 = Clock::now();
+  const std::int64_t n = a.rows();
+  const auto sz = static_cast<std::size_t>(2 * n);
+  const auto m = static_cast<std::size_t>(std::max(1, keep));
+  GcrWorkspace local;
+  GcrWorkspace& ws = workspace ? *workspace : local;
+  // (Re)sized only when the shape changes: every vector is written before it is read.
+  for (auto* set : {&ws.c, &ws.v}) {
+    if (set->size() != m) set->resize(m);
+    for (Pairs& p : *set)
+      if (p.size() != sz) p.assign(sz, 0.0);
+  }
+  if (ws.r.size() != sz) ws.r.assign(sz, 0.0);
+  std::vector<Pairs>& c = ws.c;
+  std::vector<Pairs>& v = ws.v;
+  Pairs& r = ws.r;
+  std::vector<std::array<double, 2>> vv(m);
+  KrylovReport rep;
+  const double bnorm = rhs_norm(b, x, n, measure, rep);
+  if (bnorm == 0.0) return rep;
+  residual_pairs(a, b, x, r.data());
+  auto relres = [&] {
+    const auto q = norms2_pairs(r.data(), n, measure);
+    return std::sqrt(q[0] + q[1]) / bnorm;
+  };
+  double rel = relres();
+  rep.history.push_back(rel);
+  rep.status = "max_iterations";
+  std::int64_t k = 0;  // directions made so far (the last min(k, m) are kept)
+  while (rel > tol) {
+    if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
+    const std::size_t slot = static_cast<std::size_t>(k % static_cast<std::int64_t>(m));
+    double* z = c[slot].data();
+    double* w = v[slot].data();
+    precond.apply(r.data(), z);
+    spmv_pairs(a, z, w);
+    // Orthogonalize w against the kept directions, oldest first (fixed order).
+    const std::int64_t first = std::max<std::int64_t>(0, k - static_cast<std::int64_t>(m) + 1);
+    for (std::int64_t j = first; j < k; ++j) {
+      const std::size_t sj = static_cast<std::size_t>(j % static_cast<std::int64_t>(m));
+      const auto wv = dots_pairs(w, v[sj].data(), n);
+      std::array<double, 2> beta{};
+      for (int q = 0; q < 2; ++q) beta[q] = vv[sj][q] > 0.0 ? wv[q] / vv[sj][q] : 0.0;
+      const double* vj = v[sj].data();
+      const double* cj = c[sj].data();
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) {
+          w[i] -= beta[i & 1] * vj[i];
+          z[i] -= beta[i & 1] * cj[i];
+        }
+      });
+    }
+    vv[slot] = dots_pairs(w, w, n);
+    const auto wr = dots_pairs(w, r.data(), n);
+    std::array<double, 2> al{};
+    for (int q = 0; q < 2; ++q) al[q] = vv[slot][q] > 0.0 ? wr[q] / vv[slot][q] : 0.0;
+    if (al[0] == 0.0 && al[1] == 0.0) {
+      rep.status = "breakdown";
+      break;
+    }
+    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) {
+        x[i] += al[i & 1] * z[i];
+        r[static_cast<std::size_t>(i)] -= al[i & 1] * w[i];
+      }
+    });
+    ++k;
+    ++rep.iterations;
+    rel = relres();
+    rep.history.push_back(rel);
+  }
+  residual_pairs(a, b, x, r.data());
+  rep.relative_residual = relres();
+  rep.converged = rep.relative_residual <= tol;
+  if (rep.converged) rep.status = "converged";
+  return rep;
+}
+
+KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                           std::int64_t max_iterations, double max_seconds, const Amg& amg,
+                           const std::function<bool(std::int64_t, double)>& progress) {
+  const auto t0 = Clock::now();
+  const std::int64_t n = a.rows();
+  const auto sz = static_cast<std::size_t>(2 * n);
+  Pairs r(sz), e(sz);
+  KrylovReport rep;
+  const auto bn = norms2_pairs(b, n);
+  const double bnorm = std::sqrt(bn[0] + bn[1]);
+  rep.status = "max_iterations";
+  for (;;) {
+    residual_pairs(a, b, x, r.data());
+    const auto q = norms2_pairs(r.data(), n);
+    const double rel = bnorm > 0.0 ? std::sqrt(q[0] + q[1]) / bnorm : 0.0;
+    rep.history.push_back(rel);
+    rep.relative_residual = rel;
+    if (rel <= tol) {
+      rep.converged = true;
+      rep.status = "converged";
+      break;
+    }
+    if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
+    amg.apply(r.data(), e.data());
+    for (std::size_t i = 0; i < sz; ++i) x[i] += e[i];
+    ++rep.iterations;
+  }
+  return rep;
+}
+
+
+}  // namespace isoparam::detail
