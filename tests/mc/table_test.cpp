@@ -186,16 +186,21 @@ TEST(McTable, NormalsPointAwayFromASingleInsideCorner) {
       const auto p = corner(kEdgeCorners[e][0]), q = corner(kEdgeCorners[e][1]);
       return std::array<double, 3>{(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0};
     };
-    const auto a = mid(cs.triangles[0][0]), b = mid(cs.triangles[0][1]), d = mid(cs.triangles[0][2]);
-    const std::array<double, 3> u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{d[0] - a[0], d[1] - a[1], d[2] - a[2]};
-    const std::array<double, 3> n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    const auto p = corner(c);
-    double dotp = 0;
-    for (int k = 0; k < 3; ++k) dotp += n[k] * (0.5 - p[k]);
-    EXPECT_GT(dotp, 0.0) << "corner " << c;
-    // The complement (one outside corner) points toward that corner.
+    // The triangle's normal, dotted with the direction from corner c to the cube's centre.
+    auto toward_centre = [&](const McCase& k) {
+      const auto a = mid(k.triangles[0][0]), b = mid(k.triangles[0][1]), d = mid(k.triangles[0][2]);
+      const std::array<double, 3> u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+      const std::array<double, 3> n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+      const auto p = corner(c);
+      double dotp = 0;
+      for (int q = 0; q < 3; ++q) dotp += n[q] * (0.5 - p[q]);
+      return dotp;
+    };
+    EXPECT_GT(toward_centre(cs), 0.0) << "corner " << c;
+    // The complement (one outside corner) points toward that corner, away from the centre.
     const McCase& inv = t.lookup(255u ^ (1u << c), 0);
     ASSERT_EQ(inv.num_triangles, 1);
+    EXPECT_LT(toward_centre(inv), 0.0) << "complement of corner " << c;
   }
 }
 

@@ -277,17 +277,29 @@ TEST(Multigrid, AutoPicksMultigridForLargeSystemsAndStillConverges) {
 }
 
 TEST(Multigrid, AutoFallsBackToTheLuWhenMultigridStops) {
-  const Built b = build(testing::example1_surface(32), 2.0);
-  std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
-  SolveControl c;
+  // Example 1 at n = 120 has more unknowns than Auto's multigrid threshold (2e4), so Auto
+  // runs the multigrid; capped at two iterations it stops short, and the LU finishes.
+  const Built b = build(testing::example1_surface(120), 0.5);
+  ASSERT_GT(b.sys.unknowns(), 20'000u);
+  SolveControl c = tight();
+  ASSERT_EQ(choose_solver(b.sys, c), SolverKind::Multigrid);
   c.max_iterations = 2;
-  // Two iterations are not enough (reported, not thrown); Auto then finishes with the LU.
+  std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
   const SolveReport forced = solve_system(b.sys, b.net, SolverKind::Multigrid, x, c);
   EXPECT_EQ(forced.solver, "multigrid");
   EXPECT_FALSE(forced.converged);
+  EXPECT_EQ(forced.iterations, 2);
   std::fill(x.begin(), x.end(), Vec2{0, 0});
   const SolveReport r = solve_system(b.sys, b.net, SolverKind::Auto, x, c);
+  EXPECT_EQ(r.solver, "direct");
   EXPECT_TRUE(r.converged) << r.status;
+  EXPECT_NE(r.status.find("(after multigrid: " + forced.status + ")"), std::string::npos)
+      << r.status;
+  EXPECT_LE(r.relative_residual, testing::tol::kIterativeResidual);
+  // The LU's own solution, from the multigrid's start or from zero.
+  std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0});
+  ASSERT_TRUE(DirectSolver(b.sys).solve(xd, tight()).converged);
+  EXPECT_LE(max_diff(x, xd), testing::tol::kUvAgreement);
 }
 
 // Flips of the composed uv (cell vertices included) with the multigrid solution and with
@@ -320,7 +332,9 @@ TEST(Multigrid, RealVolumeDisk) {
   ASSERT_FALSE(topo.components.empty());
   const IsoSurface disk = select_component(all, topo, 0);
   const Topology t2 = analyze_topology(disk.mesh);
-  if (!t2.is_disk()) GTEST_SKIP() << "crop is not a disk here: " << t2.summary();
+  // The top of the brain mask (z >= 140) is one disk: a regression in the extraction or the
+  // component selection shows here, not as a skip.
+  ASSERT_TRUE(t2.is_disk()) << t2.summary();
   const Built b = build(disk, 1.0);
   std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0}), xm = xd;
   DirectSolver d(b.sys);
@@ -329,9 +343,8 @@ TEST(Multigrid, RealVolumeDisk) {
   const SolveReport r = mg.solve(xm, tight());
   EXPECT_TRUE(r.converged) << r.status;
   EXPECT_LE(max_diff(xm, xd), testing::tol::kUvAgreement);
-  if (flips(b, xd) == 0) {
-    EXPECT_EQ(flips(b, xm), 0u);
-  }
+  ASSERT_EQ(flips(b, xd), 0u);
+  EXPECT_EQ(flips(b, xm), 0u);
 }
 
 }  // namespace

@@ -450,11 +450,17 @@ TEST(Solvers, SmootherSolvesTheScaledSystemInPlace) {
 
 TEST(Solvers, LeastSquaresOf5IsNotTheSolutionOf6) {
   // Theorem 3 claims the solution of (6) is the least-squares solution of (5). It is not:
-  // the normal equations of (5) couple second neighbours along the lines. Measured here
-  // (and printed): on example1 the two differ by about 1e-2 in uv (the domain is the unit
-  // disk); on the flat plane cut, where every weight is 1/2, they differ as well.
-  for (double a : {0.0, 0.5, 1.0}) {
-    const Prepared p = prepare(testing::example1_surface(), a);
+  // the normal equations of (5) couple second neighbours along the lines. The gaps quoted in
+  // docs/design.md (on Example 1, the unit disk: 0.12, 0.22, 0.27 at most and 0.07 to 0.16
+  // RMS at alpha 0, 0.5, 1; (6)'s residual at the (5) solution about 1e-2; 0.02 on a flat
+  // grid, where every weight is 1/2) are the ones asserted here. Both are direct solves, so
+  // the figures are those of any run; the ranges leave room for round-off only.
+  struct Gap {
+    double alpha, max, rms;
+  };
+  for (const Gap g : {Gap{0.0, 0.1248, 0.0746}, Gap{0.5, 0.2194, 0.1262}, Gap{1.0, 0.2659, 0.1620}}) {
+    SCOPED_TRACE(g.alpha);
+    const Prepared p = prepare(testing::example1_surface(), g.alpha);
     std::vector<Vec2> x6 = start(p.sys), x5 = start(p.sys);
     DirectSolver(p.sys).solve(x6, tight());
     LeastSquares5Solver lsq(p.sys);
@@ -462,10 +468,12 @@ TEST(Solvers, LeastSquaresOf5IsNotTheSolutionOf6) {
     EXPECT_TRUE(r.converged) << r.status;
     EXPECT_LE(r.own_relative_residual, 1e-12);
     const UvDistance d = uv_distance(x5, x6);
-    std::cout << "[ info ] example1 alpha " << a << ": |lsq(5) - (6)| max " << d.max << " rms "
-              << d.rms << ", residual of (6) at lsq(5) " << r.relative_residual << "\n";
-    EXPECT_GT(d.max, 1e-4);
-    EXPECT_GT(r.relative_residual, 1e-6);
+    std::cout << "[ info ] example1 alpha " << g.alpha << ": |lsq(5) - (6)| max " << d.max
+              << " rms " << d.rms << ", residual of (6) at lsq(5) " << r.relative_residual << "\n";
+    EXPECT_NEAR(d.max, g.max, 1e-3);
+    EXPECT_NEAR(d.rms, g.rms, 1e-3);
+    EXPECT_GT(r.relative_residual, 5e-3);
+    EXPECT_LT(r.relative_residual, 5e-2);
   }
   const Prepared flat = prepare(testing::plane_surface(9, 9), 1.0);
   std::vector<Vec2> x6 = start(flat.sys), x5 = start(flat.sys);
@@ -473,7 +481,7 @@ TEST(Solvers, LeastSquaresOf5IsNotTheSolutionOf6) {
   LeastSquares5Solver(flat.sys).solve(x5, tight());
   const UvDistance d = uv_distance(x5, x6);
   std::cout << "[ info ] plane 9x9: |lsq(5) - (6)| max " << d.max << " rms " << d.rms << "\n";
-  EXPECT_GT(d.max, 1e-6);
+  EXPECT_NEAR(d.max, 0.0195, 1e-3);
 }
 
 TEST(Solvers, DispatchAndNames) {
