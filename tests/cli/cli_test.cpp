@@ -1,9 +1,11 @@
 // Runs the built `isoparam` program as scripts do and checks what it prints, writes and
 // returns: outputs against direct library calls, exit statuses 0/1/2, one-line errors.
 #include <gtest/gtest.h>
+#include <png.h>
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -17,6 +19,7 @@
 
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/mesh_io.hpp"
+#include "isoparam/resample.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/topology.hpp"
 #include "isoparam/volume_io.hpp"
@@ -48,6 +51,42 @@ std::string quote(const std::string& s) {
       q += c;
   }
   return q + "'";
+}
+
+/// A PNG file decoded to 8-bit RGBA (libpng's simplified API); empty pixels if it is not one.
+struct Picture {
+  std::uint32_t width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;
+  std::array<std::uint8_t, 4> at(std::uint32_t x, std::uint32_t y) const {
+    const std::size_t o = (static_cast<std::size_t>(y) * width + x) * 4;
+    return {rgba[o], rgba[o + 1], rgba[o + 2], rgba[o + 3]};
+  }
+  /// Distinct RGBA values in the picture.
+  std::size_t colours() const {
+    std::vector<std::uint32_t> c(rgba.size() / 4);
+    for (std::size_t i = 0; i < c.size(); ++i)
+      c[i] = static_cast<std::uint32_t>(rgba[4 * i]) << 24 | static_cast<std::uint32_t>(rgba[4 * i + 1]) << 16 |
+             static_cast<std::uint32_t>(rgba[4 * i + 2]) << 8 | rgba[4 * i + 3];
+    std::sort(c.begin(), c.end());
+    return static_cast<std::size_t>(std::unique(c.begin(), c.end()) - c.begin());
+  }
+};
+
+Picture read_png(const fs::path& p) {
+  Picture pic;
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, p.c_str())) return pic;
+  image.format = PNG_FORMAT_RGBA;
+  std::vector<std::uint8_t> buf(PNG_IMAGE_SIZE(image));
+  if (!png_image_finish_read(&image, nullptr, buf.data(), 0, nullptr)) {
+    png_image_free(&image);
+    return pic;
+  }
+  pic.width = image.width;
+  pic.height = image.height;
+  pic.rgba = std::move(buf);
+  return pic;
 }
 
 class CliTest : public ::testing::Test {
@@ -462,6 +501,118 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
                      "--multigrid-cycle");
   expect_usage_error("flatten --solver multigrid --multigrid-fine-pre 17 -o e.obj",
                      "--multigrid-fine-pre");
+}
+
+// `--png` draws the parameter domain: a picture with the disk's lines on a background, the
+// same run's OBJ unchanged by asking for it; a path of another kind is bad usage.
+TEST_F(CliTest, FlattenPngDrawsTheParameterDomain) {
+  const Result plain = run("flatten -o plain.obj");
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  const Result r = run("flatten -o e.obj --png d.png");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(read_text(path("e.obj")), read_text(path("plain.obj")));
+  const Picture pic = read_png(path("d.png"));
+  ASSERT_GE(pic.width, 64u) << "not a PNG";
+  ASSERT_GE(pic.height, 64u);
+  // The unit disk fills the middle; the corners are background; the triangulation and the
+  // three families of network lines make several colours.
+  EXPECT_NE(pic.at(pic.width / 2, pic.height / 2), pic.at(0, 0));
+  EXPECT_EQ(pic.at(0, 0), pic.at(pic.width - 1, pic.height - 1));
+  EXPECT_GE(pic.colours(), 4u);
+  expect_usage_error("flatten -o e.obj --png d.jpg", "--png");
+  expect_usage_error("flatten synthetic:sphere:24 --disks auto -o s.obj --png s.png", "--picture");
+}
+
+// `resample` on a flattened Example 1: grid point (r, c) is vertex r * M + c with its (u, v)
+// on the regular grid of the uv bounding box, the same grid as the library's resample(); the
+// report counts inside and outside points and gives the distance to the input; the pictures
+// and the geometry image are written.
+TEST_F(CliTest, ResampleWritesTheGridItsReportAndPictures) {
+  ASSERT_EQ(run("flatten -o e.obj").status, 0);
+  const Result r = run(
+      "resample e.obj --grid 20x30 -o g.obj --report g.json --render s.png --render-grid gs.png "
+      "--domain-picture dp.png --image gi.tiff --preview gi.png --points p.txt");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const MeshWithUv in = read_mesh(path("e.obj").string());
+  const MeshWithUv g = read_mesh(path("g.obj").string());
+  ASSERT_EQ(g.mesh.num_vertices(), 20u * 30u);
+  ASSERT_EQ(g.uv.size(), g.mesh.num_vertices());
+  ResampleOptions ro;
+  ro.rows = 20;
+  ro.cols = 30;
+  const ResampledGrid lib = resample(in.mesh, in.uv, ro);
+  const UvBox& box = lib.box;
+  for (std::uint32_t row = 0; row < 20; ++row)
+    for (std::uint32_t col = 0; col < 30; ++col) {
+      const Vec2 uv = g.uv[row * 30 + col];
+      EXPECT_NEAR(uv[0], box.u0 + col * (box.u1 - box.u0) / 29.0, 1e-12);
+      EXPECT_NEAR(uv[1], box.v0 + row * (box.v1 - box.v0) / 19.0, 1e-12);
+    }
+  const auto j = nlohmann::json::parse(read_text(path("g.json")));
+  EXPECT_EQ(j["grid"]["rows"], 20);
+  EXPECT_EQ(j["grid"]["cols"], 30);
+  EXPECT_EQ(j["inside"].get<std::uint64_t>(), lib.inside_count);
+  EXPECT_EQ(j["outside"].get<std::uint64_t>(), lib.outside_count);
+  EXPECT_EQ(lib.inside_count + lib.outside_count, 600u);
+  EXPECT_GT(lib.outside_count, 0u);  // the unit disk leaves its bounding box's corners
+  EXPECT_GT(j["hausdorff"].get<double>(), 0.0);
+  EXPECT_LE(j["rms"].get<double>(), j["hausdorff"].get<double>());
+  for (const char* k : {"grid", "render", "render_grid", "domain_picture", "image", "preview", "points"})
+    EXPECT_TRUE(j["outputs"].contains(k)) << k;
+  for (const char* png : {"s.png", "gs.png", "dp.png", "gi.png"}) {
+    const Picture pic = read_png(path(png));
+    EXPECT_GE(pic.width, 16u) << png;
+    EXPECT_GE(pic.colours(), 3u) << png;
+  }
+  const Picture preview = read_png(path("gi.png"));
+  EXPECT_EQ(preview.width, 30u);
+  EXPECT_EQ(preview.height, 20u);
+  EXPECT_TRUE(fs::file_size(path("gi.tiff")) > 20u * 30u * 12u);
+  expect_usage_error("resample e.obj --grid 1x5 -o g.obj", "NxM");
+  expect_usage_error("resample missing.obj -o g.obj", "does not exist");
+  ASSERT_EQ(run("extract -o plain.obj").status, 0);
+  expect_usage_error("resample plain.obj -o g.obj", "texture coordinate");
+}
+
+// `--disks auto` on a closed sphere: cut at its middle plane into two disks, both
+// parameterized and packed into one OBJ with a vt per v inside the unit square; the report
+// lists the charts and the cut; `--picture` draws the packed domain.
+TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
+  const Result r =
+      run("flatten synthetic:sphere:24 --disks auto -o c.obj --report c.json --picture c.png");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(path("c.json")));
+  ASSERT_EQ(j["charts"].size(), 2u);
+  std::uint64_t vertices = 0;
+  for (const auto& c : j["charts"]) {
+    EXPECT_EQ(c["boundary_loops"], 1);
+    EXPECT_EQ(c["euler"], 1);
+    EXPECT_TRUE(c["solve"]["converged"].get<bool>());
+    EXPECT_EQ(c["quality"]["flipped"], 0);
+    vertices += c["vertices"].get<std::uint64_t>();
+  }
+  EXPECT_EQ(j["totals"]["charts"], 2);
+  bool cut = false;
+  for (const auto& s : j["steps"]) cut |= s["action"] == "auto_cut";
+  EXPECT_TRUE(cut);
+  const MeshWithUv m = read_mesh(path("c.obj").string());
+  EXPECT_EQ(m.mesh.num_vertices(), vertices);
+  ASSERT_EQ(m.uv.size(), m.mesh.num_vertices());
+  for (const Vec2& uv : m.uv) {
+    EXPECT_GE(uv[0], 0.0);
+    EXPECT_LE(uv[0], 1.0);
+    EXPECT_GE(uv[1], 0.0);
+    EXPECT_LE(uv[1], 1.0);
+  }
+  const Picture pic = read_png(path("c.png"));
+  ASSERT_GE(pic.width, 64u) << "not a PNG";
+  EXPECT_GE(pic.colours(), 3u);
+  // The same chain as SVG.
+  ASSERT_EQ(run("flatten synthetic:sphere:24 --disks auto -o c2.obj --picture c.svg").status, 0);
+  const std::string svg = read_text(path("c.svg"));
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_EQ(read_text(path("c2.obj")), read_text(path("c.obj")));
+  expect_usage_error("flatten synthetic:sphere:24 --disks manual -o c.obj", "--disks");
 }
 
 }  // namespace
