@@ -10,6 +10,7 @@ pkgs=(
   libbenchmark-dev libgtest-dev libgmock-dev
   libboost-iostreams-dev libblosc-dev
   clang lld libclang-rt-14-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 missing=()
 for p in "${pkgs[@]}"; do
