@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "common.hpp"
 #include "isoparam/error.hpp"
@@ -109,34 +110,76 @@ class ArrayField final : public ScalarField {
       }
   }
 
+  /// Min and max of n values in their own type (loops the compiler vectorizes); returns
+  /// the position of the first non-finite value (float), or -1.
+  template <class T>
+  static std::int64_t scan_row(const T* v, std::int64_t n, double& lo, double& hi) {
+    if constexpr (std::is_floating_point_v<T>) {
+      unsigned finite = 1;  // |v| <= max is false for NaN and +-inf
+      for (std::int64_t i = 0; i < n; ++i)
+        finite &= static_cast<unsigned>(std::fabs(v[i]) <= std::numeric_limits<T>::max());
+      if (!finite)
+        for (std::int64_t i = 0; i < n; ++i)
+          if (!std::isfinite(v[i])) return i;
+    }
+    T a = v[0], b = v[0];
+    for (std::int64_t i = 1; i < n; ++i) {
+      a = std::min(a, v[i]);
+      b = std::max(b, v[i]);
+    }
+    lo = std::min(lo, static_cast<double>(a));
+    hi = std::max(hi, static_cast<double>(b));
+    return -1;
+  }
+
   /// Min and max over all voxels, and the first non-finite voxel (in x-fastest order), in
-  /// parallel over z slices; min, max and "first" do not depend on how slices are split.
+  /// memory order whatever the layout (rows along the axis of the smallest stride, in
+  /// parallel over the axis of the largest); min, max and the smallest bad index do not
+  /// depend on how the work is split.
   ValueRange scan() const {
     struct Acc {
       double lo = std::numeric_limits<double>::infinity();
       double hi = -std::numeric_limits<double>::infinity();
       std::int64_t bad = std::numeric_limits<std::int64_t>::max();  // linear index
     };
+    std::array<int, 3> ax{0, 1, 2};
+    std::stable_sort(ax.begin(), ax.end(), [&](int p, int q) {
+      return std::abs(stride_[static_cast<std::size_t>(p)]) <
+             std::abs(stride_[static_cast<std::size_t>(q)]);
+    });
+    const auto dim = [&](int a) { return lattice_.dims[static_cast<std::size_t>(a)]; };
+    const auto str = [&](int a) { return stride_[static_cast<std::size_t>(a)]; };
     auto run = [&](auto tag) {
       using T = decltype(tag);
       return tbb::parallel_reduce(
-          tbb::blocked_range<std::int64_t>(0, lattice_.dims[2]), Acc{},
+          tbb::blocked_range<std::int64_t>(0, dim(ax[2])), Acc{},
           [&](const tbb::blocked_range<std::int64_t>& r, Acc acc) {
-            for (std::int64_t k = r.begin(); k < r.end(); ++k)
-              for (std::int64_t j = 0; j < lattice_.dims[1]; ++j)
-                for (std::int64_t i = 0; i < lattice_.dims[0]; ++i) {
-                  const double v = static_cast<double>(at<T>(i, j, k));
-                  if (!std::isfinite(v)) {
-                    acc.bad = std::min(acc.bad, lattice_.linear(i, j, k));
-                    continue;
-                  }
-                  acc.lo = std::min(acc.lo, v);
-                  acc.hi = std::max(acc.hi, v);
+            const std::int64_t n = dim(ax[0]);
+            std::vector<T> buf(static_cast<std::size_t>(n));
+            for (std::int64_t c = r.begin(); c < r.end(); ++c)
+              for (std::int64_t b = 0; b < dim(ax[1]); ++b) {
+                const unsigned char* p = data_ + b * str(ax[1]) + c * str(ax[2]);
+                const T* v = buf.data();
+                if (str(ax[0]) == static_cast<std::int64_t>(sizeof(T)) &&
+                    reinterpret_cast<std::uintptr_t>(p) % alignof(T) == 0) {
+                  v = reinterpret_cast<const T*>(p);
+                } else {
+                  for (std::int64_t i = 0; i < n; ++i)
+                    std::memcpy(&buf[static_cast<std::size_t>(i)], p + i * str(ax[0]), sizeof(T));
                 }
+                const std::int64_t first = scan_row<T>(v, n, acc.lo, acc.hi);
+                if (first >= 0) {
+                  Index3 idx{};
+                  idx[static_cast<std::size_t>(ax[0])] = first;
+                  idx[static_cast<std::size_t>(ax[1])] = b;
+                  idx[static_cast<std::size_t>(ax[2])] = c;
+                  acc.bad = std::min(acc.bad, lattice_.linear(idx[0], idx[1], idx[2]));
+                }
+              }
             return acc;
           },
-          [](Acc a, const Acc& b) {
-            return Acc{std::min(a.lo, b.lo), std::max(a.hi, b.hi), std::min(a.bad, b.bad)};
+          [](Acc x, const Acc& y) {
+            return Acc{std::min(x.lo, y.lo), std::max(x.hi, y.hi), std::min(x.bad, y.bad)};
           });
     };
     Acc acc;

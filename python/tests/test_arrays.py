@@ -127,6 +127,10 @@ def test_bad_arrays_raise_clear_errors():
     b[3, 2, 1] = np.nan
     with pytest.raises(isoparam.InvalidInput, match=r"voxel \(x, y, z\) = \(1, 2, 3\) is NaN"):
         isoparam.Volume(b)
+    b[5, 2, 0] = np.inf  # later in x-fastest order, earlier in Fortran memory order
+    for layout in (b, np.asfortranarray(b), b[::-1][::-1]):
+        with pytest.raises(isoparam.InvalidInput, match=r"\(1, 2, 3\) is NaN or infinite"):
+            isoparam.Volume(layout)
     with pytest.raises(isoparam.InvalidInput, match="spacing must be three numbers"):
         isoparam.Volume(a, spacing=(1, 2))
     with pytest.raises(isoparam.InvalidInput, match="spacing"):
