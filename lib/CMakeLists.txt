@@ -31,7 +31,7 @@ isoparam_stage(mesh     STAGES util)
 isoparam_stage(mc       STAGES volume mesh)
 isoparam_stage(network  STAGES mc)
 isoparam_stage(quality  STAGES mesh LIBS nlohmann_json::nlohmann_json)
-isoparam_stage(viz      STAGES quality LIBS PNG::PNG TIFF::TIFF ZLIB::ZLIB)
+isoparam_stage(viz      STAGES quality LIBS PkgConfig::CAIRO PNG::PNG TIFF::TIFF ZLIB::ZLIB)
 isoparam_stage(solve    STAGES network LIBS Eigen3::Eigen)
 isoparam_stage(disks    STAGES network)
 isoparam_stage(resample STAGES solve quality viz LIBS Eigen3::Eigen)
@@ -50,7 +50,8 @@ target_compile_features(isoparam PUBLIC cxx_std_20)
 target_include_directories(isoparam PUBLIC ${_includes} $<INSTALL_INTERFACE:include>)
 target_link_libraries(isoparam
   PUBLIC TBB::tbb
-  PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF nlohmann_json::nlohmann_json
+  PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF PkgConfig::CAIRO
+          nlohmann_json::nlohmann_json
           $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb Threads::Threads)
 set_target_properties(isoparam PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME isoparam)
 

@@ -22,7 +22,7 @@ foreach(_dir ${_stages})
       add_executable(${_exe} ${_srcs})
       target_link_libraries(${_exe} PRIVATE isoparam::isoparam isoparam_testing
         GTest::gtest GTest::gtest_main GTest::gmock isoparam_warnings
-        Eigen3::Eigen OpenVDB::openvdb nlohmann_json::nlohmann_json TBB::tbb)
+        Eigen3::Eigen OpenVDB::openvdb nlohmann_json::nlohmann_json TBB::tbb PkgConfig::CAIRO)
       target_include_directories(${_exe} PRIVATE ${PROJECT_SOURCE_DIR}/lib)
       if(_stage STREQUAL "cli")
         target_link_libraries(${_exe} PRIVATE PNG::PNG)  # the pictures' pixels are checked

@@ -182,18 +182,9 @@ void write_charts_mesh(const PackedCharts& packed, const std::string& path, bool
 
 void write_charts_picture(const PackedCharts& packed, const std::string& path,
                           const DomainPictureOptions& options) {
-  std::string ext;
-  const auto dot = path.find_last_of('.');
-  if (dot != std::string::npos)
-    for (char c : path.substr(dot))
-      ext += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext != ".svg" && ext != ".png")
-    throw InvalidInput("charts picture '" + path + "': unknown extension; use .svg or .png");
-  const DomainLines lines = domain_lines(packed.mesh, packed.tags);
-  if (ext == ".svg")
-    write_domain_svg(packed.mesh, packed.uv, lines, path, options);
-  else
-    write_domain_png(packed.mesh, packed.uv, lines, path, options);
+  picture_format(path);  // a bad extension is refused before the lines are built
+  write_domain_picture(packed.mesh, packed.uv, domain_lines(packed.mesh, packed.tags), path,
+                       options);
 }
 
 }  // namespace isoparam

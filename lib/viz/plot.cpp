@@ -1,5 +1,6 @@
-// Line plots and histograms, laid out once as a scene (render/detail/scene.hpp) and drawn
-// as SVG or raster from it.
+// Line plots and histograms, laid out once as a scene (detail/scene.hpp) and drawn
+// from it through Cairo as SVG, PDF or raster. Text is measured with the pictures' font, so
+// the layout is the same in every format.
 #include "isoparam/plot.hpp"
 
 #include <algorithm>
@@ -8,10 +9,11 @@
 #include <limits>
 #include <string>
 
+#include "detail/canvas.hpp"
+#include "detail/scene.hpp"
+#include "isoparam/detail/image_io.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/format.hpp"
-#include "isoparam/detail/image_io.hpp"
-#include "detail/scene.hpp"
 
 namespace isoparam {
 
@@ -102,10 +104,13 @@ void pad_range(double& lo, double& hi, double fraction) {
   hi += d;
 }
 
+/// The font size of the plot's text, in pixels.
+double text_size(const PlotOptions& o) { return 7.0 * static_cast<double>(o.font_scale); }
+
 Frame make_frame(Scene& scene, const PlotOptions& o, double x0, double x1, double y0, double y1,
                  const std::string& title, const std::string& xl, const std::string& yl) {
-  const double s = static_cast<double>(o.font_scale);
-  const double cell = 7.0 * s;  // text height
+  const double ts = text_size(o);
+  const double cell = ts;  // room for a line of text
   Frame fr;
   fr.x0 = x0;
   fr.x1 = x1;
@@ -114,8 +119,7 @@ Frame make_frame(Scene& scene, const PlotOptions& o, double x0, double x1, doubl
   const std::vector<double> yt = nice_ticks(y0, y1, 6);
   const double ystep = yt.size() > 1 ? yt[1] - yt[0] : std::abs(y1 - y0);
   double label_w = 0.0;
-  for (double t : yt)
-    label_w = std::max(label_w, detail::text_width(tick_label(t, ystep), o.font_scale));
+  for (double t : yt) label_w = std::max(label_w, detail::text_advance(tick_label(t, ystep), ts));
   fr.left = 14.0 + (yl.empty() ? 0.0 : cell + 10.0) + label_w + 10.0;
   fr.right = static_cast<double>(o.width) - 24.0;
   fr.top = 14.0 + (title.empty() ? 0.0 : cell + 14.0);
@@ -134,23 +138,23 @@ Frame make_frame(Scene& scene, const PlotOptions& o, double x0, double x1, doubl
     scene.items.push_back(
         SceneLine{fr.px(t), fr.bottom, fr.px(t), fr.bottom + 6.0, 1.5, o.axis_color});
     scene.items.push_back(SceneText{fr.px(t), fr.bottom + 10.0 + 0.5 * cell, tick_label(t, xstep),
-                                    o.axis_color, 0, false, o.font_scale});
+                                    o.axis_color, 0, false, ts});
   }
   for (double t : yt) {
     scene.items.push_back(SceneLine{fr.left - 6.0, fr.py(t), fr.left, fr.py(t), 1.5, o.axis_color});
-    scene.items.push_back(SceneText{fr.left - 10.0, fr.py(t), tick_label(t, ystep), o.axis_color, 1,
-                                    false, o.font_scale});
+    scene.items.push_back(
+        SceneText{fr.left - 10.0, fr.py(t), tick_label(t, ystep), o.axis_color, 1, false, ts});
   }
   if (!title.empty())
     scene.items.push_back(SceneText{0.5 * (fr.left + fr.right), 14.0 + 0.5 * cell, title,
-                                    o.axis_color, 0, false, o.font_scale});
+                                    o.axis_color, 0, false, ts});
   if (!xl.empty())
     scene.items.push_back(SceneText{0.5 * (fr.left + fr.right),
                                     static_cast<double>(o.height) - 14.0 - 0.5 * cell, xl,
-                                    o.axis_color, 0, false, o.font_scale});
+                                    o.axis_color, 0, false, ts});
   if (!yl.empty())
-    scene.items.push_back(SceneText{14.0 + 0.5 * cell, 0.5 * (fr.top + fr.bottom), yl, o.axis_color,
-                                    0, true, o.font_scale});
+    scene.items.push_back(
+        SceneText{14.0 + 0.5 * cell, 0.5 * (fr.top + fr.bottom), yl, o.axis_color, 0, true, ts});
   return fr;
 }
 
@@ -175,7 +179,7 @@ Scene line_plot_scene(std::span<const double> x, std::span<const double> y, cons
                        std::to_string(x.size()));
   pad_range(x0, x1, 0.03);
   pad_range(y0, y1, 0.08);
-  Scene scene{o.width, o.height, o.background, {}};
+  Scene scene{o.width, o.height, o.background, o.title, {}};
   const Frame fr = make_frame(scene, o, x0, x1, y0, y1, o.title, o.x_label, o.y_label);
   for (std::size_t i = 1; i < x.size(); ++i) {
     const bool a = std::isfinite(x[i - 1]) && std::isfinite(y[i - 1]);
@@ -198,13 +202,13 @@ Scene line_plot_scene(std::span<const double> x, std::span<const double> y, cons
       label += ", ";
       label += value_label(y[h]);
       label += ")";
-      const double w = detail::text_width(label, o.font_scale);
+      const double ts = text_size(o);
+      const double w = detail::text_advance(label, ts);
       // Keep the label inside the plot area.
       const bool right_side = cx + 12.0 + w <= fr.right;
-      const double ly = cy - 7.0 * o.font_scale - 6.0 < fr.top ? cy + 7.0 * o.font_scale + 6.0
-                                                               : cy - 7.0 * o.font_scale;
+      const double ly = cy - ts - 6.0 < fr.top ? cy + ts + 6.0 : cy - ts;
       scene.items.push_back(SceneText{right_side ? cx + 10.0 : cx - 10.0, ly, label,
-                                      o.highlight_color, right_side ? -1 : 1, false, o.font_scale});
+                                      o.highlight_color, right_side ? -1 : 1, false, ts});
     }
   }
   return scene;
@@ -222,7 +226,7 @@ Scene histogram_scene(const Histogram& h, const PlotOptions& o) {
     total += c;
   }
   double y1 = static_cast<double>(std::max<std::uint64_t>(top, 1)) * 1.08;
-  Scene scene{o.width, o.height, o.background, {}};
+  Scene scene{o.width, o.height, o.background, o.title, {}};
   const std::string yl = o.y_label.empty() ? "count" : o.y_label;
   const Frame fr = make_frame(scene, o, h.lo, h.hi, 0.0, y1, o.title, o.x_label, yl);
   const double bw = (h.hi - h.lo) / static_cast<double>(h.counts.size());
@@ -236,9 +240,9 @@ Scene histogram_scene(const Histogram& h, const PlotOptions& o) {
   }
   const std::string note = "total " + std::to_string(total) + ", below " + std::to_string(h.below) +
                            ", above " + std::to_string(h.above);
-  scene.items.push_back(SceneText{fr.right - 4.0, fr.top + 4.0 + 3.5 * o.font_scale, note,
+  scene.items.push_back(SceneText{fr.right - 4.0, fr.top + 4.0 + 0.5 * text_size(o), note,
                                   (h.below + h.above) > 0 ? o.highlight_color : o.axis_color, 1,
-                                  false, o.font_scale});
+                                  false, text_size(o)});
   return scene;
 }
 
@@ -251,8 +255,8 @@ void write_rgb_png(const RgbImage& image, const std::string& path) {
 void write_line_plot_svg(std::span<const double> x, std::span<const double> y,
                          const std::string& path, const PlotOptions& options,
                          std::int64_t highlight) {
-  const Scene scene = line_plot_scene(x, y, options, highlight);
-  detail::write_whole_file(path, detail::scene_svg(scene), "plot SVG");
+  detail::write_scene(line_plot_scene(x, y, options, highlight), PictureFormat::Svg, path,
+                      "plot SVG");
 }
 
 RgbImage render_line_plot(std::span<const double> x, std::span<const double> y,
@@ -263,8 +267,21 @@ RgbImage render_line_plot(std::span<const double> x, std::span<const double> y,
 void write_line_plot_png(std::span<const double> x, std::span<const double> y,
                          const std::string& path, const PlotOptions& options,
                          std::int64_t highlight) {
-  const RgbImage img = render_line_plot(x, y, options, highlight);
-  detail::write_png_rgb8(path, img.width, img.height, img.pixels, "plot PNG");
+  detail::write_scene(line_plot_scene(x, y, options, highlight), PictureFormat::Png, path,
+                      "plot PNG");
+}
+
+void write_line_plot_pdf(std::span<const double> x, std::span<const double> y,
+                         const std::string& path, const PlotOptions& options,
+                         std::int64_t highlight) {
+  detail::write_scene(line_plot_scene(x, y, options, highlight), PictureFormat::Pdf, path,
+                      "plot PDF");
+}
+
+void write_line_plot(std::span<const double> x, std::span<const double> y, const std::string& path,
+                     const PlotOptions& options, std::int64_t highlight) {
+  const PictureFormat f = picture_format(path);
+  detail::write_scene(line_plot_scene(x, y, options, highlight), f, path, "plot");
 }
 
 Histogram make_histogram(std::span<const double> values, std::uint32_t bins, double lo, double hi) {
@@ -294,8 +311,8 @@ Histogram make_histogram(std::span<const double> values, std::uint32_t bins, dou
 
 void write_histogram_svg(const Histogram& histogram, const std::string& path,
                          const PlotOptions& options) {
-  detail::write_whole_file(path, detail::scene_svg(histogram_scene(histogram, options)),
-                           "histogram SVG");
+  detail::write_scene(histogram_scene(histogram, options), PictureFormat::Svg, path,
+                      "histogram SVG");
 }
 
 RgbImage render_histogram(const Histogram& histogram, const PlotOptions& options) {
@@ -304,27 +321,40 @@ RgbImage render_histogram(const Histogram& histogram, const PlotOptions& options
 
 void write_histogram_png(const Histogram& histogram, const std::string& path,
                          const PlotOptions& options) {
-  const RgbImage img = render_histogram(histogram, options);
-  detail::write_png_rgb8(path, img.width, img.height, img.pixels, "histogram PNG");
+  detail::write_scene(histogram_scene(histogram, options), PictureFormat::Png, path,
+                      "histogram PNG");
+}
+
+void write_histogram_pdf(const Histogram& histogram, const std::string& path,
+                         const PlotOptions& options) {
+  detail::write_scene(histogram_scene(histogram, options), PictureFormat::Pdf, path,
+                      "histogram PDF");
+}
+
+void write_histogram(const Histogram& histogram, const std::string& path,
+                     const PlotOptions& options) {
+  const PictureFormat f = picture_format(path);
+  detail::write_scene(histogram_scene(histogram, options), f, path, "histogram");
 }
 
 std::vector<std::string> write_quality_histograms(const QualityReport& report,
                                                   const std::string& prefix, bool png) {
-  const std::string ext = png ? ".png" : ".svg";
+  return write_quality_histograms(report, prefix, png ? PictureFormat::Png : PictureFormat::Svg);
+}
+
+std::vector<std::string> write_quality_histograms(const QualityReport& report,
+                                                  const std::string& prefix, PictureFormat format) {
+  static constexpr const char* kExt[3] = {".svg", ".png", ".pdf"};
+  const std::string ext = kExt[static_cast<int>(format)];
   PlotOptions a;
   a.title = "angle distortion (" + std::to_string(report.valid) + " triangles)";
-  a.x_label = "sigma1 / sigma2";
+  a.x_label = "\u03c3\u2081 / \u03c3\u2082";  // sigma1 / sigma2
   PlotOptions r;
   r.title = "area distortion (" + std::to_string(report.valid) + " triangles)";
   r.x_label = "log area ratio";
   const std::vector<std::string> paths{prefix + "_angle" + ext, prefix + "_area" + ext};
-  if (png) {
-    write_histogram_png(report.angle_histogram, paths[0], a);
-    write_histogram_png(report.area_histogram, paths[1], r);
-  } else {
-    write_histogram_svg(report.angle_histogram, paths[0], a);
-    write_histogram_svg(report.area_histogram, paths[1], r);
-  }
+  detail::write_scene(histogram_scene(report.angle_histogram, a), format, paths[0], "histogram");
+  detail::write_scene(histogram_scene(report.area_histogram, r), format, paths[1], "histogram");
   return paths;
 }
 

@@ -1,13 +1,12 @@
-// Domain pictures: options, the uv -> picture transform, input checks, and the raster
-// (render_domain). The raster is drawn serially in a fixed order (triangulation, flipped
-// triangles, network lines), in floating point, quantized once at the end, so the image is
-// the same for any thread count.
+// Domain pictures: options, the uv -> picture transform, input checks, and the one drawing
+// code (draw_domain) that gives the raster, the SVG and the PDF through Cairo. Drawing is
+// serial and in a fixed order (triangulation, flipped triangles, network lines), so the
+// bytes are the same for any thread count.
 //
-// Lines are anti-aliased by coverage: a pixel at distance d from the segment (round caps)
-// gets opacity clamp(w/2 + 1/2 - d, 0, 1) for a width w >= 1 (a box-filtered line), and
-// w * clamp(1 - d, 0, 1) for thinner lines (a one-pixel line at reduced intensity).
-// Triangles are filled by 4 x 4 samples per pixel and outlined by a one-pixel line, so
-// that a flipped triangle smaller than a pixel still shows.
+// Speed: the triangulation of a million triangles is about 1.5 million edges. The raster
+// strokes it without round caps and with Cairo's fast anti-aliasing (4 x 4 samples, ample
+// for lines of half a pixel), in paths of a few thousand edges (one giant path is slower and
+// holds all its edges in memory at once).
 #include "isoparam/render.hpp"
 
 #include <tbb/parallel_sort.h>
@@ -17,10 +16,12 @@
 #include <limits>
 #include <string>
 
+#include "detail/canvas.hpp"
+#include "detail/render_util.hpp"
+#include "isoparam/detail/image_io.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/format.hpp"
 #include "isoparam/quality.hpp"
-#include "detail/render_util.hpp"
 
 namespace isoparam {
 
@@ -129,98 +130,84 @@ std::vector<std::uint32_t> flipped_to_mark(const TriMesh& mesh, std::span<const 
 
 namespace {
 
-struct Canvas {
-  std::uint32_t w, h;
-  std::vector<float> rgb;  // 3 per pixel, 0..255
+constexpr std::size_t kBatch = 4096;  // edges or triangles per path
 
-  void blend(std::int64_t x, std::int64_t y, const Rgb& c, double a) {
-    if (x < 0 || y < 0 || x >= w || y >= h || !(a > 0.0)) return;
-    const auto alpha = static_cast<float>(std::min(a, 1.0));
-    float* p = &rgb[(static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)) * 3];
-    for (int k = 0; k < 3; ++k) p[k] += alpha * (static_cast<float>(c[k]) - p[k]);
+void draw_domain(detail::Canvas& cv, const TriMesh& mesh, std::span<const Vec2> uv,
+                 const DomainLines& lines, const DomainPictureOptions& options) {
+  cairo_t* cr = cv.cairo();
+  const DomainTransform tf = domain_transform(uv, options);
+  cv.paint(options.background);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  auto at = [&](std::uint32_t v) { return tf.apply(uv[v]); };
+
+  if (options.draw_triangulation) {
+    const auto edges = detail::unique_edges(mesh);
+    cairo_save(cr);
+    if (cv.format() == PictureFormat::Png) cairo_set_antialias(cr, CAIRO_ANTIALIAS_FAST);
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+    cairo_set_line_width(cr, options.triangulation_width);
+    cv.set_color(options.triangulation_color);
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+      const auto a = at(edges[e][0]), b = at(edges[e][1]);
+      cairo_move_to(cr, a[0], a[1]);
+      cairo_line_to(cr, b[0], b[1]);
+      if ((e + 1) % kBatch == 0 || e + 1 == edges.size()) cairo_stroke(cr);
+    }
+    cairo_restore(cr);
   }
-};
-
-// Squared distance from p to the segment a + t (b - a), t in [0, 1]; inv_len2 = 1 / |b - a|^2
-// (0 for a point).
-inline double segment_distance2(double px, double py, double ax, double ay, double dx, double dy,
-                                double inv_len2) {
-  const double t = std::clamp(((px - ax) * dx + (py - ay) * dy) * inv_len2, 0.0, 1.0);
-  const double qx = px - (ax + t * dx), qy = py - (ay + t * dy);
-  return qx * qx + qy * qy;
-}
-
-// Draws segment a-b of width w (pixels) in colour c; work linear in the segment's length.
-void draw_segment(Canvas& cv, std::array<double, 2> a, std::array<double, 2> b, double w,
-                  const Rgb& c) {
-  const double reach = w < 1.0 ? 1.0 : 0.5 * w + 0.5;  // coverage is zero beyond
-  auto coverage = [&](double d) {
-    return w < 1.0 ? w * std::clamp(1.0 - d, 0.0, 1.0) : std::clamp(0.5 * w + 0.5 - d, 0.0, 1.0);
-  };
-  // Iterate along the major axis (m), scanning a band across it (n).
-  const bool major_x = std::abs(b[0] - a[0]) >= std::abs(b[1] - a[1]);
-  const int m = major_x ? 0 : 1, n = 1 - m;
-  const double dm = b[m] - a[m], dn = b[n] - a[n];
-  const double slope = dm != 0.0 ? dn / dm : 0.0;
-  // A pixel centre within `reach` of the segment lies within reach / cos(angle) of the
-  // segment's line across the major axis.
-  const double band = reach * std::sqrt(1.0 + slope * slope);
-  const double mlo = std::min(a[m], b[m]), mhi = std::max(a[m], b[m]);
-  const double dx = b[0] - a[0], dy = b[1] - a[1];
-  const double len2 = dx * dx + dy * dy;
-  const double inv_len2 = len2 > 0.0 ? 1.0 / len2 : 0.0;
-  const double reach2 = reach * reach;
-  const double limit_m = static_cast<double>(major_x ? cv.w : cv.h);
-  const double limit_n = static_cast<double>(major_x ? cv.h : cv.w);
-  const auto i0 = static_cast<std::int64_t>(std::floor(std::max(mlo - reach, 0.0)));
-  const auto i1 = static_cast<std::int64_t>(std::ceil(std::min(mhi + reach, limit_m)));
-  for (std::int64_t i = i0; i < i1; ++i) {
-    const double cm = static_cast<double>(i) + 0.5;
-    const double on = a[n] + slope * (std::clamp(cm, mlo, mhi) - a[m]);
-    const auto j0 = static_cast<std::int64_t>(std::floor(std::max(on - band - 0.5, 0.0)));
-    const auto j1 = static_cast<std::int64_t>(std::floor(std::min(on + band - 0.5, limit_n))) + 1;
-    for (std::int64_t j = j0; j < j1; ++j) {
-      const double cn = static_cast<double>(j) + 0.5;
-      const double px = major_x ? cm : cn, py = major_x ? cn : cm;
-      const double d2 = segment_distance2(px, py, a[0], a[1], dx, dy, inv_len2);
-      if (!(d2 < reach2)) continue;
-      const double cov = coverage(std::sqrt(d2));
-      if (cov > 0.0) major_x ? cv.blend(i, j, c, cov) : cv.blend(j, i, c, cov);
+  const std::vector<std::uint32_t> flipped = detail::flipped_to_mark(mesh, uv, options);
+  if (!flipped.empty()) {
+    cairo_set_line_width(cr, 1.0);
+    cv.set_color(options.flipped_color);
+    for (std::size_t k = 0; k < flipped.size(); ++k) {
+      const Triangle& t = mesh.triangles[flipped[k]];
+      const auto a = at(t[0]), b = at(t[1]), c = at(t[2]);
+      cairo_move_to(cr, a[0], a[1]);
+      cairo_line_to(cr, b[0], b[1]);
+      cairo_line_to(cr, c[0], c[1]);
+      cairo_close_path(cr);
+      if ((k + 1) % kBatch == 0 || k + 1 == flipped.size()) {
+        // The outline keeps a flipped triangle smaller than a pixel visible. Flipped
+        // triangles share one orientation, so the nonzero fill is their union.
+        cairo_fill_preserve(cr);
+        cairo_stroke(cr);
+      }
+    }
+  }
+  if (options.draw_lines) {
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+    cairo_set_line_width(cr, options.line_width);
+    for (std::size_t p = 0; p < lines.polylines.size(); ++p) {
+      const auto& line = lines.polylines[p];
+      cv.set_color(options.family_colors[lines.family[p]]);
+      const auto a = at(line[0]);
+      cairo_move_to(cr, a[0], a[1]);
+      for (std::size_t k = 1; k < line.size(); ++k) {
+        const auto b = at(line[k]);
+        cairo_line_to(cr, b[0], b[1]);
+      }
+      if (lines.closed[p]) cairo_close_path(cr);
+      cairo_stroke(cr);
     }
   }
 }
 
-void fill_triangle(Canvas& cv, std::array<double, 2> p0, std::array<double, 2> p1,
-                   std::array<double, 2> p2, const Rgb& c) {
-  const double area = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p1[1] - p0[1]) * (p2[0] - p0[0]);
-  if (area == 0.0) return;
-  const double sgn = area > 0.0 ? 1.0 : -1.0;
-  auto edge = [&](const std::array<double, 2>& a, const std::array<double, 2>& b, double x,
-                  double y) {
-    return sgn * ((b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]));
-  };
-  const auto x0 =
-      static_cast<std::int64_t>(std::floor(std::max(std::min({p0[0], p1[0], p2[0]}), 0.0)));
-  const auto y0 =
-      static_cast<std::int64_t>(std::floor(std::max(std::min({p0[1], p1[1], p2[1]}), 0.0)));
-  const auto x1 = static_cast<std::int64_t>(
-      std::ceil(std::min(std::max({p0[0], p1[0], p2[0]}), static_cast<double>(cv.w))));
-  const auto y1 = static_cast<std::int64_t>(
-      std::ceil(std::min(std::max({p0[1], p1[1], p2[1]}), static_cast<double>(cv.h))));
-  constexpr int kS = 4;
-  for (std::int64_t y = y0; y < y1; ++y)
-    for (std::int64_t x = x0; x < x1; ++x) {
-      int inside = 0;
-      for (int sy = 0; sy < kS; ++sy)
-        for (int sx = 0; sx < kS; ++sx) {
-          const double px = static_cast<double>(x) + (sx + 0.5) / kS;
-          const double py = static_cast<double>(y) + (sy + 0.5) / kS;
-          if (edge(p0, p1, px, py) >= 0.0 && edge(p1, p2, px, py) >= 0.0 &&
-              edge(p2, p0, px, py) >= 0.0)
-            ++inside;
-        }
-      if (inside > 0) cv.blend(x, y, c, static_cast<double>(inside) / (kS * kS));
-    }
+void draw_to(PictureFormat format, const TriMesh& mesh, std::span<const Vec2> uv,
+             const DomainLines& lines, const std::string& path,
+             const DomainPictureOptions& options) {
+  static constexpr const char* kWhat[3] = {"domain SVG", "domain PNG", "domain PDF"};
+  const std::string what = kWhat[static_cast<int>(format)];
+  options.validate();
+  detail::check_picture_inputs(mesh, uv, lines, what + " '" + path + "'");
+  if (format == PictureFormat::Png) {
+    const RgbImage img = render_domain(mesh, uv, lines, options);
+    detail::write_png_rgb8(path, img.width, img.height, img.pixels, what);
+    return;
+  }
+  detail::Canvas cv(format, options.size, options.size, what);
+  cv.set_title("parameter domain");
+  draw_domain(cv, mesh, uv, lines, options);
+  cv.write(path);
 }
 
 }  // namespace
@@ -229,41 +216,29 @@ RgbImage render_domain(const TriMesh& mesh, std::span<const Vec2> uv, const Doma
                        const DomainPictureOptions& options) {
   options.validate();
   detail::check_picture_inputs(mesh, uv, lines, "domain picture");
-  const DomainTransform tf = domain_transform(uv, options);
-  Canvas cv{options.size, options.size, {}};
-  cv.rgb.resize(static_cast<std::size_t>(cv.w) * cv.h * 3);
-  for (std::size_t p = 0; p < cv.rgb.size(); p += 3)
-    for (int k = 0; k < 3; ++k) cv.rgb[p + static_cast<std::size_t>(k)] = options.background[k];
+  detail::Canvas cv(PictureFormat::Png, options.size, options.size, "domain picture");
+  draw_domain(cv, mesh, uv, lines, options);
+  return cv.image();
+}
 
-  if (options.draw_triangulation)
-    for (const auto& e : detail::unique_edges(mesh))
-      draw_segment(cv, tf.apply(uv[e[0]]), tf.apply(uv[e[1]]), options.triangulation_width,
-                   options.triangulation_color);
-  for (std::uint32_t t : detail::flipped_to_mark(mesh, uv, options)) {
-    const Triangle& tri = mesh.triangles[t];
-    const auto a = tf.apply(uv[tri[0]]), b = tf.apply(uv[tri[1]]), c = tf.apply(uv[tri[2]]);
-    fill_triangle(cv, a, b, c, options.flipped_color);
-    draw_segment(cv, a, b, 1.0, options.flipped_color);
-    draw_segment(cv, b, c, 1.0, options.flipped_color);
-    draw_segment(cv, c, a, 1.0, options.flipped_color);
-  }
-  if (options.draw_lines)
-    for (std::size_t p = 0; p < lines.polylines.size(); ++p) {
-      const auto& line = lines.polylines[p];
-      const Rgb& color = options.family_colors[lines.family[p]];
-      const std::size_t segs = lines.closed[p] ? line.size() : line.size() - 1;
-      for (std::size_t s = 0; s < segs; ++s)
-        draw_segment(cv, tf.apply(uv[line[s]]), tf.apply(uv[line[(s + 1) % line.size()]]),
-                     options.line_width, color);
-    }
+void write_domain_svg(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
+                      const std::string& path, const DomainPictureOptions& options) {
+  draw_to(PictureFormat::Svg, mesh, uv, lines, path, options);
+}
 
-  RgbImage img;
-  img.width = cv.w;
-  img.height = cv.h;
-  img.pixels.resize(cv.rgb.size());
-  for (std::size_t p = 0; p < cv.rgb.size(); ++p)
-    img.pixels[p] = static_cast<std::uint8_t>(std::lround(std::clamp(cv.rgb[p], 0.0f, 255.0f)));
-  return img;
+void write_domain_png(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
+                      const std::string& path, const DomainPictureOptions& options) {
+  draw_to(PictureFormat::Png, mesh, uv, lines, path, options);
+}
+
+void write_domain_pdf(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
+                      const std::string& path, const DomainPictureOptions& options) {
+  draw_to(PictureFormat::Pdf, mesh, uv, lines, path, options);
+}
+
+void write_domain_picture(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
+                          const std::string& path, const DomainPictureOptions& options) {
+  draw_to(picture_format(path), mesh, uv, lines, path, options);
 }
 
 }  // namespace isoparam

@@ -1,4 +1,5 @@
-// Plots: ticks, histograms, line plots, the font, and the quality histograms.
+// Plots: ticks, histograms, line plots, the font (real glyphs, measured and drawn alike in
+// every format), and the quality histograms.
 #include "isoparam/plot.hpp"
 
 #include <gtest/gtest.h>
@@ -10,8 +11,9 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/quality.hpp"
-#include "viz/detail/font.hpp"
 #include "resample/resample_test_util.hpp"
+#include "viz/detail/canvas.hpp"
+#include "viz/picture_test_util.hpp"
 
 namespace isoparam {
 namespace {
@@ -20,16 +22,18 @@ std::string tmp(const std::string& name) {
   return std::string(ISOPARAM_TEST_TMP) + "/plot_" + name;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::count;
+using test::slurp;
 
-std::size_t count(const std::string& text, const std::string& what) {
+/// Pixels of `img` inside [x0, x1) x [y0, y1) darker than 128 in every channel: text ink.
+std::size_t ink(const RgbImage& img, std::uint32_t x0, std::uint32_t y0, std::uint32_t x1,
+                std::uint32_t y1) {
   std::size_t n = 0;
-  for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  for (std::uint32_t y = y0; y < y1; ++y)
+    for (std::uint32_t x = x0; x < x1; ++x) {
+      const Rgb c = img.at(x, y);
+      n += c[0] < 128 && c[1] < 128 && c[2] < 128;
+    }
   return n;
 }
 
@@ -76,11 +80,23 @@ TEST(Plot, HistogramSvgAndRaster) {
   o.x_label = "ratio";
   write_histogram_svg(h, tmp("hist.svg"), o);
   const std::string svg = slurp(tmp("hist.svg"));
-  std::size_t nonempty = 0;
+  EXPECT_EQ(test::check_well_formed(svg), "svg");
+  EXPECT_NE(svg.find("viewBox=\"0 0 800 500\""), std::string::npos);
+  EXPECT_EQ(count(svg, "<rect"), 1u);  // the background
+  // One filled path per non-empty bar, in the bar colour.
+  std::size_t nonempty = 0, bars = 0;
   for (std::uint64_t c : h.counts) nonempty += c > 0;
-  EXPECT_EQ(count(svg, "<rect"), nonempty + 1);  // bars and the background
-  EXPECT_NE(svg.find("&lt;test&gt; &amp; more"), std::string::npos);
-  EXPECT_NE(svg.find("above 1"), std::string::npos);
+  for (const test::SvgPath& p : test::svg_paths(svg))
+    bars += p.filled() && test::svg_color(p.style.at("fill")) == o.line_color;
+  EXPECT_EQ(bars, nonempty);
+  // The title is the document's title, escaped, and drawn: one glyph per character.
+  EXPECT_NE(svg.find("<title>sigma1 / sigma2 &lt;test&gt; &amp; more</title>"), std::string::npos);
+  PlotOptions untitled = o;
+  untitled.title.clear();
+  write_histogram_svg(h, tmp("hist_untitled.svg"), untitled);
+  EXPECT_EQ(test::svg_glyphs(svg) - test::svg_glyphs(slurp(tmp("hist_untitled.svg"))),
+            o.title.size());
+
   const RgbImage img = render_histogram(h, o);
   ASSERT_EQ(img.width, 800u);
   ASSERT_EQ(img.height, 500u);
@@ -88,46 +104,88 @@ TEST(Plot, HistogramSvgAndRaster) {
   for (std::uint32_t y = 0; y < img.height; ++y)
     for (std::uint32_t x = 0; x < img.width; ++x) bar += img.at(x, y) == o.line_color;
   EXPECT_GT(bar, 20000u);
+  EXPECT_EQ(img.at(2, 2), o.background);
+  // The title's ink in the top band, centred; none without a title.
+  EXPECT_GT(ink(img, 250, 10, 550, 30), 100u);
+  EXPECT_EQ(ink(render_histogram(h, untitled), 250, 0, 550, 12), 0u);
+  // The out-of-range note ("above 1") in the highlight colour at the top right.
+  std::size_t red = 0;
+  for (std::uint32_t y = 20; y < 60; ++y)
+    for (std::uint32_t x = 500; x < 800; ++x) {
+      const Rgb c = img.at(x, y);
+      red += c[0] > 150 && c[1] < 110 && c[2] < 110;
+    }
+  EXPECT_GT(red, 20u);
   write_histogram_png(h, tmp("hist.png"), o);
-  EXPECT_GT(std::filesystem::file_size(tmp("hist.png")), 1000u);
+  EXPECT_EQ(test::read_png(tmp("hist.png")).pixels, img.pixels);
+  write_histogram_pdf(h, tmp("hist.pdf"), o);
+  test::expect_pdf(slurp(tmp("hist.pdf")));
+  EXPECT_NE(slurp(tmp("hist.pdf")).find("/MediaBox [ 0 0 800 500 ]"), std::string::npos);
+  write_histogram(h, tmp("hist_by_ext.svg"), o);
+  EXPECT_EQ(slurp(tmp("hist_by_ext.svg")), svg);
 }
 
 TEST(Plot, LinePlotSkipsNonFinitePoints) {
   const std::vector<double> x{0, 1, 2, 3, 4}, y{1, 4, std::nan(""), 9, 16};
-  write_line_plot_svg(x, y, tmp("line.svg"), {}, 3);
+  const PlotOptions o;
+  write_line_plot_svg(x, y, tmp("line.svg"), o, 3);
   const std::string svg = slurp(tmp("line.svg"));
-  EXPECT_EQ(count(svg, "<circle"), 4u + 1u);  // finite points plus the highlight
-  EXPECT_NE(svg.find("(3, 9)"), std::string::npos);
+  // The finite points as discs, the highlight as a larger one, the two segments between
+  // finite neighbours.
+  std::size_t points = 0, highlight = 0, segments = 0;
+  for (const test::SvgPath& p : test::svg_paths(svg)) {
+    if (p.filled() && test::svg_color(p.style.at("fill")) == o.point_color) ++points;
+    if (p.filled() && test::svg_color(p.style.at("fill")) == o.highlight_color) ++highlight;
+    if (p.stroked() && test::svg_color(p.style.at("stroke")) == o.line_color &&
+        p.style.at("stroke-width") == "2")
+      ++segments;
+  }
+  EXPECT_EQ(points, 4u);
+  EXPECT_EQ(highlight, 1u);
+  EXPECT_EQ(segments, 2u);
+  // The highlight's label "(3, 9)": six more glyphs than without the highlight.
+  write_line_plot_svg(x, y, tmp("line_plain.svg"), o, -1);
+  EXPECT_EQ(test::svg_glyphs(svg) - test::svg_glyphs(slurp(tmp("line_plain.svg"))), 6u);
+  write_line_plot(x, y, tmp("line.pdf"), o, 3);
+  test::expect_pdf(slurp(tmp("line.pdf")));
   const std::vector<double> bad{1, 2};
   EXPECT_THROW(render_line_plot(x, bad), InvalidInput);
   const std::vector<double> nans{std::nan(""), std::nan("")};
   EXPECT_THROW(render_line_plot(nans, nans), InvalidInput);
-  PlotOptions o;
-  o.width = 100;
-  EXPECT_THROW(render_line_plot(x, y, o), InvalidInput);
+  PlotOptions small;
+  small.width = 100;
+  EXPECT_THROW(render_line_plot(x, y, small), InvalidInput);
+  EXPECT_THROW(write_line_plot(x, y, tmp("line.gif")), InvalidInput);
+  EXPECT_THROW(write_line_plot_pdf(x, y, tmp("no/such/folder/line.pdf")), IoError);
 }
 
-TEST(Plot, FontCoversPrintableAscii) {
-  for (int c = 33; c <= 126; ++c) {
-    int ink = 0;
-    for (int y = 0; y < detail::kGlyphHeight; ++y)
-      for (int x = 0; x < detail::kGlyphWidth; ++x)
-        ink += detail::glyph_pixel(static_cast<char>(c), x, y);
-    EXPECT_GT(ink, 0) << "character " << c;
+TEST(Plot, FontDrawsPrintableAscii) {
+  // Every printable character has ink and an advance; the digits differ from each other.
+  std::vector<std::vector<std::uint8_t>> digits;
+  for (int c = 32; c <= 126; ++c) {
+    const std::string s(1, static_cast<char>(c));
+    EXPECT_GT(detail::text_advance(s, 20.0), 3.0) << "character " << c;
+    detail::Canvas cv(PictureFormat::Png, 40, 40, "font test");
+    cv.paint({255, 255, 255});
+    cv.text(10, 20, s, 24.0, {0, 0, 0}, -1, false);
+    const RgbImage img = cv.image();
+    if (c == ' ')
+      EXPECT_EQ(ink(img, 0, 0, 40, 40), 0u);
+    else
+      EXPECT_GT(ink(img, 0, 0, 40, 40), 3u) << "character " << c;
+    if (c >= '0' && c <= '9') digits.push_back(img.pixels);
   }
-  for (int y = 0; y < detail::kGlyphHeight; ++y)
-    for (int x = 0; x < detail::kGlyphWidth; ++x) EXPECT_FALSE(detail::glyph_pixel(' ', x, y));
-  // Distinct glyphs for the characters of numbers.
-  const std::string digits = "0123456789.-+e";
   for (std::size_t i = 0; i < digits.size(); ++i)
-    for (std::size_t j = i + 1; j < digits.size(); ++j) {
-      bool same = true;
-      for (int y = 0; y < detail::kGlyphHeight; ++y)
-        for (int x = 0; x < detail::kGlyphWidth; ++x)
-          same =
-              same && detail::glyph_pixel(digits[i], x, y) == detail::glyph_pixel(digits[j], x, y);
-      EXPECT_FALSE(same) << digits[i] << " and " << digits[j];
-    }
+    for (std::size_t j = i + 1; j < digits.size(); ++j) EXPECT_NE(digits[i], digits[j]);
+  // Advances add up along a line, and scale with the size.
+  EXPECT_NEAR(detail::text_advance("ab", 20.0),
+              detail::text_advance("a", 20.0) + detail::text_advance("b", 20.0), 1e-9);
+  EXPECT_NEAR(detail::text_advance("0.25", 40.0), 2 * detail::text_advance("0.25", 20.0), 1e-6);
+  // Invalid UTF-8 and control characters are drawn as '?', valid UTF-8 kept.
+  EXPECT_EQ(detail::printable_utf8("a\xff\x01"
+                                   "b\xc3\xa9\xe2\x82"),
+            "a??b\xc3\xa9??");
+  EXPECT_EQ(detail::printable_utf8("\xc0\xaf"), "??");  // overlong
 }
 
 TEST(Plot, QualityHistograms) {
@@ -141,7 +199,12 @@ TEST(Plot, QualityHistograms) {
       EXPECT_GT(std::filesystem::file_size(p), 500u);
     }
   }
-  EXPECT_NE(slurp(tmp("quality_angle.svg")).find("angle distortion"), std::string::npos);
+  EXPECT_NE(slurp(tmp("quality_angle.svg")).find("<title>angle distortion"), std::string::npos);
+  const std::vector<std::string> pdf =
+      write_quality_histograms(q, tmp("quality"), PictureFormat::Pdf);
+  EXPECT_EQ(pdf, (std::vector<std::string>{tmp("quality_angle.pdf"), tmp("quality_area.pdf")}));
+  for (const std::string& p : pdf) test::expect_pdf(slurp(p));
+  EXPECT_TRUE(test::pdf_title_starts(slurp(pdf[1]), "area distortion ("));
 }
 
 }  // namespace

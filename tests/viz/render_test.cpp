@@ -1,21 +1,20 @@
 // Domain pictures: the PNG decodes (read back with libpng) to the rendered raster, with the
 // family colours on the lines, grey on the triangulation, red in flipped triangles and the
-// background elsewhere; the SVG is well formed, has one element per network line and keeps
-// the uv coordinates exactly; bad input and unwritable paths throw.
+// background elsewhere; the SVG is well formed, has its viewBox, one stroked path per network
+// line in its family's colour at the picture positions of the uv points, the triangulation's
+// edges once each, and the flipped triangles filled; the PDF is one page; all three are the
+// same bytes for any number of threads; bad input and unwritable paths throw.
 #include "isoparam/render.hpp"
 
 #include <gtest/gtest.h>
-#include <png.h>
+#include <tbb/task_arena.h>
 
-#include <charconv>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "isoparam/error.hpp"
 #include "isoparam/quality.hpp"
+#include "viz/picture_test_util.hpp"
 
 namespace isoparam {
 namespace {
@@ -61,39 +60,8 @@ DomainPictureOptions small_picture() {
 
 std::string tmp(const std::string& name) { return std::string(ISOPARAM_TEST_TMP) + "/" + name; }
 
-RgbImage read_png(const std::string& path) {
-  png_image image;
-  std::memset(&image, 0, sizeof image);
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&image, path.c_str())) {
-    ADD_FAILURE() << "libpng cannot read " << path << ": " << image.message;
-    return {};
-  }
-  image.format = PNG_FORMAT_RGB;
-  RgbImage img;
-  img.width = image.width;
-  img.height = image.height;
-  img.pixels.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, img.pixels.data(), 0, nullptr)) {
-    ADD_FAILURE() << "libpng cannot decode " << path << ": " << image.message;
-    png_image_free(&image);
-    return {};
-  }
-  return img;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
-  return n;
-}
+using test::count;
+using test::slurp;
 
 TEST(DomainPicture, TransformFitsTheBoundingBox) {
   const Scene s = make_scene();
@@ -111,7 +79,7 @@ TEST(DomainPicture, PngHasTheColoursWhereTheLinesAre) {
   const std::string path = tmp("domain_lines.png");
   std::filesystem::remove(path);
   write_domain_png(s.mesh, s.uv, s.lines, path, o);
-  const RgbImage img = read_png(path);
+  const RgbImage img = test::read_png(path);
   ASSERT_EQ(img.width, 256u);
   ASSERT_EQ(img.height, 256u);
   EXPECT_EQ(img.pixels, render_domain(s.mesh, s.uv, s.lines, o).pixels);
@@ -171,88 +139,125 @@ TEST(DomainPicture, FlippedTrianglesAreRed) {
   opt.mark_flipped = false;
   const RgbImage plain = render_domain(s.mesh, s.uv, s.lines, opt);
   for (std::size_t p = 0; p < plain.pixels.size(); ++p) ASSERT_EQ(plain.pixels[p], 255);
-  // The SVG has one polygon per flipped triangle.
+  // The SVG fills them in one path (a batch) and outlines them in another.
   const std::string path = tmp("domain_flipped.svg");
   write_domain_svg(s.mesh, s.uv, s.lines, path, small_picture());
-  EXPECT_EQ(count(slurp(path), "<polygon"), o.flipped.size());
-}
-
-// Checks that the tags nest properly; returns the root element's name.
-std::string check_well_formed(const std::string& doc) {
-  std::vector<std::string> stack;
-  std::string root;
-  std::size_t p = 0;
-  while ((p = doc.find('<', p)) != std::string::npos) {
-    const std::size_t e = doc.find('>', p);
-    if (e == std::string::npos) {
-      ADD_FAILURE() << "unterminated tag at " << p;
-      return {};
+  std::size_t fills = 0, outlines = 0;
+  for (const test::SvgPath& p : test::svg_paths(slurp(path))) {
+    if (p.filled() && test::svg_color(p.style.at("fill")) == opt.flipped_color) {
+      ++fills;
+      EXPECT_EQ(count(p.d, "Z"), o.flipped.size());
     }
-    const std::string tag = doc.substr(p + 1, e - p - 1);
-    p = e + 1;
-    if (count(tag, "\"") % 2 != 0) ADD_FAILURE() << "unbalanced quotes in <" << tag << ">";
-    if (tag[0] == '?') continue;
-    if (tag[0] == '/') {
-      if (stack.empty() || stack.back() != tag.substr(1)) {
-        ADD_FAILURE() << "mismatched </" << tag.substr(1) << ">";
-        return {};
-      }
-      stack.pop_back();
-      continue;
+    if (p.stroked() && test::svg_color(p.style.at("stroke")) == opt.flipped_color) {
+      ++outlines;
+      EXPECT_EQ(p.style.at("stroke-width"), "1");
     }
-    const std::string name = tag.substr(0, tag.find_first_of(" />"));
-    if (stack.empty()) {
-      if (!root.empty()) ADD_FAILURE() << "two root elements";
-      root = name;
-    }
-    if (tag.back() != '/') stack.push_back(name);
   }
-  EXPECT_TRUE(stack.empty()) << "unclosed <" << (stack.empty() ? "" : stack.back()) << ">";
-  return root;
+  EXPECT_EQ(fills, 1u);
+  EXPECT_EQ(outlines, 1u);
 }
 
-std::vector<double> numbers_of(const std::string& text) {
-  std::vector<double> out;
-  const char* p = text.data();
-  const char* end = p + text.size();
-  while (p < end) {
-    while (p < end && *p == ' ') ++p;
-    if (p == end) break;
-    double x = 0;
-    const auto r = std::from_chars(p, end, x);
-    if (r.ec != std::errc()) break;
-    out.push_back(x);
-    p = r.ptr;
-  }
-  return out;
-}
-
-TEST(DomainPicture, SvgIsWellFormedWithOnePolylinePerLine) {
+TEST(DomainPicture, SvgHasOnePathPerLineAtThePicturePositions) {
   Scene s = make_scene();
-  // Coordinates that need all 17 digits.
-  s.uv[vid(1, 2)] = {0.25 + 1.0 / 3e3, 0.5 - 1e-9 / 7};
+  // Corners at every vertex of the lines (Cairo joins collinear segments into one).
+  s.uv[vid(1, 2)] = {0.26, 0.51};
+  s.uv[vid(3, 2)] = {0.75, 0.49};
+  const DomainPictureOptions o = small_picture();
   const std::string path = tmp("domain.svg");
-  write_domain_svg(s.mesh, s.uv, s.lines, path, small_picture());
+  write_domain_svg(s.mesh, s.uv, s.lines, path, o);
   const std::string doc = slurp(path);
-  EXPECT_EQ(check_well_formed(doc), "svg");
-  EXPECT_EQ(count(doc, "<polyline"), s.lines.polylines.size());
-  EXPECT_EQ(count(doc, "<path"), 1u);
-  EXPECT_EQ(count(doc, "<polygon"), 0u);
-  // The triangulation path has each edge once: 40 grid edges + 16 diagonals.
-  const std::size_t d0 = doc.find(" d=\"") + 4;
-  EXPECT_EQ(count(doc.substr(d0, doc.find('"', d0) - d0), "M"), 56u);
-  // The first polyline's points are the uv values, exactly.
-  const std::size_t p0 = doc.find("points=\"", doc.find("<polyline")) + 8;
-  const std::vector<double> xy = numbers_of(doc.substr(p0, doc.find('"', p0) - p0));
-  ASSERT_EQ(xy.size(), 2 * s.lines.polylines[0].size());
-  for (std::size_t k = 0; k < s.lines.polylines[0].size(); ++k) {
-    EXPECT_EQ(xy[2 * k], s.uv[s.lines.polylines[0][k]][0]);
-    EXPECT_EQ(xy[2 * k + 1], s.uv[s.lines.polylines[0][k]][1]);
+  EXPECT_EQ(test::check_well_formed(doc), "svg");
+  EXPECT_NE(doc.find("viewBox=\"0 0 256 256\""), std::string::npos);
+  EXPECT_NE(doc.find("<title>parameter domain</title>"), std::string::npos);
+  EXPECT_EQ(count(doc, "<rect"), 1u);  // the background
+  const std::vector<test::SvgPath> paths = test::svg_paths(doc);
+  // The triangulation (each of its 40 grid edges and 16 diagonals once), then the lines.
+  ASSERT_EQ(paths.size(), 1u + s.lines.polylines.size());
+  EXPECT_EQ(test::svg_color(paths[0].style.at("stroke")), o.triangulation_color);
+  EXPECT_EQ(paths[0].subpaths(), 56u);
+  EXPECT_EQ(count(paths[0].d, "L"), 56u);
+  const DomainTransform tf = domain_transform(s.uv, o);
+  for (std::size_t l = 0; l < s.lines.polylines.size(); ++l) {
+    const test::SvgPath& p = paths[1 + l];
+    ASSERT_TRUE(p.stroked());
+    EXPECT_FALSE(p.filled());
+    EXPECT_EQ(test::svg_color(p.style.at("stroke")), o.family_colors[s.lines.family[l]]);
+    EXPECT_EQ(p.style.at("stroke-width"), "3");
+    EXPECT_EQ(p.style.at("stroke-linecap"), "round");
+    EXPECT_EQ(p.subpaths(), s.lines.closed[l] ? 2u : 1u);  // "Z M" after a closed one
+    // The points are the uv points' picture positions (Cairo keeps 1/256 pixel).
+    const std::vector<double> xy = test::numbers_of(p.d);
+    const auto& line = s.lines.polylines[l];
+    // A closed path ends "Z M x0 y0".
+    ASSERT_EQ(xy.size(), 2 * line.size() + (s.lines.closed[l] ? 2 : 0));
+    for (std::size_t k = 0; k < line.size(); ++k) {
+      const auto q = tf.apply(s.uv[line[k]]);
+      EXPECT_NEAR(xy[2 * k], q[0], 1.0 / 256);
+      EXPECT_NEAR(xy[2 * k + 1], q[1], 1.0 / 256);
+    }
+    EXPECT_EQ(count(p.d, "Z"), s.lines.closed[l] ? 1u : 0u);
   }
-  // The closed square repeats its first point: 5 points.
-  const std::size_t p2 = doc.find("points=\"", doc.rfind("<polyline")) + 8;
-  EXPECT_EQ(numbers_of(doc.substr(p2, doc.find('"', p2) - p2)).size(), 10u);
-  EXPECT_NE(doc.find("matrix(224 0 0 -224 16 240)"), std::string::npos);
+  // Nothing to draw but the background.
+  DomainPictureOptions none = o;
+  none.draw_lines = false;
+  none.draw_triangulation = false;
+  write_domain_svg(s.mesh, s.uv, s.lines, path, none);
+  EXPECT_TRUE(test::svg_paths(slurp(path)).empty());
+}
+
+TEST(DomainPicture, PdfAndPictureByExtension) {
+  const Scene s = make_scene();
+  const DomainPictureOptions o = small_picture();
+  const std::string pdf = tmp("domain.pdf");
+  write_domain_pdf(s.mesh, s.uv, s.lines, pdf, o);
+  const std::string doc = slurp(pdf);
+  test::expect_pdf(doc);
+  EXPECT_NE(doc.find("/MediaBox [ 0 0 256 256 ]"), std::string::npos);
+  EXPECT_TRUE(test::pdf_title_starts(doc, "parameter domain"));
+  // By extension, any case: the same bytes as the named writers.
+  for (const char* name : {"pick.PDF", "pick.svg", "pick.png"}) {
+    const std::string p = tmp(name);
+    write_domain_picture(s.mesh, s.uv, s.lines, p, o);
+    const std::string ref = tmp(std::string("ref_") + name);
+    switch (picture_format(p)) {
+      case PictureFormat::Pdf:
+        write_domain_pdf(s.mesh, s.uv, s.lines, ref, o);
+        break;
+      case PictureFormat::Svg:
+        write_domain_svg(s.mesh, s.uv, s.lines, ref, o);
+        break;
+      case PictureFormat::Png:
+        write_domain_png(s.mesh, s.uv, s.lines, ref, o);
+        break;
+    }
+    EXPECT_EQ(slurp(p), slurp(ref)) << name;
+  }
+  EXPECT_THROW(picture_format("a.jpg"), InvalidInput);
+  EXPECT_THROW(picture_format("svg"), InvalidInput);
+  EXPECT_THROW(write_domain_picture(s.mesh, s.uv, s.lines, tmp("a.tiff"), o), InvalidInput);
+  EXPECT_FALSE(std::filesystem::exists(tmp("a.tiff")));
+}
+
+TEST(DomainPicture, SameBytesForAnyThreadCount) {
+  Scene s = make_scene();
+  s.uv[vid(2, 2)] = {0.95, 0.6};  // flipped triangles too
+  const DomainPictureOptions o = small_picture();
+  auto draw = [&](int threads, const std::string& tag) {
+    std::vector<std::string> out;
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      for (const char* ext : {".svg", ".png", ".pdf"}) {
+        const std::string p = tmp("threads_" + tag + ext);
+        write_domain_picture(s.mesh, s.uv, s.lines, p, o);
+        out.push_back(slurp(p));
+      }
+    });
+    return out;
+  };
+  const std::vector<std::string> one = draw(1, "1");
+  EXPECT_EQ(one, draw(2, "2"));
+  EXPECT_EQ(one, draw(tbb::this_task_arena::max_concurrency(), "all"));
+  EXPECT_EQ(one, draw(1, "again"));
 }
 
 TEST(DomainPicture, BadInputAndUnwritablePathsThrow) {
@@ -281,8 +286,10 @@ TEST(DomainPicture, BadInputAndUnwritablePathsThrow) {
   const std::string missing = tmp("no/such/folder");
   EXPECT_THROW(write_domain_svg(s.mesh, s.uv, s.lines, missing + "/a.svg", {}), IoError);
   EXPECT_THROW(write_domain_png(s.mesh, s.uv, s.lines, missing + "/a.png", {}), IoError);
+  EXPECT_THROW(write_domain_pdf(s.mesh, s.uv, s.lines, missing + "/a.pdf", {}), IoError);
   EXPECT_FALSE(std::filesystem::exists(missing + "/a.svg"));
   EXPECT_FALSE(std::filesystem::exists(missing + "/a.png"));
+  EXPECT_FALSE(std::filesystem::exists(missing + "/a.pdf"));
 }
 
 }  // namespace

@@ -81,10 +81,11 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
                "Do not cut handles or join boundary loops (a piece that is not a disk is an "
                "error)")
       ->group(group);
-  cmd.add_option("--picture,--charts-picture", out.picture,
-                 "Write the packed parameter domain of all charts as .svg or .png (the 4*-network "
-                 "lines of every chart, flipped triangles in red; above 20000 triangles without "
-                 "the triangulation, on a larger canvas)")
+  cmd.add_option(
+         "--picture,--charts-picture", out.picture,
+         "Write the packed parameter domain of all charts as .svg, .png or .pdf (the 4*-network "
+         "lines of every chart, flipped triangles in red; above 20000 triangles without "
+         "the triangulation, on a larger canvas)")
       ->group(group);
 }
 

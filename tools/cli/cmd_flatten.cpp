@@ -1,9 +1,10 @@
 // `isoparam flatten [INPUT] --iso T [--alpha A] [--boundary disk|square] [--solver NAME]
 //   [--component K] [--crop x0:x1,y0:y1,z0:z1] [--threads N] -o OUT.obj [--report R.json]
-//   [--svg P.svg] [--png P.png]`: the paper's parameterization of a disk-shaped isosurface,
-// and with --disks auto (or any of --cut-plane, --close-tunnels, --smooth) the whole chain
-// from any isosurface to packed charts. With no INPUT: the paper's Example 1 (32^3) to
-// example1.obj. The OBJ has v in world coordinates and one vt per v in the same order.
+//   [--svg P.svg] [--png P.png] [--pdf P.pdf]`: the paper's parameterization of a
+// disk-shaped isosurface, and with --disks auto (or any of --cut-plane, --close-tunnels,
+// --smooth) the whole chain from any isosurface to packed charts. With no INPUT: the
+// paper's Example 1 (32^3) to example1.obj. The OBJ has v in world coordinates and one vt
+// per v in the same order.
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -43,6 +44,7 @@ struct FlattenArgs {
   std::string report;
   std::string svg;
   std::string png;
+  std::string pdf;
   double tolerance = 1e-10;
   std::int64_t max_iterations = 1'000'000;
   double max_seconds = 600.0;
@@ -96,6 +98,8 @@ int run_flatten(FlattenArgs& a) {
     throw UsageError("flatten: --svg path '" + a.svg + "' must end in .svg");
   if (!a.png.empty() && lower_ext(a.png) != ".png")
     throw UsageError("flatten: --png path '" + a.png + "' must end in .png");
+  if (!a.pdf.empty() && lower_ext(a.pdf) != ".pdf")
+    throw UsageError("flatten: --pdf path '" + a.pdf + "' must end in .pdf");
 
   const ThreadLimit limit(a.threads);
   const Input in = load_input(input_spec, a.raw);
@@ -136,8 +140,9 @@ int run_flatten(FlattenArgs& a) {
   opt.param.max_seconds = a.max_seconds;
 
   if (disk_chain_requested(a.disk)) {
-    if (!a.svg.empty() || !a.png.empty())
-      throw UsageError("flatten: with --disks, draw the packed charts with --picture P.svg|P.png");
+    if (!a.svg.empty() || !a.png.empty() || !a.pdf.empty())
+      throw UsageError(
+          "flatten: with --disks, draw the packed charts with --picture P.svg|P.png|P.pdf");
     const DisksOptions d = make_disks_options(a.disk, opt.crop, opt.param, opt.mc);
     return run_disks(*in.field, iso, d, a.disk, output, a.report, std::cout);
   }
@@ -175,10 +180,11 @@ int run_flatten(FlattenArgs& a) {
   w.uv = res.uv;
   if (ext == ".ply") w.tags = res.surface.tags;
   write_mesh(res.surface.mesh, output, w);
-  if (!a.svg.empty() || !a.png.empty()) {
+  if (!a.svg.empty() || !a.png.empty() || !a.pdf.empty()) {
     const DomainLines lines = domain_lines(res.surface.mesh, res.surface.tags);
     if (!a.svg.empty()) write_domain_svg(res.surface.mesh, res.uv, lines, a.svg);
     if (!a.png.empty()) write_domain_png(res.surface.mesh, res.uv, lines, a.png);
+    if (!a.pdf.empty()) write_domain_pdf(res.surface.mesh, res.uv, lines, a.pdf);
   }
   std::string report = res.report_json();
   std::string resample_line;
@@ -236,7 +242,8 @@ int run_flatten(FlattenArgs& a) {
   o << "  threads   " << limit.threads() << "; total " << seconds_text(res.timings.total)
     << " + writing " << seconds_text(write_seconds) << "\n";
   o << "  wrote     " << output << (a.report.empty() ? "" : ", " + a.report)
-    << (a.svg.empty() ? "" : ", " + a.svg) << (a.png.empty() ? "" : ", " + a.png) << "\n";
+    << (a.svg.empty() ? "" : ", " + a.svg) << (a.png.empty() ? "" : ", " + a.png)
+    << (a.pdf.empty() ? "" : ", " + a.pdf) << "\n";
   std::cout << o.str() << std::flush;
   return s.converged ? kExitOk : kExitFailure;
 }
@@ -281,6 +288,7 @@ Subcommand add_flatten_command(CLI::App& root) {
   sub->add_option("--report", args->report, "Write the JSON report here");
   sub->add_option("--svg", args->svg, "Picture of the parameter domain with the 4*-network (SVG)");
   sub->add_option("--png", args->png, "The same picture as PNG");
+  sub->add_option("--pdf", args->pdf, "The same picture as PDF");
   sub->add_option("--tolerance", args->tolerance, "Relative residual to reach (default 1e-10)");
   sub->add_option("--max-iterations", args->max_iterations, "Iteration cap of iterative solvers");
   sub->add_option("--max-seconds", args->max_seconds, "Time cap of the solve");

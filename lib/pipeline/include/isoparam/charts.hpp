@@ -80,8 +80,8 @@ PackedCharts pack_charts(std::span<const Chart> charts, const PackOptions& optio
 /// The packed mesh as OBJ (v, one vt per v, f) or PLY (with tags and uv), by extension.
 void write_charts_mesh(const PackedCharts& packed, const std::string& path, bool binary_ply = true);
 
-/// The packed domain as a picture (.svg or .png by extension): each chart's triangulation,
-/// 4*-network lines and flipped triangles, as write_domain_svg / write_domain_png draw them.
+/// The packed domain as a picture (.svg, .png or .pdf by extension): each chart's
+/// triangulation, 4*-network lines and flipped triangles, as write_domain_picture() draws them.
 void write_charts_picture(const PackedCharts& packed, const std::string& path,
                           const DomainPictureOptions& options = {});
 

@@ -1,8 +1,8 @@
 #pragma once
 // Small plots without a display: a line plot (x against y, points and a polyline) and a
-// histogram (bars), as SVG (text, exact values) or as an RGB raster / PNG drawn with a
-// built-in 5 x 7 pixel font. Axes get "nice" ticks (1, 2, 5 times a power of ten) with
-// labels. Drawing is serial and in a fixed order: the same picture for any thread count.
+// histogram (bars), laid out once and drawn through Cairo as SVG, PDF or an RGB raster / PNG,
+// with text in DejaVu Sans. Axes get "nice" ticks (1, 2, 5 times a power of ten) with
+// labels. Drawing is serial and in a fixed order: the same bytes for any thread count.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -25,7 +25,8 @@ struct PlotOptions {
   Rgb highlight_color{214, 39, 40};  ///< the marked point / the out-of-range counts
   double line_width = 2.0;           ///< pixels, in (0, 16]
   double point_radius = 3.5;         ///< pixels, in [0, 32]
-  /// Raster text scale (font pixels per screen pixel), in [1, 8].
+  /// Text size: the font's em is 7 * font_scale pixels (cap height about 5 * font_scale);
+  /// in [1, 8].
   std::uint32_t font_scale = 2;
   void validate() const;
 };
@@ -41,6 +42,12 @@ RgbImage render_line_plot(std::span<const double> x, std::span<const double> y,
 void write_line_plot_png(std::span<const double> x, std::span<const double> y,
                          const std::string& path, const PlotOptions& options = {},
                          std::int64_t highlight = -1);
+void write_line_plot_pdf(std::span<const double> x, std::span<const double> y,
+                         const std::string& path, const PlotOptions& options = {},
+                         std::int64_t highlight = -1);
+/// One of the three above by the path's extension (picture_format()).
+void write_line_plot(std::span<const double> x, std::span<const double> y, const std::string& path,
+                     const PlotOptions& options = {}, std::int64_t highlight = -1);
 
 /// Counts of `values` in `bins` equal bins over [lo, hi) (as quality.hpp's Histogram:
 /// below lo / at or above hi counted apart; NaN counted in neither, skipped). Throws
@@ -53,18 +60,26 @@ void write_histogram_svg(const Histogram& histogram, const std::string& path,
 RgbImage render_histogram(const Histogram& histogram, const PlotOptions& options = {});
 void write_histogram_png(const Histogram& histogram, const std::string& path,
                          const PlotOptions& options = {});
+void write_histogram_pdf(const Histogram& histogram, const std::string& path,
+                         const PlotOptions& options = {});
+/// One of the three above by the path's extension (picture_format()).
+void write_histogram(const Histogram& histogram, const std::string& path,
+                     const PlotOptions& options = {});
 
 /// The angle- and area-distortion histograms of a quality report, written as
 /// `prefix + "_angle.svg"` / `"_area.svg"` (or .png when png is true); returns the paths.
 std::vector<std::string> write_quality_histograms(const QualityReport& report,
                                                   const std::string& prefix, bool png = false);
+/// The same in any picture format (`prefix + "_angle.pdf"`, ...).
+std::vector<std::string> write_quality_histograms(const QualityReport& report,
+                                                  const std::string& prefix, PictureFormat format);
 
 /// "Nice" tick positions covering [lo, hi]: multiples of 1, 2 or 5 times a power of ten,
 /// about `target` of them, all inside [lo, hi]. lo == hi gives {lo}.
 std::vector<double> nice_ticks(double lo, double hi, std::uint32_t target = 6);
 
-/// Writes an RGB raster as an 8-bit PNG. Throws InvalidInput for an inconsistent image,
-/// IoError naming the path (the partial file is removed).
+/// Writes an RGB raster as an 8-bit PNG (the one PNG writer of the pictures, libpng). Throws
+/// InvalidInput for an inconsistent image, IoError naming the path (the partial file is removed).
 void write_rgb_png(const RgbImage& image, const std::string& path);
 
 }  // namespace isoparam

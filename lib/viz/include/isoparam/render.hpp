@@ -1,8 +1,9 @@
 #pragma once
 // Pictures of the parameter domain, like the paper's Fig. 6: the uv triangulation drawn
 // lightly, the 4*-network lines on top in one colour per family (planes x = i, y = j,
-// z = k), and flipped triangles filled red. SVG (vector, uv coordinates written exactly)
-// and PNG (anti-aliased raster through libpng). No display is needed.
+// z = k), and flipped triangles filled red. One drawing code through Cairo gives the SVG,
+// the PDF and the raster (anti-aliased; written as PNG through libpng). No display is
+// needed; the same bytes for any number of threads.
 #include <array>
 #include <cstdint>
 #include <span>
@@ -39,6 +40,12 @@ DomainLines domain_lines(const TriMesh& mesh, std::span<const VertexTag> tags);
 
 using Rgb = std::array<std::uint8_t, 3>;
 
+/// The picture files: vector SVG and PDF, raster PNG.
+enum class PictureFormat : std::uint8_t { Svg, Png, Pdf };
+/// The format of a picture path by its extension (.svg, .png or .pdf, any case). Throws
+/// InvalidInput for another extension.
+PictureFormat picture_format(const std::string& path);
+
 struct DomainPictureOptions {
   std::uint32_t size = 1024;  ///< width and height in pixels (PNG), or SVG user units; [16, 16384]
   std::uint32_t margin = 16;  ///< pixels between the picture's border and the uv bounding box
@@ -66,12 +73,19 @@ struct DomainTransform {
 DomainTransform domain_transform(std::span<const Vec2> uv,
                                  const DomainPictureOptions& options = {});
 
-/// Writes an SVG: one <path> holding the triangulation's edges (each once), one <polygon>
-/// per flipped triangle, one <polyline> per network line (closed ones repeat their first
-/// point), inside a group whose transform maps uv to the picture, so the coordinates are
-/// the uv values in shortest round-trip form. Throws InvalidInput for sizes that do not
-/// match or a non-finite uv, IoError naming the path (the partial file is removed).
+/// The drawing, in order: the background; the triangulation's edges (each once) in paths of
+/// up to 4096 edges; the flipped triangles, filled and outlined one pixel wide, in paths of
+/// up to 4096; one stroked path per network line (closed ones closed). Coordinates are the
+/// picture's pixels (domain_transform()), held by Cairo to 1/256 pixel.
+///
+/// Writes the picture as SVG: a viewBox of size x size user units, one <path> element per
+/// path above (a filled and an outlined one per batch of flipped triangles). Throws
+/// InvalidInput for sizes that do not match or a non-finite uv, IoError naming the path (no
+/// partial file is left).
 void write_domain_svg(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
+                      const std::string& path, const DomainPictureOptions& options = {});
+/// The same picture as PDF (one page of size x size points). Errors as write_domain_svg().
+void write_domain_pdf(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
                       const std::string& path, const DomainPictureOptions& options = {});
 
 /// An RGB raster of the same picture (row-major from the top, 3 bytes per pixel).
@@ -89,5 +103,9 @@ RgbImage render_domain(const TriMesh& mesh, std::span<const Vec2> uv, const Doma
 /// render_domain() written as an 8-bit RGB PNG. Errors as write_domain_svg().
 void write_domain_png(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
                       const std::string& path, const DomainPictureOptions& options = {});
+
+/// write_domain_svg(), _png() or _pdf() by the path's extension (picture_format()).
+void write_domain_picture(const TriMesh& mesh, std::span<const Vec2> uv, const DomainLines& lines,
+                          const std::string& path, const DomainPictureOptions& options = {});
 
 }  // namespace isoparam
