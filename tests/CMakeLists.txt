@@ -22,10 +22,13 @@ foreach(_dir ${_stages})
       add_executable(${_exe} ${_srcs})
       target_link_libraries(${_exe} PRIVATE isoparam::isoparam isoparam_testing
         GTest::gtest GTest::gtest_main GTest::gmock isoparam_warnings
-        Eigen3::Eigen OpenVDB::openvdb nlohmann_json::nlohmann_json TBB::tbb PkgConfig::CAIRO)
+        Eigen3::Eigen OpenVDB::openvdb nlohmann_json::nlohmann_json TBB::tbb)
       target_include_directories(${_exe} PRIVATE ${PROJECT_SOURCE_DIR}/lib)
       if(_stage STREQUAL "cli")
         target_link_libraries(${_exe} PRIVATE PNG::PNG)  # the pictures' pixels are checked
+      endif()
+      if(_stage STREQUAL "viz")  # the picture tests draw through the stage's Cairo canvas
+        target_link_libraries(${_exe} PRIVATE PkgConfig::CAIRO)
       endif()
       gtest_discover_tests(${_exe} TEST_PREFIX "${_stage}." DISCOVERY_TIMEOUT 60
         PROPERTIES ENVIRONMENT "ISOPARAM_BIN_DIR=${PROJECT_BINARY_DIR}")

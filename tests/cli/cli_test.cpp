@@ -617,3 +617,47 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
 
 }  // namespace
 }  // namespace isoparam
+
+namespace isoparam {
+namespace {
+
+// The domain picture options: --svg, --png and --pdf draw the same picture in three files
+// (the SVG's viewBox and the PNG's size are the default 1024 pixels; the PDF is one page);
+// --picture draws the packed charts of --disks auto by its extension; a picture path with
+// the wrong extension is a usage error before anything runs.
+TEST_F(CliTest, FlattenDrawsTheDomainAsSvgPngAndPdf) {
+  const Result r = run("flatten -o e.obj --svg d.svg --png d.png --pdf d.pdf");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string svg = read_text(path("d.svg"));
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("viewBox=\"0 0 1024 1024\""), std::string::npos);
+  std::size_t paths = 0;  // the triangulation, then a path per network line
+  for (std::size_t p = svg.find("<path "); p != std::string::npos; p = svg.find("<path ", p + 1))
+    ++paths;
+  EXPECT_GT(paths, 30u);
+  const std::string png = read_text(path("d.png"));
+  ASSERT_GT(png.size(), 24u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  // IHDR: width and height, big-endian, at bytes 16 and 20.
+  auto be32 = [&](std::size_t o) {
+    return (std::uint32_t{static_cast<unsigned char>(png[o])} << 24) |
+           (std::uint32_t{static_cast<unsigned char>(png[o + 1])} << 16) |
+           (std::uint32_t{static_cast<unsigned char>(png[o + 2])} << 8) |
+           std::uint32_t{static_cast<unsigned char>(png[o + 3])};
+  };
+  EXPECT_EQ(be32(16), 1024u);
+  EXPECT_EQ(be32(20), 1024u);
+  const std::string pdf = read_text(path("d.pdf"));
+  EXPECT_EQ(pdf.rfind("%PDF-", 0), 0u);
+  EXPECT_NE(pdf.find("/MediaBox [ 0 0 1024 1024 ]"), std::string::npos);
+  EXPECT_NE(r.out.find("d.pdf"), std::string::npos);
+  expect_usage_error("flatten -o e.obj --pdf d.png", "--pdf");
+
+  const Result c = run("flatten synthetic:sphere:24 --disks auto -o c.obj --picture c.pdf");
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_EQ(read_text(path("c.pdf")).rfind("%PDF-", 0), 0u);
+  expect_usage_error("flatten synthetic:sphere:24 --disks auto -o c.obj --pdf c.pdf", "--picture");
+}
+
+}  // namespace
+}  // namespace isoparam

@@ -10,6 +10,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/synthetic.hpp"
+#include "viz/picture_test_util.hpp"
 
 namespace isoparam {
 namespace {
@@ -120,24 +121,28 @@ TEST(AlphaSearch, PlotsShowTheCurve) {
       const Rgb c = img.at(x, y);
       line_px += c == o.line_color;
       red_px += c == o.highlight_color;
-      dark_px += c == o.axis_color;
+      dark_px += c[0] < 128 && c[1] < 128 && c[2] < 128;
     }
   EXPECT_GT(line_px, 200u);  // points and segments
   EXPECT_GT(red_px, 20u);    // the best point and its label
-  EXPECT_GT(dark_px, 500u);  // axes, ticks, labels
+  EXPECT_GT(dark_px, 500u);  // axes, ticks, labels (anti-aliased ink)
   const std::string svg = tmp("plot.svg");
   write_alpha_plot_svg(r, svg, o);
-  std::ifstream in(svg);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  std::size_t circles = 0;
-  for (std::size_t p = text.find("<circle"); p != std::string::npos;
-       p = text.find("<circle", p + 1))
-    ++circles;
-  EXPECT_EQ(circles, r.curve.size() + 1);  // every point plus the highlight
-  EXPECT_NE(text.find(">alpha</text>"), std::string::npos);
-  EXPECT_NE(text.find("alpha search: planted"), std::string::npos);
+  const std::string text = test::slurp(svg);
+  std::size_t points = 0, highlights = 0;
+  for (const test::SvgPath& p : test::svg_paths(text)) {
+    if (!p.filled()) continue;
+    points += test::svg_color(p.style.at("fill")) == o.point_color;
+    highlights += test::svg_color(p.style.at("fill")) == o.highlight_color;
+  }
+  EXPECT_EQ(points, r.curve.size());  // every point as a disc
+  EXPECT_EQ(highlights, 1u);          // and the best one marked
+  EXPECT_NE(text.find("<title>alpha search: planted"), std::string::npos);
+  // The x label "alpha" is drawn: four glyphs more than with the label "a".
+  PlotOptions short_label = o;
+  short_label.x_label = "a";
+  write_alpha_plot_svg(r, tmp("plot_a.svg"), short_label);
+  EXPECT_EQ(test::svg_glyphs(text) - test::svg_glyphs(test::slurp(tmp("plot_a.svg"))), 4u);
   write_alpha_plot_png(r, tmp("plot.png"), o);
   std::ifstream png(tmp("plot.png"), std::ios::binary);
   char sig[8] = {};

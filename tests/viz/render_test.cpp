@@ -238,6 +238,42 @@ TEST(DomainPicture, PdfAndPictureByExtension) {
   EXPECT_FALSE(std::filesystem::exists(tmp("a.tiff")));
 }
 
+TEST(DomainPicture, LinesCrossTheRasterBandsWithoutGaps) {
+  // A zigzag line from the bottom left to the top right corner, 40 vertices, crossing every
+  // band of rows; the triangulation and the other lines left out.
+  Scene s = make_scene();
+  DomainLines zig;
+  std::vector<Vec2> uv = s.uv;
+  TriMesh mesh = s.mesh;
+  std::vector<std::uint32_t> line;
+  for (int k = 0; k < 40; ++k) {
+    const double t = k / 39.0;
+    line.push_back(static_cast<std::uint32_t>(uv.size()));
+    uv.push_back({t + (k % 2 ? 0.01 : -0.01), t});
+    mesh.positions.push_back({0, 0, 0});
+  }
+  zig.polylines = {line};
+  zig.family = {1};
+  zig.closed = {false};
+  DomainPictureOptions o = small_picture();
+  o.size = 300;  // bands of 64 rows and a short last one
+  o.draw_triangulation = false;
+  const RgbImage img = render_domain(mesh, uv, zig, o);
+  const DomainTransform tf = domain_transform(uv, o);
+  for (std::uint32_t y = 20; y < 280; ++y) {
+    // The line's centre on this row: between the zigzag's vertices, within a pixel or two.
+    bool hit = false;
+    for (std::uint32_t x = 0; x < 300 && !hit; ++x) hit = img.at(x, y) == o.family_colors[1];
+    ASSERT_TRUE(hit) << "row " << y;
+  }
+  // Outside the line's reach: background.
+  EXPECT_EQ(img.at(250, 250), o.background);
+  EXPECT_EQ(img.at(40, 40), o.background);
+  const auto end = tf.apply(uv[line.back()]);
+  EXPECT_EQ(img.at(static_cast<std::uint32_t>(end[0]), static_cast<std::uint32_t>(end[1])),
+            o.family_colors[1]);
+}
+
 TEST(DomainPicture, SameBytesForAnyThreadCount) {
   Scene s = make_scene();
   s.uv[vid(2, 2)] = {0.95, 0.6};  // flipped triangles too
