@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "isoparam/error.hpp"
 #include "isoparam/quality.hpp"
@@ -186,6 +187,37 @@ TEST(Plot, FontDrawsPrintableAscii) {
                                    "b\xc3\xa9\xe2\x82"),
             "a??b\xc3\xa9??");
   EXPECT_EQ(detail::printable_utf8("\xc0\xaf"), "??");  // overlong
+}
+
+TEST(Plot, ConcurrentPlotsAreTheSameAsSerialOnes) {
+  // Cairo and fontconfig keep process-wide caches (fonts, glyphs): plots drawn on several
+  // threads at once give the bytes of the same plots drawn one after another.
+  const std::vector<double> x{0, 1, 2, 3, 4, 5}, y{3, 1, 4, 1, 5, 9};
+  auto draw = [&](int k, const std::string& tag) {
+    PlotOptions o;
+    o.title = "plot " + std::to_string(k) + " \xce\xb1";  // alpha
+    o.font_scale = static_cast<std::uint32_t>(1 + k % 3);
+    const std::string base = tmp("concurrent_" + tag + std::to_string(k));
+    write_line_plot_svg(x, y, base + ".svg", o, k % 6);
+    write_line_plot_pdf(x, y, base + ".pdf", o, k % 6);
+    return std::vector<std::string>{slurp(base + ".svg"), slurp(base + ".pdf")};
+  };
+  constexpr int kPlots = 8;
+  std::vector<std::vector<std::string>> serial, parallel(kPlots);
+  for (int k = 0; k < kPlots; ++k) serial.push_back(draw(k, "s"));
+  std::vector<RgbImage> rasters(kPlots);
+  std::vector<std::thread> threads;
+  for (int k = 0; k < kPlots; ++k)
+    threads.emplace_back([&, k] {
+      parallel[static_cast<std::size_t>(k)] = draw(k, "p");
+      rasters[static_cast<std::size_t>(k)] = render_line_plot(x, y, {}, k % 6);
+    });
+  for (std::thread& t : threads) t.join();
+  for (int k = 0; k < kPlots; ++k) {
+    EXPECT_EQ(parallel[static_cast<std::size_t>(k)], serial[static_cast<std::size_t>(k)]) << k;
+    EXPECT_EQ(rasters[static_cast<std::size_t>(k)].pixels, render_line_plot(x, y, {}, k % 6).pixels)
+        << k;
+  }
 }
 
 TEST(Plot, QualityHistograms) {
