@@ -50,6 +50,9 @@ __all__ = [
     "write_domain_checkerboard", "write_domain_picture", "write_nrrd", "write_quality_histograms",
     "write_vdb",
 ]
+if hasattr(_core, "ResourceError"):  # where the library has a memory budget
+    ResourceError = _core.ResourceError
+    __all__.append("ResourceError")
 
 
 def read_field(path):

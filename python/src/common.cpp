@@ -216,12 +216,6 @@ bool Call::report(std::string_view stage, double fraction) {
   return !stopped();
 }
 
-void Call::wire(McOptions& mc, const char* stage) {
-  mc.progress = [this, stage](std::int64_t done, std::int64_t total) {
-    return report(stage, total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 1.0);
-  };
-}
-
 void Call::run_erased(const std::function<void()>& body) {
   std::mutex m;
   std::condition_variable cv;

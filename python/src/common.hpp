@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -122,14 +123,60 @@ class Call {
   bool report(std::string_view stage, double fraction);
   bool stopped() const { return stop_.load(std::memory_order_relaxed); }
 
-  /// The hooks of each stage's options, wired to report().
-  void wire(McOptions& mc, const char* stage = "extract");
+  /// The library's one hook type, (stage, fraction) -> bool.
+  using StageHook = std::function<bool(std::string_view, double)>;
+
+  /// The call-wide hook where the options have one (a `progress` member taking
+  /// (stage, fraction): one hook that the call hands to each of its stages); returns
+  /// whether they do. Templates, so the code builds against options with or without it.
   template <class Options>
-  void wire_param(Options& param) {
-    const double tol = param.tolerance;
-    param.progress = [this, tol](std::int64_t, double residual) {
-      return report("solve", solve_fraction(residual, tol));
-    };
+  bool wire_call(Options& o) {
+    if constexpr (requires { o.progress = StageHook{}; }) {
+      o.progress = [this](std::string_view stage, double fraction) {
+        return report(stage, fraction);
+      };
+      return true;
+    } else {
+      return false;
+    }
+  }
+  /// Marching cubes' hook: (bricks done, total), or the one hook type.
+  template <class Mc>
+  void wire_mc(Mc& mc, const char* stage = "extract") {
+    if constexpr (requires { mc.progress = std::function<bool(std::int64_t, std::int64_t)>{}; }) {
+      mc.progress = [this, stage](std::int64_t done, std::int64_t total) {
+        return report(stage,
+                      total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 1.0);
+      };
+    } else {
+      wire_call(mc);
+    }
+  }
+  /// The solvers' hook: (iteration, residual), the fraction estimated from the residual's
+  /// progress toward the tolerance; or the one hook type.
+  template <class Param>
+  void wire_param(Param& param) {
+    if constexpr (requires { param.progress = std::function<bool(std::int64_t, double)>{}; }) {
+      const double tol = param.tolerance;
+      param.progress = [this, tol](std::int64_t, double residual) {
+        return report("solve", solve_fraction(residual, tol));
+      };
+    } else {
+      wire_call(param);
+    }
+  }
+  /// Smoothing's hook: (iteration, energy) out of `max_iterations`; or the one hook type.
+  template <class Shroud>
+  void wire_iterations(Shroud& o, const char* stage, std::int64_t max_iterations) {
+    if constexpr (requires { o.progress = std::function<bool(std::int64_t, double)>{}; }) {
+      o.progress = [this, stage, max_iterations](std::int64_t it, double) {
+        return report(stage, max_iterations > 0
+                                 ? static_cast<double>(it) / static_cast<double>(max_iterations)
+                                 : 1.0);
+      };
+    } else {
+      wire_call(o);
+    }
   }
   static double solve_fraction(double residual, double tolerance);
 

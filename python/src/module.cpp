@@ -4,6 +4,11 @@
 #include "isoparam/alpha_search.hpp"
 #include "isoparam/error.hpp"
 
+namespace isoparam {
+// The memory-budget error, where the library has one (then error.hpp has completed it).
+class ResourceError;
+}  // namespace isoparam
+
 namespace isoparam::python {
 void bind_fields(py::module_& m);
 void bind_pipeline(py::module_& m);
@@ -21,6 +26,29 @@ PyObject* new_exception(py::module_& m, const char* name, py::tuple bases, const
   if (!type) throw py::error_already_set();
   m.add_object(name, py::handle(type));
   return type;
+}
+
+template <class T>
+concept complete_type = requires {
+  sizeof(T);
+};
+
+/// isoparam.ResourceError (a MemoryError) and its translation, where the library has the
+/// budget error E.
+template <class E>
+void bind_resource_error(py::module_& m, py::handle error) {
+  if constexpr (complete_type<E>) {
+    static PyObject* type = new_exception(
+        m, "ResourceError", py::make_tuple(error, py::handle(PyExc_MemoryError)),
+        "A call would exceed its memory budget (the estimate and the budget are in the message).");
+    py::register_exception_translator([](std::exception_ptr p) {
+      try {
+        if (p) std::rethrow_exception(p);
+      } catch (const E& e) {
+        PyErr_SetString(type, e.what());
+      }
+    });
+  }
 }
 
 }  // namespace
@@ -63,6 +91,8 @@ PYBIND11_MODULE(_core, m) {
       PyErr_SetString(alpha, e.what());
     }
   });
+
+  bind_resource_error<isoparam::ResourceError>(m, err);
 
   isoparam::python::bind_fields(m);
   isoparam::python::bind_pipeline(m);

@@ -152,7 +152,7 @@ void bind_pipeline(py::module_& m) {
           McOptions mc = mc_options(opts);
           if (opts.contains("crop")) mc.region = crop_box(opts["crop"]);
           Call call(progress);
-          call.wire(mc);
+          call.wire_mc(mc);
           return call.run([&] { return wrap_surface(extract_isosurface(field, iso, mc)); });
         });
 
@@ -201,8 +201,10 @@ void bind_pipeline(py::module_& m) {
     const ScalarField& field = field_of(f);
     FlattenOptions o = flatten_options(opts);
     Call call(progress);
-    call.wire(o.mc);
-    call.wire_param(o.param);
+    if (!call.wire_call(o)) {  // one hook for the whole call where the library has it
+      call.wire_mc(o.mc);
+      call.wire_param(o.param);
+    }
     return call.run([&] {
       auto r = std::make_shared<FlattenResult>(flatten(field, o));
       make_tags_viewable(r->surface.tags);
@@ -291,24 +293,24 @@ void bind_pipeline(py::module_& m) {
           "Writes the packed charts as the CLI does (.obj with one vt per v, or .ply with tags and "
           "uv).");
 
-  m.def("_flatten_disks", [](const py::object& f, double iso, const py::dict& opts,
-                             const py::object& progress) {
-    const ScalarField& field = field_of(f);
-    DisksOptions o = disks_options(opts);
-    Call call(progress);
-    call.wire(o.mc);
-    call.wire(o.tunnels.mc, "close_tunnels");
-    call.wire_param(o.param);
-    o.shroud.progress = [&call, n = o.shroud.max_iterations](std::int64_t it, double) {
-      return call.report("smooth", n > 0 ? static_cast<double>(it) / static_cast<double>(n) : 1.0);
-    };
-    return call.run([&] {
-      auto r = std::make_shared<DisksResult>(flatten_disks(field, iso, o));
-      for (Chart& c : r->charts) make_tags_viewable(c.surface.tags);
-      make_tags_viewable(r->packed.tags);
-      return PyDisksResult{std::move(r)};
-    });
-  });
+  m.def("_flatten_disks",
+        [](const py::object& f, double iso, const py::dict& opts, const py::object& progress) {
+          const ScalarField& field = field_of(f);
+          DisksOptions o = disks_options(opts);
+          Call call(progress);
+          if (!call.wire_call(o)) {
+            call.wire_mc(o.mc);
+            call.wire_mc(o.tunnels.mc, "close_tunnels");
+            call.wire_param(o.param);
+            call.wire_iterations(o.shroud, "smooth", o.shroud.max_iterations);
+          }
+          return call.run([&] {
+            auto r = std::make_shared<DisksResult>(flatten_disks(field, iso, o));
+            for (Chart& c : r->charts) make_tags_viewable(c.surface.tags);
+            make_tags_viewable(r->packed.tags);
+            return PyDisksResult{std::move(r)};
+          });
+        });
 }
 
 }  // namespace isoparam::python

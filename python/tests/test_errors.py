@@ -20,6 +20,9 @@ def test_class_hierarchy():
                 isoparam.Cancelled, isoparam.AlphaEvaluationFailed):
         assert issubclass(cls, isoparam.Error), cls
         assert cls.__module__ == "isoparam" and cls.__doc__
+    # The budget error, where the library has one, is a MemoryError.
+    assert (not hasattr(isoparam._core, "ResourceError")
+            or issubclass(isoparam.ResourceError, (isoparam.Error, MemoryError)))
 
 
 def test_io_error_for_a_missing_file(scratch):
