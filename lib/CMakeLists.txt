@@ -2,7 +2,9 @@
 # library with its public headers in <stage>/include/isoparam/ and its sources in <stage>/;
 # it links only the stages below it, so its include path holds only their headers and an
 # include that runs upward does not compile. The stages' objects make one library,
-# isoparam::isoparam, which is what consumers link (static or shared).
+# isoparam::isoparam, which is what consumers link (static or shared). Its private
+# dependencies are exported for static consumers; nifticlib as isoparam::nifti, which the
+# package config (cmake/isoparamConfig.cmake.in) defines.
 set(ISOPARAM_STAGES)
 
 # isoparam_stage(NAME [STAGES lower stages...] [LIBS external targets...])
@@ -52,7 +54,8 @@ target_link_libraries(isoparam
   PUBLIC TBB::tbb
   PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF PkgConfig::CAIRO
           nlohmann_json::nlohmann_json
-          $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb Threads::Threads)
+          $<BUILD_INTERFACE:isoparam_nifti> $<INSTALL_INTERFACE:isoparam::nifti>
+          OpenVDB::openvdb Threads::Threads)
 set_target_properties(isoparam PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME isoparam)
 
 include(GNUInstallDirs)

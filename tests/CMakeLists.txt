@@ -36,12 +36,29 @@ foreach(_dir ${_stages})
   endif()
 endforeach()
 
-# The installed package works for a consumer: install to a prefix, build tests/install/consumer.
-add_test(NAME install.find_package
-  COMMAND ${CMAKE_COMMAND}
-    -DBUILD_DIR=${PROJECT_BINARY_DIR}
-    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
-    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
-set_tests_properties(install.find_package PROPERTIES TIMEOUT 600)
+# The installed package works for a consumer, static and shared: install to a prefix, build
+# tests/install/consumer against it and run it. The kind this build makes is installed from
+# it; the other is built as a library-only tree by the test itself.
+foreach(_kind static shared)
+  set(_shared OFF)
+  if(_kind STREQUAL "shared")
+    set(_shared ON)
+  endif()
+  if((_shared AND BUILD_SHARED_LIBS) OR (NOT _shared AND NOT BUILD_SHARED_LIBS))
+    set(_build_dir ${PROJECT_BINARY_DIR})
+  else()
+    set(_build_dir "")
+  endif()
+  add_test(NAME install.find_package_${_kind}
+    COMMAND ${CMAKE_COMMAND}
+      -DBUILD_DIR=${_build_dir} -DSHARED=${_shared} -DPROJECT_DIR=${PROJECT_SOURCE_DIR}
+      -DLIB_DIR=${PROJECT_BINARY_DIR}-${_kind}-install-check
+      -DGENERATOR=${CMAKE_GENERATOR} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+      -DCXX_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -DWERROR=${ISOPARAM_WERROR}
+      -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_${_kind}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
+  set_tests_properties(install.find_package_${_kind} PROPERTIES TIMEOUT 1500 LABELS install)
+endforeach()
 add_subdirectory(fuzz)
+
