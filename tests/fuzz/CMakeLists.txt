@@ -1,4 +1,5 @@
-# Fuzz targets, one per volume format: fuzz_<format>.cpp defines LLVMFuzzerTestOneInput
+# Fuzz targets, one per file format (the volume readers, and the PLY and OBJ mesh readers
+# that `isoparam resample IN` reaches): fuzz_<format>.cpp defines LLVMFuzzerTestOneInput
 # (and the seeds and dictionary of its smoke driver).
 #
 # - With tests on (any compiler): fuzz_<format>_smoke links each target with smoke_main.cpp,
@@ -8,13 +9,15 @@
 #   Run, e.g.:
 #     build/tests/fuzz/fuzz_nrrd_smoke --iterations 0 --write-corpus corpus/nrrd
 #     build/tests/fuzz/fuzz_nrrd -max_total_time=60 -rss_limit_mb=2048 corpus/nrrd
-set(ISOPARAM_FUZZ_FORMATS nrrd nifti vdb raw)
+set(ISOPARAM_FUZZ_FORMATS nrrd nifti vdb raw ply obj)
 # Mutations per smoke run: each run takes about a second on one core (Release), a few
 # in Debug.
 set(_smoke_iterations_nrrd 20000)
 set(_smoke_iterations_nifti 10000)
 set(_smoke_iterations_vdb 600)
 set(_smoke_iterations_raw 20000)
+set(_smoke_iterations_ply 20000)
+set(_smoke_iterations_obj 20000)
 
 if(ISOPARAM_BUILD_TESTS)
   foreach(_fmt ${ISOPARAM_FUZZ_FORMATS})
@@ -43,17 +46,20 @@ if(ISOPARAM_BUILD_FUZZ)
   endif()
   set(_fuzz_flags -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer -g)
   # The readers, instrumented for coverage-guided fuzzing (the library target itself is
-  # left as configured). Only the volume stage and the lattice are needed.
+  # left as configured). Only the volume and mesh stages and the lattice are needed.
   file(GLOB _fuzz_io_sources CONFIGURE_DEPENDS
-       ${PROJECT_SOURCE_DIR}/lib/volume/*.cpp ${PROJECT_SOURCE_DIR}/lib/core/*.cpp)
+       ${PROJECT_SOURCE_DIR}/lib/util/*.cpp ${PROJECT_SOURCE_DIR}/lib/volume/*.cpp
+       ${PROJECT_SOURCE_DIR}/lib/mesh/*.cpp)
   add_library(isoparam_fuzz_io STATIC ${_fuzz_io_sources})
   target_compile_features(isoparam_fuzz_io PUBLIC cxx_std_20)
-  target_include_directories(isoparam_fuzz_io PUBLIC ${PROJECT_SOURCE_DIR}/lib/include
-                                              PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+  target_include_directories(isoparam_fuzz_io PUBLIC ${PROJECT_SOURCE_DIR}/lib/util/include
+                             ${PROJECT_SOURCE_DIR}/lib/volume/include
+                             ${PROJECT_SOURCE_DIR}/lib/mesh/include)
   target_compile_options(isoparam_fuzz_io PRIVATE
     -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
   target_link_libraries(isoparam_fuzz_io PUBLIC TBB::tbb ZLIB::ZLIB isoparam_nifti
                                                 OpenVDB::openvdb Threads::Threads
+                                                nlohmann_json::nlohmann_json
                                          PRIVATE isoparam_warnings)
   foreach(_fmt ${ISOPARAM_FUZZ_FORMATS})
     add_executable(fuzz_${_fmt} fuzz_${_fmt}.cpp)
