@@ -45,7 +45,9 @@ std::vector<std::string> seeds() {
   out.push_back(
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
       "f 1/1 2/2 3/3 4/4\nf -4//1 -3//1 -2//1\n# comment\ng x\nusemtl m\n");
-  out.push_back("v 0 0 0 1\r\nv 1 0 0\r\nv 0 1 0\r\nvn 0 0 1\r\nf 1/1/1 2/2/1 3/3/1\r\n");
+  out.push_back(
+      "v 0 0 0 1\r\nv 1 0 0\r\nv 0 1 0\r\nvt 0 0\r\nvt 1 0\r\nvt 0 1\r\nvn 0 0 1\r\n"
+      "f 1/1/1 2/2/1 3/3/1\r\n");
   return out;
 }
 
