@@ -50,6 +50,10 @@ __all__ = [
     "write_domain_checkerboard", "write_domain_picture", "write_nrrd", "write_quality_histograms",
     "write_vdb",
 ]
+# The classes are isoparam.X in reprs, help() and pickled names.
+for _cls in (AlphaSearchResult, Chart, DisksResult, Field, FlattenResult, Grid, Surface, Volume):
+    _cls.__module__ = "isoparam"
+del _cls
 if hasattr(_core, "ResourceError"):  # where the library has a memory budget
     ResourceError = _core.ResourceError
     __all__.append("ResourceError")

@@ -62,6 +62,7 @@ def test_stub_matches_the_module():
 
 
 def test_every_public_name_has_a_docstring():
+    assert isoparam.Volume.__module__ == "isoparam" and isoparam.FlattenResult.__module__ == "isoparam"
     for name in isoparam.__all__:
         obj = getattr(isoparam, name)
         assert (obj.__doc__ or "").strip(), name
