@@ -41,6 +41,9 @@ void DisksOptions::validate() const {
     throw InvalidInput("disks: min_piece_fraction must be in [0, 1), got " +
                        format_double(min_piece_fraction));
   cut_graph.validate();
+  if (chart_vertices != 0 && chart_vertices < 64)
+    throw InvalidInput("disks: chart_vertices must be 0 (never split) or >= 64, got " +
+                       std::to_string(chart_vertices));
   param.validate();
   quality.validate();
   pack.validate();
@@ -66,6 +69,9 @@ struct Piece {
   std::string name;
   IsoSurface surface;
   bool auto_cut = false;  ///< produced by an automatic cut already
+  bool region = false;    ///< a region of partition_regions: not split again, never dropped
+  std::uint32_t splits = 0;     ///< times halved because its chart flipped
+  std::vector<std::uint32_t> order;  ///< sort key of its chart (halves follow their parent)
 };
 
 /// The side of a piece relative to a plane cut: its area-weighted centroid.
@@ -135,7 +141,13 @@ struct ChartWork {
   bool resolved = false;  ///< solved again by the direct solver
   std::string first_solver;
   std::uint64_t flipped_first = 0, flipped_exact = 0;
+  std::uint64_t degenerate_first = 0, degenerate_exact = 0;
+  std::uint32_t repair_rounds = 0;
+  std::uint64_t broken_before_repair = 0;
 };
+
+/// Triangles that make the map not a map: flipped, or degenerate in uv (incl. non-finite).
+std::uint64_t broken(const QualityReport& q) { return q.flipped + q.degenerate_uv + q.nonfinite; }
 
 Parameterization parameterize_chart(const Chart& ch, const ParamOptions& param) {
   try {
@@ -159,8 +171,9 @@ void make_chart(Piece& piece, const DisksOptions& options, Chart& ch, ChartWork&
   Clock::time_point tq = Clock::now();
   ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
   w.quality_seconds = since(tq);
-  if (options.exact_if_flipped && ch.quality.flipped > 0 &&
-      options.param.solver != SolverKind::Direct && ch.unknowns <= 2'000'000) {
+  if (options.exact_if_flipped && broken(ch.quality) > 0 &&
+      ch.solve.solver != to_string(SolverKind::Direct) &&
+      ch.unknowns <= options.exact_max_unknowns) {
     ParamOptions exact = options.param;
     exact.solver = SolverKind::Direct;
     Parameterization pe = parameterize_chart(ch, exact);
@@ -171,17 +184,96 @@ void make_chart(Piece& piece, const DisksOptions& options, Chart& ch, ChartWork&
     w.first_solver = ch.solve.solver;
     w.flipped_first = ch.quality.flipped;
     w.flipped_exact = qe.flipped;
-    if (qe.flipped < ch.quality.flipped) {
+    w.degenerate_first = ch.quality.degenerate_uv + ch.quality.nonfinite;
+    w.degenerate_exact = qe.degenerate_uv + qe.nonfinite;
+    if (broken(qe) < broken(ch.quality)) {
       ch.uv = std::move(pe.uv);
       ch.boundary = std::move(pe.boundary);
       ch.solve = std::move(pe.solve);
       ch.quality = std::move(qe);
     }
   }
+  // Local repair of what is left (DisksOptions::max_repair_rounds).
+  w.broken_before_repair = broken(ch.quality);
+  for (std::uint32_t round = 0; round < options.max_repair_rounds && broken(ch.quality) > 0;
+       ++round) {
+    std::vector<std::uint32_t> bad = ch.quality.flipped_triangles;
+    bad.insert(bad.end(), ch.quality.degenerate_triangles.begin(),
+               ch.quality.degenerate_triangles.end());
+    std::vector<Vec2> trial = ch.uv;
+    const std::uint64_t moved = relax_uv(ch.surface.mesh, trial, bad, 1u << round);
+    tq = Clock::now();
+    QualityReport q = quality(ch.surface.mesh, trial, options.quality);
+    w.quality_seconds += since(tq);
+    ++w.repair_rounds;
+    if (broken(q) < broken(ch.quality)) {
+      ch.uv = std::move(trial);
+      ch.quality = std::move(q);
+      ch.repaired_vertices += moved;
+    }
+  }
   const Topology t = analyze_topology(ch.surface.mesh);
   ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
   ch.euler = t.euler;
   ch.area = t.components.empty() ? 0.0 : t.components.front().area;
+}
+
+std::string v3(const Vec3& v) { return "(" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + ")"; }
+
+/// Opens a connected, oriented manifold piece with handles or extra boundary loops into one
+/// disk along its cut graph; records the step.
+Piece open_by_cut_graph(Piece p, const CutGraphOptions& options, std::vector<DisksStep>& steps) {
+  DiskCut dc = cut_to_disk(p.surface, options);
+  const CutGraph& g = dc.graph;
+  steps.push_back(step(
+      "cut_graph", p.name,
+      "genus " + std::to_string(g.genus) + ", " + std::to_string(g.boundary_loops) +
+          " boundary loops: " + std::to_string(dc.cut_edges) + " " +
+          (g.network_only ? "network" : "mesh") + " edges cut (length " + num(g.length) + ", " +
+          std::to_string(g.arcs.size()) + " arcs, " + std::to_string(g.base_points.size()) +
+          " base points) within " + v3(g.bbox_min) + " - " + v3(g.bbox_max),
+      {{"genus", static_cast<double>(g.genus)},
+       {"boundary_loops", static_cast<double>(g.boundary_loops)},
+       {"handles_removed", static_cast<double>(g.genus)},
+       {"cut_edges", static_cast<double>(dc.cut_edges)},
+       {"cut_length", g.length},
+       {"arcs", static_cast<double>(g.arcs.size())},
+       {"duplicated_vertices", static_cast<double>(dc.duplicated_vertices)}}));
+  p.surface = std::move(dc.disk);
+  return p;
+}
+
+/// Splits a piece into `regions` compact regions (partition_regions), one piece each,
+/// largest first, named "<piece>, region K" (or "half K" for two); records the step.
+std::vector<Piece> split_piece(Piece p, std::uint32_t regions, const std::string& action,
+                               const std::string& why, std::vector<DisksStep>& steps) {
+  RegionPartition rp;
+  CutSurface cs = cut_into_regions(p.surface, regions, &rp);
+  Topology t;
+  std::vector<IsoSurface> parts = split_components(cs.surface, t);
+  const bool halves = regions == 2;
+  steps.push_back(step(
+      action, p.name,
+      why + ": " + std::to_string(rp.count) + " regions (geodesic Voronoi cells of " +
+          "farthest-point seeds), " + std::to_string(cs.cut_edges) + " network edges cut " +
+          "(length " + num(rp.border_length) + "), " + std::to_string(parts.size()) + " pieces",
+      {{"regions", static_cast<double>(rp.count)},
+       {"cut_edges", static_cast<double>(cs.cut_edges)},
+       {"cut_length", rp.border_length},
+       {"pieces", static_cast<double>(parts.size())}}));
+  std::vector<Piece> out;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    Piece q;
+    q.name = p.name + (halves ? ", half " : ", region ") + std::to_string(k + 1);
+    q.surface = std::move(parts[k]);
+    q.auto_cut = p.auto_cut;
+    q.region = true;
+    q.splits = p.splits;
+    q.order = p.order;
+    q.order.push_back(static_cast<std::uint32_t>(k));
+    out.push_back(std::move(q));
+  }
+  return out;
 }
 
 }  // namespace
@@ -302,7 +394,7 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
 
   // Per component: cuts, pieces, disks.
   t0 = Clock::now();
-  std::vector<Piece> disks;
+  std::vector<Piece> disks, to_open;
   for (const std::uint32_t c : res.components) {
     const ComponentInfo& info = topo.components[c];
     const std::string cname = "component " + std::to_string(c);
@@ -316,7 +408,7 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
                       topo.components.size() == 1 && topo.isolated_vertices == 0
                           ? surface
                           : select_component(surface, topo, c),
-                      false});
+                      false, false, 0, {}});
     for (const PlaneCut& cut : options.cuts) {
       std::vector<Piece> next;
       for (Piece& p : pieces) {
@@ -343,7 +435,7 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
           const auto same = static_cast<std::size_t>(std::count(names.begin(), names.end(), nm));
           names.push_back(nm);
           if (same) nm += " #" + std::to_string(same + 1);
-          next.push_back({nm, std::move(part), p.auto_cut});
+          next.push_back({nm, std::move(part), p.auto_cut, false, 0, {}});
         }
       }
       pieces = std::move(next);
@@ -359,11 +451,12 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
         Topology tt;
         std::vector<IsoSurface> parts = split_components(p.surface, tt);
         for (std::size_t k = 0; k < parts.size(); ++k)
-          work.push_back({p.name + " #" + std::to_string(k + 1), std::move(parts[k]), p.auto_cut});
+          work.push_back({p.name + " #" + std::to_string(k + 1), std::move(parts[k]), p.auto_cut,
+                          p.region, p.splits, {}});
         continue;
       }
       const double a = t.components.front().area;
-      if (a < options.min_piece_fraction * info.area) {
+      if (!p.region && a < options.min_piece_fraction * info.area) {
         res.steps.push_back(step(
             "drop_piece", p.name,
             "dropped: area " + num(a) + " is below " + num(options.min_piece_fraction * 100.0) +
@@ -411,7 +504,7 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
           const auto same = static_cast<std::size_t>(std::count(names.begin(), names.end(), nm));
           names.push_back(nm);
           if (same) nm += " #" + std::to_string(same + 1);
-          work.push_back({nm, std::move(part), true});
+          work.push_back({nm, std::move(part), true, false, 0, {}});
         }
         continue;
       }
@@ -424,26 +517,46 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
                                    : std::string()) +
             "; allow cut graphs (--disks auto, DisksOptions::cut_handles) or close "
             "the tunnels in the mask (--close-tunnels)");
-      DiskCut dc = cut_to_disk(p.surface, options.cut_graph);
-      const CutGraph& g = dc.graph;
-      auto v3 = [](const Vec3& v) {
-        return "(" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + ")";
-      };
-      res.steps.push_back(step(
-          "cut_graph", p.name,
-          "genus " + std::to_string(g.genus) + ", " + std::to_string(g.boundary_loops) +
-              " boundary loops: " + std::to_string(dc.cut_edges) + " " +
-              (g.network_only ? "network" : "mesh") + " edges cut (length " + num(g.length) + ", " +
-              std::to_string(g.arcs.size()) + " arcs, " + std::to_string(g.base_points.size()) +
-              " base points) within " + v3(g.bbox_min) + " - " + v3(g.bbox_max),
-          {{"genus", static_cast<double>(g.genus)},
-           {"boundary_loops", static_cast<double>(g.boundary_loops)},
-           {"handles_removed", static_cast<double>(g.genus)},
-           {"cut_edges", static_cast<double>(dc.cut_edges)},
-           {"cut_length", g.length},
-           {"arcs", static_cast<double>(g.arcs.size())},
-           {"duplicated_vertices", static_cast<double>(dc.duplicated_vertices)}}));
-      disks.push_back({p.name, std::move(dc.disk), p.auto_cut});
+      const std::size_t nv = p.surface.mesh.num_vertices();
+      if (options.chart_vertices > 0 && !p.region && nv > options.chart_vertices) {
+        const auto k = static_cast<std::uint32_t>((nv + options.chart_vertices - 1) /
+                                                  options.chart_vertices);
+        std::vector<Piece> parts =
+            split_piece(std::move(p), k, "split_regions",
+                        std::to_string(nv) + " vertices, " + describe(pi) + ", charts of about " +
+                            std::to_string(options.chart_vertices) + " vertices",
+                        res.steps);
+        for (Piece& q : parts) work.push_back(std::move(q));
+        continue;
+      }
+      if (p.region)
+        to_open.push_back(std::move(p));
+      else
+        disks.push_back(open_by_cut_graph(std::move(p), options.cut_graph, res.steps));
+    }
+  }
+  // The regions' cut graphs, in parallel (each region is small and has a boundary, so one
+  // round of base-point candidates is enough); steps and disks in region order.
+  {
+    CutGraphOptions co = options.cut_graph;
+    co.max_base_points = 1;
+    co.root_candidates = 1;
+    std::vector<std::vector<DisksStep>> steps(to_open.size());
+    std::vector<std::exception_ptr> errors(to_open.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, to_open.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                          try {
+                            to_open[i] = open_by_cut_graph(std::move(to_open[i]), co, steps[i]);
+                          } catch (...) {
+                            errors[i] = std::current_exception();
+                          }
+                        }
+                      });
+    for (std::size_t i = 0; i < to_open.size(); ++i) {
+      if (errors[i]) std::rethrow_exception(errors[i]);
+      for (DisksStep& st : steps[i]) res.steps.push_back(std::move(st));
+      disks.push_back(std::move(to_open[i]));
     }
   }
   res.timings.cut = since(t0);
@@ -453,46 +566,117 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
         "min_piece_fraction); lower it or choose other components");
 
   // Parameterize and measure each disk, the charts in parallel (each is independent; an
-  // error is reported for the first failing chart in chart order).
+  // error is reported for the first failing chart in chart order). A chart that still has
+  // flipped or degenerate uv triangles is halved and its halves go into the next round;
+  // the charts are kept in the order of their pieces, halves in their parent's place.
   t0 = Clock::now();
-  res.charts.resize(disks.size());
-  std::vector<ChartWork> work(disks.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, disks.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
-                        try {
-                          make_chart(disks[i], options, res.charts[i], work[i]);
-                        } catch (...) {
-                          work[i].error = std::current_exception();
+  for (std::size_t i = 0; i < disks.size(); ++i)
+    disks[i].order.insert(disks[i].order.begin(), static_cast<std::uint32_t>(i));
+  std::vector<std::pair<std::vector<std::uint32_t>, Chart>> done;
+  double quality_seconds = 0.0;
+  while (!disks.empty()) {
+    std::vector<Chart> charts(disks.size());
+    std::vector<ChartWork> work(disks.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, disks.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                          try {
+                            make_chart(disks[i], options, charts[i], work[i]);
+                          } catch (...) {
+                            work[i].error = std::current_exception();
+                          }
                         }
-                      }
-                    });
-  for (const ChartWork& w : work)
-    if (w.error) std::rethrow_exception(w.error);
-  res.timings.parameterize = since(t0);
-  for (std::size_t i = 0; i < res.charts.size(); ++i) {
-    const Chart& ch = res.charts[i];
-    const ChartWork& w = work[i];
-    res.timings.quality += w.quality_seconds;
-    if (w.resolved)
-      res.steps.push_back(
-          step("resolve_exact", ch.name,
-               "the " + w.first_solver + " solution flipped " + std::to_string(w.flipped_first) +
-                   " triangles, the direct solve " + std::to_string(w.flipped_exact) +
-                   (w.flipped_exact < w.flipped_first ? ": the direct one is kept"
-                                                      : ": the first is kept"),
-               {{"flipped_first", static_cast<double>(w.flipped_first)},
-                {"flipped_exact", static_cast<double>(w.flipped_exact)}}));
-    res.steps.push_back(step("parameterize", ch.name,
-                             std::to_string(ch.unknowns) + " unknowns, " + ch.solve.solver + " " +
-                                 ch.solve.status + " in " + std::to_string(ch.solve.iterations) +
-                                 " iterations (residual " + num(ch.solve.relative_residual) +
-                                 "), " + std::to_string(ch.quality.flipped) + " flipped triangles",
-                             {{"unknowns", static_cast<double>(ch.unknowns)},
-                              {"iterations", static_cast<double>(ch.solve.iterations)},
-                              {"seconds", ch.solve.setup_seconds + ch.solve.solve_seconds},
-                              {"flipped", static_cast<double>(ch.quality.flipped)}}));
+                      });
+    for (const ChartWork& w : work)
+      if (w.error) std::rethrow_exception(w.error);
+    std::vector<Piece> next;
+    for (std::size_t i = 0; i < charts.size(); ++i) {
+      Chart& ch = charts[i];
+      const ChartWork& w = work[i];
+      quality_seconds += w.quality_seconds;
+      ch.splits = disks[i].splits;
+      if (w.resolved)
+        res.steps.push_back(step(
+            "resolve_exact", ch.name,
+            "the " + w.first_solver + " solution flipped " + std::to_string(w.flipped_first) +
+                " triangles (" + std::to_string(w.degenerate_first) +
+                " degenerate in uv), the direct solve " + std::to_string(w.flipped_exact) + " (" +
+                std::to_string(w.degenerate_exact) + ")" +
+                (w.flipped_exact + w.degenerate_exact < w.flipped_first + w.degenerate_first
+                     ? ": the direct one is kept"
+                     : ": the first is kept"),
+            {{"flipped_first", static_cast<double>(w.flipped_first)},
+             {"flipped_exact", static_cast<double>(w.flipped_exact)},
+             {"degenerate_uv_first", static_cast<double>(w.degenerate_first)},
+             {"degenerate_uv_exact", static_cast<double>(w.degenerate_exact)}}));
+      if (w.repair_rounds > 0)
+        res.steps.push_back(step(
+            "repair", ch.name,
+            std::to_string(w.broken_before_repair) +
+                " flipped or degenerate uv triangles; the vertices around them placed at the mean "
+                "of their mesh neighbours in " +
+                std::to_string(w.repair_rounds) + " rounds (" +
+                std::to_string(ch.repaired_vertices) + " vertices moved): " +
+                std::to_string(broken(ch.quality)) + " left",
+            {{"before", static_cast<double>(w.broken_before_repair)},
+             {"after", static_cast<double>(broken(ch.quality))},
+             {"rounds", static_cast<double>(w.repair_rounds)},
+             {"vertices", static_cast<double>(ch.repaired_vertices)}}));
+      res.steps.push_back(step(
+          "parameterize", ch.name,
+          std::to_string(ch.unknowns) + " unknowns, " + ch.solve.solver + " " + ch.solve.status +
+              " in " + std::to_string(ch.solve.iterations) + " iterations (residual " +
+              num(ch.solve.relative_residual) + "), " + std::to_string(ch.quality.flipped) +
+              " flipped triangles, " + std::to_string(ch.quality.degenerate_uv) +
+              " degenerate in uv, " + std::to_string(ch.boundary.size()) + " of " +
+              std::to_string(ch.surface.mesh.num_vertices()) + " vertices on the boundary",
+          {{"unknowns", static_cast<double>(ch.unknowns)},
+           {"iterations", static_cast<double>(ch.solve.iterations)},
+           {"seconds", ch.solve.setup_seconds + ch.solve.solve_seconds},
+           {"flipped", static_cast<double>(ch.quality.flipped)},
+           {"degenerate_uv", static_cast<double>(ch.quality.degenerate_uv)},
+           {"boundary_share", ch.boundary_share()}}));
+      const std::uint64_t bad = broken(ch.quality);
+      if (bad == 0) {
+        done.emplace_back(std::move(disks[i].order), std::move(ch));
+        continue;
+      }
+      if (disks[i].splits >= options.max_chart_splits || ch.surface.mesh.num_triangles() < 2) {
+        done.emplace_back(std::move(disks[i].order), std::move(ch));
+        continue;
+      }
+      Piece p;
+      p.name = ch.name;
+      p.surface = ch.surface;
+      p.auto_cut = disks[i].auto_cut;
+      p.splits = disks[i].splits + 1;
+      p.order = disks[i].order;
+      std::vector<Piece> halves = split_piece(
+          std::move(p), 2, "split_chart",
+          std::to_string(ch.quality.flipped) + " flipped and " +
+              std::to_string(ch.quality.degenerate_uv + ch.quality.nonfinite) +
+              " degenerate uv triangles: halved",
+          res.steps);
+      if (halves.size() < 2) {  // a single cell patch: nothing to halve
+        done.emplace_back(std::move(disks[i].order), std::move(ch));
+        continue;
+      }
+      for (Piece& h : halves) {
+        const Topology t = analyze_topology(h.surface.mesh);
+        if (t.is_disk())
+          next.push_back(std::move(h));
+        else
+          next.push_back(open_by_cut_graph(std::move(h), options.cut_graph, res.steps));
+      }
+    }
+    disks = std::move(next);
   }
+  std::stable_sort(done.begin(), done.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  res.charts.reserve(done.size());
+  for (auto& [key, ch] : done) res.charts.push_back(std::move(ch));
+  res.timings.parameterize = since(t0);
+  res.timings.quality = quality_seconds;
   t0 = Clock::now();
   res.packed = pack_charts(res.charts, options.pack);
   res.timings.pack = since(t0);
@@ -541,12 +725,15 @@ std::string DisksResult::report_json() const {
   }
   j["steps"] = std::move(steps_j);
   json charts_j = json::array();
-  std::uint64_t nv = 0, nt = 0, flipped = 0;
+  std::uint64_t nv = 0, nt = 0, flipped = 0, degenerate_uv = 0;
+  double max_share = 0.0;
   for (std::size_t c = 0; c < charts.size(); ++c) {
     const Chart& ch = charts[c];
     nv += ch.surface.mesh.num_vertices();
     nt += ch.surface.mesh.num_triangles();
     flipped += ch.quality.flipped;
+    degenerate_uv += ch.quality.degenerate_uv;
+    max_share = std::max(max_share, ch.boundary_share());
     json pl;
     if (c < packed.placements.size()) {
       const ChartPlacement& p = packed.placements[c];
@@ -562,6 +749,9 @@ std::string DisksResult::report_json() const {
                         {"area", number(ch.area)},
                         {"unknowns", ch.unknowns},
                         {"boundary_vertices", ch.boundary.size()},
+                        {"boundary_share", number(ch.boundary_share())},
+                        {"splits", ch.splits},
+                        {"repaired_vertices", ch.repaired_vertices},
                         {"placement", pl},
                         {"solve",
                          {{"solver", ch.solve.solver},
@@ -575,7 +765,9 @@ std::string DisksResult::report_json() const {
   j["charts"] = std::move(charts_j);
   j["pack"] = {{"fill", number(packed.fill)}, {"gap", number(options.pack.gap)}};
   j["totals"] = {
-      {"charts", charts.size()}, {"vertices", nv}, {"triangles", nt}, {"flipped", flipped}};
+      {"charts", charts.size()}, {"vertices", nv},
+      {"triangles", nt},         {"flipped", flipped},
+      {"degenerate_uv", degenerate_uv}, {"max_boundary_share", number(max_share)}};
   j["timings"] = {{"close_tunnels", number(timings.close_tunnels)},
                   {"extract", number(timings.extract)},
                   {"smooth", number(timings.smooth)},

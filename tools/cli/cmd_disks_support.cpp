@@ -1,6 +1,7 @@
 // The disk-chain flags of `isoparam flatten` and their run (cmd_disks_support.hpp).
 #include "cmd_disks_support.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <ostream>
@@ -74,6 +75,18 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
                  "(default 0.002)")
       ->check(CLI::Range(0.0, 0.999))
       ->group(group);
+  cmd.add_option("--chart-vertices", out.chart_vertices,
+                 "Split a piece with handles or several boundary loops and more than N vertices "
+                 "into compact regions of about N vertices (geodesic Voronoi cells along the "
+                 "4*-network), each opened by its own short cut graph: one chart per region "
+                 "(default 30000; 0: one disk per piece)")
+      ->check(CLI::Range(0, 1 << 30))
+      ->group(group);
+  cmd.add_option("--max-chart-splits", out.max_chart_splits,
+                 "Halve a chart whose map has flipped or degenerate uv triangles and flatten the "
+                 "halves again, at most N times along a chain of halves (default 16; 0: never)")
+      ->check(CLI::Range(0, 64))
+      ->group(group);
   cmd.add_flag("--no-auto-cut", out.no_auto_cut,
                "Do not cut closed genus-0 pieces at their middle plane (they are then an error)")
       ->group(group);
@@ -118,6 +131,11 @@ DisksOptions make_disks_options(const DiskCliOptions& o, const Box& crop, const 
     throw UsageError("--smooth-energy '" + o.smooth_energy + "': expected membrane or umbrella");
   d.shroud.max_iterations = o.smooth_iterations;
   d.min_piece_fraction = o.min_piece;
+  if (o.chart_vertices != 0 && o.chart_vertices < 64)
+    throw UsageError("--chart-vertices " + std::to_string(o.chart_vertices) +
+                     ": give 0 (one disk per piece) or at least 64");
+  d.chart_vertices = static_cast<std::uint32_t>(o.chart_vertices);
+  d.max_chart_splits = static_cast<std::uint32_t>(o.max_chart_splits);
   d.auto_cut_closed = !o.no_auto_cut;
   d.cut_handles = !o.no_cut_graph;
   return d;
@@ -170,16 +188,22 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
   for (const DisksStep& s : r.steps)
     if (s.action != "parameterize")
       o << "  " << s.action << "  " << s.target << ": " << s.detail << "\n";
-  std::uint64_t flipped = 0;
+  std::uint64_t flipped = 0, degenerate = 0;
+  double max_share = 0.0;
   for (const Chart& c : r.charts) {
     flipped += c.quality.flipped;
-    o << "  chart     " << c.name << ": " << c.surface.mesh.num_vertices() << " vertices, "
+    degenerate += c.quality.degenerate_uv;
+    max_share = std::max(max_share, c.boundary_share());
+    o << "  chart     " << c.name << ": " << c.surface.mesh.num_vertices() << " vertices ("
+      << c.boundary.size() << " on the boundary, " << num(100.0 * c.boundary_share()) << "%), "
       << c.boundary_loops << " boundary loop, euler " << c.euler << ", " << c.solve.solver << ' '
       << c.solve.status << " (" << c.solve.iterations << " iterations), " << c.quality.flipped
-      << " flipped\n";
+      << " flipped, " << c.quality.degenerate_uv << " degenerate in uv\n";
   }
   o << "  charts    " << r.charts.size() << " charts packed into the unit square (fill "
-    << num(r.packed.fill) << "), " << flipped << " flipped triangles in all\n";
+    << num(r.packed.fill) << "), " << flipped << " flipped and " << degenerate
+    << " degenerate uv triangles in all, boundary share at most " << num(100.0 * max_share)
+    << "%\n";
   o << "  time      " << seconds_text(r.timings.total) << " (extract "
     << seconds_text(r.timings.extract) << ", cut " << seconds_text(r.timings.cut)
     << ", parameterize " << seconds_text(r.timings.parameterize) << "), writing "

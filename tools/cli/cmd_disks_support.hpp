@@ -33,6 +33,8 @@ struct DiskCliOptions {
   std::string smooth_energy = "umbrella";
   int smooth_iterations = 100;
   double min_piece = 0.002;
+  int chart_vertices = 30000;  ///< DisksOptions::chart_vertices
+  int max_chart_splits = 16;   ///< DisksOptions::max_chart_splits
   bool no_auto_cut = false;
   bool no_cut_graph = false;
   std::string picture;           ///< packed domain picture (.svg or .png)

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "isoparam/marching_cubes.hpp"
+#include "isoparam/mesh_io.hpp"  // Vec2
 #include "isoparam/network.hpp"  // LatticePlane
 #include "isoparam/topology.hpp"
 #include "isoparam/volume.hpp"
@@ -211,6 +212,45 @@ struct DiskCut {
 /// compute_cut_graph, then cut_along_edges, then a check that the result is a disk (a
 /// TopologyError otherwise, with what was found).
 DiskCut cut_to_disk(const IsoSurface& surface, const CutGraphOptions& options = {});
+
+// ---------------------------------------------------------------------------------------
+// Compact regions: charts that fit the surface.
+
+/// A split of a surface's triangles into regions (see partition_regions).
+struct RegionPartition {
+  std::vector<std::uint32_t> region;  ///< per triangle, in [0, count)
+  std::uint32_t count = 0;
+  std::vector<std::uint32_t> seeds;  ///< the seed cell patch of each region
+  /// Mesh edges (vertex pairs, each once) between triangles of different regions; all are
+  /// 4*-network edges for a marching cubes surface.
+  std::vector<std::array<std::uint32_t, 2>> border;
+  double border_length = 0.0;  ///< world length of `border`
+};
+
+/// Splits the surface into at most `regions` compact regions, unions of whole cell patches
+/// (the triangles of one cell's loop): seeds by farthest-point sampling over the patches
+/// (the first is patch 0; each next one the patch farthest from all seeds, along links
+/// between patches that share a network edge, as long as their centroids are apart), each
+/// region the geodesic Voronoi cell of its seed. Each region is connected through its own
+/// edges; one of a noisy surface holds few of its handles, and its border is short against
+/// its area (a geodesic disk), which is what keeps its chart's boundary a small share of
+/// its vertices. Fewer regions when there are fewer patches. Deterministic. Throws
+/// InvalidInput for regions == 0 or tags that do not match the mesh.
+RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regions);
+
+/// partition_regions, then cut_along_edges along the border: one component per region.
+CutSurface cut_into_regions(const IsoSurface& surface, std::uint32_t regions,
+                            RegionPartition* partition = nullptr);
+
+/// Local repair of a chart's uv: the interior vertices within `rings` mesh rings of the
+/// given triangles (the chart's boundary vertices stay) are moved to the mean of their mesh
+/// neighbours (uniform weights over all mesh edges, Gauss-Seidel from the current uv to
+/// round-off or a sweep budget), so the map stays a convex combination, now over the
+/// triangulation (a Tutte map there, which has no collapsed sub-network). Returns the number
+/// of vertices it moved. Serial and deterministic. Throws InvalidInput for uv that does not
+/// match the mesh or a triangle out of range.
+std::uint64_t relax_uv(const TriMesh& mesh, std::span<Vec2> uv,
+                       std::span<const std::uint32_t> triangles, std::uint32_t rings);
 
 // ---------------------------------------------------------------------------------------
 // Closing tunnels in a binary mask (volume side).

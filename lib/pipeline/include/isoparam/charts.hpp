@@ -6,9 +6,12 @@
 //   [close tunnels in the mask] -> extract (crop) -> [shroud smoothing] -> topology
 //   -> choose components -> per component: [plane cuts] -> pieces (components of the cut)
 //   -> small pieces dropped -> closed spheres cut in two along a lattice plane (auto)
+//   -> large pieces with handles or extra loops split into compact regions
 //   -> cut graph (handles, extra boundary loops) -> one disk per piece
 //   -> parameterize each disk (charts in parallel; an iterative solution that flips
-//      triangles is redone exactly) -> quality each -> pack the charts into the unit square.
+//      triangles is redone exactly; a chart that still has flipped or degenerate uv
+//      triangles is split in two and redone) -> quality each -> pack the charts into the
+//      unit square.
 // Every step is recorded in the result's `steps`, in order. Tunnels are closed in the whole
 // volume (before the crop); the chain is deterministic for any number of threads.
 #include <cstdint>
@@ -41,6 +44,15 @@ struct Chart {
   std::uint32_t boundary_loops = 0;
   std::int64_t euler = 0;
   double area = 0.0;  ///< 3-D area
+  std::uint32_t splits = 0;  ///< times its piece was halved because of flips (max_chart_splits)
+  /// Vertices the local repair moved off the solution of (6) (max_repair_rounds).
+  std::uint64_t repaired_vertices = 0;
+  /// boundary.size() / vertices.
+  double boundary_share() const {
+    return surface.mesh.num_vertices() ? static_cast<double>(boundary.size()) /
+                                             static_cast<double>(surface.mesh.num_vertices())
+                                       : 0.0;
+  }
 };
 
 struct PackOptions {
@@ -88,7 +100,8 @@ void write_charts_picture(const PackedCharts& packed, const std::string& path,
 /// A step of the chain, for the report.
 struct DisksStep {
   std::string action;  ///< "close_tunnels", "extract", "smooth", "components", "cut_plane",
-                       ///< "drop_piece", "auto_cut", "cut_graph", "disk", "parameterize"
+                       ///< "drop_piece", "auto_cut", "split_regions", "cut_graph", "disk",
+                       ///< "resolve_exact", "repair", "split_chart", "parameterize"
   std::string target;  ///< what it acted on ("component 0", "component 0, x = 90 side 1")
   std::string detail;  ///< one line, what it did
   std::vector<std::pair<std::string, double>> numbers;  ///< its figures, by name
@@ -115,13 +128,39 @@ struct DisksOptions {
   bool cut_handles = true;
   CutGraphOptions cut_graph{};
   ParamOptions param{};
-  /// A chart whose solve (by an iterative solver) left flipped triangles is solved again
-  /// by the direct sparse LU, and the exact solution is kept if it flips fewer. Real
-  /// surfaces cut into disks have uv triangles far below 1e-10 of the mean area (deep folds
-  /// crowd towards a point), and an iterative solution to a relative residual of 1e-10
-  /// can flip some of them where the exact one flips none (seen on the brain mask's
-  /// hemispheres with the multigrid solver). Charts above 2e6 unknowns are not re-solved.
+  /// A piece that needs a cut graph (handles or several boundary loops) and has more than
+  /// this many vertices is first split into compact regions of about this many vertices
+  /// (partition_regions: geodesic Voronoi cells of farthest-point seeds, along network
+  /// edges), and each region is opened by its own, short cut graph. One disk for a noisy
+  /// surface with hundreds of small handles would put a quarter of its vertices on the
+  /// boundary and squeeze the interior into slivers; a region holds few handles and its
+  /// border is short against its area. 0: never split (one disk per piece). >= 64 else.
+  std::uint32_t chart_vertices = 30000;
+  /// A chart whose parameterization still has flipped triangles or triangles degenerate in
+  /// uv (QualityReport::degenerate_uv, nonfinite) is split in two (two regions, as above),
+  /// each half opened and parameterized again, at most this many times along any chain of
+  /// halves. A small enough chart always flattens cleanly (a convex-combination map of a
+  /// disk onto a circle embeds up to round-off, and the crowding that round-off spoils
+  /// grows with the chart), so the split stops at clean charts; what is left after the last
+  /// split is reported per chart. 0: never split.
+  std::uint32_t max_chart_splits = 16;
+  /// Before halving, a chart with flipped or degenerate uv triangles is repaired locally:
+  /// the vertices within R mesh rings of those triangles (R = 1, 2, 4, ... for at most this
+  /// many rounds; the chart's boundary stays) are placed at the mean of their mesh
+  /// neighbours (relax_uv), a convex combination over the triangulation itself. A
+  /// sub-network that meets the rest of its chart at two vertices only is mapped by (6)
+  /// onto the segment between them (zero-area triangles in exact arithmetic), and the mesh
+  /// edges that (6) does not use open it up; a residual flip goes the same way.
+  std::uint32_t max_repair_rounds = 4;
+  /// A chart whose solve (by an iterative solver) left flipped or degenerate uv triangles
+  /// is solved again by the direct sparse LU, and the exact solution is kept if it has
+  /// fewer. Real surfaces cut into disks have uv triangles far below 1e-10 of the mean area
+  /// (deep folds crowd towards a point), and an iterative solution to a relative residual
+  /// of 1e-10 can flip some of them where the exact one flips none (seen on the brain
+  /// mask's hemispheres with the multigrid solver). Only charts up to exact_max_unknowns
+  /// are re-solved (the LU grows like unknowns^1.5); larger ones are split instead.
   bool exact_if_flipped = true;
+  std::uint64_t exact_max_unknowns = 200'000;
   QualityOptions quality{};
   PackOptions pack{};
   void validate() const;
@@ -154,10 +193,12 @@ struct DisksResult {
   /// largest_components [{index, vertices, triangles, area, boundary_loops, euler, genus,
   /// bbox_min, bbox_max}] (the first 32)},
   /// steps [{action, target, detail, <numbers>}], charts [{name, vertices, triangles,
-  /// boundary_loops, euler, area, unknowns, placement {scale, offset, size},
-  /// solve {solver, iterations, relative_residual, converged, status, seconds},
+  /// boundary_loops, euler, area, unknowns, boundary_vertices, boundary_share (boundary
+  /// vertices / vertices), splits (times its piece was halved), repaired_vertices, placement {scale, offset,
+  /// size}, solve {solver, iterations, relative_residual, converged, status, seconds},
   /// quality {flipped, ... as to_json(QualityReport)}}], pack {fill, gap},
-  /// totals {charts, vertices, triangles, flipped}, timings {...}.
+  /// totals {charts, vertices, triangles, flipped, degenerate_uv, max_boundary_share},
+  /// timings {...}.
   std::string report_json() const;
 };
 
