@@ -13,10 +13,11 @@
 #include <cmath>
 #include <limits>
 #include <queue>
+#include <span>
 #include <string>
 #include <utility>
 
-#include "disks/detail/mesh_graph.hpp"
+#include "detail/mesh_graph.hpp"
 #include "isoparam/disks.hpp"
 #include "isoparam/error.hpp"
 
@@ -93,7 +94,8 @@ PatchGraph build_patch_graph(const IsoSurface& surface, const detail::EdgeTable&
 
 }  // namespace
 
-RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regions) {
+RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regions,
+                                  std::span<const std::uint32_t> seed_triangles) {
   if (regions < 1) throw InvalidInput("regions: ask for at least one region");
   if (surface.tags.size() != surface.mesh.num_vertices())
     throw InvalidInput("regions: the surface has " + std::to_string(surface.tags.size()) +
@@ -105,11 +107,19 @@ RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regio
   out.region.assign(surface.mesh.num_triangles(), 0);
   if (np == 0) return out;
   const std::uint32_t k = std::min(regions, np);
+  // The given seeds first (their patches, each once), then farthest points.
+  std::vector<std::uint32_t> given;
+  for (const std::uint32_t t : seed_triangles) {
+    if (t >= surface.mesh.num_triangles())
+      throw InvalidInput("regions: seed triangle " + std::to_string(t) + " is out of range");
+    const std::uint32_t pt = g.patches.patch[t];
+    if (std::find(given.begin(), given.end(), pt) == given.end()) given.push_back(pt);
+  }
   std::vector<double> dist(np, kInf);
   std::vector<std::uint32_t> owner(np, kNil);
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  std::uint32_t seed = 0;
+  std::uint32_t seed = given.empty() ? 0 : given[0];
   for (std::uint32_t r = 0; r < k; ++r) {
     out.seeds.push_back(seed);
     dist[seed] = 0.0;
@@ -128,6 +138,11 @@ RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regio
           heap.push({nd, q});
         }
       }
+    }
+    if (r + 1 < given.size()) {
+      seed = given[r + 1];
+      if (dist[seed] == 0.0) break;
+      continue;
     }
     // The next seed: the farthest patch (an unreached one first), ties to the lower index.
     std::uint32_t best = 0;
@@ -151,8 +166,9 @@ RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regio
 }
 
 CutSurface cut_into_regions(const IsoSurface& surface, std::uint32_t regions,
-                            RegionPartition* partition) {
-  RegionPartition p = partition_regions(surface, regions);
+                            RegionPartition* partition,
+                            std::span<const std::uint32_t> seed_triangles) {
+  RegionPartition p = partition_regions(surface, regions, seed_triangles);
   CutSurface cs = cut_along_edges(surface, p.border);
   if (partition) *partition = std::move(p);
   return cs;

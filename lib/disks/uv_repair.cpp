@@ -10,7 +10,7 @@
 #include <cmath>
 #include <string>
 
-#include "disks/detail/mesh_graph.hpp"
+#include "detail/mesh_graph.hpp"
 #include "isoparam/disks.hpp"
 #include "isoparam/error.hpp"
 

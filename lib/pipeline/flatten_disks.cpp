@@ -11,6 +11,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 
@@ -193,24 +194,34 @@ void make_chart(Piece& piece, const DisksOptions& options, Chart& ch, ChartWork&
       ch.quality = std::move(qe);
     }
   }
-  // Local repair of what is left (DisksOptions::max_repair_rounds).
+  // Local repair of what is left (DisksOptions::max_repair_rounds); the trials are judged
+  // by their flipped and degenerate triangles (the 3-D degenerate ones are the same in
+  // every trial), the full quality is measured once at the end.
   w.broken_before_repair = broken(ch.quality);
-  for (std::uint32_t round = 0; round < options.max_repair_rounds && broken(ch.quality) > 0;
-       ++round) {
+  if (w.broken_before_repair > 0 && options.max_repair_rounds > 0) {
+    tq = Clock::now();
     std::vector<std::uint32_t> bad = ch.quality.flipped_triangles;
     bad.insert(bad.end(), ch.quality.degenerate_triangles.begin(),
                ch.quality.degenerate_triangles.end());
-    std::vector<Vec2> trial = ch.uv;
-    const std::uint64_t moved = relax_uv(ch.surface.mesh, trial, bad, 1u << round);
-    tq = Clock::now();
-    QualityReport q = quality(ch.surface.mesh, trial, options.quality);
-    w.quality_seconds += since(tq);
-    ++w.repair_rounds;
-    if (broken(q) < broken(ch.quality)) {
-      ch.uv = std::move(trial);
-      ch.quality = std::move(q);
-      ch.repaired_vertices += moved;
+    std::size_t best = bad.size();
+    const std::size_t floor = ch.quality.degenerate_3d;
+    bool changed = false;
+    for (std::uint32_t round = 0; round < options.max_repair_rounds && best > floor; ++round) {
+      std::vector<Vec2> trial = ch.uv;
+      const std::uint64_t moved = relax_uv(ch.surface.mesh, trial, bad, 1u << round);
+      const OrientationReport o = classify_orientation(ch.surface.mesh, trial, options.quality);
+      ++w.repair_rounds;
+      if (o.flipped.size() + o.degenerate.size() < best) {
+        best = o.flipped.size() + o.degenerate.size();
+        ch.uv = std::move(trial);
+        ch.repaired_vertices += moved;
+        changed = true;
+        bad = o.flipped;
+        bad.insert(bad.end(), o.degenerate.begin(), o.degenerate.end());
+      }
     }
+    if (changed) ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
+    w.quality_seconds += since(tq);
   }
   const Topology t = analyze_topology(ch.surface.mesh);
   ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
@@ -243,12 +254,38 @@ Piece open_by_cut_graph(Piece p, const CutGraphOptions& options, std::vector<Dis
   return p;
 }
 
+/// Opens the pieces by their cut graphs in parallel: each is a region (small, with a
+/// boundary), so one round of base-point candidates is enough. Steps in piece order.
+void open_regions(std::vector<Piece>& pieces, const CutGraphOptions& options,
+                  std::vector<DisksStep>& steps) {
+  CutGraphOptions co = options;
+  co.max_base_points = 1;
+  co.root_candidates = 1;
+  std::vector<std::vector<DisksStep>> own(pieces.size());
+  std::vector<std::exception_ptr> errors(pieces.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pieces.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                        try {
+                          pieces[i] = open_by_cut_graph(std::move(pieces[i]), co, own[i]);
+                        } catch (...) {
+                          errors[i] = std::current_exception();
+                        }
+                      }
+                    });
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    if (errors[i]) std::rethrow_exception(errors[i]);
+    for (DisksStep& st : own[i]) steps.push_back(std::move(st));
+  }
+}
+
 /// Splits a piece into `regions` compact regions (partition_regions), one piece each,
 /// largest first, named "<piece>, region K" (or "half K" for two); records the step.
 std::vector<Piece> split_piece(Piece p, std::uint32_t regions, const std::string& action,
-                               const std::string& why, std::vector<DisksStep>& steps) {
+                               const std::string& why, std::vector<DisksStep>& steps,
+                               std::span<const std::uint32_t> seeds = {}) {
   RegionPartition rp;
-  CutSurface cs = cut_into_regions(p.surface, regions, &rp);
+  CutSurface cs = cut_into_regions(p.surface, regions, &rp, seeds);
   Topology t;
   std::vector<IsoSurface> parts = split_components(cs.surface, t);
   const bool halves = regions == 2;
@@ -535,30 +572,9 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
         disks.push_back(open_by_cut_graph(std::move(p), options.cut_graph, res.steps));
     }
   }
-  // The regions' cut graphs, in parallel (each region is small and has a boundary, so one
-  // round of base-point candidates is enough); steps and disks in region order.
-  {
-    CutGraphOptions co = options.cut_graph;
-    co.max_base_points = 1;
-    co.root_candidates = 1;
-    std::vector<std::vector<DisksStep>> steps(to_open.size());
-    std::vector<std::exception_ptr> errors(to_open.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, to_open.size(), 1),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t i = range.begin(); i < range.end(); ++i) {
-                          try {
-                            to_open[i] = open_by_cut_graph(std::move(to_open[i]), co, steps[i]);
-                          } catch (...) {
-                            errors[i] = std::current_exception();
-                          }
-                        }
-                      });
-    for (std::size_t i = 0; i < to_open.size(); ++i) {
-      if (errors[i]) std::rethrow_exception(errors[i]);
-      for (DisksStep& st : steps[i]) res.steps.push_back(std::move(st));
-      disks.push_back(std::move(to_open[i]));
-    }
-  }
+  // The regions' cut graphs, in parallel.
+  open_regions(to_open, options.cut_graph, res.steps);
+  for (Piece& p : to_open) disks.push_back(std::move(p));
   res.timings.cut = since(t0);
   if (disks.empty())
     throw TopologyError(
@@ -651,23 +667,48 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
       p.auto_cut = disks[i].auto_cut;
       p.splits = disks[i].splits + 1;
       p.order = disks[i].order;
+      // Halve through the first bad triangle: seeds on it and on its neighbours across its
+      // edges, so the border runs past it and its vertices end on the new boundary.
+      const std::uint32_t first = !ch.quality.flipped_triangles.empty()
+                                      ? ch.quality.flipped_triangles.front()
+                                      : ch.quality.degenerate_triangles.front();
+      std::vector<std::uint32_t> seeds{first};
+      {
+        const Triangle& b = ch.surface.mesh.triangles[first];
+        for (int e = 0; e < 3; ++e) {
+          const std::uint32_t a0 = b[e], a1 = b[(e + 1) % 3];
+          for (std::size_t u = 0; u < ch.surface.mesh.num_triangles(); ++u) {
+            const Triangle& o = ch.surface.mesh.triangles[u];
+            if (u == first) continue;
+            const bool has0 = o[0] == a0 || o[1] == a0 || o[2] == a0;
+            const bool has1 = o[0] == a1 || o[1] == a1 || o[2] == a1;
+            if (has0 && has1) {
+              seeds.push_back(static_cast<std::uint32_t>(u));
+              break;
+            }
+          }
+        }
+      }
       std::vector<Piece> halves = split_piece(
           std::move(p), 2, "split_chart",
           std::to_string(ch.quality.flipped) + " flipped and " +
               std::to_string(ch.quality.degenerate_uv + ch.quality.nonfinite) +
-              " degenerate uv triangles: halved",
-          res.steps);
+              " degenerate uv triangles: halved past triangle " + std::to_string(first),
+          res.steps, seeds);
       if (halves.size() < 2) {  // a single cell patch: nothing to halve
         done.emplace_back(std::move(disks[i].order), std::move(ch));
         continue;
       }
+      std::vector<Piece> to_cut;
       for (Piece& h : halves) {
         const Topology t = analyze_topology(h.surface.mesh);
         if (t.is_disk())
           next.push_back(std::move(h));
         else
-          next.push_back(open_by_cut_graph(std::move(h), options.cut_graph, res.steps));
+          to_cut.push_back(std::move(h));
       }
+      open_regions(to_cut, options.cut_graph, res.steps);
+      for (Piece& h : to_cut) next.push_back(std::move(h));
     }
     disks = std::move(next);
   }

@@ -222,11 +222,17 @@ TEST(FlattenDisks, BrainMaskTwoHemispheres) {
           cut_pieces = static_cast<std::size_t>(x);
         }
   EXPECT_EQ(cut_pieces, 2u);
-  ASSERT_EQ(r.charts.size(), 2u);
+  // Two hemispheres; where the exact map of one crowds triangles into zero uv area it is
+  // repaired or halved there (DisksOptions::max_chart_splits), so each chart comes from one.
+  ASSERT_GE(r.charts.size(), 2u);
   for (const Chart& c : r.charts) {
     EXPECT_EQ(c.boundary_loops, 1u);
     EXPECT_EQ(c.euler, 1);
+    EXPECT_TRUE(c.name.rfind("component 0, x < 90", 0) == 0 ||
+                c.name.rfind("component 0, x > 90", 0) == 0)
+        << c.name;
     EXPECT_EQ(c.quality.flipped, 0u) << c.name;
+    EXPECT_EQ(c.quality.degenerate_uv, 0u) << c.name;
     std::cout << "[ brain    ] " << c.name << ": " << c.surface.mesh.num_vertices()
               << " vertices, flipped " << c.quality.flipped << ", solve " << c.solve.status << " ("
               << c.solve.iterations << " iterations)\n";

@@ -79,7 +79,7 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
                  "Split a piece with handles or several boundary loops and more than N vertices "
                  "into compact regions of about N vertices (geodesic Voronoi cells along the "
                  "4*-network), each opened by its own short cut graph: one chart per region "
-                 "(default 30000; 0: one disk per piece)")
+                 "(default 15000; 0: one disk per piece)")
       ->check(CLI::Range(0, 1 << 30))
       ->group(group);
   cmd.add_option("--max-chart-splits", out.max_chart_splits,

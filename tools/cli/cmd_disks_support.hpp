@@ -33,7 +33,7 @@ struct DiskCliOptions {
   std::string smooth_energy = "umbrella";
   int smooth_iterations = 100;
   double min_piece = 0.002;
-  int chart_vertices = 30000;  ///< DisksOptions::chart_vertices
+  int chart_vertices = 15000;  ///< DisksOptions::chart_vertices
   int max_chart_splits = 16;   ///< DisksOptions::max_chart_splits
   bool no_auto_cut = false;
   bool no_cut_graph = false;

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "isoparam/marching_cubes.hpp"
-#include "isoparam/mesh_io.hpp"  // Vec2
+#include "isoparam/vec.hpp"
 #include "isoparam/network.hpp"  // LatticePlane
 #include "isoparam/topology.hpp"
 #include "isoparam/volume.hpp"
@@ -235,12 +235,17 @@ struct RegionPartition {
 /// edges; one of a noisy surface holds few of its handles, and its border is short against
 /// its area (a geodesic disk), which is what keeps its chart's boundary a small share of
 /// its vertices. Fewer regions when there are fewer patches. Deterministic. Throws
-/// InvalidInput for regions == 0 or tags that do not match the mesh.
-RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regions);
+/// InvalidInput for regions == 0, a seed out of range or tags that do not match the mesh.
+/// `seed_triangles`, if given, name the first seeds (their cell patches, in order, each
+/// once; farthest points follow): two neighbouring seeds halve a surface along a border
+/// through the place between them.
+RegionPartition partition_regions(const IsoSurface& surface, std::uint32_t regions,
+                                  std::span<const std::uint32_t> seed_triangles = {});
 
 /// partition_regions, then cut_along_edges along the border: one component per region.
 CutSurface cut_into_regions(const IsoSurface& surface, std::uint32_t regions,
-                            RegionPartition* partition = nullptr);
+                            RegionPartition* partition = nullptr,
+                            std::span<const std::uint32_t> seed_triangles = {});
 
 /// Local repair of a chart's uv: the interior vertices within `rings` mesh rings of the
 /// given triangles (the chart's boundary vertices stay) are moved to the mean of their mesh

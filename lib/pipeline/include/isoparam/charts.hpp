@@ -135,7 +135,7 @@ struct DisksOptions {
   /// surface with hundreds of small handles would put a quarter of its vertices on the
   /// boundary and squeeze the interior into slivers; a region holds few handles and its
   /// border is short against its area. 0: never split (one disk per piece). >= 64 else.
-  std::uint32_t chart_vertices = 30000;
+  std::uint32_t chart_vertices = 15000;
   /// A chart whose parameterization still has flipped triangles or triangles degenerate in
   /// uv (QualityReport::degenerate_uv, nonfinite) is split in two (two regions, as above),
   /// each half opened and parameterized again, at most this many times along any chain of
