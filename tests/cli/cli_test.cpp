@@ -589,9 +589,15 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
     EXPECT_EQ(c["euler"], 1);
     EXPECT_TRUE(c["solve"]["converged"].get<bool>());
     EXPECT_EQ(c["quality"]["flipped"], 0);
+    EXPECT_EQ(c["quality"]["degenerate_uv"], 0);
+    EXPECT_DOUBLE_EQ(c["boundary_share"].get<double>(),
+                     c["boundary_vertices"].get<double>() / c["vertices"].get<double>());
+    EXPECT_EQ(c["splits"], 0);
     vertices += c["vertices"].get<std::uint64_t>();
   }
   EXPECT_EQ(j["totals"]["charts"], 2);
+  EXPECT_EQ(j["totals"]["degenerate_uv"], 0);
+  EXPECT_GT(j["totals"]["max_boundary_share"].get<double>(), 0.0);
   bool cut = false;
   for (const auto& s : j["steps"]) cut |= s["action"] == "auto_cut";
   EXPECT_TRUE(cut);
@@ -613,6 +619,8 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_EQ(read_text(path("c2.obj")), read_text(path("c.obj")));
   expect_usage_error("flatten synthetic:sphere:24 --disks manual -o c.obj", "--disks");
+  expect_usage_error("flatten synthetic:sphere:24 --disks auto -o c.obj --chart-vertices 10",
+                     "--chart-vertices");
 }
 
 }  // namespace

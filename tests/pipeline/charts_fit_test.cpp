@@ -2,6 +2,7 @@
 // triangles with a modest boundary, on high-genus synthetic surfaces and on the real
 // volumes of ../shared/data.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
@@ -129,6 +130,25 @@ TEST(ChartsFit, OneDiskOptionStillFlattensSmallPieces) {
         bad.validate();
       },
       InvalidInput);
+}
+
+TEST(ChartsFit, SameChartsForAnyThreadCount) {
+  const Volume v = noisy_sphere(48, 18.0, 1.3);
+  DisksOptions o;
+  o.chart_vertices = 2000;
+  DisksResult one, all;
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    one = flatten_disks(v, 0.0, o);
+  }
+  all = flatten_disks(v, 0.0, o);
+  ASSERT_GT(one.charts.size(), 2u);
+  ASSERT_EQ(one.charts.size(), all.charts.size());
+  for (std::size_t k = 0; k < one.charts.size(); ++k) {
+    EXPECT_EQ(one.charts[k].name, all.charts[k].name);
+    EXPECT_EQ(one.charts[k].surface.mesh.triangles, all.charts[k].surface.mesh.triangles);
+    EXPECT_EQ(one.charts[k].uv, all.charts[k].uv) << one.charts[k].name;
+  }
 }
 
 /// The real volumes at isovalues across their range: the README's and p10 / p50 / p90 of

@@ -1,7 +1,8 @@
 #pragma once
 // From any isosurface to topological disks: component selection, cuts along lattice planes
-// and general planes, cut graphs for handles and extra boundary loops, and (volume side)
-// closing tunnels in a binary mask before extraction. The one-call chain that ends in
+// and general planes, cut graphs for handles and extra boundary loops, compact regions
+// (charts that fit the surface) and a local uv repair, and (volume side) closing tunnels in
+// a binary mask before extraction. The one-call chain that ends in
 // parameterized, packed charts is in charts.hpp (flatten_disks).
 //
 // Every cut here runs along existing mesh edges and adds no new positions: the vertices on
