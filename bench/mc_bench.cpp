@@ -1,30 +1,43 @@
-// Marching cubes throughput: isoparam::extract_isosurface beside OpenVDB's volumeToMesh
-// on the same volumes, in the same binary, with the same thread counts.
+// Marching cubes throughput: isoparam::extract_isosurface beside VTK's vtkFlyingEdges3D and
+// OpenVDB's volumeToMesh on the same volumes, in the same binary, with the same threads.
 //
-// Volumes (built once, outside the timed loops):
-//   gyroid<N>: the synthetic gyroid at N^3 with N / 32 periods per side (32 samples per
-//              period), materialized as a dense float Volume, iso 0;
-//   ch2better: ../shared/data/mricron_ch2better_301x370x316.nrrd (uint8, 35 M voxels),
-//              iso 30, read natively (isoparam) and as a float grid (OpenVDB).
-// OpenVDB's mesher takes F < iso as inside, isoparam F > iso; the OpenVDB grid holds -F
-// and is meshed at -iso, so both separate the same voxels (F == iso is outside in both).
-// copyFromDense keeps every value; voxels equal to the background (0, i.e. F = 0) become
-// inactive tiles, which is how a dense volume is stored in OpenVDB.
+// Volumes (built once per case, outside the timed loops; dense, in their native type):
+//   csg512:    float32 512^3, an ellipsoid with a spherical bump and a spherical dent, a
+//              signed-distance-like field (positive inside, about one unit per voxel), iso 0;
+//   mask512:   float32 512^3, a 0/1 mask of a blobby object (metaballs), iso 0.5;
+//   gyroid512: float32 512^3, the gyroid at 8 voxels per period (the triangle-heavy case), iso 0;
+//   ct_int16:  int16 512x512x256, a CT-like body (air -1000, soft tissue 40 with integer
+//              texture, bone shells whose values step through 300), iso 300: full of ties;
+//   ch2better: ../shared/data, uint8 301x370x316 MRI, iso 30;
+//   brainmask: ../shared/data, uint8 {0,1} 181x217x181, iso 0.5.
+// isoparam reads each volume in place in its native type; VTK gets the same buffer (a
+// vtkImageData over it, no copy); OpenVDB a float grid of -F meshed at -iso (its inside is
+// F < iso), so all three separate the same voxels except at ties (below).
 //
-// Output memory: both extractors allocate their output inside the timed region on every
-// call (isoparam returns a new IsoSurface; volumeToMesh fills new vectors), so both figures
-// include the first touch of fresh pages. Freeing the previous result is not timed.
+// Conventions: isoparam takes F > iso as inside and F == iso as outside, decides ambiguous
+// faces by the asymptotic decider and adds a cell vertex with a fan in the rare cells that
+// need one; VTK's Flying Edges uses the standard 15-case table (no decider; a voxel equal
+// to the isovalue counts as inside: F >= iso) and OpenVDB makes quads and adapts. So the
+// triangle counts agree exactly only where no face is ambiguous and no voxel equals iso;
+// the counter "tri_vs_vtk" (isoparam's triangles over VTK's, from the last VTK run of the
+// same case) says how far they are apart where they do not.
+//
+// VTK runs with normals, gradients, scalars and attribute interpolation off (isoparam
+// computes none of them); its output is float points and a vtkCellArray. Every extractor
+// allocates its output inside the timed region (first touch of fresh pages included) and
+// frees it outside.
 //
 // Counters: voxels/s (lattice points / time), triangles/s (OpenVDB: triangles + 2 quads),
-// vertices, triangles, quads, bytes/vertex (output bytes over vertices: isoparam
-// positions 24 + tags 16 per vertex + 12 per triangle; OpenVDB points 12 per vertex + 16
-// per quad + 12 per triangle).
+// bytes/vertex (output bytes over vertices: isoparam positions 24 + tags 16 per vertex and 12
+// per triangle; VTK 12 per point plus its cell array; OpenVDB 12 per point, 16 per quad, 12
+// per triangle), output_bytes, peak_bytes (the most heap the call had allocated at once
+// beyond what was allocated before it, output included: malloc is counted in this binary),
+// vs_vtk (this run's time over VTK's in the same case and thread count; the isoparam and
+// OpenVDB rows follow the VTK row of their case).
 //
-// Time is wall-clock time (UseRealTime); CPU is the whole process's CPU time in the timed
-// region (MeasureProcessCPUTime), all worker threads included.
-//
-// Run: build-dir/bench/mc_bench --benchmark_out=mc.json --benchmark_out_format=json
+// Run: GLIBC_TUNABLES=glibc.malloc.hugetlb=1 build/bench/mc_bench --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -32,10 +45,13 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -46,37 +62,181 @@
 #include "isoparam/volume.hpp"
 #include "isoparam/volume_io.hpp"
 
+#ifdef ISOPARAM_BENCH_VTK
+#include <vtkCellArray.h>
+#include <vtkFlyingEdges3D.h>
+#include <vtkFloatArray.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
+#include <vtkSMPTools.h>
+#include <vtkShortArray.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVersion.h>
+#endif
+
+// Heap accounting for peak_bytes: this binary's malloc family counts the bytes it holds.
+namespace heap {
+std::atomic<std::int64_t> current{0}, peak{0};
+inline void add(std::int64_t n) {
+  const std::int64_t c = current.fetch_add(n, std::memory_order_relaxed) + n;
+  std::int64_t p = peak.load(std::memory_order_relaxed);
+  while (c > p && !peak.compare_exchange_weak(p, c, std::memory_order_relaxed)) {
+  }
+}
+std::int64_t reset_peak() {
+  const std::int64_t c = current.load();
+  peak.store(c);
+  return c;
+}
+}  // namespace heap
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
+  void* p = __libc_malloc(n);
+  if (p) heap::add(static_cast<std::int64_t>(malloc_usable_size(p)));
+  return p;
+}
+void* calloc(std::size_t n, std::size_t s) {
+  void* p = __libc_calloc(n, s);
+  if (p) heap::add(static_cast<std::int64_t>(malloc_usable_size(p)));
+  return p;
+}
+void* realloc(void* p, std::size_t n) {
+  const auto old = p ? static_cast<std::int64_t>(malloc_usable_size(p)) : 0;
+  void* q = __libc_realloc(p, n);
+  if (q) heap::add(static_cast<std::int64_t>(malloc_usable_size(q)) - old);
+  else if (n == 0) heap::add(-old);
+  return q;
+}
+void* memalign(std::size_t a, std::size_t n) {
+  void* p = __libc_memalign(a, n);
+  if (p) heap::add(static_cast<std::int64_t>(malloc_usable_size(p)));
+  return p;
+}
+void* aligned_alloc(std::size_t a, std::size_t n) { return memalign(a, n); }
+int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  void* p = memalign(a, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void free(void* p) {
+  if (!p) return;
+  heap::add(-static_cast<std::int64_t>(malloc_usable_size(p)));
+  __libc_free(p);
+}
+}
+
 namespace {
 
+using isoparam::Index3;
+using isoparam::Lattice;
 using isoparam::Volume;
 
 struct Case {
   std::string name;
   double iso = 0.0;
   std::function<Volume()> make;
+  const char* file = nullptr;  // a volume of ../shared/data, or null
 };
 
 std::string shared_data_file(const char* name) {
   return std::string(ISOPARAM_SHARED_DATA) + "/" + name;
 }
 
-// Samples a field into a dense float Volume, slab by slab in parallel (setup only).
-Volume materialize_parallel(const isoparam::ScalarField& field) {
-  const isoparam::Lattice& lat = field.lattice();
-  std::vector<float> v(static_cast<std::size_t>(lat.points()));
-  const std::int64_t slab = lat.dims[0] * lat.dims[1];
-  tbb::parallel_for(
-      tbb::blocked_range<std::int64_t>(0, lat.dims[2], 4),
-      [&](const tbb::blocked_range<std::int64_t>& r) {
-        isoparam::Box box{{0, 0, r.begin()}, {lat.dims[0], lat.dims[1], r.end()}};
-        field.sample(box, std::span<float>(v).subspan(static_cast<std::size_t>(r.begin() * slab),
-                                                      static_cast<std::size_t>(box.count())));
-      });
-  return Volume(lat, std::move(v), field.describe());
+// Fills a dense volume of type T from f(i, j, k), slab by slab in parallel (setup only).
+template <class T, class F>
+Volume make_volume(Index3 dims, F f, const std::string& name) {
+  Lattice lat;
+  lat.dims = dims;
+  std::vector<T> v(static_cast<std::size_t>(lat.points()));
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, dims[2], 1),
+                    [&](const tbb::blocked_range<std::int64_t>& r) {
+                      for (std::int64_t k = r.begin(); k < r.end(); ++k)
+                        for (std::int64_t j = 0; j < dims[1]; ++j)
+                          for (std::int64_t i = 0; i < dims[0]; ++i)
+                            v[static_cast<std::size_t>(lat.linear(i, j, k))] = f(i, j, k);
+                    });
+  return Volume(lat, std::move(v), name);
 }
 
-// The volume (and its OpenVDB grid) of the case being run; benchmarks run in registration
-// order, so one case is held at a time (512^3 float is 512 MiB, its grid as much again).
+double len3(double x, double y, double z) { return std::sqrt(x * x + y * y + z * z); }
+
+Volume csg(std::int64_t n) {
+  const double c = 0.5 * static_cast<double>(n - 1), s = static_cast<double>(n);
+  const double a = 0.38 * s, b = 0.30 * s, e = 0.24 * s;
+  return make_volume<float>(
+      {n, n, n},
+      [=](std::int64_t i, std::int64_t j, std::int64_t k) {
+        const double x = double(i) - c, y = double(j) - c, z = double(k) - c;
+        // Ellipsoid, distance-like: (1 - |p / r|) times the smallest radius.
+        const double ell = (1.0 - len3(x / a, y / b, z / e)) * e;
+        const double bump = 0.12 * s - len3(x - 0.2 * s, y, z - 0.22 * s);
+        const double dent = 0.10 * s - len3(x + 0.25 * s, y + 0.1 * s, z + 0.2 * s);
+        return static_cast<float>(std::min(std::max(ell, bump), -dent));
+      },
+      "csg ellipsoid, bump and dent");
+}
+
+Volume mask(std::int64_t n) {
+  const double s = static_cast<double>(n);
+  const double balls[][4] = {{0.35, 0.40, 0.45, 0.16}, {0.62, 0.45, 0.50, 0.14},
+                             {0.50, 0.66, 0.40, 0.12}, {0.45, 0.42, 0.70, 0.11},
+                             {0.70, 0.70, 0.62, 0.09}, {0.30, 0.65, 0.60, 0.08}};
+  return make_volume<float>(
+      {n, n, n},
+      [=](std::int64_t i, std::int64_t j, std::int64_t k) {
+        double f = 0.0;
+        for (const auto& q : balls) {
+          const double d = len3(double(i) / s - q[0], double(j) / s - q[1], double(k) / s - q[2]);
+          f += q[3] * q[3] / (d * d + 1e-9);
+        }
+        return f > 1.0 ? 1.0f : 0.0f;
+      },
+      "0/1 mask of metaballs");
+}
+
+Volume gyroid(std::int64_t n) {
+  const auto field = isoparam::synthetic::gyroid(n, static_cast<double>(n - 1) / 8.0);
+  return make_volume<float>(
+      {n, n, n},
+      [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+        return static_cast<float>((*field)(double(i), double(j), double(k)));
+      },
+      field->describe());
+}
+
+// CT-like: air -1000 outside an elliptic body, soft tissue 40 with a small integer texture,
+// two bone shells whose values rise in integer steps through 300 (many voxels equal 300).
+Volume ct(Index3 d) {
+  const double cx = 0.5 * double(d[0]), cy = 0.5 * double(d[1]);
+  return make_volume<std::int16_t>(
+      d,
+      [=](std::int64_t i, std::int64_t j, std::int64_t k) {
+        const double x = (double(i) - cx) / (0.42 * double(d[0]));
+        const double y = (double(j) - cy) / (0.34 * double(d[1]));
+        const double r = std::sqrt(x * x + y * y);
+        if (r > 1.0) return std::int16_t{-1000};
+        const auto h = static_cast<std::uint32_t>((i * 73856093) ^ (j * 19349663) ^ (k * 83492791));
+        double v = 40.0 + static_cast<double>(h % 7) - 3.0;
+        const double z = double(k) / double(d[2]);
+        const double ring = std::abs(r - 0.75 - 0.03 * std::sin(12.0 * z));
+        const double spine = std::sqrt((x * x) + (y + 0.55) * (y + 0.55)) - 0.12;
+        const double bone = std::min(ring - 0.05, spine);
+        if (bone < 0.05) v = std::max(v, 700.0 - 8000.0 * std::max(bone, 0.0));
+        return static_cast<std::int16_t>(std::lround(v / 20.0) * 20);  // steps of 20 HU
+      },
+      "CT-like int16");
+}
+
 struct Prepared {
   std::string name;
   std::unique_ptr<Volume> volume;
@@ -102,7 +262,7 @@ openvdb::FloatGrid::Ptr grid_for(const Case& c) {
   const Volume& vol = volume_for(c);
   Prepared& p = prepared();
   if (p.grid) return p.grid;
-  const isoparam::Lattice& lat = vol.lattice();
+  const Lattice& lat = vol.lattice();
   std::vector<float> neg(static_cast<std::size_t>(lat.points()));
   vol.visit([&](auto data) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, data.size(), 1 << 16),
@@ -118,35 +278,68 @@ openvdb::FloatGrid::Ptr grid_for(const Case& c) {
   openvdb::tools::Dense<float, openvdb::tools::LayoutXYZ> dense(bbox, neg.data());
   auto grid = openvdb::FloatGrid::create(0.0f);
   openvdb::tools::copyFromDense(dense, *grid, 0.0f);
-  auto xform = openvdb::math::Transform::createLinearTransform(lat.spacing[0]);
-  xform->postTranslate(openvdb::Vec3d(lat.origin[0], lat.origin[1], lat.origin[2]));
-  grid->setTransform(xform);
   p.grid = grid;
   return grid;
 }
 
-void set_counters(benchmark::State& state, double voxels, double vertices, double triangles,
-                  double quads, double bytes) {
+// The VTK time and triangle count of each (case, threads), for vs_vtk and tri_vs_vtk.
+std::map<std::pair<std::string, std::int64_t>, std::pair<double, double>>& vtk_results() {
+  static std::map<std::pair<std::string, std::int64_t>, std::pair<double, double>> m;
+  return m;
+}
+
+struct Timing {
+  double seconds = 0.0;
+  std::int64_t iterations = 0;
+  std::int64_t peak = 0;
+};
+
+void set_counters(benchmark::State& state, const Case& c, const Timing& t, double voxels,
+                  double vertices, double triangles, double quads, double bytes) {
   using benchmark::Counter;
   state.counters["voxels/s"] = Counter(voxels, Counter::kIsIterationInvariantRate);
-  state.counters["triangles/s"] =
-      Counter(triangles + 2.0 * quads, Counter::kIsIterationInvariantRate);
+  state.counters["triangles/s"] = Counter(triangles + 2.0 * quads, Counter::kIsIterationInvariantRate);
   state.counters["vertices"] = vertices;
-  state.counters["triangles"] = triangles;
-  state.counters["quads"] = quads;
+  state.counters["triangles"] = triangles + 2.0 * quads;
   state.counters["bytes/vertex"] = vertices > 0 ? bytes / vertices : 0.0;
+  state.counters["output_bytes"] = bytes;
+  state.counters["peak_bytes"] = static_cast<double>(t.peak);
   state.counters["threads"] = static_cast<double>(state.range(0));
+  const auto it = vtk_results().find({c.name, state.range(0)});
+  if (it != vtk_results().end() && t.iterations > 0) {
+    state.counters["vs_vtk"] = (t.seconds / double(t.iterations)) / it->second.first;
+    state.counters["tri_vs_vtk"] = (triangles + 2.0 * quads) / it->second.second;
+  }
 }
 
 bool skip_if_absent(benchmark::State& state, const Case& c) {
-  if (c.name == "ch2better" &&
-      !std::filesystem::exists(shared_data_file("mricron_ch2better_301x370x316.nrrd"))) {
-    state.SkipWithError(("absent: " + shared_data_file("mricron_ch2better_301x370x316.nrrd") +
-                         " (set ISOPARAM_SHARED_DATA at configure time)")
-                            .c_str());
+  if (c.file && !std::filesystem::exists(shared_data_file(c.file))) {
+    state.SkipWithError(("absent: " + shared_data_file(c.file) +
+                         " (set ISOPARAM_SHARED_DATA at configure time)").c_str());
     return true;
   }
   return false;
+}
+
+// Runs `call` in the timed loop with `reset` (freeing the last output) untimed; records the
+// wall time and the peak heap of the calls.
+template <class Reset, class Call>
+Timing run_loop(benchmark::State& state, Reset reset, Call call) {
+  Timing t;
+  for (auto _ : state) {
+    state.PauseTiming();
+    reset();
+    const std::int64_t base = heap::reset_peak();
+    const auto t0 = std::chrono::steady_clock::now();
+    state.ResumeTiming();
+    call();
+    state.PauseTiming();
+    t.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++t.iterations;
+    t.peak = std::max(t.peak, heap::peak.load() - base);
+    state.ResumeTiming();
+  }
+  return t;
 }
 
 void bm_isoparam(benchmark::State& state, const Case& c) {
@@ -154,21 +347,113 @@ void bm_isoparam(benchmark::State& state, const Case& c) {
   const Volume& vol = volume_for(c);
   tbb::task_arena arena(static_cast<int>(state.range(0)));
   isoparam::IsoSurface surf;
-  for (auto _ : state) {
-    state.PauseTiming();
-    surf = isoparam::IsoSurface{};  // free the previous output outside the timed region
-    state.ResumeTiming();
-    arena.execute([&] { surf = isoparam::extract_isosurface(vol, c.iso); });
-    benchmark::DoNotOptimize(surf.mesh.positions.data());
-    benchmark::ClobberMemory();
-  }
+  const Timing t = run_loop(
+      state, [&] { surf = isoparam::IsoSurface{}; },
+      [&] {
+        arena.execute([&] { surf = isoparam::extract_isosurface(vol, c.iso); });
+        benchmark::DoNotOptimize(surf.mesh.positions.data());
+        benchmark::ClobberMemory();
+      });
   const double nv = static_cast<double>(surf.mesh.num_vertices());
   const double nt = static_cast<double>(surf.mesh.num_triangles());
-  set_counters(state, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
+  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
                nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
                    nt * sizeof(isoparam::Triangle));
-  state.SetLabel("fresh output per call (first touch included)");
+  state.counters["ambiguous_faces"] = static_cast<double>(surf.stats.ambiguous_faces);
+  state.counters["cell_vertices"] = static_cast<double>(surf.stats.cell_vertices);
 }
+
+// The same, with a brick summary made once outside the timing (a server's repeated calls).
+void bm_isoparam_summary(benchmark::State& state, const Case& c) {
+  if (skip_if_absent(state, c)) return;
+  const Volume& vol = volume_for(c);
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  isoparam::BrickSummary summary;
+  arena.execute([&] { summary = isoparam::BrickSummary::of(vol); });
+  isoparam::IsoSurface surf;
+  const Timing t = run_loop(
+      state, [&] { surf = isoparam::IsoSurface{}; },
+      [&] {
+        arena.execute([&] { surf = isoparam::extract_isosurface(vol, c.iso, summary); });
+        benchmark::DoNotOptimize(surf.mesh.positions.data());
+        benchmark::ClobberMemory();
+      });
+  const double nv = static_cast<double>(surf.mesh.num_vertices());
+  const double nt = static_cast<double>(surf.mesh.num_triangles());
+  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
+               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
+                   nt * sizeof(isoparam::Triangle));
+  state.counters["bricks_skipped"] = static_cast<double>(surf.stats.bricks_skipped);
+  state.counters["summary_bytes"] = static_cast<double>(summary.bytes());
+}
+
+#ifdef ISOPARAM_BENCH_VTK
+void bm_vtk(benchmark::State& state, const Case& c) {
+  if (skip_if_absent(state, c)) return;
+  const Volume& vol = volume_for(c);
+  const Lattice& lat = vol.lattice();
+  vtkNew<vtkImageData> image;
+  image->SetDimensions(static_cast<int>(lat.dims[0]), static_cast<int>(lat.dims[1]),
+                       static_cast<int>(lat.dims[2]));
+  image->SetSpacing(lat.spacing[0], lat.spacing[1], lat.spacing[2]);
+  image->SetOrigin(lat.origin[0], lat.origin[1], lat.origin[2]);
+  const auto n = static_cast<vtkIdType>(lat.points());
+  // A view of the volume's buffer (save = 1: VTK does not free it).
+  vtkSmartPointer<vtkDataArray> scalars;
+  switch (vol.type()) {
+    case isoparam::VoxelType::UInt8: {
+      auto a = vtkSmartPointer<vtkUnsignedCharArray>::New();
+      a->SetArray(const_cast<std::uint8_t*>(vol.data<std::uint8_t>().data()), n, 1);
+      scalars = a;
+      break;
+    }
+    case isoparam::VoxelType::Int16: {
+      auto a = vtkSmartPointer<vtkShortArray>::New();
+      a->SetArray(const_cast<std::int16_t*>(vol.data<std::int16_t>().data()), n, 1);
+      scalars = a;
+      break;
+    }
+    case isoparam::VoxelType::Float32: {
+      auto a = vtkSmartPointer<vtkFloatArray>::New();
+      a->SetArray(const_cast<float*>(vol.data<float>().data()), n, 1);
+      scalars = a;
+      break;
+    }
+    default:
+      state.SkipWithError("uint16 not wired for VTK here");
+      return;
+  }
+  scalars->SetName("F");
+  image->GetPointData()->SetScalars(scalars);
+  vtkSMPTools::Initialize(static_cast<int>(state.range(0)));
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  vtkSmartPointer<vtkFlyingEdges3D> fe;
+  auto fresh = [&] {
+    fe = vtkSmartPointer<vtkFlyingEdges3D>::New();
+    fe->SetInputData(image);
+    fe->SetValue(0, c.iso);
+    fe->ComputeNormalsOff();
+    fe->ComputeGradientsOff();
+    fe->ComputeScalarsOff();
+    fe->InterpolateAttributesOff();
+  };
+  const Timing t = run_loop(
+      state, [&] { fresh(); },
+      [&] {
+        arena.execute([&] { fe->Update(); });
+        benchmark::DoNotOptimize(fe->GetOutput());
+        benchmark::ClobberMemory();
+      });
+  vtkPolyData* out = fe->GetOutput();
+  const double nv = static_cast<double>(out->GetNumberOfPoints());
+  const double nt = static_cast<double>(out->GetNumberOfPolys());
+  const double bytes = static_cast<double>(out->GetPoints()->GetData()->GetActualMemorySize()) * 1024.0 +
+                       static_cast<double>(out->GetPolys()->GetActualMemorySize()) * 1024.0;
+  if (t.iterations > 0) vtk_results()[{c.name, state.range(0)}] = {t.seconds / double(t.iterations), nt};
+  set_counters(state, c, t, static_cast<double>(lat.points()), nv, nt, 0.0, bytes);
+  fe = nullptr;
+}
+#endif
 
 void bm_openvdb(benchmark::State& state, const Case& c) {
   if (skip_if_absent(state, c)) return;
@@ -178,24 +463,23 @@ void bm_openvdb(benchmark::State& state, const Case& c) {
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> triangles;
   std::vector<openvdb::Vec4I> quads;
-  for (auto _ : state) {
-    state.PauseTiming();
-    std::vector<openvdb::Vec3s>().swap(points);  // fresh output, freed outside the timing
-    std::vector<openvdb::Vec3I>().swap(triangles);
-    std::vector<openvdb::Vec4I>().swap(quads);
-    state.ResumeTiming();
-    arena.execute(
-        [&] { openvdb::tools::volumeToMesh(*grid, points, triangles, quads, -c.iso, 0.0); });
-    benchmark::DoNotOptimize(points.data());
-    benchmark::ClobberMemory();
-  }
+  const Timing t = run_loop(
+      state,
+      [&] {
+        std::vector<openvdb::Vec3s>().swap(points);
+        std::vector<openvdb::Vec3I>().swap(triangles);
+        std::vector<openvdb::Vec4I>().swap(quads);
+      },
+      [&] {
+        arena.execute([&] { openvdb::tools::volumeToMesh(*grid, points, triangles, quads, -c.iso, 0.0); });
+        benchmark::DoNotOptimize(points.data());
+        benchmark::ClobberMemory();
+      });
   const double nv = static_cast<double>(points.size());
   const double nt = static_cast<double>(triangles.size());
   const double nq = static_cast<double>(quads.size());
-  set_counters(
-      state, static_cast<double>(vol.lattice().points()), nv, nt, nq,
-      nv * sizeof(openvdb::Vec3s) + nt * sizeof(openvdb::Vec3I) + nq * sizeof(openvdb::Vec4I));
-  state.SetLabel("fresh output per call (first touch included)");
+  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, nq,
+               nv * sizeof(openvdb::Vec3s) + nt * sizeof(openvdb::Vec3I) + nq * sizeof(openvdb::Vec4I));
 }
 
 }  // namespace
@@ -203,36 +487,44 @@ void bm_openvdb(benchmark::State& state, const Case& c) {
 int main(int argc, char** argv) {
   openvdb::initialize();
   std::vector<Case> cases;
-  for (const std::int64_t n : {128, 256, 512})
-    cases.push_back({"gyroid" + std::to_string(n), isoparam::synthetic::gyroid_iso, [n] {
-                       const auto field =
-                           isoparam::synthetic::gyroid(n, static_cast<double>(n) / 32.0);
-                       return materialize_parallel(*field);
-                     }});
-  cases.push_back(
-      {"ch2better", 30.0,
-       [] { return isoparam::read_nrrd(shared_data_file("mricron_ch2better_301x370x316.nrrd")); }});
+  cases.push_back({"csg512", 0.0, [] { return csg(512); }});
+  cases.push_back({"mask512", 0.5, [] { return mask(512); }});
+  cases.push_back({"gyroid512", 0.0, [] { return gyroid(512); }});
+  cases.push_back({"ct_int16", 300.0, [] { return ct({512, 512, 256}); }});
+  cases.push_back({"ch2better", 30.0,
+                   [] { return isoparam::read_nrrd(shared_data_file("mricron_ch2better_301x370x316.nrrd")); },
+                   "mricron_ch2better_301x370x316.nrrd"});
+  cases.push_back({"brainmask", 0.5,
+                   [] { return isoparam::read_nrrd(shared_data_file("mricron_ch2_brainmask_181x217x181.nrrd")); },
+                   "mricron_ch2_brainmask_181x217x181.nrrd"});
 
-  // One case at a time (isoparam then OpenVDB), so each volume is built once.
+  // One case at a time (VTK first, so the others report their ratio to it).
   for (const Case& c : cases) {
-    const double min_time = c.name == "gyroid128" ? 0.5 : 0.2;
-    for (const char* impl : {"isoparam", "openvdb"}) {
-      const bool ours = std::string(impl) == "isoparam";
-      auto* b = benchmark::RegisterBenchmark(
-          ("mc/" + std::string(impl) + "/" + c.name).c_str(),
-          [c, ours](benchmark::State& s) { ours ? bm_isoparam(s, c) : bm_openvdb(s, c); });
+    std::vector<std::pair<std::string, std::function<void(benchmark::State&)>>> impls;
+#ifdef ISOPARAM_BENCH_VTK
+    impls.push_back({"vtk_flying_edges", [c](benchmark::State& s) { bm_vtk(s, c); }});
+#endif
+    impls.push_back({"isoparam", [c](benchmark::State& s) { bm_isoparam(s, c); }});
+    impls.push_back({"isoparam_summary", [c](benchmark::State& s) { bm_isoparam_summary(s, c); }});
+    impls.push_back({"openvdb", [c](benchmark::State& s) { bm_openvdb(s, c); }});
+    for (auto& [impl, fn] : impls) {
+      auto* b = benchmark::RegisterBenchmark(("mc/" + impl + "/" + c.name).c_str(), fn);
       b->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
       b->UseRealTime()->MeasureProcessCPUTime();
-      b->MinTime(min_time);
     }
   }
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   benchmark::AddCustomContext("output_memory",
-                              "fresh per call for both extractors: figures include first "
+                              "fresh per call for every extractor: figures include first "
                               "touch of new output pages; freeing is not timed");
   benchmark::AddCustomContext("GLIBC_TUNABLES", tunables != nullptr ? tunables : "(unset)");
   benchmark::AddCustomContext("openvdb_version", openvdb::getLibraryVersionString());
-  benchmark::AddCustomContext("isovalues", "gyroid 0 (N/32 periods per side), ch2better 30");
+#ifdef ISOPARAM_BENCH_VTK
+  benchmark::AddCustomContext("vtk_version", vtkVersion::GetVTKVersion());
+  benchmark::AddCustomContext("vtk_smp_backend", vtkSMPTools::GetBackend());
+#else
+  benchmark::AddCustomContext("vtk", "not found at configure time (libvtk9-dev): VTK rows absent");
+#endif
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -11,12 +11,22 @@ target_compile_definitions(isoparam_testing INTERFACE
   ISOPARAM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# CGAL (header-only, libcgal-dev) gives marching cubes' exact self-intersection test; without
+# it that test is not built.
+find_package(CGAL CONFIG QUIET)
+if(NOT CGAL_FOUND)
+  message(STATUS "CGAL not found: tests/mc/self_intersection_test.cpp is not built")
+endif()
+
 # tests/<stage>/*_test.cpp -> one executable per stage, each test discovered by ctest.
 file(GLOB _stages LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(_dir ${_stages})
   if(IS_DIRECTORY ${_dir})
     get_filename_component(_stage ${_dir} NAME)
     file(GLOB _srcs CONFIGURE_DEPENDS ${_dir}/*_test.cpp)
+    if(NOT CGAL_FOUND)
+      list(FILTER _srcs EXCLUDE REGEX "/mc/self_intersection_test\\.cpp$")
+    endif()
     if(_srcs)
       set(_exe ${_stage}_tests)
       add_executable(${_exe} ${_srcs})
@@ -29,6 +39,9 @@ foreach(_dir ${_stages})
       endif()
       if(_stage STREQUAL "viz")  # the picture tests draw through the stage's Cairo canvas
         target_link_libraries(${_exe} PRIVATE PkgConfig::CAIRO)
+      endif()
+      if(_stage STREQUAL "mc" AND CGAL_FOUND)
+        target_link_libraries(${_exe} PRIVATE CGAL::CGAL)
       endif()
       gtest_discover_tests(${_exe} TEST_PREFIX "${_stage}." DISCOVERY_TIMEOUT 60
         PROPERTIES ENVIRONMENT "ISOPARAM_BIN_DIR=${PROJECT_BINARY_DIR}")

@@ -10,6 +10,7 @@ pkgs=(
   libcairo2-dev fonts-dejavu-core
   libbenchmark-dev libgtest-dev libgmock-dev
   libboost-iostreams-dev libblosc-dev
+  libcgal-dev
   clang lld libclang-rt-14-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
 )

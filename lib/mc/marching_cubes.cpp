@@ -1,24 +1,37 @@
 // Parallel, face-consistent marching cubes over bricks (see marching_cubes.hpp and
-// DESIGN.md). Two passes over bricks, then a scan:
-//   pass 1 (per brick, parallel): sample the brick's points (+1 layer), record each owned
-//     sign-changing edge (global key, t) and each active cell (local index, case id);
+// DESIGN.md), in the Flying Edges manner: count, scan, fill, with no searches.
+//   pass 1 (per brick, parallel): classify the brick's points into rows of inside bits
+//     (read in the voxels' native type, in place), count the owned sign-changing edges of
+//     each row of points (kept: the row's first vertex rank) and each active cell's
+//     triangles and cell vertices;
 //   scan (serial, brick order): vertex and triangle offsets per brick;
-//   pass 2 (per brick, parallel): write vertices and triangles at their offsets.
-// Vertex ids are (brick order, then edge key order, then cell vertices in cell order), so
-// the output does not depend on the number of threads. Temporary memory is proportional
-// to the surface (keys, t, active cells) plus one brick of samples per thread.
+//   pass 2 (per brick, parallel): classify again, number the edge vertices of every point
+//     the brick's cells touch from the owners' row starts, write the owned vertices and the
+//     cells' triangles at their offsets.
+// Vertex ids are (brick order, then edge key order (z, y, x, axis) inside the brick, then
+// cell vertices in cell order), triangles (brick order, cell order, case order): the same
+// numbering as the extraction this replaced, whatever the number of threads. Nothing is
+// kept per vertex between the passes, so memory is the output plus 4 bytes per row of
+// points of each brick with a vertex, plus one brick of scratch per thread.
+//
+// Measured (docs/mc.md): the classification of the points is most of pass 1 on empty and
+// sparse volumes; pass 2 of the triangle-heavy gyroid is bound by the writes of the output.
 #include "isoparam/marching_cubes.hpp"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
 #include "isoparam/error.hpp"
+#include "bricks.hpp"
 #include "table.hpp"
 
 namespace isoparam {
@@ -33,325 +46,351 @@ void McOptions::validate() const {
 
 namespace {
 
+using detail::BitRows;
+using detail::BrickLayout;
+using detail::BrickValues;
+using detail::kCornerOffset;
 using detail::kEdgeCorners;
 using detail::kFaceCorners;
+using detail::kMaxRowWords;
 using detail::McCase;
 using detail::McTable;
 
-struct ActiveCell {
-  std::uint32_t local;  // cell index within the brick's cell box, x fastest
-  std::uint16_t case_id;
-};
-
-struct BrickData {
-  Box cells;   // cells [lo, hi) (a cell is named by its lowest corner)
-  Box points;  // points whose edges this brick owns
-  std::vector<std::uint64_t> keys;  // sorted global edge keys: linear point index * 3 + axis
-  std::vector<double> t;
-  std::vector<ActiveCell> active;
-  std::uint64_t triangles = 0, cell_vertices = 0, ambiguous_faces = 0;
+struct BrickPlan {
+  std::vector<std::uint32_t> row_start;  // per owned row of points (y fastest): first rank
+  std::uint64_t edges = 0, cell_vertices = 0, triangles = 0, active = 0, ambiguous = 0;
   std::uint64_t vertex_offset = 0, triangle_offset = 0;
   bool skipped = false;
 };
 
-struct Geometry {
-  Box region;       // lattice points taking part
-  Index3 nbricks;   // bricks per axis
-  std::int64_t b;   // brick edge in cells
-  Index3 dims;      // lattice dims (for global keys)
-
-  std::int64_t brick_of(const Index3& p) const {
-    std::int64_t id[3];
-    for (int a = 0; a < 3; ++a) id[a] = std::min((p[a] - region.lo[a]) / b, nbricks[a] - 1);
-    return id[0] + nbricks[0] * (id[1] + nbricks[1] * id[2]);
-  }
-  std::uint64_t key(const Index3& p, int axis) const {
-    return static_cast<std::uint64_t>(p[0] + dims[0] * (p[1] + dims[1] * p[2])) * 3u +
-           static_cast<unsigned>(axis);
-  }
-};
-
-constexpr std::array<Index3, 8> kCornerOffset{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
-                                               {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}}};
-
-// Asymptotic decider for face f of a cell with corner values v (minus tau): the inside pair
-// is joined iff the product of its (v - tau) exceeds the outside pair's. Depends only on
-// the face's four values (products commute), so both cells of a face agree.
-inline bool inside_pair_joined(const double* d, int f) {
-  const auto& q = kFaceCorners[f];
-  const double p02 = d[q[0]] * d[q[2]], p13 = d[q[1]] * d[q[3]];
-  const bool inside02 = d[q[0]] > 0.0;
-  return inside02 ? (p02 > p13) : (p13 > p02);
-}
-
-void check_finite(const std::vector<float>& s, const Box& box, const ScalarField& field) {
-  for (std::size_t q = 0; q < s.size(); ++q) {
-    if (!std::isfinite(s[q])) {
-      const auto w = static_cast<std::size_t>(box.size(0)), h = static_cast<std::size_t>(box.size(1));
-      const std::int64_t i = box.lo[0] + static_cast<std::int64_t>(q % w);
-      const std::int64_t j = box.lo[1] + static_cast<std::int64_t>((q / w) % h);
-      const std::int64_t k = box.lo[2] + static_cast<std::int64_t>(q / (w * h));
-      throw InvalidInput(field.describe() + ": value at lattice point (" + std::to_string(i) +
-                         ", " + std::to_string(j) + ", " + std::to_string(k) + ") is " +
-                         (std::isnan(s[q]) ? "NaN" : "infinite") +
-                         "; replace non-finite values before extracting");
-    }
-  }
-}
-
 struct Scratch {
-  std::vector<float> samples;
-  std::vector<std::uint8_t> bits;
-  std::vector<std::uint32_t> local_ids;  // pass 2: own edge -> vertex id, by local point
+  detail::BrickScratch brick;
+  std::vector<std::uint32_t> vid;  // pass 2: first vertex id at each point with an edge
+  std::vector<std::uint8_t> em;    // pass 2: the point's sign-changing edges (bit = axis)
 };
 
-void pass1(const ScalarField& field, double tau, double delta, const Geometry& g, BrickData& bd,
-           Scratch& scratch) {
-  std::vector<float>& samples = scratch.samples;
-  std::vector<std::uint8_t>& bits = scratch.bits;
-  const McTable& table = McTable::get();
-  // Sample points [cells.lo, cells.hi] (one more layer than the cells), clipped.
-  Box sbox{bd.cells.lo, {}};
-  for (int a = 0; a < 3; ++a) sbox.hi[a] = std::min(bd.cells.hi[a] + 1, g.region.hi[a]);
-  if (!field.may_cross(sbox, tau)) {
-    bd.skipped = true;
-    return;
+struct Context {
+  const Lattice& lat;
+  const BrickLayout& layout;
+  const McTable& table;
+  double tau, delta;
+};
+
+inline std::uint64_t below(std::int64_t n, std::int64_t w) {
+  const std::int64_t r = n - 64 * w;
+  if (r <= 0) return 0;
+  if (r >= 64) return ~std::uint64_t{0};
+  return (std::uint64_t{1} << r) - 1;
+}
+inline std::uint64_t shr1(const std::uint64_t* a, std::int64_t w) {
+  return (a[w] >> 1) | (a[w + 1] << 63);
+}
+inline unsigned bit(const std::uint64_t* a, std::int64_t x) {
+  return static_cast<unsigned>((a[x >> 6] >> (x & 63)) & 1u);
+}
+inline unsigned two_bits(const std::uint64_t* a, std::int64_t x) {
+  const std::int64_t w = x >> 6, s = x & 63;
+  std::uint64_t v = a[w] >> s;
+  if (s == 63) v |= a[w + 1] << 1;
+  return static_cast<unsigned>(v & 3u);
+}
+
+// The sign-changing x-, y- and z-edges of the points x < lim of row (y, z) of the brick's
+// classified points, as bit rows. An edge is known when both its ends are classified; the
+// classified box ends at the region's boundary or one layer past the points used.
+struct RowEdges {
+  std::uint64_t e[3][kMaxRowWords];
+  std::int64_t words;
+  bool any;
+};
+
+inline void row_edges(const BitRows& r, std::int64_t y, std::int64_t z, std::int64_t lim,
+                      RowEdges& out) {
+  const std::uint64_t* a = r.row(y, z);
+  const std::uint64_t* ay = y + 1 < r.ny ? r.row(y + 1, z) : nullptr;
+  const std::uint64_t* az = z + 1 < r.nz ? r.row(y, z + 1) : nullptr;
+  const std::int64_t xlim = std::min(lim, r.nx - 1);
+  out.words = (lim + 63) / 64;
+  std::uint64_t any = 0;
+  for (std::int64_t w = 0; w < out.words; ++w) {
+    const std::uint64_t lm = below(lim, w);
+    const std::uint64_t ex = (a[w] ^ shr1(a, w)) & below(xlim, w);
+    const std::uint64_t ey = ay ? (a[w] ^ ay[w]) & lm : 0;
+    const std::uint64_t ez = az ? (a[w] ^ az[w]) & lm : 0;
+    out.e[0][w] = ex;
+    out.e[1][w] = ey;
+    out.e[2][w] = ez;
+    any |= ex | ey | ez;
   }
-  samples.resize(static_cast<std::size_t>(sbox.count()));
-  field.sample(sbox, samples);
-  check_finite(samples, sbox, field);
-  const std::int64_t sx = sbox.size(0), sy = sbox.size(1);
-  // Inside bits of every sampled point, so that the (mostly empty) cells and edges are
-  // classified with byte loads and the field values are read only where a surface is.
-  std::vector<std::uint8_t>& in = bits;
-  in.resize(samples.size());
-  for (std::size_t q = 0; q < samples.size(); ++q) in[q] = static_cast<double>(samples[q]) > tau;
-  const std::int64_t sxy = sx * sy;
-  auto lin = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return (i - sbox.lo[0]) + sx * ((j - sbox.lo[1]) + sy * (k - sbox.lo[2]));
-  };
-  const std::int64_t step[3] = {1, sx, sxy};
-  // Owned edges, in key order (z, y, x, axis).
-  const Box& pb = bd.points;
-  for (std::int64_t k = pb.lo[2]; k < pb.hi[2]; ++k)
-    for (std::int64_t j = pb.lo[1]; j < pb.hi[1]; ++j) {
-      const bool has[3] = {true, j + 1 < g.region.hi[1], k + 1 < g.region.hi[2]};
-      for (std::int64_t i = pb.lo[0]; i < pb.hi[0]; ++i) {
-        const std::int64_t q0 = lin(i, j, k);
-        const bool in0 = in[static_cast<std::size_t>(q0)];
-        const bool hx = i + 1 < g.region.hi[0];
-        for (int a = 0; a < 3; ++a) {
-          if (!(a == 0 ? hx : has[a])) continue;
-          const std::int64_t q1 = q0 + step[a];
-          if (static_cast<bool>(in[static_cast<std::size_t>(q1)]) == in0) continue;
-          const double f0 = static_cast<double>(samples[static_cast<std::size_t>(q0)]);
-          const double f1 = static_cast<double>(samples[static_cast<std::size_t>(q1)]);
-          double t = (tau - f0) / (f1 - f0);
-          t = std::clamp(t, delta, 1.0 - delta);
-          bd.keys.push_back(g.key({i, j, k}, a));
-          bd.t.push_back(t);
+  out.any = any != 0;
+}
+
+// Calls f(x, y, z, signs) for each cell of the brick (local coordinates) whose eight
+// corners are not all on one side, in cell order (z, y, x).
+template <class F>
+void for_each_active_cell(const BitRows& r, std::int64_t cx, std::int64_t cy, std::int64_t cz,
+                          F&& f) {
+  const std::int64_t words = (cx + 63) / 64;
+  std::uint64_t d[kMaxRowWords + 1];
+  for (std::int64_t z = 0; z < cz; ++z)
+    for (std::int64_t y = 0; y < cy; ++y) {
+      const std::uint64_t* r00 = r.row(y, z);
+      const std::uint64_t* r10 = r.row(y + 1, z);
+      const std::uint64_t* r01 = r.row(y, z + 1);
+      const std::uint64_t* r11 = r.row(y + 1, z + 1);
+      // d: points where the four rows disagree; a cell is active where d holds at either
+      // of its x ends or the first row changes along x.
+      for (std::int64_t w = 0; w <= words; ++w)
+        d[w] = (r00[w] ^ r10[w]) | (r00[w] ^ r01[w]) | (r00[w] ^ r11[w]);
+      for (std::int64_t w = 0; w < words; ++w) {
+        std::uint64_t m = (d[w] | (d[w] >> 1) | (d[w + 1] << 63) | (r00[w] ^ shr1(r00, w))) &
+                          below(cx, w);
+        while (m) {
+          const std::int64_t x = 64 * w + std::countr_zero(m);
+          m &= m - 1;
+          const unsigned signs = two_bits(r00, x) | two_bits(r10, x) << 2 |
+                                 two_bits(r01, x) << 4 | two_bits(r11, x) << 6;
+          f(x, y, z, signs);
         }
-      }
-    }
-  // Active cells.
-  const Box& cb = bd.cells;
-  const std::int64_t cx = cb.size(0), cy = cb.size(1);
-  std::int64_t corner_step[8];
-  for (int c = 0; c < 8; ++c)
-    corner_step[c] = kCornerOffset[c][0] + sx * kCornerOffset[c][1] + sxy * kCornerOffset[c][2];
-  for (std::int64_t k = cb.lo[2]; k < cb.hi[2]; ++k)
-    for (std::int64_t j = cb.lo[1]; j < cb.hi[1]; ++j) {
-      const std::uint8_t* row = in.data() + lin(cb.lo[0], j, k);
-      for (std::int64_t i = cb.lo[0]; i < cb.hi[0]; ++i, ++row) {
-        unsigned signs = 0;
-        for (int c = 0; c < 8; ++c) signs |= unsigned(row[corner_step[c]]) << c;
-        if (signs == 0 || signs == 255) continue;
-        const unsigned amb = table.ambiguous_faces(signs);
-        unsigned decisions = 0;
-        if (amb) {
-          double d[8];
-          const std::int64_t q0 = lin(i, j, k);
-          for (int c = 0; c < 8; ++c)
-            d[c] = static_cast<double>(samples[static_cast<std::size_t>(q0 + corner_step[c])]) - tau;
-          for (int f = 0; f < 6; ++f) {
-            if (!((amb >> f) & 1)) continue;
-            if (inside_pair_joined(d, f)) decisions |= 1u << f;
-            // Count each face once: at its lower cell, or at the region's upper boundary.
-            const int axis = f / 2;
-            const Index3 c{i, j, k};
-            if (f % 2 == 0 || c[axis] + 2 == g.region.hi[axis]) ++bd.ambiguous_faces;
-          }
-        }
-        const std::uint16_t id = table.case_id(signs, decisions);
-        const McCase& cs = table.by_id(id);
-        bd.triangles += cs.num_triangles;
-        bd.cell_vertices += cs.num_cell_vertices;
-        bd.active.push_back({static_cast<std::uint32_t>((i - cb.lo[0]) + cx * ((j - cb.lo[1]) + cy * (k - cb.lo[2]))), id});
       }
     }
 }
 
-void pass2(const Geometry& g, const Lattice& lat, std::vector<BrickData>& bricks, std::size_t self,
-           IsoSurface& out, Scratch& scratch) {
-  const McTable& table = McTable::get();
-  BrickData& bd = bricks[self];
-  if (bd.skipped) return;
-  auto& pos = out.mesh.positions;
-  auto& tags = out.tags;
-  // Edge vertices.
-  for (std::size_t n = 0; n < bd.keys.size(); ++n) {
-    const std::uint64_t key = bd.keys[n];
-    const int axis = static_cast<int>(key % 3);
-    const auto lin = static_cast<std::int64_t>(key / 3);
-    const std::int64_t i = lin % g.dims[0], j = (lin / g.dims[0]) % g.dims[1],
-                       k = lin / (g.dims[0] * g.dims[1]);
-    double c[3] = {double(i), double(j), double(k)};
-    c[axis] += bd.t[n];
-    const std::size_t v = bd.vertex_offset + n;
-    pos[v] = lat.world(c[0], c[1], c[2]);
-    tags[v] = VertexTag{static_cast<std::int32_t>(i), static_cast<std::int32_t>(j),
-                        static_cast<std::int32_t>(k), static_cast<VertexKind>(axis)};
-  }
-  // Own edges: a dense map from (local point, axis) to the key's index. Only entries of
-  // existing edges are written and read, so the map needs no clearing between bricks.
-  const Box& pbx = bd.points;
-  const std::int64_t px = pbx.size(0), py = pbx.size(1);
-  auto& local = scratch.local_ids;
-  local.resize(static_cast<std::size_t>(pbx.count() * 3));
-  for (std::size_t n = 0; n < bd.keys.size(); ++n) {
-    const std::uint64_t key = bd.keys[n];
-    const auto l = static_cast<std::int64_t>(key / 3);
-    const std::int64_t i = l % g.dims[0], j = (l / g.dims[0]) % g.dims[1], k = l / (g.dims[0] * g.dims[1]);
-    local[static_cast<std::size_t>(((i - pbx.lo[0]) + px * ((j - pbx.lo[1]) + py * (k - pbx.lo[2]))) * 3 +
-                                   static_cast<std::int64_t>(key % 3))] = static_cast<std::uint32_t>(n);
-  }
-  // Lookup of the vertex on (point, axis): in this brick directly, in a neighbour by
-  // binary search in its sorted keys.
-  auto find = [&](const Index3& p, int axis, double* t_out) -> std::uint32_t {
-    if (pbx.contains(p)) {
-      const std::size_t n = local[static_cast<std::size_t>(
-          ((p[0] - pbx.lo[0]) + px * ((p[1] - pbx.lo[1]) + py * (p[2] - pbx.lo[2]))) * 3 + axis)];
-      if (t_out) *t_out = bd.t[n];
-      return static_cast<std::uint32_t>(bd.vertex_offset + n);
+// Asymptotic decider on the cell at local (x, y, z) (see marching_cubes.hpp); counts each
+// ambiguous face once (at its lower cell, or at the region's upper boundary) when `count`.
+template <class T>
+std::uint16_t resolve_case(const Context& c, const BrickValues<T>& v, const Index3& cell_lo,
+                           std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs,
+                           std::uint64_t* count) {
+  const unsigned amb = c.table.ambiguous_faces(signs);
+  unsigned decisions = 0;
+  if (amb) {
+    double d[8];
+    for (int q = 0; q < 8; ++q)
+      d[q] = static_cast<double>(
+                 v.at(x + kCornerOffset[q][0], y + kCornerOffset[q][1], z + kCornerOffset[q][2])) -
+             c.tau;
+    const Index3 g{cell_lo[0] + x, cell_lo[1] + y, cell_lo[2] + z};
+    for (int f = 0; f < 6; ++f) {
+      if (!((amb >> f) & 1)) continue;
+      const auto& fq = kFaceCorners[f];
+      const double p02 = d[fq[0]] * d[fq[2]], p13 = d[fq[1]] * d[fq[3]];
+      const bool joined = d[fq[0]] > 0.0 ? (p02 > p13) : (p13 > p02);
+      if (joined) decisions |= 1u << f;
+      const int axis = f / 2;
+      if (count && (f % 2 == 0 || g[axis] + 2 == c.layout.region.hi[axis])) ++*count;
     }
-    const std::uint64_t key = g.key(p, axis);
-    const BrickData& owner = bricks[static_cast<std::size_t>(g.brick_of(p))];
-    const auto it = std::lower_bound(owner.keys.begin(), owner.keys.end(), key);
-    const auto n = static_cast<std::size_t>(it - owner.keys.begin());
-    if (t_out) *t_out = owner.t[n];
-    return static_cast<std::uint32_t>(owner.vertex_offset + n);
-  };
-  std::size_t next_cell_vertex = bd.vertex_offset + bd.keys.size();
-  std::size_t tri = bd.triangle_offset;
-  const Box& cb = bd.cells;
-  const std::int64_t cx = cb.size(0), cy = cb.size(1);
-  for (const ActiveCell& ac : bd.active) {
-    const std::int64_t i = cb.lo[0] + ac.local % cx, j = cb.lo[1] + (ac.local / cx) % cy,
-                       k = cb.lo[2] + ac.local / (cx * cy);
-    const McCase& cs = table.by_id(ac.case_id);
+  }
+  return c.table.case_id(signs, decisions);
+}
+
+template <class T>
+double edge_t(const Context& c, const BrickValues<T>& v, std::int64_t x, std::int64_t y,
+              std::int64_t z, int axis) {
+  const double f0 = static_cast<double>(v.at(x, y, z));
+  const double f1 = static_cast<double>(
+      v.at(x + (axis == 0), y + (axis == 1), z + (axis == 2)));
+  return std::clamp((c.tau - f0) / (f1 - f0), c.delta, 1.0 - c.delta);
+}
+
+template <class T>
+void count_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, const Index3& bi,
+                 BrickPlan& plan) {
+  const Box cells = c.layout.cells(bi), pts = c.layout.points(bi);
+  const std::int64_t px = pts.size(0), py = pts.size(1), pz = pts.size(2);
+  plan.row_start.resize(static_cast<std::size_t>(py * pz));
+  std::uint64_t n = 0;
+  RowEdges e;
+  for (std::int64_t z = 0; z < pz; ++z)
+    for (std::int64_t y = 0; y < py; ++y) {
+      plan.row_start[static_cast<std::size_t>(y + py * z)] = static_cast<std::uint32_t>(n);
+      row_edges(r, y, z, px, e);
+      if (!e.any) continue;
+      for (int a = 0; a < 3; ++a)
+        for (std::int64_t w = 0; w < e.words; ++w)
+          n += static_cast<std::uint64_t>(std::popcount(e.e[a][w]));
+    }
+  plan.edges = n;
+  if (n > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidInput("marching cubes: a brick has more than 2^32 - 1 vertices; use smaller bricks");
+  if (n == 0) std::vector<std::uint32_t>().swap(plan.row_start);
+  for_each_active_cell(r, cells.size(0), cells.size(1), cells.size(2),
+                       [&](std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs) {
+                         const McCase& cs =
+                             c.table.by_id(resolve_case(c, v, cells.lo, x, y, z, signs, &plan.ambiguous));
+                         plan.triangles += cs.num_triangles;
+                         plan.cell_vertices += cs.num_cell_vertices;
+                         ++plan.active;
+                       });
+}
+
+[[noreturn]] void inconsistent_field() {
+  throw std::logic_error(
+      "marching cubes: a brick the field ruled out (may_cross) holds a sign change");
+}
+
+template <class T>
+void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, const Index3& bi,
+                const std::vector<BrickPlan>& plans, Scratch& s, IsoSurface& out) {
+  const BrickLayout& L = c.layout;
+  const BrickPlan& plan = plans[L.id(bi)];
+  const Box cells = L.cells(bi), pts = L.points(bi);
+  const std::int64_t cx = cells.size(0), cy = cells.size(1), cz = cells.size(2);
+  const std::int64_t px = pts.size(0), py = pts.size(1), pz = pts.size(2);
+  // The points the cells touch: [0, cx] x [0, cy] x [0, cz] (local).
+  const std::int64_t ex = cx + 1, ey = cy + 1, ez = cz + 1;
+  s.vid.resize(static_cast<std::size_t>(ex * ey * ez));
+  s.em.resize(s.vid.size());
+  Vec3* pos = out.mesh.positions.data();
+  VertexTag* tags = out.tags.data();
+  const Index3& o = cells.lo;
+  RowEdges e;
+  for (std::int64_t z = 0; z < ez; ++z)
+    for (std::int64_t y = 0; y < ey; ++y) {
+      row_edges(r, y, z, ex, e);
+      if (!e.any) continue;
+      // The row's owner: this brick, or the next one along y and/or z (its first row).
+      const Index3 ob{bi[0], bi[1] + (y >= py), bi[2] + (z >= pz)};
+      const std::int64_t oy = y >= py ? 0 : y, oz = z >= pz ? 0 : z;
+      const std::int64_t opy = L.points(ob).size(1);
+      const std::size_t orow = static_cast<std::size_t>(oy + opy * oz);
+      const BrickPlan& owner = plans[L.id(ob)];
+      // (An owner without vertices is fine as long as the row's edges are all past it.)
+      std::uint64_t next = owner.row_start.empty() ? 0 : owner.vertex_offset + owner.row_start[orow];
+      const bool own_row = y < py && z < pz;
+      for (std::int64_t w = 0; w < e.words; ++w) {
+        std::uint64_t m = e.e[0][w] | e.e[1][w] | e.e[2][w];
+        while (m) {
+          const std::int64_t x = 64 * w + std::countr_zero(m);
+          m &= m - 1;
+          const unsigned em = bit(e.e[0], x) | bit(e.e[1], x) << 1 | bit(e.e[2], x) << 2;
+          const auto q = static_cast<std::size_t>(x + ex * (y + ey * z));
+          s.em[q] = static_cast<std::uint8_t>(em);
+          if (x >= px) {
+            // The first point of the next brick's row along x.
+            const BrickPlan& xo = plans[L.id({bi[0] + 1, ob[1], ob[2]})];
+            if (xo.row_start.empty()) inconsistent_field();
+            s.vid[q] = static_cast<std::uint32_t>(xo.vertex_offset + xo.row_start[orow]);
+            continue;
+          }
+          if (owner.row_start.empty()) inconsistent_field();
+          s.vid[q] = static_cast<std::uint32_t>(next);
+          if (own_row) {
+            std::uint64_t id = next;
+            for (int a = 0; a < 3; ++a) {
+              if (!((em >> a) & 1)) continue;
+              double p[3] = {double(o[0] + x), double(o[1] + y), double(o[2] + z)};
+              p[a] += edge_t(c, v, x, y, z, a);
+              pos[id] = c.lat.world(p[0], p[1], p[2]);
+              tags[id] = VertexTag{static_cast<std::int32_t>(o[0] + x), static_cast<std::int32_t>(o[1] + y),
+                                   static_cast<std::int32_t>(o[2] + z), static_cast<VertexKind>(a)};
+              ++id;
+            }
+          }
+          next += static_cast<unsigned>(std::popcount(em));
+        }
+      }
+    }
+  std::uint64_t next_cell_vertex = plan.vertex_offset + plan.edges;
+  Triangle* tri = out.mesh.triangles.data() + plan.triangle_offset;
+  for_each_active_cell(r, cx, cy, cz, [&](std::int64_t x, std::int64_t y, std::int64_t z,
+                                          unsigned signs) {
+    const McCase& cs = c.table.by_id(resolve_case(c, v, o, x, y, z, signs, nullptr));
     std::uint32_t ids[14];
     Vec3 vpos[12];
-    for (int e = 0; e < 12; ++e) {
-      if (!((cs.edge_mask >> e) & 1)) continue;
-      const auto& o = kCornerOffset[kEdgeCorners[e][0]];
-      const int axis = detail::edge_axis(e);
-      double t = 0.0;
-      ids[e] = find({i + o[0], j + o[1], k + o[2]}, axis, cs.num_cell_vertices ? &t : nullptr);
+    for (int ed = 0; ed < 12; ++ed) {
+      if (!((cs.edge_mask >> ed) & 1)) continue;
+      const auto& co = kCornerOffset[kEdgeCorners[ed][0]];
+      const int a = detail::edge_axis(ed);
+      const std::int64_t qx = x + co[0], qy = y + co[1], qz = z + co[2];
+      const auto q = static_cast<std::size_t>(qx + ex * (qy + ey * qz));
+      ids[ed] = s.vid[q] + static_cast<std::uint32_t>(std::popcount(s.em[q] & ((1u << a) - 1u)));
       if (cs.num_cell_vertices) {
-        double c[3] = {double(i + o[0]), double(j + o[1]), double(k + o[2])};
-        c[axis] += t;
-        vpos[e] = lat.world(c[0], c[1], c[2]);
+        double p[3] = {double(o[0] + qx), double(o[1] + qy), double(o[2] + qz)};
+        p[a] += edge_t(c, v, qx, qy, qz, a);
+        vpos[ed] = c.lat.world(p[0], p[1], p[2]);
       }
     }
     for (int m = 0; m < cs.num_cell_vertices; ++m) {
       // The cell vertex is the mean of its loop's vertices (documented in DESIGN.md).
-      Vec3 s{0, 0, 0};
+      Vec3 sum{0, 0, 0};
       int cnt = 0;
-      for (int e = 0; e < 12; ++e)
-        if ((cs.cell_vertex_loops[m] >> e) & 1) {
-          for (int a = 0; a < 3; ++a) s[a] += vpos[e][a];
+      for (int ed = 0; ed < 12; ++ed)
+        if ((cs.cell_vertex_loops[m] >> ed) & 1) {
+          for (int a = 0; a < 3; ++a) sum[a] += vpos[ed][a];
           ++cnt;
         }
-      const std::size_t v = next_cell_vertex++;
-      pos[v] = {s[0] / cnt, s[1] / cnt, s[2] / cnt};
-      tags[v] = VertexTag{static_cast<std::int32_t>(i), static_cast<std::int32_t>(j),
-                          static_cast<std::int32_t>(k), VertexKind::Cell};
-      ids[12 + m] = static_cast<std::uint32_t>(v);
+      const std::uint64_t id = next_cell_vertex++;
+      pos[id] = {sum[0] / cnt, sum[1] / cnt, sum[2] / cnt};
+      tags[id] = VertexTag{static_cast<std::int32_t>(o[0] + x), static_cast<std::int32_t>(o[1] + y),
+                           static_cast<std::int32_t>(o[2] + z), VertexKind::Cell};
+      ids[12 + m] = static_cast<std::uint32_t>(id);
     }
     for (int t = 0; t < cs.num_triangles; ++t)
-      out.mesh.triangles[tri++] = {ids[cs.triangles[t][0]], ids[cs.triangles[t][1]],
-                                   ids[cs.triangles[t][2]]};
-  }
+      *tri++ = {ids[cs.triangles[t][0]], ids[cs.triangles[t][1]], ids[cs.triangles[t][2]]};
+  });
 }
 
-}  // namespace
-
-IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOptions& opt) {
+IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* summary,
+                   const McOptions& opt) {
   opt.validate();
   const Lattice& lat = field.lattice();
   if (!std::isfinite(tau)) throw InvalidInput("marching cubes: isovalue is not finite");
-  Box region = opt.region.empty() ? lat.box() : opt.region.intersect(lat.box());
-  if (!opt.region.empty() && region.empty())
-    throw InvalidInput("marching cubes: region " + opt.region.to_string() +
-                       " does not overlap the lattice " + lat.box().to_string());
-  for (int a = 0; a < 3; ++a) {
-    if (region.size(a) < 2)
-      throw InvalidInput(field.describe() + ": needs at least 2 lattice points along axis " +
-                         std::to_string(a) + " to extract a surface (has " +
-                         std::to_string(region.size(a)) + ")");
-    if (lat.dims[a] > std::numeric_limits<std::int32_t>::max())
-      throw InvalidInput(field.describe() + ": dims exceed 2^31 - 1");
-  }
+  const Box region = detail::resolve_region(field, opt);
+  const BrickLayout layout(region, opt.brick);
+  if (summary && !(summary->lattice() == lat && summary->region() == region &&
+                   summary->brick() == opt.brick))
+    throw InvalidInput("marching cubes: the brick summary was made for brick " +
+                       std::to_string(summary->brick()) + " over " + summary->region().to_string() +
+                       ", not brick " + std::to_string(opt.brick) + " over " + region.to_string() +
+                       " of this field; make it with the same options");
   IsoSurface out;
   out.lattice = lat;
   out.iso = tau;
-  Geometry g;
-  g.region = region;
-  g.b = opt.brick;
-  g.dims = lat.dims;
-  for (int a = 0; a < 3; ++a) g.nbricks[a] = (region.size(a) - 1 + g.b - 1) / g.b;
-  const std::int64_t nb = g.nbricks[0] * g.nbricks[1] * g.nbricks[2];
-  std::vector<BrickData> bricks(static_cast<std::size_t>(nb));
-  for (std::int64_t id = 0; id < nb; ++id) {
-    const Index3 bi{id % g.nbricks[0], (id / g.nbricks[0]) % g.nbricks[1],
-                    id / (g.nbricks[0] * g.nbricks[1])};
-    BrickData& bd = bricks[static_cast<std::size_t>(id)];
-    for (int a = 0; a < 3; ++a) {
-      bd.cells.lo[a] = region.lo[a] + bi[a] * g.b;
-      bd.cells.hi[a] = std::min(bd.cells.lo[a] + g.b, region.hi[a] - 1);
-      bd.points.lo[a] = bd.cells.lo[a];
-      // The last brick along an axis also owns the region's last layer of points.
-      bd.points.hi[a] = (bi[a] == g.nbricks[a] - 1) ? region.hi[a] : bd.cells.hi[a];
-    }
-  }
+  const Context ctx{lat, layout, McTable::get(), tau, opt.edge_clamp};
+  const auto nb = static_cast<std::int64_t>(layout.count());
+  std::vector<BrickPlan> plans(layout.count());
 
   std::atomic<bool> cancelled{false};
   std::atomic<std::int64_t> done{0};
+  auto report = [&] {
+    const std::int64_t n = done.fetch_add(1) + 1;
+    if (opt.progress && !opt.progress(n, 2 * nb)) cancelled = true;
+  };
   tbb::enumerable_thread_specific<Scratch> scratch;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bricks.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      auto& s = scratch.local();
-                      for (std::size_t q = r.begin(); q < r.end(); ++q) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& br) {
+                      Scratch& s = scratch.local();
+                      for (std::size_t id = br.begin(); id < br.end(); ++id) {
                         if (cancelled.load(std::memory_order_relaxed)) return;
-                        pass1(field, tau, opt.edge_clamp, g, bricks[q], s);
-                        const std::int64_t n = done.fetch_add(1) + 1;
-                        if (opt.progress && !opt.progress(n, 2 * nb)) cancelled = true;
+                        const Index3 bi = layout.index(id);
+                        const bool may = summary ? summary->may_cross(id, tau)
+                                                 : field.may_cross(layout.sample_box(bi), tau);
+                        if (!may) {
+                          plans[id].skipped = true;
+                        } else {
+                          detail::with_brick(field, layout, bi, tau, s.brick,
+                                             [&](const auto& v, const BitRows& r) {
+                                               count_brick(ctx, v, r, bi, plans[id]);
+                                             });
+                        }
+                        report();
                       }
                     });
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
 
   // Scan (serial, brick order: deterministic).
   std::uint64_t nv = 0, nt = 0;
-  for (BrickData& bd : bricks) {
-    bd.vertex_offset = nv;
-    bd.triangle_offset = nt;
-    nv += bd.keys.size() + bd.cell_vertices;
-    nt += bd.triangles;
-    out.stats.edge_vertices += bd.keys.size();
-    out.stats.cell_vertices += bd.cell_vertices;
-    out.stats.active_cells += bd.active.size();
-    out.stats.ambiguous_faces += bd.ambiguous_faces;
-    out.stats.bricks_skipped += bd.skipped ? 1 : 0;
+  for (BrickPlan& p : plans) {
+    p.vertex_offset = nv;
+    p.triangle_offset = nt;
+    nv += p.edges + p.cell_vertices;
+    nt += p.triangles;
+    out.stats.edge_vertices += p.edges;
+    out.stats.cell_vertices += p.cell_vertices;
+    out.stats.active_cells += p.active;
+    out.stats.ambiguous_faces += p.ambiguous;
+    out.stats.bricks_skipped += p.skipped ? 1 : 0;
   }
   out.stats.bricks = static_cast<std::uint64_t>(nb);
   out.stats.cells = static_cast<std::uint64_t>((region.size(0) - 1) * (region.size(1) - 1) *
@@ -359,21 +398,39 @@ IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOpti
   if (nv > std::numeric_limits<std::uint32_t>::max())
     throw InvalidInput(field.describe() + ": surface has " + std::to_string(nv) +
                        " vertices, more than 32-bit vertex ids allow; extract a sub-box (--crop)");
-  out.mesh.positions.resize(nv);
-  out.tags.resize(nv);
-  out.mesh.triangles.resize(nt);
+  // The three arrays are zeroed concurrently (std::vector value-initializes).
+  tbb::parallel_invoke([&] { out.mesh.positions.resize(nv); }, [&] { out.tags.resize(nv); },
+                       [&] { out.mesh.triangles.resize(nt); });
 
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bricks.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t q = r.begin(); q < r.end(); ++q) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& br) {
+                      Scratch& s = scratch.local();
+                      for (std::size_t id = br.begin(); id < br.end(); ++id) {
                         if (cancelled.load(std::memory_order_relaxed)) return;
-                        pass2(g, lat, bricks, q, out, scratch.local());
-                        const std::int64_t n = done.fetch_add(1) + 1;
-                        if (opt.progress && !opt.progress(n, 2 * nb)) cancelled = true;
+                        const BrickPlan& p = plans[id];
+                        if (!p.skipped && (p.edges > 0 || p.triangles > 0)) {
+                          const Index3 bi = layout.index(id);
+                          detail::with_brick(field, layout, bi, tau, s.brick,
+                                             [&](const auto& v, const BitRows& r) {
+                                               fill_brick(ctx, v, r, bi, plans, s, out);
+                                             });
+                        }
+                        report();
                       }
                     });
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
   return out;
+}
+
+}  // namespace
+
+IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOptions& opt) {
+  return extract(field, tau, nullptr, opt);
+}
+
+IsoSurface extract_isosurface(const ScalarField& field, double tau, const BrickSummary& summary,
+                              const McOptions& opt) {
+  return extract(field, tau, &summary, opt);
 }
 
 }  // namespace isoparam

@@ -1,0 +1,175 @@
+// The count-scan-fill extraction gives the same output as the extraction it replaced
+// (mc_reference.hpp): the same vertices (positions to the bit, tags) in the same order and
+// the same triangles, on analytic fields, random fields full of ties in every voxel type,
+// and the real volumes of ../shared/data; on 1, 2 and 4 threads; with and without a brick
+// summary, which is reusable across isovalues and skips bricks without changing anything.
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <filesystem>
+#include <random>
+
+#include "isoparam/error.hpp"
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/synthetic.hpp"
+#include "isoparam/volume_io.hpp"
+#include "mc_reference.hpp"
+
+namespace isoparam {
+namespace {
+
+std::string shared_file(const char* name) { return std::string(ISOPARAM_SHARED_DATA) + "/" + name; }
+
+void expect_same(const IsoSurface& a, const IsoSurface& b, const std::string& what) {
+  ASSERT_EQ(a.mesh.num_vertices(), b.mesh.num_vertices()) << what;
+  ASSERT_EQ(a.mesh.num_triangles(), b.mesh.num_triangles()) << what;
+  for (std::size_t v = 0; v < a.mesh.num_vertices(); ++v) {
+    ASSERT_EQ(a.mesh.positions[v], b.mesh.positions[v]) << what << ": vertex " << v;
+    ASSERT_EQ(a.tags[v], b.tags[v]) << what << ": tag " << v;
+  }
+  ASSERT_EQ(a.mesh.triangles, b.mesh.triangles) << what;
+  EXPECT_EQ(a.stats.edge_vertices, b.stats.edge_vertices) << what;
+  EXPECT_EQ(a.stats.cell_vertices, b.stats.cell_vertices) << what;
+  EXPECT_EQ(a.stats.active_cells, b.stats.active_cells) << what;
+  EXPECT_EQ(a.stats.ambiguous_faces, b.stats.ambiguous_faces) << what;
+  EXPECT_EQ(a.stats.cells, b.stats.cells) << what;
+  EXPECT_EQ(a.stats.bricks, b.stats.bricks) << what;
+}
+
+IsoSurface on_threads(int threads, const ScalarField& f, double tau, const McOptions& o) {
+  tbb::task_arena arena(threads);
+  IsoSurface s;
+  arena.execute([&] { s = extract_isosurface(f, tau, o); });
+  return s;
+}
+
+// The reference, then the rewrite on 1, 2 and 4 threads, and with a summary.
+void check_field(const ScalarField& f, double tau, const McOptions& o, const std::string& what) {
+  const IsoSurface ref = testing::reference::extract_isosurface(f, tau, o);
+  for (int threads : {1, 2, 4})
+    expect_same(on_threads(threads, f, tau, o), ref, what + ", " + std::to_string(threads) + " threads");
+  const BrickSummary summary = BrickSummary::of(f, o);
+  expect_same(extract_isosurface(f, tau, summary, o), ref, what + ", with a brick summary");
+}
+
+template <class T>
+Volume random_volume(Index3 dims, int levels, std::uint32_t seed, double scale = 1.0, double shift = 0.0) {
+  Lattice l;
+  l.dims = dims;
+  l.spacing = {0.7, 1.3, 2.1};
+  l.origin = {-3.0, 5.0, 0.25};
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> d(0, levels - 1);
+  std::vector<T> v(static_cast<std::size_t>(l.points()));
+  for (T& x : v) x = static_cast<T>(scale * d(rng) + shift);
+  return Volume(l, std::move(v), "random");
+}
+
+TEST(McIdentical, AnalyticFieldsOnAnyBrickLayout) {
+  const auto sphere = synthetic::sphere(41, 15.3);
+  const auto torus = synthetic::torus(48, 14.0, 6.0);
+  const auto gyroid = synthetic::gyroid(50, 3.0);
+  const auto ex1 = synthetic::example1(64);
+  for (std::int64_t brick : {32, 8, 13, 2, 70}) {
+    McOptions o;
+    o.brick = brick;
+    const std::string b = " brick " + std::to_string(brick);
+    check_field(*sphere, synthetic::sphere_iso, o, "sphere" + b);
+    check_field(*torus, synthetic::torus_iso, o, "torus" + b);
+    check_field(*gyroid, synthetic::gyroid_iso, o, "gyroid" + b);
+    check_field(*ex1, synthetic::example1_iso, o, "example1" + b);
+  }
+  McOptions o;
+  o.brick = 7;
+  o.region = Box{{3, 5, 2}, {40, 33, 47}};
+  o.edge_clamp = 0.1;
+  check_field(*gyroid, 0.3, o, "gyroid region");
+}
+
+TEST(McIdentical, RandomFieldsWithTiesInEveryVoxelType) {
+  const Index3 dims{37, 29, 23};
+  for (std::int64_t brick : {32, 5, 2}) {
+    McOptions o;
+    o.brick = brick;
+    const std::string b = " brick " + std::to_string(brick);
+    const Volume u8 = random_volume<std::uint8_t>(dims, 4, 1);
+    for (double tau : {1.0, 1.5, 0.0, 2.999, -7.0, 300.0}) check_field(u8, tau, o, "uint8 tau " + std::to_string(tau) + b);
+    const Volume i16 = random_volume<std::int16_t>(dims, 5, 2, 1000.0, -2000.0);
+    for (double tau : {0.0, -1000.0, -999.5, -40000.0}) check_field(i16, tau, o, "int16 tau " + std::to_string(tau) + b);
+    const Volume u16 = random_volume<std::uint16_t>(dims, 3, 3, 30000.0);
+    for (double tau : {30000.0, 29999.99, 70000.0}) check_field(u16, tau, o, "uint16 tau " + std::to_string(tau) + b);
+    const Volume f32 = random_volume<float>(dims, 7, 4, 0.1, -0.3);
+    // 0.1 * 3 - 0.3 is a float that differs from the double 0.0: ties in float, not double.
+    for (double tau : {0.0, static_cast<double>(static_cast<float>(0.1 * 4 - 0.3)), 0.1, 1e30, -1e30})
+      check_field(f32, tau, o, "float tau " + std::to_string(tau) + b);
+  }
+}
+
+TEST(McIdentical, RealVolumes) {
+  struct Case {
+    const char* file;
+    double tau;
+    Box crop;
+  };
+  const Case cases[] = {
+      {"cgal_skull_64.nrrd", 2.9, {}},
+      {"dxsamples_mri_head_128x128x16.nrrd", 8000.0, {}},
+      {"mricron_ch2_brainmask_181x217x181.nrrd", 0.5, {}},
+      {"mricron_ch2_181x217x181.nrrd", 60.0, {}},
+      {"mricron_ch2_181x217x181.nrrd", 110.0, {{40, 50, 60}, {140, 150, 120}}},
+      {"mricron_ch2better_301x370x316.nrrd", 30.0, {}},
+  };
+  int found = 0;
+  for (const Case& c : cases) {
+    if (!std::filesystem::exists(shared_file(c.file))) continue;
+    ++found;
+    const Volume v = read_nrrd(shared_file(c.file));
+    McOptions o;
+    o.region = c.crop;
+    check_field(v, c.tau, o, c.file);
+  }
+  if (found == 0) GTEST_SKIP() << "no volumes in " << ISOPARAM_SHARED_DATA;
+}
+
+TEST(McIdentical, SummaryIsReusedAcrossIsovaluesAndSkipsBricks) {
+  const auto field = synthetic::sphere(100, 30.0);
+  const Volume v = materialize(*field);
+  McOptions o;
+  o.brick = 16;
+  const BrickSummary summary = BrickSummary::of(v, o);
+  EXPECT_EQ(summary.bricks(), 7u * 7u * 7u);
+  for (double tau : {-10.0, 0.0, 5.5, 29.0}) {
+    const IsoSurface a = extract_isosurface(v, tau, o);
+    const IsoSurface b = extract_isosurface(v, tau, summary, o);
+    expect_same(b, a, "tau " + std::to_string(tau));
+    EXPECT_EQ(a.stats.bricks_skipped, 0u);
+    EXPECT_GT(b.stats.bricks_skipped, 0u) << tau;
+    EXPECT_GT(b.mesh.num_triangles(), 0u) << tau;
+  }
+  // Outside the range: every brick skipped, an empty surface.
+  const IsoSurface none = extract_isosurface(v, 1e6, summary, o);
+  EXPECT_EQ(none.stats.bricks_skipped, none.stats.bricks);
+  EXPECT_EQ(none.mesh.num_vertices(), 0u);
+  // A summary made for other options is refused.
+  McOptions other = o;
+  other.brick = 8;
+  EXPECT_THROW(extract_isosurface(v, 0.0, summary, other), InvalidInput);
+  other = o;
+  other.region = Box{{0, 0, 0}, {50, 100, 100}};
+  EXPECT_THROW(extract_isosurface(v, 0.0, summary, other), InvalidInput);
+}
+
+TEST(McIdentical, SummaryRejectsNonFiniteSamplesAndHonoursCancel) {
+  Lattice l;
+  l.dims = {20, 20, 20};
+  ProceduralField bad(l, [](double i, double, double) { return i > 10 ? std::nan("") : 1.0; }, "nan");
+  EXPECT_THROW(BrickSummary::of(bad), InvalidInput);
+  const auto field = synthetic::sphere(64, 20.0);
+  McOptions o;
+  o.brick = 8;
+  o.progress = [](std::int64_t done, std::int64_t) { return done < 3; };
+  EXPECT_THROW(BrickSummary::of(*field, o), Cancelled);
+}
+
+}  // namespace
+}  // namespace isoparam
