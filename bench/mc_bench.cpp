@@ -70,7 +70,6 @@
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
-#include <vtkSMPTools.h>
 #include <vtkShortArray.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkVersion.h>
@@ -425,7 +424,8 @@ void bm_vtk(benchmark::State& state, const Case& c) {
   }
   scalars->SetName("F");
   image->GetPointData()->SetScalars(scalars);
-  vtkSMPTools::Initialize(static_cast<int>(state.range(0)));
+  // vtkSMPTools.h of VTK 9.1 does not compile as C++20; its TBB backend runs in the
+  // caller's arena when not initialized, so the arena sets VTK's thread count too.
   tbb::task_arena arena(static_cast<int>(state.range(0)));
   vtkSmartPointer<vtkFlyingEdges3D> fe;
   auto fresh = [&] {
@@ -521,7 +521,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("openvdb_version", openvdb::getLibraryVersionString());
 #ifdef ISOPARAM_BENCH_VTK
   benchmark::AddCustomContext("vtk_version", vtkVersion::GetVTKVersion());
-  benchmark::AddCustomContext("vtk_smp_backend", vtkSMPTools::GetBackend());
+  benchmark::AddCustomContext("vtk_threads", "VTK runs in the same tbb::task_arena (TBB backend)");
 #else
   benchmark::AddCustomContext("vtk", "not found at configure time (libvtk9-dev): VTK rows absent");
 #endif
