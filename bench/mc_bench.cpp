@@ -57,7 +57,7 @@
 #include <utility>
 #include <vector>
 
-#include "isoparam/marching_cubes.hpp"
+#include "isoparam/brick_summary.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/volume.hpp"
 #include "isoparam/volume_io.hpp"

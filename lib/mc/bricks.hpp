@@ -18,7 +18,7 @@
 #endif
 
 #include "isoparam/error.hpp"
-#include "isoparam/marching_cubes.hpp"
+#include "isoparam/brick_summary.hpp"
 #include "isoparam/volume.hpp"
 
 namespace isoparam::detail {

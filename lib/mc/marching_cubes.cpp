@@ -18,6 +18,8 @@
 // sparse volumes; pass 2 of the triangle-heavy gyroid is bound by the writes of the output.
 #include "isoparam/marching_cubes.hpp"
 
+#include "isoparam/brick_summary.hpp"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>

@@ -10,7 +10,7 @@
 #include <random>
 
 #include "isoparam/error.hpp"
-#include "isoparam/marching_cubes.hpp"
+#include "isoparam/brick_summary.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/volume_io.hpp"
 #include "mc_reference.hpp"

@@ -15,7 +15,6 @@
 //  - bit-identical output for any number of threads.
 #include <cstdint>
 #include <functional>
-#include <vector>
 
 #include "isoparam/mesh.hpp"
 #include "isoparam/volume.hpp"
@@ -54,47 +53,8 @@ struct IsoSurface {
   McStats stats;
 };
 
-/// The value range of each brick of one field (the bricks of McOptions::brick over
-/// McOptions::region, each with its points and the next layer), made once per field and
-/// reusable for any isovalue: a server that extracts many isovalues of one volume keeps
-/// it, and extraction skips the bricks whose range cannot cross tau without reading their
-/// voxels. Immutable, safe to share between threads; about 16 bytes per brick.
-class BrickSummary {
- public:
-  BrickSummary() = default;
-  /// Reads every voxel once (in parallel; in the native type where the field has one).
-  /// Throws InvalidInput like extract_isosurface for a bad region or non-finite values;
-  /// Cancelled when opt.progress returns false.
-  static BrickSummary of(const ScalarField& field, const McOptions& opt = {});
-
-  /// Whether brick `id` (x fastest, then y, then z) may hold a sign change of F - tau.
-  bool may_cross(std::size_t id, double tau) const {
-    return ranges_[2 * id + 1] > tau && ranges_[2 * id] <= tau;
-  }
-  const Lattice& lattice() const { return lattice_; }
-  const Box& region() const { return region_; }
-  std::int64_t brick() const { return brick_; }
-  std::size_t bricks() const { return ranges_.size() / 2; }
-  std::size_t bytes() const { return ranges_.size() * sizeof(double); }
-
- private:
-  Lattice lattice_{};
-  Box region_{};
-  std::int64_t brick_ = 0;
-  std::vector<double> ranges_;  // min, max per brick
-};
-
 /// Extracts the isosurface F = tau. Throws InvalidInput for a lattice with fewer than two
 /// points along an axis, a non-finite tau, or a surface with more than 2^32 - 1 vertices.
-///
-/// Memory: the output (positions 24 and tags 16 bytes per vertex, 12 per triangle) plus 4
-/// bytes per row of points of each brick the surface passes and one brick's scratch per
-/// thread. Dense volumes are read in their native type, in place.
 IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOptions& = {});
-
-/// The same surface, skipping the bricks that `summary` rules out (it must have been made
-/// for this field's lattice with the same brick and region options: InvalidInput if not).
-IsoSurface extract_isosurface(const ScalarField& field, double tau, const BrickSummary& summary,
-                              const McOptions& = {});
 
 }  // namespace isoparam
