@@ -78,6 +78,16 @@ struct Context {
   double tau, delta;
 };
 
+// Bit counts without a call: the portable x86-64 baseline has no popcnt instruction, so
+// std::popcount is a libgcc call (4.5% of a ch2better extraction in perf).
+inline unsigned count64(std::uint64_t x) {
+  x -= (x >> 1) & 0x5555555555555555u;
+  x = (x & 0x3333333333333333u) + ((x >> 2) & 0x3333333333333333u);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fu;
+  return static_cast<unsigned>((x * 0x0101010101010101u) >> 56);
+}
+inline unsigned count3(unsigned x) { return (0x32212110u >> (4 * x)) & 15u; }  // x < 8
+
 inline std::uint64_t below(std::int64_t n, std::int64_t w) {
   const std::int64_t r = n - 64 * w;
   if (r <= 0) return 0;
@@ -210,7 +220,7 @@ void count_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, co
       if (!e.any) continue;
       for (int a = 0; a < 3; ++a)
         for (std::int64_t w = 0; w < e.words; ++w)
-          n += static_cast<std::uint64_t>(std::popcount(e.e[a][w]));
+          n += count64(e.e[a][w]);
     }
   plan.edges = n;
   if (n > std::numeric_limits<std::uint32_t>::max())
@@ -289,7 +299,7 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
               ++id;
             }
           }
-          next += static_cast<unsigned>(std::popcount(em));
+          next += count3(em);
         }
       }
     }
@@ -306,7 +316,7 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
       const int a = detail::edge_axis(ed);
       const std::int64_t qx = x + co[0], qy = y + co[1], qz = z + co[2];
       const auto q = static_cast<std::size_t>(qx + ex * (qy + ey * qz));
-      ids[ed] = s.vid[q] + static_cast<std::uint32_t>(std::popcount(s.em[q] & ((1u << a) - 1u)));
+      ids[ed] = s.vid[q] + count3(s.em[q] & ((1u << a) - 1u));
       if (cs.num_cell_vertices) {
         double p[3] = {double(o[0] + qx), double(o[1] + qy), double(o[2] + qz)};
         p[a] += edge_t(c, v, qx, qy, qz, a);
