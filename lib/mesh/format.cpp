@@ -26,27 +26,18 @@ std::string errno_text(int e) {
 MeshOutputFile::MeshOutputFile(std::string path, std::size_t capacity)
     : path_(std::move(path)), capacity_(std::max<std::size_t>(capacity, 4096)) {
   buf_.reset(new char[capacity_]);  // before the file exists: nothing to clean up if it throws
-  errno = 0;
-  file_ = std::fopen(path_.c_str(), "wb");
-  if (!file_)
-    throw IoError("cannot create '" + path_ + "': " + errno_text(errno) +
-                  "; check that its folder exists and is writable");
+  out_.emplace(path_);              // a temporary beside path_; path_ is untouched until finish()
+  file_ = out_->file();
   // Our buffer is the only one: no copy through stdio's.
   std::setvbuf(file_, nullptr, _IONBF, 0);
 }
 
-MeshOutputFile::~MeshOutputFile() {
-  if (file_) {
-    std::fclose(file_);
-    std::remove(path_.c_str());
-  }
-}
+MeshOutputFile::~MeshOutputFile() = default;  // out_ removes an unfinished temporary
 
 void MeshOutputFile::fail(const std::string& what) {
   const int e = errno;
-  std::fclose(file_);
   file_ = nullptr;
-  std::remove(path_.c_str());
+  out_.reset();
   throw IoError("cannot write '" + path_ + "': " + what + ": " + errno_text(e) +
                 " (the partial file was removed)");
 }
@@ -76,15 +67,8 @@ void MeshOutputFile::write(std::string_view s) {
 
 void MeshOutputFile::finish() {
   flush();
-  errno = 0;
-  std::FILE* f = file_;
   file_ = nullptr;
-  if (std::fclose(f) != 0) {
-    const int e = errno;
-    std::remove(path_.c_str());
-    throw IoError("cannot write '" + path_ + "': closing failed: " + errno_text(e) +
-                  " (the partial file was removed)");
-  }
+  out_->commit();  // throws IoError; out_ then removes the temporary
 }
 
 MeshInputFile::MeshInputFile(const std::string& path) {

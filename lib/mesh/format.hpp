@@ -10,11 +10,13 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/mesh_io.hpp"
 
 namespace isoparam::detail {
@@ -82,7 +84,8 @@ class MeshOutputFile {
   [[noreturn]] void fail(const std::string& what);
 
   std::string path_;
-  std::FILE* file_ = nullptr;
+  std::optional<AtomicFile> out_;  // the temporary beside path_, renamed by finish()
+  std::FILE* file_ = nullptr;      // out_'s stream while writing
   std::unique_ptr<char[]> buf_;  // not zeroed: pages are touched only as used
   std::size_t capacity_;
   std::size_t used_ = 0;

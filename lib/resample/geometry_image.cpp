@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/resample.hpp"
 #include "isoparam/detail/image_io.hpp"
@@ -84,14 +85,16 @@ void write_geometry_image_tiff(const ResampledGrid& grid, const std::string& pat
   const std::string description = d.dump();
 
   TiffMessages messages;
+  // libtiff writes a temporary beside the output by name; renamed when complete.
+  AtomicFile out(path);
+  out.close_file();
   const auto fail = [&](const char* what) {
     const std::string why = reason(messages, what);
-    std::remove(path.c_str());
     throw IoError("geometry image '" + path + "': " + why +
                   "; check that the folder exists and is writable");
   };
   {
-    TiffPtr tif = open_tiff(path, "w", messages);
+    TiffPtr tif = open_tiff(out.temp_path(), "w", messages);
     if (!tif) {
       const std::string why = reason(messages, "cannot create the file");
       throw IoError("geometry image '" + path + "': " + why +
@@ -136,6 +139,7 @@ void write_geometry_image_tiff(const ResampledGrid& grid, const std::string& pat
     }
   }
   if (!messages.first_error.empty()) fail("libtiff reported an error");
+  out.commit();
 }
 
 GeometryImage read_geometry_image_tiff(const std::string& path) {

@@ -8,24 +8,13 @@
 #include <cstdio>
 #include <cstring>
 
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 
 namespace isoparam::detail {
 
 void write_whole_file(const std::string& path, std::string_view data, const std::string& what) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f)
-    throw IoError(what + " '" + path + "': cannot create the file (" + std::strerror(errno) +
-                  "); check that the folder exists and is writable");
-  const std::size_t written = data.empty() ? 0 : std::fwrite(data.data(), 1, data.size(), f);
-  const int err = errno;
-  const bool closed = std::fclose(f) == 0;
-  if (written != data.size() || !closed) {
-    std::remove(path.c_str());
-    throw IoError(what + " '" + path + "': write failed after " + std::to_string(written) + " of " +
-                  std::to_string(data.size()) + " bytes (" + std::strerror(err) +
-                  "); check the free space and that the folder is writable");
-  }
+  write_file_atomically(path, data, what);
 }
 
 namespace {
@@ -38,15 +27,16 @@ void write_png(const std::string& path, std::uint32_t width, std::uint32_t heigh
   image.width = width;
   image.height = height;
   image.format = format;
-  const int ok = png_image_write_to_file(&image, path.c_str(), 0, pixels, stride, nullptr);
+  AtomicFile out(path);  // libpng writes the temporary through our stream; renamed when done
+  const int ok = png_image_write_to_stdio(&image, out.file(), 0, pixels, stride, nullptr);
   if (!ok) {
     const std::string message = image.message;
     png_image_free(&image);
-    std::remove(path.c_str());
     throw IoError(what + " '" + path + "': " + message +
                   "; check that the folder exists and is writable");
   }
   png_image_free(&image);
+  out.commit();
 }
 
 }  // namespace

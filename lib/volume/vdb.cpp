@@ -32,6 +32,7 @@
 #include <sstream>
 #include <string>
 
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
 #include "detail/io_util.hpp"
@@ -376,20 +377,16 @@ void write_vdb(const ScalarField& field, const std::string& path, double backgro
   });
   openvdb::tools::prune(grid->tree());
 
-  const std::string tmp = path + ".partial";
+  AtomicFile out(path);  // OpenVDB writes the temporary by name; renamed when complete
+  out.close_file();
   try {
-    openvdb::io::File file(tmp);
+    openvdb::io::File file(out.temp_path());
     file.write(openvdb::GridCPtrVec{grid});
     file.close();
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
     throw IoError(path + ": cannot write the VDB file: " + e.what());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot rename " + tmp + " into place (" + detail::errno_text(e) + ")");
-  }
+  out.commit();
 }
 
 }  // namespace isoparam

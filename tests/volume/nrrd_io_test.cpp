@@ -18,6 +18,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
+#include "temp_files.hpp"
 #include "io_test_util.hpp"
 
 namespace isoparam {
@@ -100,7 +101,7 @@ void round_trip(bool gzip_on, bool detached) {
     EXPECT_TRUE(fs::exists(nrrd_detached_data_path(path, gzip_on)));
     EXPECT_THAT(read_bytes(path), HasSubstr("data file: v.raw"));
   }
-  EXPECT_FALSE(fs::exists(path + ".partial"));
+  EXPECT_TRUE(testing::leftover_temporaries(path).empty());
   const Volume r = read_nrrd(path);
   EXPECT_EQ(r.lattice(), l);  // exactly: spacing and origin survive as shortest decimals
   ASSERT_EQ(r.type(), v.type());
@@ -475,13 +476,13 @@ TEST(NrrdIo, FailedWriteLeavesNoOutput) {
   const std::string p2 = tmp_path("is_a_folder.nrrd");
   fs::create_directories(p2 + "/x");
   EXPECT_THROW(write_nrrd(v, p2), IoError);
-  EXPECT_FALSE(fs::exists(p2 + ".partial"));
+  EXPECT_TRUE(testing::leftover_temporaries(p2).empty());
   // Detached: the data file is removed too when the header cannot be placed.
   const std::string p3 = tmp_path("hdr_folder.nhdr");
   fs::create_directories(p3 + "/x");
   EXPECT_THROW(write_nrrd(v, p3, {.gzip = false, .detached = true}), IoError);
   EXPECT_FALSE(fs::exists(nrrd_detached_data_path(p3, false)));
-  EXPECT_FALSE(fs::exists(nrrd_detached_data_path(p3, false) + ".partial"));
+  EXPECT_TRUE(testing::leftover_temporaries(nrrd_detached_data_path(p3, false)).empty());
   EXPECT_THROW(write_nrrd(v, tmp_path("lvl.nrrd"), {.gzip = true, .gzip_level = 12}), InvalidInput);
 }
 

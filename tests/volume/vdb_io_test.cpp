@@ -17,6 +17,7 @@
 
 #include "isoparam/error.hpp"
 #include "isoparam/volume_io.hpp"
+#include "temp_files.hpp"
 #include "io_test_util.hpp"
 
 namespace isoparam {
@@ -71,7 +72,7 @@ TEST(VdbIo, SparseSphereRoundTrip) {
   const Volume dense = materialize(field);
   const std::string p = tmp_path("sphere.vdb");
   write_vdb(field, p, kBand, "sdf");
-  EXPECT_FALSE(fs::exists(p + ".partial"));
+  EXPECT_TRUE(testing::leftover_temporaries(p).empty());
   const auto r = read_vdb(p);
   const Lattice& l = r->lattice();
 

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common.hpp"
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 
 namespace isoparam::cli {
@@ -162,24 +163,7 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
     write_charts_picture(r.packed, cli.picture, po);
   }
   if (!report_path.empty()) {
-    const std::string tmp = report_path + ".partial";
-    {
-      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-      if (!f) throw IoError("cannot write the report '" + report_path + "'");
-      f << r.report_json() << '\n';
-      f.flush();
-      if (!f) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw IoError("cannot write the report '" + report_path + "'");
-      }
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, report_path, ec);
-    if (ec) {
-      std::filesystem::remove(tmp, ec);
-      throw IoError("cannot write the report '" + report_path + "': " + ec.message());
-    }
+    write_file_atomically(report_path, r.report_json() + "\n", "report");
   }
   write_seconds = tw.seconds();
 

@@ -17,6 +17,7 @@
 
 #include "common.hpp"
 #include "isoparam/distance.hpp"
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "isoparam/render3d.hpp"
@@ -210,15 +211,7 @@ int run_resample(const ResampleArgs& a) {
                   {"pictures", picture_seconds},
                   {"total", total.seconds()}};
   if (!a.report.empty()) {
-    const std::string text = j.dump(2) + "\n";
-    std::ofstream out(a.report, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::filesystem::remove(a.report, ec);
-      throw IoError("resample: cannot write the report '" + a.report +
-                    "'; check that the folder exists and is writable");
-    }
+    write_file_atomically(a.report, j.dump(2) + "\n", "resample: report");
   }
   if (a.json) {
     std::cout << j.dump(2) << std::endl;

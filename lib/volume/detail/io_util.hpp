@@ -15,10 +15,12 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <utility>
 #include <vector>
 
+#include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/volume.hpp"
 
@@ -85,46 +87,26 @@ class InputFile {
   std::uint64_t size_ = 0;
 };
 
-/// Writes to "<path>.partial" and renames it to `path` on commit(); if never committed
-/// (an exception unwound past it) the partial file is removed, so a failed write leaves
-/// no output and does not clobber an existing file.
+/// Writes to a temporary beside `path` and renames it into place on commit(); if never
+/// committed (an exception unwound past it) the temporary is removed, so a failed write
+/// leaves no output and does not clobber an existing file (atomic_file.hpp).
 class OutputFile {
  public:
-  explicit OutputFile(std::string path) : path_(std::move(path)), tmp_(path_ + ".partial") {
-    errno = 0;
-    f_ = std::fopen(tmp_.c_str(), "wb");
-    if (!f_) throw IoError(path_ + ": cannot open for writing (" + errno_text(errno) + ")");
-  }
-  OutputFile(const OutputFile&) = delete;
-  OutputFile& operator=(const OutputFile&) = delete;
-  ~OutputFile() {
-    if (f_) std::fclose(f_);
-    if (!committed_) std::remove(tmp_.c_str());
-  }
-
-  const std::string& path() const { return path_; }
-
+  explicit OutputFile(std::string path) : out_(std::move(path)) {}
+  const std::string& path() const { return out_.path(); }
   void write(const void* src, std::size_t n) {
-    if (n != 0 && std::fwrite(src, 1, n, f_) != n)
-      throw IoError(path_ + ": write failed (" + errno_text(errno) + ")");
+    try {
+      out_.write(std::string_view(static_cast<const char*>(src), n));
+    } catch (const IoError&) {
+      throw IoError(path() + ": write failed (" + errno_text(errno) + ")");
+    }
   }
   void write(std::string_view s) { write(s.data(), s.size()); }
-
   /// Flushes, closes and renames into place.
-  void commit() {
-    std::FILE* f = std::exchange(f_, nullptr);
-    if (std::fclose(f) != 0)
-      throw IoError(path_ + ": write failed on close (" + errno_text(errno) + ")");
-    if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
-      throw IoError(path_ + ": cannot rename " + tmp_ + " into place (" + errno_text(errno) + ")");
-    committed_ = true;
-  }
+  void commit() { out_.commit(); }
 
  private:
-  std::string path_;
-  std::string tmp_;
-  std::FILE* f_ = nullptr;
-  bool committed_ = false;
+  AtomicFile out_;
 };
 
 /// Allocates a zeroed vector of n elements, asking for transparent huge pages on large

@@ -1,0 +1,75 @@
+// Outputs that lose nothing (atomic_file.hpp): an unfinished AtomicFile leaves the older
+// file and no temporary; a committed one replaces it whole, with a plain create's mode.
+#include "isoparam/atomic_file.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "isoparam/error.hpp"
+#include "temp_files.hpp"
+
+namespace fs = std::filesystem;
+
+namespace isoparam {
+namespace {
+
+std::string read_text(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::path(ISOPARAM_TEST_TMP) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(AtomicFile, UnfinishedLeavesTheOlderFileAndNoTemporary) {
+  const fs::path dir = fresh_dir("atomic_unfinished");
+  const fs::path p = dir / "out.txt";
+  write_file_atomically(p.string(), "old contents\n");
+  {
+    AtomicFile f(p.string());
+    f.write("new, but never finished");
+    EXPECT_EQ(read_text(p), "old contents\n");  // nothing under the name until commit
+    EXPECT_EQ(testing::leftover_temporaries(p).size(), 1u);
+  }
+  EXPECT_EQ(read_text(p), "old contents\n");
+  EXPECT_TRUE(testing::leftover_temporaries(p).empty());
+  // An exception unwinding past a writer is the same case.
+  EXPECT_THROW(
+      {
+        AtomicFile f(p.string());
+        f.write("half");
+        throw std::runtime_error("stopped");
+      },
+      std::runtime_error);
+  EXPECT_EQ(read_text(p), "old contents\n");
+  EXPECT_TRUE(testing::leftover_temporaries(p).empty());
+}
+
+TEST(AtomicFile, CommitReplacesTheFileWithAPlainCreatesMode) {
+  const fs::path dir = fresh_dir("atomic_commit");
+  const fs::path p = dir / "out.txt", plain = dir / "plain.txt";
+  std::ofstream(plain) << "x";
+  write_file_atomically(p.string(), "one");
+  write_file_atomically(p.string(), "two");
+  EXPECT_EQ(read_text(p), "two");
+  struct stat a {}, b {};
+  ASSERT_EQ(::stat(p.c_str(), &a), 0);
+  ASSERT_EQ(::stat(plain.c_str(), &b), 0);
+  EXPECT_EQ(a.st_mode & 0777, b.st_mode & 0777);  // not mkstemp's 0600
+  EXPECT_TRUE(testing::leftover_temporaries(p).empty());
+  EXPECT_THROW(write_file_atomically((dir / "no" / "such" / "x").string(), "y"), IoError);
+}
+
+}  // namespace
+}  // namespace isoparam
