@@ -18,6 +18,12 @@ option(ISOPARAM_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(ISOPARAM_WERROR "Treat warnings as errors" OFF)
 option(ISOPARAM_SANITIZE "Build with ASan+UBSan" OFF)
 
+# Rebuilds reuse compiled objects where ccache is installed (it is not a dependency).
+find_program(ISOPARAM_CCACHE ccache)
+if(ISOPARAM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${ISOPARAM_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(IsoparamDeps)
 include(IsoparamWarnings)
