@@ -70,7 +70,6 @@ struct FlattenResult {
   ///   timings {extract, topology, select, parameterize, quality, total}.
   std::string report_json() const;
 };
-using Result = FlattenResult;
 
 /// Runs the chain on `field`. Throws:
 ///  - InvalidInput for invalid options, a crop outside the lattice, an empty surface (the
