@@ -32,13 +32,6 @@ struct ExtractArgs {
 
 using Json = nlohmann::ordered_json;
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
 int run_extract(const ExtractArgs& a) {
   const bool default_run = a.input.empty();
   const std::string input_spec = default_run ? kDefaultInput : a.input;
@@ -48,11 +41,8 @@ int run_extract(const ExtractArgs& a) {
       throw UsageError("extract: -o OUT.ply|OUT.obj is required when an INPUT is given");
     output = kDefaultOutput;
   }
-  const std::string ext = lower_extension(output);
-  if (ext != ".ply" && ext != ".obj")
-    throw UsageError("extract: output '" + output +
-                     "' must end in .ply or .obj (the format is chosen by extension)");
-  const bool ply = ext == ".ply";
+  check_extension(output, {".ply", ".obj"}, "extract: output");
+  const bool ply = lower_extension(output) == ".ply";
 
   const ThreadLimit limit(a.threads);
   const Input in = load_input(input_spec, a.raw);
@@ -156,14 +146,10 @@ Subcommand add_extract_command(CLI::App& root) {
                   "Isovalue T (required for files; synthetic inputs default to their own)");
   sub->add_option("-o,--output", args->output,
                   "Output OUT.ply or OUT.obj (required with an INPUT; default example1.ply)");
-  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1 << 16));
-  sub->add_option("--crop", args->crop,
-                  "Extract only lattice points x0:x1,y0:y1,z0:z1 (half-open indices); "
-                  "positions stay in the input's world coordinates");
+  add_threads_option(*sub, args->threads);
+  add_crop_option(*sub, args->crop);
   sub->add_flag("--ascii", args->ascii, "Write ascii PLY instead of binary (OBJ is always text)");
-  sub->add_option("--raw", args->raw,
-                  "Read INPUT as raw voxels: NXxNYxNZ:type[:be], e.g. 128x128x16:uint16");
+  add_raw_option(*sub, args->raw);
   sub->add_flag("--json", args->json, "Print what was done as one JSON object instead of text");
   sub->footer(input_forms_help());
   return {sub, [args] { return run_extract(*args); }};

@@ -54,23 +54,6 @@ struct FlattenArgs {
   DiskCliOptions disk;
 };
 
-std::pair<std::uint32_t, std::uint32_t> parse_grid_text(const std::string& t) {
-  const auto x = t.find_first_of("xX");
-  std::uint32_t n = 0, m = 0;
-  const bool ok = x != std::string::npos &&
-                  std::from_chars(t.data(), t.data() + x, n).ptr == t.data() + x &&
-                  std::from_chars(t.data() + x + 1, t.data() + t.size(), m).ptr == t.data() + t.size();
-  if (!ok || n < 2 || m < 2)
-    throw UsageError("flatten: --resample '" + t + "' must be NxM with N, M >= 2 (e.g. 100x100)");
-  return {n, m};
-}
-
-std::string lower_ext(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext;
-}
-
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary);
   if (!f) throw IoError("cannot open '" + path + "' for writing");
@@ -91,15 +74,11 @@ int run_flatten(FlattenArgs& a) {
     if (!default_run) throw UsageError("flatten: -o OUT.obj is required when an INPUT is given");
     output = kDefaultOutput;
   }
-  const std::string ext = lower_ext(output);
-  if (ext != ".obj" && ext != ".ply")
-    throw UsageError("flatten: output '" + output + "' must end in .obj or .ply");
-  if (!a.svg.empty() && lower_ext(a.svg) != ".svg")
-    throw UsageError("flatten: --svg path '" + a.svg + "' must end in .svg");
-  if (!a.png.empty() && lower_ext(a.png) != ".png")
-    throw UsageError("flatten: --png path '" + a.png + "' must end in .png");
-  if (!a.pdf.empty() && lower_ext(a.pdf) != ".pdf")
-    throw UsageError("flatten: --pdf path '" + a.pdf + "' must end in .pdf");
+  check_extension(output, {".obj", ".ply"}, "flatten: output");
+  const std::string ext = lower_extension(output);
+  if (!a.svg.empty()) check_extension(a.svg, {".svg"}, "flatten: --svg path");
+  if (!a.png.empty()) check_extension(a.png, {".png"}, "flatten: --png path");
+  if (!a.pdf.empty()) check_extension(a.pdf, {".pdf"}, "flatten: --pdf path");
 
   const ThreadLimit limit(a.threads);
   const Input in = load_input(input_spec, a.raw);
@@ -163,14 +142,12 @@ int run_flatten(FlattenArgs& a) {
   std::optional<std::pair<std::uint32_t, std::uint32_t>> grid_size;
   std::string grid_path = a.resample_out;
   if (!a.resample.empty()) {
-    grid_size = parse_grid_text(a.resample);
+    grid_size = parse_grid_size(a.resample, "flatten: --resample", false);
     if (grid_path.empty()) {
       const std::filesystem::path o(output);
       grid_path = (o.parent_path() / (o.stem().string() + "_grid" + o.extension().string())).string();
     }
-    const std::string gext = lower_ext(grid_path);
-    if (gext != ".obj" && gext != ".ply")
-      throw UsageError("flatten: --resample-out '" + grid_path + "' must end in .obj or .ply");
+    check_extension(grid_path, {".obj", ".ply"}, "flatten: --resample-out");
   }
 
   const FlattenResult res = flatten(*in.field, opt);
@@ -278,11 +255,9 @@ Subcommand add_flatten_command(CLI::App& root) {
                   "as on every level) or 0..16; default 0 with line-sweep (one sweep after the "
                   "coarse correction), -1 with gauss-seidel")
       ->check(CLI::Range(-1, 16));
-  sub->add_option("--crop", args->crop,
-                  "Half-open lattice box x0:x1,y0:y1,z0:z1; world coordinates are kept");
-  sub->add_option("--raw", args->raw, "Read INPUT as raw voxels: NXxNYxNZ:type[:be]");
-  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1 << 16));
+  add_crop_option(*sub, args->crop);
+  add_raw_option(*sub, args->raw);
+  add_threads_option(*sub, args->threads);
   sub->add_option("-o,--output", args->output,
                   "OUT.obj (v world, one vt per v, f a/a b/b c/c) or OUT.ply (with u, v and tags)");
   sub->add_option("--report", args->report, "Write the JSON report here");

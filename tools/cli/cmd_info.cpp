@@ -212,10 +212,8 @@ Subcommand add_info_command(CLI::App& root) {
   sub->add_option("INPUT", args->input, "Volume file or synthetic:NAME[:ARGS] (forms below)")
       ->required();
   sub->add_option("--iso", args->iso, "Isovalue T: the surface F = T, inside is F > T");
-  sub->add_option("--raw", args->raw,
-                  "Read INPUT as raw voxels: NXxNYxNZ:type[:be], e.g. 128x128x16:uint16");
-  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1 << 16));
+  add_raw_option(*sub, args->raw);
+  add_threads_option(*sub, args->threads);
   sub->add_option("--components", args->components,
                   "How many of the largest components to list (default 5)")
       ->check(CLI::Range(0, 1 << 30));

@@ -45,54 +45,17 @@ struct ResampleArgs {
 
 using Json = nlohmann::ordered_json;
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
-/// "NxM" (also "N" for N x N) -> rows, cols.
-std::pair<std::uint32_t, std::uint32_t> parse_grid(const std::string& text) {
-  const auto one = [&](const std::string& s) {
-    std::uint32_t v = 0;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || v < 2 || v > 65536)
-      throw UsageError("resample: --grid '" + text +
-                       "' must be NxM (rows x columns, each 2 to 65536), e.g. 100x100");
-    return v;
-  };
-  const auto x = text.find_first_of("xX");
-  if (x == std::string::npos) {
-    const std::uint32_t n = one(text);
-    return {n, n};
-  }
-  return {one(text.substr(0, x)), one(text.substr(x + 1))};
-}
-
-void check_extension(const std::string& path, std::initializer_list<const char*> allowed,
-                     const char* what) {
-  const std::string ext = lower_extension(path);
-  std::string list;
-  for (const char* a : allowed) {
-    if (ext == a) return;
-    list += list.empty() ? "" : " or ";
-    list += a;
-  }
-  throw UsageError(std::string("resample: ") + what + " '" + path + "' must end in " + list);
-}
-
 Json box_json(const UvBox& b) { return Json::array({b.u0, b.v0, b.u1, b.v1}); }
 
 int run_resample(const ResampleArgs& a) {
   if (a.output.empty()) throw UsageError("resample: -o GRID.obj|GRID.ply is required");
-  check_extension(a.output, {".obj", ".ply"}, "output");
-  if (!a.image.empty()) check_extension(a.image, {".tif", ".tiff"}, "--image");
-  if (!a.preview.empty()) check_extension(a.preview, {".png"}, "--preview");
+  check_extension(a.output, {".obj", ".ply"}, "resample: output");
+  if (!a.image.empty()) check_extension(a.image, {".tif", ".tiff"}, "resample: --image");
+  if (!a.preview.empty()) check_extension(a.preview, {".png"}, "resample: --preview");
   for (const std::string* p : {&a.render, &a.render_grid, &a.domain_picture})
-    if (!p->empty()) check_extension(*p, {".png"}, "picture");
-  if (!a.report.empty()) check_extension(a.report, {".json"}, "--report");
-  const auto [rows, cols] = parse_grid(a.grid);
+    if (!p->empty()) check_extension(*p, {".png"}, "resample: picture");
+  if (!a.report.empty()) check_extension(a.report, {".json"}, "resample: --report");
+  const auto [rows, cols] = parse_grid_size(a.grid, "resample: --grid", true);
   ResampleOptions ro;
   ro.rows = rows;
   ro.cols = cols;
@@ -293,8 +256,7 @@ Subcommand add_resample_command(CLI::App& root) {
   sub->add_flag("--triangles", args->triangles,
                 "Write each quad as the two triangles the distance uses");
   sub->add_flag("--ascii", args->ascii, "Write ascii PLY instead of binary");
-  sub->add_option("--threads", args->threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1 << 16));
+  add_threads_option(*sub, args->threads);
   sub->add_flag("--json", args->json, "Print the report as JSON instead of text");
   return {sub, [args] { return run_resample(*args); }};
 }

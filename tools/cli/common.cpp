@@ -1,6 +1,7 @@
 #include "common.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -187,6 +188,63 @@ Box resolve_crop(const std::string& text, const Lattice& lattice) {
                        dims_text(lattice.dims) + ", valid crops lie in " + all.to_string() + ")");
   }
   return box;
+}
+
+CLI::Option* add_threads_option(CLI::App& command, int& threads) {
+  return command.add_option("--threads", threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1 << 16));
+}
+
+CLI::Option* add_raw_option(CLI::App& command, std::string& raw) {
+  return command.add_option("--raw", raw,
+                            "Read INPUT as raw voxels: NXxNYxNZ:type[:be], e.g. 128x128x16:uint16");
+}
+
+CLI::Option* add_crop_option(CLI::App& command, std::string& crop) {
+  return command.add_option("--crop", crop,
+                            "Only the lattice points x0:x1,y0:y1,z0:z1 (half-open indices); "
+                            "positions stay in the input's world coordinates");
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+void check_extension(const std::string& path, std::initializer_list<const char*> allowed,
+                     const std::string& what) {
+  const std::string ext = lower_extension(path);
+  std::string list;
+  for (const char* a : allowed) {
+    if (ext == a) return;
+    list += list.empty() ? "" : " or ";
+    list += a;
+  }
+  throw UsageError(what + " '" + path + "' must end in " + list);
+}
+
+std::pair<std::uint32_t, std::uint32_t> parse_grid_size(const std::string& text,
+                                                        const std::string& what, bool square_ok) {
+  const auto fail = [&]() -> std::uint32_t {
+    throw UsageError(what + " '" + text + "' must be NxM (rows x columns, each 2 to 65536), " +
+                     "e.g. 100x100");
+  };
+  const auto one = [&](const std::string& t) {
+    std::uint32_t v = 0;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || v < 2 || v > 65536)
+      return fail();
+    return v;
+  };
+  const auto x = text.find_first_of("xX");
+  if (x == std::string::npos) {
+    if (!square_ok) fail();
+    const std::uint32_t n = one(text);
+    return {n, n};
+  }
+  return {one(text.substr(0, x)), one(text.substr(x + 1))};
 }
 
 ThreadLimit::ThreadLimit(int threads) {

@@ -9,10 +9,12 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "isoparam/lattice.hpp"
 #include "isoparam/volume.hpp"
@@ -68,6 +70,22 @@ double resolve_iso(const Input& input, const std::optional<double>& iso,
 /// Parses --crop and checks that it lies inside the lattice with at least two points per
 /// axis; throws UsageError naming the lattice's valid range otherwise.
 Box resolve_crop(const std::string& text, const Lattice& lattice);
+
+/// The options several commands share, each defined once: its name, help and check.
+CLI::Option* add_threads_option(CLI::App& command, int& threads);
+CLI::Option* add_raw_option(CLI::App& command, std::string& raw);
+CLI::Option* add_crop_option(CLI::App& command, std::string& crop);
+
+/// The path's extension in lower case (".obj"; "" when it has none).
+std::string lower_extension(const std::string& path);
+/// Throws UsageError "<what> '<path>' must end in A or B" unless the path ends in one of
+/// `allowed` (lower case, with the dot; the path's case does not matter).
+void check_extension(const std::string& path, std::initializer_list<const char*> allowed,
+                     const std::string& what);
+/// A grid size "NxM" (rows x columns, each 2 to 65536); with square_ok also "N" for N x N.
+/// Throws UsageError naming `what` ("resample: --grid").
+std::pair<std::uint32_t, std::uint32_t> parse_grid_size(const std::string& text,
+                                                        const std::string& what, bool square_ok);
 
 /// Limits TBB's parallelism for the lifetime of this object (the library never does).
 /// threads == 0 leaves TBB's default (all cores).
