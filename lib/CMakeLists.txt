@@ -36,7 +36,7 @@ isoparam_stage(quality  STAGES mesh LIBS nlohmann_json::nlohmann_json)
 isoparam_stage(viz      STAGES quality LIBS PkgConfig::CAIRO PNG::PNG TIFF::TIFF ZLIB::ZLIB)
 isoparam_stage(solve    STAGES network LIBS Eigen3::Eigen)
 isoparam_stage(disks    STAGES network)
-isoparam_stage(resample STAGES solve quality viz LIBS Eigen3::Eigen)
+isoparam_stage(resample STAGES solve quality viz LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)
 isoparam_stage(pipeline STAGES solve disks resample quality viz LIBS nlohmann_json::nlohmann_json)
 
 set(_objects)

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "isoparam/detail/resample_json.hpp"
 #include "isoparam/distance.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/plot.hpp"
@@ -27,30 +28,7 @@ std::string resample_report(const TriMesh& mesh, const ResampledGrid& grid,
                             const ResampleOptions& ro, std::size_t quads,
                             const std::optional<DistanceReport>& dist) {
   using Json = nlohmann::ordered_json;
-  Json j;
-  j["vertices"] = mesh.num_vertices();
-  j["triangles"] = mesh.num_triangles();
-  j["grid"] = {{"rows", ro.rows},
-               {"cols", ro.cols},
-               {"domain", to_string(ro.domain)},
-               {"box", Json::array({grid.box.u0, grid.box.v0, grid.box.u1, grid.box.v1})}};
-  j["inside"] = grid.inside_count;
-  j["outside"] = grid.outside_count;
-  j["quads"] = quads;
-  j["orientation"] = grid.orientation;
-  j["degenerate_uv_triangles"] = grid.stats.degenerate_uv_triangles;
-  j["multiply_covered"] = grid.stats.multiply_covered;
-  if (dist) {
-    j["hausdorff"] = dist->hausdorff;
-    j["rms"] = dist->rms;
-    j["bbox_diagonal"] = dist->bbox_diagonal;
-    j["distance"] = Json::parse(to_json(*dist));
-    j["distance"]["a"] = "grid";
-    j["distance"]["b"] = "input";
-  } else {
-    j["hausdorff"] = nullptr;
-    j["rms"] = nullptr;
-  }
+  Json j = detail::resample_json(mesh, grid, ro, quads, dist);
   j["timings"] = {{"index", grid.stats.index_seconds},
                   {"query", grid.stats.query_seconds},
                   {"distance", dist ? dist->build_seconds + dist->query_seconds : 0.0}};

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "common.hpp"
+#include "isoparam/detail/resample_json.hpp"
 #include "isoparam/distance.hpp"
 #include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
@@ -44,8 +45,6 @@ struct ResampleArgs {
 };
 
 using Json = nlohmann::ordered_json;
-
-Json box_json(const UvBox& b) { return Json::array({b.u0, b.v0, b.u1, b.v1}); }
 
 int run_resample(const ResampleArgs& a) {
   if (a.output.empty()) throw UsageError("resample: -o GRID.obj|GRID.ply is required");
@@ -139,31 +138,11 @@ int run_resample(const ResampleArgs& a) {
     dist = surface_distance(gm, in.mesh, dopt);
   }
 
+  const Json grid_keys = detail::resample_json(in.mesh, grid, ro, quads, dist);
   Json j;
   j["input"] = a.input;
-  j["vertices"] = in.mesh.num_vertices();
-  j["triangles"] = in.mesh.num_triangles();
-  j["grid"] = {{"rows", rows},
-               {"cols", cols},
-               {"domain", to_string(ro.domain)},
-               {"box", box_json(grid.box)}};
-  j["inside"] = grid.inside_count;
-  j["outside"] = grid.outside_count;
-  j["quads"] = quads;
-  j["orientation"] = grid.orientation;
-  j["degenerate_uv_triangles"] = grid.stats.degenerate_uv_triangles;
-  j["multiply_covered"] = grid.stats.multiply_covered;
-  if (dist) {
-    j["hausdorff"] = dist->hausdorff;
-    j["rms"] = dist->rms;
-    j["bbox_diagonal"] = dist->bbox_diagonal;
-    j["distance"] = Json::parse(to_json(*dist));
-    j["distance"]["a"] = "grid";
-    j["distance"]["b"] = "input";
-  } else {
-    j["hausdorff"] = nullptr;
-    j["rms"] = nullptr;
-  }
+  for (auto it = grid_keys.begin(); it != grid_keys.end(); ++it)
+    j[it.key()] = *it;  // after "input", in the library's order
   j["outputs"] = outputs;
   j["threads"] = limit.threads();
   j["timings"] = {{"read", read_seconds},
