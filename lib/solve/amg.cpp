@@ -28,8 +28,11 @@ struct Amg::Level {
   SparseRowMatrix r;  // restriction = p^T
   std::unique_ptr<PairSmoother> own_smoother;
   const PairSmoother* smoother = nullptr;
-  mutable Pairs res, bc, xc;  // workspace
-  mutable Pairs k_c1, k_v1, k_c2, k_v2, k_r1;  // K-cycle workspace (l >= 1)
+  // Workspace, sized but not written by the setup: every cycle writes each before it reads
+  // it (the residual, the restriction, the coarse solve or cycle), so their pages are
+  // first touched by the cycles' parallel loops, not by a serial zeroing pass at setup.
+  mutable RawPairs res, bc, xc;
+  mutable RawPairs k_c1, k_v1, k_c2, k_v2, k_r1;  // K-cycle workspace (l >= 1)
 };
 
 struct Amg::Coarse {
@@ -98,18 +101,18 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     lev.r = std::move(r);
     // The residual after pre-smoothing; the finest level without pre-smoothing restricts b
     // itself (16 bytes per unknown less).
-    if (opt.pre_at(static_cast<std::size_t>(l)) > 0) lev.res.assign(static_cast<std::size_t>(2 * n), 0.0);
-    lev.bc.assign(static_cast<std::size_t>(2 * nc), 0.0);
-    lev.xc.assign(static_cast<std::size_t>(2 * nc), 0.0);
+    if (opt.pre_at(static_cast<std::size_t>(l)) > 0) lev.res.resize(static_cast<std::size_t>(2 * n));
+    lev.bc.resize(static_cast<std::size_t>(2 * nc));
+    lev.xc.resize(static_cast<std::size_t>(2 * nc));
   }
   for (std::size_t l = 1; l < levels_.size(); ++l) {
     Level& lev = *levels_[l];
     if (l + 1 == levels_.size()) continue;
     const auto sz = static_cast<std::size_t>(2 * lev.a().rows());
     // r1, c1 serve the W-cycle and nested iteration too; the rest only the K-cycle.
-    for (auto* v : {&lev.k_c1, &lev.k_r1}) v->assign(sz, 0.0);
+    for (auto* v : {&lev.k_c1, &lev.k_r1}) v->resize(sz);
     if (opt.cycle == 2)
-      for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->assign(sz, 0.0);
+      for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->resize(sz);
   }
   if (make_fine_smoother && levels_.size() > 1) {
     tick(6);  // the coarse levels' cycle vectors above count with the smoothers

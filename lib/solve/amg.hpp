@@ -25,6 +25,12 @@ namespace isoparam::detail {
 /// Row-major CSR with 32-bit indices, columns sorted within a row, its arrays on huge
 /// pages (core/large_alloc.hpp). The accessors follow Eigen's names (outerIndexPtr: row
 /// starts, rows() + 1 of them; innerIndexPtr: columns; valuePtr: values).
+///
+/// A scaled view (scaled_view) owns only its row starts: its columns and values are another
+/// matrix's arrays (the assembled system (6)), and entry q of row i reads
+/// (value[q] * f1[i]) * f2[i] (row_factors: f2 may be null), formed where it is read
+/// (amg_kernels.hpp: with_values) -- the same bits a copy with rows times f1, then times
+/// f2, would hold, without the copy. A view's columns and values are read only.
 class SparseRowMatrix {
  public:
   SparseRowMatrix() = default;
@@ -36,22 +42,53 @@ class SparseRowMatrix {
     ptr_.assign(static_cast<std::size_t>(rows + 1), 0);
     col_.clear();
     val_.clear();
+    view_col_ = nullptr;
+    view_val_ = nullptr;
+    f1_ = f2_ = nullptr;
+    view_nnz_ = 0;
   }
   /// Room for nnz entries; their columns and values are the caller's to write.
   void resizeNonZeros(std::int64_t nnz) {
     col_.resize(static_cast<std::size_t>(nnz));
     val_.resize(static_cast<std::size_t>(nnz));
   }
+  /// n x n rows of `ptr` (n + 1 row starts, moved in) over columns and values held by the
+  /// caller, which outlive the view; f1 (n factors) and f2 (n, or null) may change later
+  /// (the view reads them where it reads a value).
+  static SparseRowMatrix scaled_view(std::int64_t n, LargeVector<int> ptr, const int* col,
+                                     const double* val, const double* f1, const double* f2) {
+    SparseRowMatrix m;
+    m.rows_ = m.cols_ = n;
+    m.ptr_ = std::move(ptr);
+    m.view_col_ = col;
+    m.view_val_ = val;
+    m.f1_ = f1;
+    m.f2_ = f2;
+    m.view_nnz_ = n > 0 ? m.ptr_[static_cast<std::size_t>(n)] : 0;
+    return m;
+  }
   std::int64_t rows() const { return rows_; }
   std::int64_t cols() const { return cols_; }
-  std::int64_t nonZeros() const { return static_cast<std::int64_t>(col_.size()); }
+  std::int64_t nonZeros() const {
+    return view_col_ ? view_nnz_ : static_cast<std::int64_t>(col_.size());
+  }
   int* outerIndexPtr() { return ptr_.data(); }
   const int* outerIndexPtr() const { return ptr_.data(); }
   int* innerIndexPtr() { return col_.data(); }
-  const int* innerIndexPtr() const { return col_.data(); }
+  const int* innerIndexPtr() const { return view_col_ ? view_col_ : col_.data(); }
   double* valuePtr() { return val_.data(); }
-  const double* valuePtr() const { return val_.data(); }
-  /// Bytes of the three arrays.
+  /// The stored values: a scaled view's before its row factors.
+  const double* valuePtr() const { return view_val_ ? view_val_ : val_.data(); }
+  /// A scaled view's row factors (f1 null: a plain matrix).
+  const double* rowFactor1() const { return f1_; }
+  const double* rowFactor2() const { return f2_; }
+  bool is_view() const { return view_col_ != nullptr; }
+  /// The row factors, replaced (a view reads them where it reads a value; f1 null: none).
+  void set_row_factors(const double* f1, const double* f2) {
+    f1_ = f1;
+    f2_ = f2;
+  }
+  /// Bytes of the arrays it owns (a view: its row starts).
   std::uint64_t bytes() const {
     return static_cast<std::uint64_t>(ptr_.size()) * sizeof(int) +
            static_cast<std::uint64_t>(col_.size()) * (sizeof(int) + sizeof(double));
@@ -62,6 +99,10 @@ class SparseRowMatrix {
   LargeVector<int> ptr_{0};
   LargeVector<int> col_;
   LargeVector<double> val_;
+  const int* view_col_ = nullptr;
+  const double* view_val_ = nullptr;
+  const double *f1_ = nullptr, *f2_ = nullptr;
+  std::int64_t view_nnz_ = 0;
 };
 
 /// Conversions for callers and tests that build with Eigen, and for the coarse LU.

@@ -20,35 +20,39 @@ using namespace amg_kernels;
 // aggregates. Strong: |a_ij a_ji| >= theta^2 a_ii a_jj, the classical symmetric measure,
 // for the nonsymmetric case through the geometric mean of the two couplings. (The measure
 // and the chunked parallel aggregation tried instead: docs/design.md.)
-std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg) {
+namespace {
+
+template <class V>
+std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double theta,
+                              LargeVector<int>& agg) {
   const std::int64_t n = a.rows();
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
-  const double* av = a.valuePtr();
   LargeVector<double> diag(static_cast<std::size_t>(n), 0.0);
   parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i)
       for (int q = ap[i]; q < ap[i + 1]; ++q)
-        if (ac[q] == i) diag[static_cast<std::size_t>(i)] = std::abs(av[q]);
+        if (ac[q] == i) diag[static_cast<std::size_t>(i)] = std::abs(val(i, q));
   });
   // Both directions need the transpose's values; A's pattern is structurally symmetric on
   // the fine level (network edges) and on Galerkin levels, so look a_ji up by search.
-  auto value_at = [&](std::int64_t j, std::int64_t i) { return entry(a, j, i); };
+  auto value_at = [&](std::int64_t j, std::int64_t i) { return entry(a, val, j, i); };
   // The strong graph, rows in parallel: marks over A's pattern, then compacted.
-  LargeVector<char> is_strong(static_cast<std::size_t>(a.nonZeros()), 0);
+  // Every mark is written by its row's task (no zeroing pass first).
+  std::vector<char, LargeAllocator<char, true>> is_strong(static_cast<std::size_t>(a.nonZeros()));
   LargeVector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
-  LargeVector<int> strong;
+  std::vector<int, LargeAllocator<int, true>> strong;  // filled row-parallel below
   parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
   for (std::int64_t i = r0; i < r1; ++i) {
     int cnt = 0;
     for (int q = ap[i]; q < ap[i + 1]; ++q) {
       const std::int64_t j = ac[q];
-      if (j == i) continue;
-      if (std::abs(av[q] * value_at(j, i)) <
-          theta * theta * diag[static_cast<std::size_t>(i)] * diag[static_cast<std::size_t>(j)])
-        continue;
-      is_strong[static_cast<std::size_t>(q)] = 1;
-      ++cnt;
+      const bool strong_q =
+          j != i && !(std::abs(val(i, q) * value_at(j, i)) <
+                      theta * theta * diag[static_cast<std::size_t>(i)] *
+                          diag[static_cast<std::size_t>(j)]);
+      is_strong[static_cast<std::size_t>(q)] = strong_q ? 1 : 0;
+      cnt += strong_q ? 1 : 0;
     }
     strong_ptr[static_cast<std::size_t>(i + 1)] = cnt;
   }
@@ -83,7 +87,7 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
   // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling).
   // Each row reads phase 1's result and writes only its own entry: rows in parallel, the
   // same result as in row order.
-  LargeVector<int> phase1(static_cast<std::size_t>(n));
+  std::vector<int, LargeAllocator<int, true>> phase1(static_cast<std::size_t>(n));  // copied into
   parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
     std::copy(agg.begin() + r0, agg.begin() + r1, phase1.begin() + r0);
   });
@@ -118,12 +122,12 @@ std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>&
   return count;
 }
 
-std::vector<double> column_balance(const SparseRowMatrix& a) {
+template <class V>
+std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val) {
   constexpr std::int64_t kBlock = 4096;
   const std::int64_t n = a.rows();
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
-  const double* av = a.valuePtr();
   std::vector<double> y(static_cast<std::size_t>(n), 1.0);
   const std::int64_t nb = (n + kBlock - 1) / kBlock;
   using Range = tbb::blocked_range<std::int64_t>;
@@ -132,15 +136,15 @@ std::vector<double> column_balance(const SparseRowMatrix& a) {
       const std::int64_t lo = blk * kBlock, hi = std::min(n, lo + kBlock);
       for (std::int64_t i = lo; i < hi; ++i) {
         double s = 0.0, d = 0.0;
-        for (int q = ap[i]; q < ap[i + 1]; ++q) s += av[q];  // (a 1)_i
+        for (int q = ap[i]; q < ap[i + 1]; ++q) s += val(i, q);  // (a 1)_i
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
           const std::int64_t j = ac[q];
           if (j == i) {
-            d = av[q];
+            d = val(i, q);
             continue;
           }
           // Rows of this block before i are updated; every other row counts as 1.
-          s -= entry(a, j, i) * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
+          s -= entry(a, val, j, i) * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
         }
         const double v = d != 0.0 ? s / d : 1.0;
         y[static_cast<std::size_t>(i)] = std::isfinite(v) ? std::clamp(v, 0.125, 8.0) : 1.0;
@@ -150,9 +154,23 @@ std::vector<double> column_balance(const SparseRowMatrix& a) {
   return y;
 }
 
+}  // namespace
+
+// Both with the values a holds: a scaled view's rows are scaled where they are read. (Both
+// results are independent of a row scaling in exact arithmetic -- the strength measure and
+// the balanced rows' ratios are -- but the view gives the same bits as the scaled copy.)
+std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg) {
+  return with_values(a, [&](const auto& val) { return aggregate_values(a, val, theta, agg); });
+}
+
+std::vector<double> column_balance(const SparseRowMatrix& a) {
+  return with_values(a, [&](const auto& val) { return column_balance_values(a, val); });
+}
+
 void scale_rows(SparseRowMatrix& a, const std::vector<double>& y) {
   if (static_cast<std::int64_t>(y.size()) != a.rows())
     throw std::invalid_argument("scale_rows: size mismatch");
+  if (a.is_view()) throw std::invalid_argument("scale_rows: a view's values are read only");
   const int* ap = a.outerIndexPtr();
   double* av = a.valuePtr();
   parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
@@ -166,17 +184,21 @@ namespace amg_kernels {
 // The smoothed prolongator P = (I - omega D^-1 A) P0 (P0 piecewise constant on the
 // aggregates): row i is built directly from row i of A with its columns mapped to
 // aggregates (A P0 needs no product).
-SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg, std::int64_t nc,
-                                     double omega) {
+namespace {
+template <class V>
+SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& val,
+                                            const LargeVector<int>& agg, std::int64_t nc,
+                                            double omega) {
   const std::int64_t n = A.rows();
   SparseRowMatrix p(n, nc);
-    LargeVector<int> row_nnz(static_cast<std::size_t>(n));
+    // Written before they are read (each row's entries and count by its own task): left
+    // unwritten by the allocation, so the rows' tasks first touch their pages.
+    std::vector<int, LargeAllocator<int, true>> row_nnz(static_cast<std::size_t>(n));
     const int* ap = A.outerIndexPtr();
     const int* ac = A.innerIndexPtr();
-    const double* av = A.valuePtr();
     // At most one entry per entry of A (the diagonal's aggregate is i's own).
-    LargeVector<int> cols(static_cast<std::size_t>(A.nonZeros()));
-    LargeVector<double> vals(static_cast<std::size_t>(A.nonZeros()));
+    std::vector<int, LargeAllocator<int, true>> cols(static_cast<std::size_t>(A.nonZeros()));
+    std::vector<double, LargeAllocator<double, true>> vals(static_cast<std::size_t>(A.nonZeros()));
     parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
         int* c = cols.data() + ap[i];
@@ -184,7 +206,7 @@ SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector
         int cnt = 0;
         double d = 0.0;
         for (int q = ap[i]; q < ap[i + 1]; ++q)
-          if (ac[q] == i) d = av[q];
+          if (ac[q] == i) d = val(i, q);
         if (d == 0.0) d = 1.0;  // (checked again by the smoother)
         const double f = omega / d;
         const int own = agg[static_cast<std::size_t>(i)];
@@ -197,7 +219,7 @@ SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector
             v[cnt] = g == own ? 1.0 : 0.0;
             ++cnt;
           }
-          v[k] -= f * av[q];
+          v[k] -= f * val(i, q);
         }
         // Sort the few entries by column; drop exact zeros (omega = 0: plain P0).
         for (int x = 1; x < cnt; ++x)
@@ -228,6 +250,14 @@ SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector
       }
     });
   return p;
+}
+}  // namespace
+
+SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
+                                     std::int64_t nc, double omega) {
+  return with_values(A, [&](const auto& val) {
+    return smoothed_prolongator_values(A, val, agg, nc, omega);
+  });
 }
 
 }  // namespace amg_kernels

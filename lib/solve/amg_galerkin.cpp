@@ -57,20 +57,19 @@ struct BlockedRowsView {
   std::int64_t end(std::int64_t k) const { return first[k] + nnz[k]; }
 };
 
-// C = A * B, A row-major CSR, B's rows through `b` (CsrRows or BlockedRowsView), parallel
+// C = A * B, A row-major CSR (its values through av: a scaled view's are formed here), B's rows through `b` (CsrRows or BlockedRowsView), parallel
 // over row blocks. Each row accumulates in the fixed order of A's row and B's rows (a
 // stable sort of few products, or a dense per-thread array), and its columns are sorted,
 // so the result is the same for any number of threads. Blocks write their rows into one
 // buffer at offsets from an upper bound on their entries (the products they form): no
 // per-block vectors (their first touch on small pages was a third of the product's time at
 // 1.1e6 unknowns). pack() makes it CSR.
-template <class B>
-BlockedRows spgemm_blocked(const SparseRowMatrix& a, const B& b, std::int64_t m) {
+template <class B, class V>
+BlockedRows spgemm_blocked(const SparseRowMatrix& a, const V& av, const B& b, std::int64_t m) {
   const std::int64_t n = a.rows();
   const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
-  const double* av = a.valuePtr();
   BlockedRows out;
   out.rows = n;
   out.cols = m;
@@ -125,7 +124,7 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const B& b, std::int64_t m)
           std::pair<int, double> prod[kSortedRowProducts];
           int np = 0;
           for (int q = ap[i]; q < ap[i + 1]; ++q) {
-            const double w = av[q];
+            const double w = av(i, q);
             const int k = ac[q];
             for (std::int64_t z = b.begin(k); z < b.end(k); ++z) {
               std::pair<int, double> e{b.col[z], w * b.val[z]};
@@ -149,7 +148,7 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const B& b, std::int64_t m)
         }
         touched.clear();
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
-          const double w = av[q];
+          const double w = av(i, q);
           const int k = ac[q];
           for (std::int64_t z = b.begin(k); z < b.end(k); ++z) {
             const int j = b.col[z];
@@ -219,8 +218,9 @@ SparseRowMatrix pack(const BlockedRows& m) {
 // The Galerkin operator R A P: A P stays in its blocked rows (above), R (A P) is packed.
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p) {
-  const BlockedRows ap = spgemm_blocked(a, CsrRows(p), p.cols());
-  return pack(spgemm_blocked(r, BlockedRowsView(ap), p.cols()));
+  const BlockedRows ap = with_values(
+      a, [&](const auto& val) { return spgemm_blocked(a, val, CsrRows(p), p.cols()); });
+  return pack(spgemm_blocked(r, PlainValues{r.valuePtr()}, BlockedRowsView(ap), p.cols()));
 }
 
 }  // namespace isoparam::detail::amg_kernels

@@ -37,9 +37,11 @@ SparseRowMatrix from_eigen(const Eigen::SparseMatrix<double, Eigen::RowMajor, in
 Eigen::SparseMatrix<double> to_eigen(const SparseRowMatrix& m) {
   std::vector<Eigen::Triplet<double, int>> t;
   t.reserve(static_cast<std::size_t>(m.nonZeros()));
-  for (std::int64_t i = 0; i < m.rows(); ++i)
-    for (int q = m.outerIndexPtr()[i]; q < m.outerIndexPtr()[i + 1]; ++q)
-      t.emplace_back(static_cast<int>(i), m.innerIndexPtr()[q], m.valuePtr()[q]);
+  with_values(m, [&](const auto& val) {
+    for (std::int64_t i = 0; i < m.rows(); ++i)
+      for (int q = m.outerIndexPtr()[i]; q < m.outerIndexPtr()[i + 1]; ++q)
+        t.emplace_back(static_cast<int>(i), m.innerIndexPtr()[q], val(i, q));
+  });
   Eigen::SparseMatrix<double> e(m.rows(), m.cols());
   e.setFromTriplets(t.begin(), t.end());
   e.makeCompressed();
@@ -49,6 +51,7 @@ Eigen::SparseMatrix<double> to_eigen(const SparseRowMatrix& m) {
 // Counting sort by column: rows are visited in order, so each row of the transpose comes
 // out with its columns sorted; serial (a fraction of the setup: 0.05 s of 1.4 s at 1.1e6).
 SparseRowMatrix transpose(const SparseRowMatrix& m) {
+  if (m.is_view()) throw std::invalid_argument("transpose: not of a scaled view");
   SparseRowMatrix t(m.cols(), m.rows());
   t.resizeNonZeros(m.nonZeros());
   int* tp = t.outerIndexPtr();
@@ -74,18 +77,19 @@ void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y) {
 void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, double* r) {
   const int* ptr = a.outerIndexPtr();
   const int* col = a.innerIndexPtr();
-  const double* val = a.valuePtr();
-  parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t i = r0; i < r1; ++i) {
-      double su = b[2 * i], sv = b[2 * i + 1];
-      for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-        const double w = val[q];
-        su -= w * x[2 * col[q]];
-        sv -= w * x[2 * col[q] + 1];
+  with_values(a, [&](const auto& val) {
+    parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = r0; i < r1; ++i) {
+        double su = b[2 * i], sv = b[2 * i + 1];
+        for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+          const double w = val(i, q);
+          su -= w * x[2 * col[q]];
+          sv -= w * x[2 * col[q] + 1];
+        }
+        r[2 * i] = su;
+        r[2 * i + 1] = sv;
       }
-      r[2 * i] = su;
-      r[2 * i + 1] = sv;
-    }
+    });
   });
 }
 
@@ -117,34 +121,39 @@ class BlockGaussSeidel final : public PairSmoother {
     inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
     const int* ptr = a.outerIndexPtr();
     const int* col = a.innerIndexPtr();
-    const double* val = a.valuePtr();
     std::atomic<bool> zero{false};  // any zero diagonal (order-free: a flag)
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-      bool z = false;
-      for (std::int64_t i = r0; i < r1; ++i) {
-        double d = 0.0;
-        for (int q = ptr[i]; q < ptr[i + 1]; ++q)
-          if (col[q] == i) d = val[q];
-        z |= d == 0.0;
-        inv_diag_[static_cast<std::size_t>(i)] = d != 0.0 ? 1.0 / d : 0.0;
-      }
-      if (z) zero.store(true, std::memory_order_relaxed);
+    with_values(a, [&](const auto& val) {
+      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+        bool z = false;
+        for (std::int64_t i = r0; i < r1; ++i) {
+          double d = 0.0;
+          for (int q = ptr[i]; q < ptr[i + 1]; ++q)
+            if (col[q] == i) d = val(i, q);
+          z |= d == 0.0;
+          inv_diag_[static_cast<std::size_t>(i)] = d != 0.0 ? 1.0 / d : 0.0;
+        }
+        if (z) zero.store(true, std::memory_order_relaxed);
+      });
     });
     if (zero.load()) throw std::runtime_error("multigrid: zero diagonal in a coarse operator");
     old_.assign(static_cast<std::size_t>(2 * n), 0.0);
   }
-  void pre(const double* b, double* x) const override { sweep<false>(b, x, false); }
-  void post(const double* b, double* x) const override { sweep<false>(b, x, true); }
+  void pre(const double* b, double* x) const override {
+    with_values(a_, [&](const auto& val) { sweep<false>(val, b, x, false); });
+  }
+  void post(const double* b, double* x) const override {
+    with_values(a_, [&](const auto& val) { sweep<false>(val, b, x, true); });
+  }
   void pre_from_zero(const double* b, double* x, std::int64_t) const override {
-    sweep<true>(b, x, false);
+    with_values(a_, [&](const auto& val) { sweep<true>(val, b, x, false); });
   }
   std::string name() const override { return "block-gauss-seidel"; }
 
  private:
   // kZero: x is all zero before the sweep (it is not read: the block's rows not yet
   // updated and every other block count as zero), so neither x nor its copy is touched.
-  template <bool kZero>
-  void sweep(const double* b, double* x, bool reverse) const {
+  template <bool kZero, class V>
+  void sweep(const V& val, const double* b, double* x, bool reverse) const {
     const std::int64_t n = a_.rows();
     double* old = old_.data();
     if constexpr (!kZero) {
@@ -155,7 +164,6 @@ class BlockGaussSeidel final : public PairSmoother {
     }
     const int* ptr = a_.outerIndexPtr();
     const int* col = a_.innerIndexPtr();
-    const double* val = a_.valuePtr();
     const std::int64_t nb = (n + block_ - 1) / block_;
     tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nb, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
       for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
@@ -171,8 +179,9 @@ class BlockGaussSeidel final : public PairSmoother {
               if (!in_block || (reverse ? j < i : j > i)) continue;  // still zero
             }
             const double* src = in_block ? x : old;
-            su -= val[q] * src[2 * j];
-            sv -= val[q] * src[2 * j + 1];
+            const double w = val(i, q);
+            su -= w * src[2 * j];
+            sv -= w * src[2 * j + 1];
           }
           const double id = inv_diag_[static_cast<std::size_t>(i)];
           x[2 * i] = su * id;

@@ -27,15 +27,38 @@ void parallel_rows(std::int64_t n, F&& f) {
                     [&](const tbb::blocked_range<std::int64_t>& r) { f(r.begin(), r.end()); });
 }
 
+// A matrix's entry values: the stored ones, or a scaled view's (amg.hpp), value(i, q) for
+// entry q of row i. with_values(a, f) calls f with the one that fits a, so each kernel is
+// compiled for both and a plain matrix pays nothing for the views.
+struct PlainValues {
+  const double* v;
+  double operator()(std::int64_t, std::int64_t q) const { return v[q]; }
+};
+struct ScaledValues {
+  const double* v;
+  const double* f1;
+  const double* f2;  // may be null
+  double operator()(std::int64_t i, std::int64_t q) const {
+    const double x = v[q] * f1[i];
+    return f2 ? x * f2[i] : x;
+  }
+};
+template <class F>
+decltype(auto) with_values(const SparseRowMatrix& a, F&& f) {
+  if (a.rowFactor1()) return f(ScaledValues{a.valuePtr(), a.rowFactor1(), a.rowFactor2()});
+  return f(PlainValues{a.valuePtr()});
+}
+
 // y = A x on rows [r0, r1).
-inline void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std::int64_t r0, std::int64_t r1) {
+template <class V>
+void spmv_rows(const SparseRowMatrix& a, const V& val, const double* x, double* y,
+               std::int64_t r0, std::int64_t r1) {
   const int* ptr = a.outerIndexPtr();
   const int* col = a.innerIndexPtr();
-  const double* val = a.valuePtr();
   for (std::int64_t i = r0; i < r1; ++i) {
     double su = 0.0, sv = 0.0;
     for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-      const double w = val[q];
+      const double w = val(i, q);
       su += w * x[2 * col[q]];
       sv += w * x[2 * col[q] + 1];
     }
@@ -43,14 +66,22 @@ inline void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std:
     y[2 * i + 1] = sv;
   }
 }
+inline void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std::int64_t r0,
+                      std::int64_t r1) {
+  with_values(a, [&](const auto& val) { spmv_rows(a, val, x, y, r0, r1); });
+}
 
 // a_ij by binary search in row i (columns sorted); 0 where the pattern has no entry.
-inline double entry(const SparseRowMatrix& a, std::int64_t i, std::int64_t j) {
+template <class V>
+double entry(const SparseRowMatrix& a, const V& val, std::int64_t i, std::int64_t j) {
   const int* col = a.innerIndexPtr();
   const int* b = col + a.outerIndexPtr()[i];
   const int* e = col + a.outerIndexPtr()[i + 1];
   const int* f = std::lower_bound(b, e, static_cast<int>(j));
-  return (f != e && *f == j) ? a.valuePtr()[f - col] : 0.0;
+  return (f != e && *f == j) ? val(i, f - col) : 0.0;
+}
+inline double entry(const SparseRowMatrix& a, std::int64_t i, std::int64_t j) {
+  return with_values(a, [&](const auto& val) { return entry(a, val, i, j); });
 }
 
 // Deterministic sums over pairs: fixed blocks of kSumBlock pairs, partial sums added in

@@ -72,15 +72,25 @@ SparseRowMatrix scaled_copy(const ConvexSystem& system, const std::vector<double
 struct MultigridSolver::Impl {
   const ConvexSystem* sys = nullptr;
   MultigridOptions options;
-  detail::SparseRowMatrix a;       // S A: (6) with rows times symmetric_scale
-  std::vector<double> scale, inv_scale;
-  detail::RawPairs b, xp;          // the right side and iterate as pairs (written by solve())
+  // S A: (6) with rows times symmetric_scale, then times the balance factors, as a view of
+  // (6)'s own columns and values (the factors applied where a value is read: the same bits
+  // as the scaled copy it replaces, which held (6) a second time, 64 B per unknown; the
+  // view's row starts are 4).
+  detail::SparseRowMatrix a;
+  std::vector<double> ones;       // f1 where (6) has no symmetric_scale
+  const double* f1 = nullptr;     // symmetric_scale (or ones)
+  std::vector<double> balance;    // f2: the column balance's row factors (empty: off)
+  std::vector<double> inv_scale;  // 1 / (f1 f2): the stopping measure's weights
+  detail::RawPairs b;             // the right side as pairs (written by solve())
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
   detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
   std::unique_ptr<detail::Amg> amg;
   std::uint64_t smoother_bytes = 0;
   double setup_seconds = 0.0;
   std::vector<std::pair<std::string, double>> phases;
+
+  // Row r's scale, f1 f2: what multiplies row r of (6) and its right side.
+  double scale(std::size_t r) const { return balance.empty() ? f1[r] : f1[r] * balance[r]; }
 
   void build(const ConvexSystem& system, const FourStarNetwork* net) {
     const auto t0 = Clock::now();
@@ -102,19 +112,33 @@ struct MultigridSolver::Impl {
     if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
       throw InvalidInput("multigrid: the line-sweep smoother needs the 4*-network; pass it "
                          "or choose the Gauss-Seidel smoother");
-    scale.assign(n, 1.0);
-    if (system.symmetric_scale.size() == n) scale = system.symmetric_scale;
+    if (system.symmetric_scale.size() == n) {
+      f1 = system.symmetric_scale.data();
+    } else {
+      ones.assign(n, 1.0);
+      f1 = ones.data();
+    }
     inv_scale.resize(n);
     for (std::size_t r = 0; r < n; ++r) {
-      if (!(std::isfinite(scale[r]) && scale[r] > 0.0))
-        throw InvalidInput("multigrid: row scale " + std::to_string(scale[r]) + " of unknown " +
+      if (!(std::isfinite(f1[r]) && f1[r] > 0.0))
+        throw InvalidInput("multigrid: row scale " + std::to_string(f1[r]) + " of unknown " +
                            std::to_string(r) + " is not a positive finite number");
-      inv_scale[r] = 1.0 / scale[r];
+      inv_scale[r] = 1.0 / f1[r];
     }
-    a = detail::scaled_copy(system, scale);
     if (n == 0) {
       setup_seconds = seconds_since(t0);
       return;
+    }
+    {
+      detail::LargeVector<int> ptr(n + 1);
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n + 1, 16384), [&](const auto& range) {
+        for (std::size_t r = range.begin(); r < range.end(); ++r)
+          ptr[r] = static_cast<int>(system.row_offsets[r]);
+      });
+      // (6)'s columns are uint32 below 2^31 (checked above): the same bits as int.
+      a = detail::SparseRowMatrix::scaled_view(
+          static_cast<std::int64_t>(n), std::move(ptr),
+          reinterpret_cast<const int*>(system.columns.data()), system.values.data(), f1, nullptr);
     }
     double mark = 0.0;  // the end of the last phase recorded (seconds since t0)
     auto phase = [&](const char* name) {
@@ -123,16 +147,14 @@ struct MultigridSolver::Impl {
       mark = now;
       if (options.on_work) options.on_work();
     };
-    phase("scaled_copy");
+    phase("scaled_view");
     if (options.balance) {
-      // The rows' factors for the column balance (see MultigridOptions::balance); the
-      // stopping measure and the line sweeps' right side follow the final scale.
-      const std::vector<double> y = detail::column_balance(a);
-      detail::scale_rows(a, y);
-      for (std::size_t r = 0; r < n; ++r) {
-        scale[r] *= y[r];
-        inv_scale[r] = 1.0 / scale[r];
-      }
+      // The rows' factors for the column balance (see MultigridOptions::balance), the view's
+      // second factor; the stopping measure and the line sweeps' right side follow the
+      // final scale.
+      balance = detail::column_balance(a);
+      a.set_row_factors(f1, balance.data());
+      for (std::size_t r = 0; r < n; ++r) inv_scale[r] = 1.0 / scale(r);
     }
     phase("balance");
     // The line sweeps, made by the hierarchy once its coarse levels are built (amg.hpp);
@@ -173,7 +195,6 @@ struct MultigridSolver::Impl {
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.
     b.resize(2 * n);
-    xp.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
       for (auto* v :
            {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z, &krylov.t})
@@ -222,12 +243,15 @@ std::vector<std::int64_t> MultigridSolver::level_sizes() const {
 double MultigridSolver::bytes_per_unknown() const {
   const auto n = static_cast<double>(impl_->sys->unknowns());
   if (!impl_->amg || n == 0) return 0.0;
-  // Hierarchy + this solver's copy of (6) + smoother + the Krylov method's vectors.
-  const double mat = static_cast<double>(impl_->a.nonZeros()) * 12.0 + (n + 1) * 4.0 + n * 16.0;
-  // BiCGSTAB's seven pair vectors (GCR's kept directions), plus b and x as pairs.
+  // Hierarchy + the view of (6) (its row starts; the values are the system's) and its
+  // factors + smoother + the Krylov method's vectors.
+  const double mat = static_cast<double>(impl_->a.bytes()) +
+                     n * 8.0 * (impl_->balance.empty() ? 1.0 : 2.0) +
+                     static_cast<double>(impl_->ones.size()) * 8.0;
+  // BiCGSTAB's seven pair vectors (GCR's kept directions), plus b as pairs.
   const double krylov_vectors =
       (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 7.0) +
-      2.0;
+      1.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
 }
@@ -261,36 +285,35 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   }
   const std::size_t n = sys.unknowns();
   detail::RawPairs& b = impl_->b;
-  detail::RawPairs& xp = impl_->xp;
-  // The right side and the start as pairs, rows in parallel (each writes its own; the
-  // flag only ever goes from true to false).
+  // The iterate is x itself: Vec2 is two doubles, so x's values are the interleaved pairs
+  // (no copy of x in and out: 16 B per unknown).
+  static_assert(sizeof(Vec2) == 2 * sizeof(double) && alignof(Vec2) == alignof(double));
+  double* xp = reinterpret_cast<double*>(x.data());
+  // The right side as pairs, rows in parallel (each writes its own; the flag only ever
+  // goes from true to false).
   std::atomic<bool> zero_start{true};
-  const std::vector<double>& scale = impl_->scale;
+  const Impl& im = *impl_;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
     bool zero = true;
     for (std::size_t i = range.begin(); i < range.end(); ++i) {
-      b[2 * i] = sys.rhs[i][0] * scale[i];
-      b[2 * i + 1] = sys.rhs[i][1] * scale[i];
-      xp[2 * i] = x[i][0];
-      xp[2 * i + 1] = x[i][1];
+      const double s = im.scale(i);
+      b[2 * i] = sys.rhs[i][0] * s;
+      b[2 * i + 1] = sys.rhs[i][1] * s;
       zero &= x[i][0] == 0.0 && x[i][1] == 0.0;
     }
     if (!zero) zero_start.store(false, std::memory_order_relaxed);
   });
-  if (zero_start.load() && impl_->options.nested) impl_->amg->nested_start(b.data(), xp.data());
+  if (zero_start.load() && impl_->options.nested) impl_->amg->nested_start(b.data(), xp);
   const detail::KrylovReport k =
       impl_->options.cycle == MultigridOptions::Cycle::K
-          ? detail::gcr_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
+          ? detail::gcr_pairs(impl_->a, b.data(), xp, control.tolerance,
                               control.max_iterations, control.max_seconds, *impl_->amg,
                               detail::kGcrKeep, control.progress, impl_->inv_scale.data(),
                               &impl_->gcr)
-          : detail::bicgstab_pairs(impl_->a, b.data(), xp.data(), control.tolerance,
+          : detail::bicgstab_pairs(impl_->a, b.data(), xp, control.tolerance,
                                    control.max_iterations, control.max_seconds,
                                    impl_->amg.get(), control.progress, impl_->inv_scale.data(),
                                    &impl_->krylov);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i < range.end(); ++i) x[i] = {xp[2 * i], xp[2 * i + 1]};
-  });
   rep.iterations = k.iterations;
   rep.residual_history = k.history;
   rep.relative_residual = relative_residual(sys, x);  // the common measure of every solver

@@ -413,8 +413,9 @@ std::uint64_t estimate_solver_bytes(const ConvexSystem& system, SolverKind kind)
   switch (kind) {
     case SolverKind::Multigrid:
     case SolverKind::Auto:
-      // The hierarchy, its copy of (6), the line sweeps and the Krylov vectors: 456 B per
-      // unknown measured at 1e6 (MultigridSolver::bytes_per_unknown()), with a margin.
+      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 381 B per
+      // unknown measured at 1.1e5 (MultigridSolver::bytes_per_unknown(); 456 when it held
+      // a scaled copy of (6)), with a margin.
       per_unknown = 560.0;
       break;
     case SolverKind::Sweep:

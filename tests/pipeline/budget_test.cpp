@@ -85,8 +85,11 @@ ChildRun run_in_child(std::int64_t n, std::uint64_t max_bytes) {
 }
 
 TEST(FlattenBudget, ARefusedCallStaysNearTheBudget) {
+  // Example 1 at 240 (about 1.1e5 vertices): the unbudgeted call's peak is well above 1.5x
+  // the budget (at 200 it had come down to 59 MiB once the multigrid held (6) once).
+  constexpr std::int64_t kN = 240;
   constexpr std::uint64_t kBudget = 40ull << 20;
-  const ChildRun refused = run_in_child(200, kBudget);
+  const ChildRun refused = run_in_child(kN, kBudget);
   ASSERT_EQ(refused.outcome, 1) << refused.message;
   EXPECT_NE(refused.message.find("FlattenOptions::max_bytes"), std::string::npos)
       << refused.message;
@@ -94,7 +97,7 @@ TEST(FlattenBudget, ARefusedCallStaysNearTheBudget) {
   const double used_mib = static_cast<double>(refused.peak_kb - refused.baseline_kb) / 1024.0;
   EXPECT_LT(used_mib, 40.0 * 1.1 + 8.0) << refused.message;
   // Without the budget the same call needs far more: the budget is what held it back.
-  const ChildRun full = run_in_child(200, 0);
+  const ChildRun full = run_in_child(kN, 0);
   ASSERT_EQ(full.outcome, 0) << full.message;
   EXPECT_GT(static_cast<double>(full.peak_kb - full.baseline_kb) / 1024.0, 1.5 * 40.0);
 }

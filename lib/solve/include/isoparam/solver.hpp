@@ -212,6 +212,8 @@ struct MultigridOptions {
 /// symmetric_scale and its balance factor (docs/design.md says why this design, with the
 /// measurements that decided it); it stops on (6)'s own relative residual. The hierarchy
 /// and the smoother are built in the constructor. Bit-identical for any number of threads.
+/// The solver reads the system's arrays (its finest level is a view of (6), not a copy):
+/// the system must outlive it, unchanged.
 class MultigridSolver {
  public:
   /// With the network, options.smoother may be the paper's line sweeps.
@@ -231,12 +233,12 @@ class MultigridSolver {
   std::size_t levels() const;
   /// Unknowns per level, finest first.
   std::vector<std::int64_t> level_sizes() const;
-  /// Setup seconds by phase, adding up to setup_seconds(): scaled_copy, balance, aggregate,
+  /// Setup seconds by phase, adding up to setup_seconds(): scaled_view, balance, aggregate,
   /// prolongator, transpose, galerkin, coarse_lu, line_sweep (the smoother's factorization,
   /// made after the hierarchy), smoothers, workspace.
   std::vector<std::pair<std::string, double>> setup_phases() const;
-  /// Bytes of the whole solver per unknown: hierarchy, its copy of (6), smoother and
-  /// Krylov workspace.
+  /// Bytes of the whole solver per unknown: hierarchy, its view of (6) (row starts and row
+  /// factors; the values are the system's), smoother and Krylov workspace.
   double bytes_per_unknown() const;
 
  private:
