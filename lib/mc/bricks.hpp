@@ -207,6 +207,33 @@ void classify(const BrickValues<T>& v, const Box& box, double tau, BrickScratch&
   r.bits = s.bits.data();
 }
 
+/// The rows of bits [off, off + nx) of `wide` (rows classified over a span of bricks along
+/// x) as a brick's BitRows in `buf`: the same words classify() makes for that brick's box
+/// (bits past nx clear, a zero word at the end of each row).
+inline void cut_rows(const BitRows& wide, std::int64_t off, std::int64_t nx,
+                     std::vector<std::uint64_t>& buf, BitRows& r) {
+  r.nx = nx;
+  r.ny = wide.ny;
+  r.nz = wide.nz;
+  const std::int64_t data_words = (nx + 63) / 64;
+  r.nw = data_words + 1;
+  buf.resize(static_cast<std::size_t>(r.nw * r.ny * r.nz));
+  std::uint64_t* out = buf.data();
+  const std::int64_t w0 = off >> 6;
+  const unsigned s = static_cast<unsigned>(off & 63);
+  const std::int64_t tail = nx - 64 * (data_words - 1);  // bits in the last word, 1..64
+  const std::uint64_t last = tail == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << tail) - 1;
+  for (std::int64_t row = 0; row < r.ny * r.nz; ++row) {
+    // wide rows end with a zero word, so src[w + 1] stays inside the row.
+    const std::uint64_t* src = wide.bits + row * wide.nw + w0;
+    for (std::int64_t w = 0; w < data_words; ++w)
+      *out++ = s ? (src[w] >> s) | (src[w + 1] << (64 - s)) : src[w];
+    out[-1] &= last;
+    *out++ = 0;
+  }
+  r.bits = buf.data();
+}
+
 /// Throws InvalidInput naming the first non-finite value of `part` (a sub-box of `box`,
 /// whose values `s` holds, x fastest).
 void check_finite(std::span<const float> s, const Box& box, const Box& part,

@@ -31,6 +31,8 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "isoparam/detail/budget.hpp"
 #include "isoparam/error.hpp"
@@ -68,14 +70,17 @@ struct BrickPlan {
 
 struct Scratch {
   detail::BrickScratch brick;
+  std::vector<std::uint64_t> cut;  // a dense volume's brick: its rows cut out of the wide ones
   std::vector<std::uint32_t> vid;  // pass 2: first vertex id at each point with an edge
   std::vector<std::uint8_t> em;    // pass 2: the point's sign-changing edges (bit = axis)
-  // An upper bound of what one thread's scratch grows to for bricks of `brick` cells: per
-  // point of the brick's box (with its halo) a float sample, a vertex id, an edge mask and
-  // an inside bit (rows padded by one word).
-  static std::uint64_t bytes_bound(std::int64_t brick) {
+  // An upper bound of what one thread's scratch grows to for bricks of `brick` cells over a
+  // region `width` points wide: per point of the brick's box (with its halo) a float sample,
+  // a vertex id, an edge mask and an inside bit (rows padded by one word), and the inside
+  // bits of a row of bricks (the region's width, rows padded by one word).
+  static std::uint64_t bytes_bound(std::int64_t brick, std::int64_t width) {
     const auto n = static_cast<std::uint64_t>(brick + 3);
-    return n * n * n * (sizeof(float) + sizeof(std::uint32_t) + 1) + n * n * 2 * 8 + n * n * n / 8;
+    const auto wide = static_cast<std::uint64_t>(width / 64 + 2) * 8 * n * n;
+    return n * n * n * (sizeof(float) + sizeof(std::uint32_t) + 1) + n * n * 2 * 8 + n * n * n / 8 + wide;
   }
 };
 
@@ -351,6 +356,62 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
   });
 }
 
+// A dense Volume is read a row of bricks at a time (the bricks (*, by, bz)): the points of
+// the bricks the pass needs, [first, last] along x, are classified in whole rows, and each
+// brick's bit rows are cut out of them (detail::cut_rows: the same words as classifying the
+// brick alone). Reading rows of the whole span rather than each brick's 34-point pieces of
+// them lets the classification stream: the classification alone of a 512^3 float volume
+// took 70 ms in whole rows against 167 ms brick by brick (the same points, a standalone
+// loop); in mc_bench (loaded 2-core VM, process CPU ms, before -> after) mask512 218-230
+// -> 184-188 on 1 thread and 160-163 -> 124-133 on 2, ch2better 93-95 -> 86.
+// use(id) says whether the pass needs brick id; f(id, values, bits) runs on each such
+// brick, in brick order within the row; report() is called once for every brick.
+template <class Use, class F, class Report>
+void for_brick_rows(const Volume& vol, const BrickLayout& L, double tau,
+                    tbb::enumerable_thread_specific<Scratch>& scratch, std::atomic<bool>& cancelled,
+                    Report& report, Use&& use, F&& f) {
+  const auto rows = static_cast<std::size_t>(L.nb[1] * L.nb[2]);
+  const Index3 d = vol.lattice().dims;
+  vol.visit([&](auto data) {
+    using T = std::remove_cv_t<typename decltype(data)::element_type>;
+    const auto at = [&](const Box& b) {
+      return BrickValues<T>{data.data() + vol.lattice().linear(b.lo[0], b.lo[1], b.lo[2]), d[0], d[0] * d[1]};
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 1),
+                      [&](const tbb::blocked_range<std::size_t>& br) {
+                        Scratch& s = scratch.local();
+                        std::vector<std::uint8_t> used;
+                        for (std::size_t row = br.begin(); row < br.end(); ++row) {
+                          if (cancelled.load(std::memory_order_relaxed)) return;
+                          const auto by = static_cast<std::int64_t>(row) % L.nb[1];
+                          const auto bz = static_cast<std::int64_t>(row) / L.nb[1];
+                          used.assign(static_cast<std::size_t>(L.nb[0]), 0);
+                          std::int64_t first = -1, last = -1;
+                          for (std::int64_t bx = 0; bx < L.nb[0]; ++bx) {
+                            if (!use(L.id({bx, by, bz}))) continue;
+                            used[static_cast<std::size_t>(bx)] = 1;
+                            if (first < 0) first = bx;
+                            last = bx;
+                          }
+                          if (first >= 0) {
+                            Box span = L.class_box({first, by, bz});
+                            span.hi[0] = L.class_box({last, by, bz}).hi[0];
+                            BitRows wide;
+                            detail::classify(at(span), span, tau, s.brick, wide);
+                            for (std::int64_t bx = first; bx <= last; ++bx) {
+                              if (!used[static_cast<std::size_t>(bx)]) continue;
+                              const Box box = L.class_box({bx, by, bz});
+                              BitRows r;
+                              detail::cut_rows(wide, box.lo[0] - span.lo[0], box.size(0), s.cut, r);
+                              f(L.id({bx, by, bz}), at(box), r);
+                            }
+                          }
+                          for (std::int64_t bx = 0; bx < L.nb[0]; ++bx) report();
+                        }
+                      });
+  });
+}
+
 IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* summary,
                    const McOptions& opt) {
   opt.validate();
@@ -381,29 +442,41 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   };
   // Held between the passes: the plans and each thread's scratch (a brick's values, bits
   // and vertex ids); the mesh arrays are checked against the budget before the fill.
-  const std::uint64_t held = plans.size() * sizeof(BrickPlan) + Scratch::bytes_bound(opt.brick) *
+  const std::uint64_t held = plans.size() * sizeof(BrickPlan) + Scratch::bytes_bound(opt.brick, region.size(0)) *
                              static_cast<std::uint64_t>(tbb::this_task_arena::max_concurrency());
   detail::check_budget(opt.max_bytes, 0, held, "extract", "McOptions::max_bytes");
   tbb::enumerable_thread_specific<Scratch> scratch;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& br) {
-                      Scratch& s = scratch.local();
-                      for (std::size_t id = br.begin(); id < br.end(); ++id) {
-                        if (cancelled.load(std::memory_order_relaxed)) return;
-                        const Index3 bi = layout.index(id);
-                        const bool may = summary ? summary->may_cross(id, tau)
-                                                 : field.may_cross(layout.sample_box(bi), tau);
-                        if (!may) {
-                          plans[id].skipped = true;
-                        } else {
-                          detail::with_brick(field, layout, bi, tau, s.brick,
-                                             [&](const auto& v, const BitRows& r) {
-                                               count_brick(ctx, v, r, bi, plans[id]);
-                                             });
+  const auto* dense = dynamic_cast<const Volume*>(&field);
+  const auto may_cross = [&](std::size_t id) {
+    return summary ? summary->may_cross(id, tau) : field.may_cross(layout.sample_box(layout.index(id)), tau);
+  };
+  const auto count_one = [&](std::size_t id, const auto& v, const BitRows& r) {
+    count_brick(ctx, v, r, layout.index(id), plans[id]);
+  };
+  if (dense) {
+    for_brick_rows(*dense, layout, tau, scratch, cancelled, report,
+                   [&](std::size_t id) {
+                     if (may_cross(id)) return true;
+                     plans[id].skipped = true;
+                     return false;
+                   },
+                   count_one);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& br) {
+                        Scratch& s = scratch.local();
+                        for (std::size_t id = br.begin(); id < br.end(); ++id) {
+                          if (cancelled.load(std::memory_order_relaxed)) return;
+                          if (!may_cross(id)) {
+                            plans[id].skipped = true;
+                          } else {
+                            detail::with_brick(field, layout, layout.index(id), tau, s.brick,
+                                               [&](const auto& v, const BitRows& r) { count_one(id, v, r); });
+                          }
+                          report();
                         }
-                        report();
-                      }
-                    });
+                      });
+  }
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
 
   // Scan (serial, brick order: deterministic).
@@ -433,22 +506,28 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   tbb::parallel_invoke([&] { out.mesh.positions.resize(nv); }, [&] { out.tags.resize(nv); },
                        [&] { out.mesh.triangles.resize(nt); });
 
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& br) {
-                      Scratch& s = scratch.local();
-                      for (std::size_t id = br.begin(); id < br.end(); ++id) {
-                        if (cancelled.load(std::memory_order_relaxed)) return;
-                        const BrickPlan& p = plans[id];
-                        if (!p.skipped && (p.edges > 0 || p.triangles > 0)) {
-                          const Index3 bi = layout.index(id);
-                          detail::with_brick(field, layout, bi, tau, s.brick,
-                                             [&](const auto& v, const BitRows& r) {
-                                               fill_brick(ctx, v, r, bi, plans, s, out);
-                                             });
+  const auto has_output = [&](std::size_t id) {
+    const BrickPlan& p = plans[id];
+    return !p.skipped && (p.edges > 0 || p.triangles > 0);
+  };
+  const auto fill_one = [&](std::size_t id, const auto& v, const BitRows& r) {
+    fill_brick(ctx, v, r, layout.index(id), plans, scratch.local(), out);
+  };
+  if (dense) {
+    for_brick_rows(*dense, layout, tau, scratch, cancelled, report, has_output, fill_one);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& br) {
+                        Scratch& s = scratch.local();
+                        for (std::size_t id = br.begin(); id < br.end(); ++id) {
+                          if (cancelled.load(std::memory_order_relaxed)) return;
+                          if (has_output(id))
+                            detail::with_brick(field, layout, layout.index(id), tau, s.brick,
+                                               [&](const auto& v, const BitRows& r) { fill_one(id, v, r); });
+                          report();
                         }
-                        report();
-                      }
-                    });
+                      });
+  }
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
   mon.done("extract");
   return out;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <cmath>
 #include <filesystem>
 #include <random>
 
@@ -102,6 +103,46 @@ TEST(McIdentical, RandomFieldsWithTiesInEveryVoxelType) {
     // 0.1 * 3 - 0.3 is a float that differs from the double 0.0: ties in float, not double.
     for (double tau : {0.0, static_cast<double>(static_cast<float>(0.1 * 4 - 0.3)), 0.1, 1e30, -1e30})
       check_field(f32, tau, o, "float tau " + std::to_string(tau) + b);
+  }
+}
+
+// A dense volume's bricks are cut out of rows classified over a span of bricks: spans of
+// several words, bricks starting at every bit offset (odd brick sizes, a region starting at
+// odd x), skipped bricks inside a span (the summary), in every voxel type.
+TEST(McIdentical, DenseRowsCutAtAnyBitOffset) {
+  const Index3 dims{203, 11, 9};
+  const Volume u8 = random_volume<std::uint8_t>(dims, 3, 11);
+  const Volume i16 = random_volume<std::int16_t>(dims, 3, 12, 7.0, -5.0);
+  const Volume u16 = random_volume<std::uint16_t>(dims, 3, 13, 100.0);
+  const Volume f32 = random_volume<float>(dims, 3, 14, 0.5, -0.5);
+  for (std::int64_t brick : {5, 13, 31, 70, 1024}) {
+    for (const Box& region : {Box{}, Box{{3, 1, 0}, {202, 11, 8}}, Box{{67, 2, 1}, {190, 9, 9}}}) {
+      McOptions o;
+      o.brick = brick;
+      o.region = region;
+      const std::string b = " brick " + std::to_string(brick) + " region " + region.to_string();
+      check_field(u8, 0.5, o, "uint8" + b);
+      check_field(i16, 0.0, o, "int16" + b);
+      check_field(u16, 100.0, o, "uint16" + b);
+      check_field(f32, 0.0, o, "float" + b);
+    }
+  }
+  // Sparse: a ball in a wide volume, so the summary skips bricks between used ones.
+  Lattice l;
+  l.dims = {260, 24, 20};
+  std::vector<float> v(static_cast<std::size_t>(l.points()));
+  for (std::int64_t k = 0; k < l.dims[2]; ++k)
+    for (std::int64_t j = 0; j < l.dims[1]; ++j)
+      for (std::int64_t i = 0; i < l.dims[0]; ++i) {
+        const double x = static_cast<double>(i % 90) - 40.0, y = static_cast<double>(j) - 11.5,
+                     z = static_cast<double>(k) - 9.5;
+        v[static_cast<std::size_t>(l.linear(i, j, k))] = static_cast<float>(8.0 - std::sqrt(x * x + y * y + z * z));
+      }
+  const Volume balls(l, std::move(v), "balls");
+  for (std::int64_t brick : {7, 16}) {
+    McOptions o;
+    o.brick = brick;
+    check_field(balls, 0.0, o, "balls brick " + std::to_string(brick));
   }
 }
 
