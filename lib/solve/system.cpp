@@ -47,6 +47,74 @@ struct RowScratch {
 
 }  // namespace
 
+SystemRow system_row(std::uint64_t diagonal, const Vec3& p, const std::array<Vec3, 4>& q,
+                     const std::array<std::uint64_t, 4>& column,
+                     const std::array<Vec2, 4>& fixed_uv, double alpha) {
+  SystemRow row;
+  double d[4] = {0, 0, 0, 0};
+  for (int s = 0; s < 4; ++s) {
+    d[s] = std::hypot(p[0] - q[s][0], p[1] - q[s][1], p[2] - q[s][2]);
+    if (!std::isfinite(d[s]) || !(d[s] > 0.0)) {
+      row.bad_slot = s;
+      row.not_finite = !std::isfinite(d[s]);
+      return row;
+    }
+  }
+  // Each distance's logarithm once (it was taken three times: weights, ratio, scale;
+  // the same operations on the same values, so the same bits).
+  double ld[4];
+  for (int s = 0; s < 4; ++s) ld[s] = std::log(d[s]);
+  std::array<double, 4>& w = row.weights;
+  for (int s = 0; s < 2; ++s) {
+    const CurveWeights cw = detail::weights_from_logs(ld[2 * s], ld[2 * s + 1], alpha);
+    w[2 * s] = cw.minus;
+    w[2 * s + 1] = cw.plus;
+    row.min_weight = std::min({row.min_weight, cw.minus, cw.plus});
+    row.max_log_ratio = std::max(row.max_log_ratio, std::abs(ld[2 * s + 1] - ld[2 * s]));
+  }
+  {
+    // ln c_k = ln 2 + ln(d-^-alpha + d+^-alpha), by log-sum-exp (no overflow for any
+    // alpha the weights allow); s = exp of the mean of the two, kept finite.
+    double lc = 0.0;
+    for (int k = 0; k < 2; ++k) {
+      const double a0 = -alpha * ld[2 * k], a1 = -alpha * ld[2 * k + 1];
+      const double hi = std::max(a0, a1);
+      lc += std::log(2.0) + hi + std::log1p(std::exp(-std::abs(a0 - a1)));
+    }
+    row.symmetric_scale = std::exp(std::clamp(0.5 * lc, -600.0, 600.0));
+  }
+  // Entries: the diagonal, then the unknown neighbours; fixed ones go to the rhs.
+  row.columns[0] = diagonal;
+  row.values[0] = 1.0;
+  row.count = 1;
+  Vec2 b{0.0, 0.0};
+  for (int s = 0; s < 4; ++s) {
+    const double a = 0.5 * w[s];
+    const std::uint64_t u = column[s];
+    if (u != kFixedColumn) {
+      std::uint8_t k = 0;
+      while (k < row.count && row.columns[k] != u) ++k;
+      if (k == row.count) {
+        row.columns[k] = u;
+        row.values[k] = 0.0;
+        ++row.count;
+      }
+      row.values[k] -= a;
+    } else {
+      b[0] += a * fixed_uv[s][0];
+      b[1] += a * fixed_uv[s][1];
+    }
+  }
+  row.rhs = b;
+  // Sort the (at most five) entries by column.
+  for (std::uint8_t i = 1; i < row.count; ++i)
+    for (std::uint8_t k = i; k > 0 && row.columns[k - 1] > row.columns[k]; --k) {
+      std::swap(row.columns[k - 1], row.columns[k]);
+      std::swap(row.values[k - 1], row.values[k]);
+    }
+  return row;
+}
+
 ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& net,
                              const BoundaryMap& bmap, double alpha, const ProgressHook& hook) {
   Progress mon(hook);
@@ -111,88 +179,47 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
       RowScratch& row = rows[r];
       const auto& nb = net.neighbour[v];
       sys.neighbours[r] = nb;
-      const Vec3& p = mesh.positions[v];
-      double d[4] = {0, 0, 0, 0};
-      for (std::uint8_t s = 0; s < 4; ++s) {
+      std::array<Vec3, 4> q{};
+      std::array<std::uint64_t, 4> column{};
+      std::array<Vec2, 4> fixed{};
+      for (std::uint8_t s = 0; s < 4 && row.error == RowError::None; ++s) {
         if (nb[s] == kNone) {
           row.error = RowError::MissingNeighbour;
           row.error_slot = s;
           break;
         }
-        const Vec3& q = mesh.positions[nb[s]];
-        d[s] = std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
-        if (!std::isfinite(d[s])) {
-          row.error = RowError::NotFinite;
-          row.error_slot = s;
-          break;
+        q[s] = mesh.positions[nb[s]];
+        const std::uint32_t u = sys.vertex_unknown[nb[s]];
+        column[s] = u == kNone ? kFixedColumn : u;
+        if (u != kNone) continue;
+        const std::uint32_t bi = sys.vertex_boundary[nb[s]];
+        if (bi == kNone) {
+          // Not an unknown and not on the loop: a cell vertex, or an unmapped boundary one.
+          if (surface.tags[nb[s]].on_edge() && net.on_boundary[nb[s]]) {
+            row.error = RowError::Unmapped;
+            row.error_slot = s;
+          }
+          continue;
         }
-        if (!(d[s] > 0.0)) {
-          row.error = RowError::ZeroLength;
-          row.error_slot = s;
-          break;
-        }
-        if (surface.tags[nb[s]].on_edge() && net.on_boundary[nb[s]] &&
-            sys.vertex_boundary[nb[s]] == kNone) {
-          row.error = RowError::Unmapped;
-          row.error_slot = s;
-          break;
-        }
+        fixed[s] = sys.boundary_uv[bi];
       }
       if (row.error != RowError::None) continue;
-      // Each distance's logarithm once (it was taken three times: weights, ratio, scale;
-      // the same operations on the same values, so the same bits).
-      double ld[4];
-      for (int s = 0; s < 4; ++s) ld[s] = std::log(d[s]);
-      std::array<double, 4> w{};
-      for (int s = 0; s < 2; ++s) {
-        const CurveWeights cw = detail::weights_from_logs(ld[2 * s], ld[2 * s + 1], alpha);
-        w[2 * s] = cw.minus;
-        w[2 * s + 1] = cw.plus;
-        row.min_weight = std::min({row.min_weight, cw.minus, cw.plus});
-        row.max_log_ratio = std::max(row.max_log_ratio, std::abs(ld[2 * s + 1] - ld[2 * s]));
+      const SystemRow sr = system_row(r, mesh.positions[v], q, column, fixed, alpha);
+      if (sr.bad_slot >= 0) {
+        row.error = sr.not_finite ? RowError::NotFinite : RowError::ZeroLength;
+        row.error_slot = static_cast<std::uint8_t>(sr.bad_slot);
+        continue;
       }
-      sys.weights[r] = w;
-      {
-        // ln c_k = ln 2 + ln(d-^-alpha + d+^-alpha), by log-sum-exp (no overflow for any
-        // alpha the weights allow); s = exp of the mean of the two, kept finite.
-        double lc = 0.0;
-        for (int k = 0; k < 2; ++k) {
-          const double a0 = -alpha * ld[2 * k], a1 = -alpha * ld[2 * k + 1];
-          const double hi = std::max(a0, a1);
-          lc += std::log(2.0) + hi + std::log1p(std::exp(-std::abs(a0 - a1)));
-        }
-        sys.symmetric_scale[r] = std::exp(std::clamp(0.5 * lc, -600.0, 600.0));
+      sys.weights[r] = sr.weights;
+      sys.symmetric_scale[r] = sr.symmetric_scale;
+      row.min_weight = sr.min_weight;
+      row.max_log_ratio = sr.max_log_ratio;
+      row.count = sr.count;
+      for (std::uint8_t k = 0; k < sr.count; ++k) {
+        row.col[k] = static_cast<std::uint32_t>(sr.columns[k]);
+        row.val[k] = sr.values[k];
       }
-      // Entries: the diagonal, then the unknown neighbours; fixed ones go to the rhs.
-      row.col[0] = static_cast<std::uint32_t>(r);
-      row.val[0] = 1.0;
-      row.count = 1;
-      Vec2 b{0.0, 0.0};
-      for (int s = 0; s < 4; ++s) {
-        const double a = 0.5 * w[s];
-        const std::uint32_t u = sys.vertex_unknown[nb[s]];
-        if (u != kNone) {
-          std::uint8_t k = 0;
-          while (k < row.count && row.col[k] != u) ++k;
-          if (k == row.count) {
-            row.col[k] = u;
-            row.val[k] = 0.0;
-            ++row.count;
-          }
-          row.val[k] -= a;
-        } else {
-          const Vec2& uv = sys.boundary_uv[sys.vertex_boundary[nb[s]]];
-          b[0] += a * uv[0];
-          b[1] += a * uv[1];
-        }
-      }
-      sys.rhs[r] = b;
-      // Sort the (at most five) entries by column.
-      for (std::uint8_t i = 1; i < row.count; ++i)
-        for (std::uint8_t k = i; k > 0 && row.col[k - 1] > row.col[k]; --k) {
-          std::swap(row.col[k - 1], row.col[k]);
-          std::swap(row.val[k - 1], row.val[k]);
-        }
+      sys.rhs[r] = sr.rhs;
     }
   });
 

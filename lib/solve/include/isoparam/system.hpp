@@ -131,6 +131,31 @@ struct ConvexSystem {
   std::size_t nonzeros() const { return columns.size(); }
 };
 
+/// One row of (6) from its vertex's position p and its four network neighbours' positions
+/// q (slot order {P-_0, P+_0, P-_1, P+_1}), each an unknown (column[s]) or fixed
+/// (column[s] == kFixedColumn, at fixed_uv[s]): the arithmetic of assemble_system's rows, in
+/// one place, so that a distributed assembly (lib/distributed, global columns) makes the
+/// same bits. Entries: `diagonal` with 1, then -w/2 per unknown neighbour (a column met twice
+/// summed), sorted by column; fixed neighbours' w/2 uv go to rhs.
+inline constexpr std::uint64_t kFixedColumn = ~std::uint64_t{0};
+struct SystemRow {
+  std::array<double, 4> weights{};  ///< curve weights per slot (each plane's pair sums to one)
+  std::array<std::uint64_t, 5> columns{};
+  std::array<double, 5> values{};
+  std::uint8_t count = 0;  ///< entries used
+  Vec2 rhs{0.0, 0.0};
+  double min_weight = 1.0;     ///< the row's smallest weight
+  double max_log_ratio = 0.0;  ///< max over both planes of |ln d+ - ln d-|
+  double symmetric_scale = 1.0;  ///< ConvexSystem::symmetric_scale's entry
+  /// The first slot whose distance is not finite (not_finite) or not > 0; -1: none (the
+  /// other fields are then valid).
+  int bad_slot = -1;
+  bool not_finite = false;
+};
+SystemRow system_row(std::uint64_t diagonal, const Vec3& p, const std::array<Vec3, 4>& q,
+                     const std::array<std::uint64_t, 4>& column,
+                     const std::array<Vec2, 4>& fixed_uv, double alpha);
+
 /// Assembles (6). Throws InvalidInput naming the vertex if an interior edge vertex lacks a
 /// network neighbour (Theorem 2 broken), a network edge has zero length (coincident
 /// points), a position is not finite, a boundary vertex of the network is not on the
