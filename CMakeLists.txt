@@ -18,6 +18,7 @@ option(ISOPARAM_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(ISOPARAM_WERROR "Treat warnings as errors" OFF)
 option(ISOPARAM_SANITIZE "Build with ASan+UBSan" OFF)
 option(ISOPARAM_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
+option(ISOPARAM_MPI "Build the distributed stage (lib/distributed: mpirun -n R isoparam flatten; needs Open MPI and hypre: libopenmpi-dev, libhypre-dev)" OFF)
 
 # Rebuilds reuse compiled objects where ccache is installed (it is not a dependency).
 find_program(ISOPARAM_CCACHE ccache)
@@ -28,6 +29,23 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(IsoparamDeps)
 include(IsoparamWarnings)
+if(ISOPARAM_MPI)
+  # The distributed stage (lib/distributed) only: MPI and hypre are needed by nothing else,
+  # so the one-process build never looks for them.
+  find_package(MPI COMPONENTS CXX)
+  find_path(ISOPARAM_HYPRE_INCLUDE_DIR HYPRE.h PATH_SUFFIXES hypre)
+  find_library(ISOPARAM_HYPRE_LIBRARY HYPRE)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "ISOPARAM_MPI=ON needs MPI for C++ (Debian: apt-get install "
+                        "libopenmpi-dev openmpi-bin); or configure with -DISOPARAM_MPI=OFF")
+  endif()
+  if(NOT ISOPARAM_HYPRE_INCLUDE_DIR OR NOT ISOPARAM_HYPRE_LIBRARY)
+    message(FATAL_ERROR "ISOPARAM_MPI=ON needs hypre (HYPRE.h and libHYPRE; Debian: apt-get "
+                        "install libhypre-dev); or configure with -DISOPARAM_MPI=OFF")
+  endif()
+  message(STATUS "isoparam: distributed stage with MPI ${MPI_CXX_VERSION} and hypre "
+                 "(${ISOPARAM_HYPRE_LIBRARY})")
+endif()
 
 add_subdirectory(lib)
 if(ISOPARAM_BUILD_TOOLS)

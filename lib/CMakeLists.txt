@@ -38,6 +38,16 @@ isoparam_stage(solve    STAGES network LIBS Eigen3::Eigen)
 isoparam_stage(disks    STAGES network)
 isoparam_stage(resample STAGES solve quality viz LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)
 isoparam_stage(pipeline STAGES solve disks resample quality viz LIBS nlohmann_json::nlohmann_json)
+# The distributed flatten (docs/distributed.md), only with -DISOPARAM_MPI=ON: MPI and hypre
+# are needed by nothing else, so the one-process build never looks for them.
+if(ISOPARAM_MPI)  # MPI and hypre are found by the top-level CMakeLists.txt
+  add_library(isoparam_hypre INTERFACE)
+  target_include_directories(isoparam_hypre SYSTEM INTERFACE ${ISOPARAM_HYPRE_INCLUDE_DIR})
+  target_link_libraries(isoparam_hypre INTERFACE ${ISOPARAM_HYPRE_LIBRARY} MPI::MPI_CXX)
+  isoparam_stage(distributed STAGES pipeline LIBS isoparam_hypre)
+  # Its header names MPI_Comm: MPI is public.
+  target_link_libraries(isoparam_distributed PUBLIC MPI::MPI_CXX)
+endif()
 
 set(_objects)
 set(_includes)
@@ -56,6 +66,10 @@ target_link_libraries(isoparam
           nlohmann_json::nlohmann_json
           $<BUILD_INTERFACE:isoparam_nifti> $<INSTALL_INTERFACE:isoparam::nifti>
           OpenVDB::openvdb Threads::Threads)
+if(ISOPARAM_MPI)
+  target_link_libraries(isoparam PUBLIC MPI::MPI_CXX PRIVATE $<BUILD_INTERFACE:isoparam_hypre>
+                                 $<INSTALL_INTERFACE:${ISOPARAM_HYPRE_LIBRARY}>)
+endif()
 set_target_properties(isoparam PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME isoparam)
 
 include(GNUInstallDirs)

@@ -21,8 +21,8 @@ endif()
 # tests/<stage>/*_test.cpp -> one executable per stage, each test discovered by ctest.
 file(GLOB _stages LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(_dir ${_stages})
-  if(IS_DIRECTORY ${_dir})
-    get_filename_component(_stage ${_dir} NAME)
+  get_filename_component(_stage ${_dir} NAME)
+  if(IS_DIRECTORY ${_dir} AND NOT _stage STREQUAL "distributed")  # run under mpiexec: below
     file(GLOB _srcs CONFIGURE_DEPENDS ${_dir}/*_test.cpp)
     if(NOT CGAL_FOUND)
       list(FILTER _srcs EXCLUDE REGEX "/mc/self_intersection_test\\.cpp$")
@@ -48,6 +48,11 @@ foreach(_dir ${_stages})
     endif()
   endif()
 endforeach()
+
+# The distributed stage's tests, under mpiexec with 1 to 4 ranks (only with ISOPARAM_MPI).
+if(ISOPARAM_MPI)
+  add_subdirectory(distributed)
+endif()
 
 # Labels of the discovered tests by name (realdata, rss: see labels.cmake), read by ctest
 # after the lists above.

@@ -9,3 +9,6 @@ target_link_libraries(isoparam_cli PRIVATE isoparam::isoparam CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb isoparam_warnings)
 install(TARGETS isoparam_cli RUNTIME DESTINATION bin)
 target_compile_definitions(isoparam_cli PRIVATE ISOPARAM_VERSION="${PROJECT_VERSION}")
+if(ISOPARAM_MPI)  # mpirun -n R isoparam flatten (tools/cli/mpi_session.hpp)
+  target_compile_definitions(isoparam_cli PRIVATE ISOPARAM_MPI=1)
+endif()

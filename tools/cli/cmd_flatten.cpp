@@ -13,6 +13,7 @@
 
 #include "cmd_disks_support.hpp"
 #include "common.hpp"
+#include "mpi_session.hpp"
 #include "signals.hpp"
 #include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
@@ -22,6 +23,9 @@
 #include "isoparam/render.hpp"
 #include "isoparam/resample.hpp"
 #include "isoparam/solver.hpp"
+#ifdef ISOPARAM_MPI
+#include "isoparam/distributed.hpp"
+#endif
 
 #include <nlohmann/json.hpp>
 
@@ -52,16 +56,40 @@ struct FlattenArgs {
   double max_seconds = 600.0;
   std::string max_bytes;  ///< "--max-bytes N[K|M|G|T]"
   int threads = 0;
+  std::int64_t brick = 32;  ///< McOptions::brick (under mpirun also the slabs' granularity)
   std::string resample;      ///< "NxM": also resample the flattened surface on that grid
   std::string resample_out;  ///< grid mesh path (default: OUT with _grid before the extension)
   DiskCliOptions disk;
 };
 
+// Under mpirun with R > 1 ranks: the options the distributed flatten does not take, given.
+void refuse_distributed(const CLI::App& sub, const DiskCliOptions& disk) {
+  if (disk_chain_requested(disk))
+    throw UsageError("flatten under mpirun with " + std::to_string(mpi_ranks()) +
+                     " ranks: the multi-chart chain (--disks, --cut-plane, --close-tunnels, "
+                     "--smooth) runs in one process; run without mpirun, or crop the volume "
+                     "(--crop) so the surface is one disk");
+  for (const char* o : {"--solver", "--multigrid-smoother", "--multigrid-cycle",
+                        "--multigrid-fine-pre", "--max-seconds", "--component"}) {
+    if (!sub.get_option_no_throw(o) || sub.count(o) == 0) continue;
+    const std::string why = std::string(o) == "--component"
+                                ? "crop the volume (--crop) so the surface is one disk"
+                            : std::string(o) == "--max-seconds"
+                                ? "bound the solve with --max-iterations"
+                                : "the solve is hypre's BoomerAMG inside GMRES; leave it out";
+    throw UsageError("flatten under mpirun with " + std::to_string(mpi_ranks()) + " ranks: " +
+                     o + " is not supported distributed (" + why +
+                     "); or run without mpirun (docs/distributed.md lists what is supported)");
+  }
+}
+
 void write_text(const std::string& path, const std::string& text) {
   write_file_atomically(path, text, "report");
 }
 
-int run_flatten(FlattenArgs& a) {
+int run_flatten(FlattenArgs& a, const CLI::App& sub) {
+  const bool distributed = mpi_ranks() > 1;
+  if (distributed) refuse_distributed(sub, a.disk);
   const bool default_run = a.input.empty();
   const std::string input_spec = default_run ? kDefaultInput : a.input;
   std::string output = a.output;
@@ -84,6 +112,7 @@ int run_flatten(FlattenArgs& a) {
   FlattenOptions opt;
   opt.iso = iso;
   if (!a.crop.empty()) opt.crop = resolve_crop(a.crop, lat);
+  opt.mc.brick = a.brick;
   opt.param.alpha = a.alpha;
   if (a.boundary == "disk") opt.param.boundary = BoundaryShape::Disk;
   else if (a.boundary == "square") opt.param.boundary = BoundaryShape::Square;
@@ -152,7 +181,24 @@ int run_flatten(FlattenArgs& a) {
     check_extension(grid_path, {".obj", ".ply"}, "flatten: --resample-out");
   }
 
+#ifdef ISOPARAM_MPI
+  std::vector<RankReport> rank_reports;
+  FlattenResult res;
+  if (distributed) {
+    // --max-bytes only chooses to stream the volume (each rank reads its slab from the
+    // file); the stages' budgets and the progress hooks are one process's.
+    opt.max_bytes = 0;
+    opt.progress = {};
+    opt.mc.progress_hook = {};
+    opt.param.progress_hook = {};
+    res = flatten_distributed(MPI_COMM_WORLD, *in.field, opt, &rank_reports);
+    if (mpi_rank() != 0) return res.solve.converged ? kExitOk : kExitFailure;
+  } else {
+    res = flatten(*in.field, opt);
+  }
+#else
   const FlattenResult res = flatten(*in.field, opt);
+#endif
 
   const Stopwatch t_write;
   MeshWriteOptions w;
@@ -167,6 +213,15 @@ int run_flatten(FlattenArgs& a) {
     if (!a.pdf.empty()) write_domain_pdf(res.surface.mesh, res.uv, lines, a.pdf);
   }
   std::string report = res.report_json();
+#ifdef ISOPARAM_MPI
+  if (distributed) {
+    auto j = nlohmann::ordered_json::parse(report);
+    j["extraction"]["ambiguous_faces"] = nullptr;  // not counted across ranks
+    j["distributed"] = {{"ranks", mpi_ranks()},
+                        {"per_rank", nlohmann::ordered_json::parse(ranks_json(rank_reports))}};
+    report = j.dump(2);
+  }
+#endif
   std::string resample_line;
   if (grid_size) {
     const Stopwatch t_resample;
@@ -220,7 +275,11 @@ int run_flatten(FlattenArgs& a) {
   o << "  quality   " << res.quality.flipped << " flipped, " << res.quality.degenerate
     << " degenerate triangles\n";
   o << resample_line;
-  o << "  threads   " << limit.threads() << "; total " << seconds_text(res.timings.total)
+  if (distributed)
+    o << "  ranks     " << mpi_ranks() << " (mpirun), " << limit.threads() << " threads each";
+  else
+    o << "  threads   " << limit.threads();
+  o << "; total " << seconds_text(res.timings.total)
     << " + writing " << seconds_text(write_seconds) << "\n";
   o << "  wrote     " << output << (a.report.empty() ? "" : ", " + a.report)
     << (a.svg.empty() ? "" : ", " + a.svg) << (a.png.empty() ? "" : ", " + a.png)
@@ -263,6 +322,11 @@ Subcommand add_flatten_command(CLI::App& root) {
   add_raw_option(*sub, args->raw);
   add_max_bytes_option(*sub, args->max_bytes);
   add_threads_option(*sub, args->threads);
+  sub->add_option("--brick", args->brick,
+                  "Marching cubes brick edge in cells, the unit of parallel work (default 32; "
+                  "the surface is the same for any value). Under mpirun the ranks own slabs "
+                  "of whole brick layers along z: a smaller brick balances small volumes")
+      ->check(CLI::Range(2, 1024));
   sub->add_option("-o,--output", args->output,
                   "OUT.obj (v world, one vt per v, f a/a b/b c/c) or OUT.ply (with u, v and tags)");
   sub->add_option("--report", args->report, "Write the JSON report here");
@@ -279,7 +343,7 @@ Subcommand add_flatten_command(CLI::App& root) {
                   "Grid mesh for --resample (default: OUT_grid.obj next to OUT)");
   add_disk_options(*sub, args->disk);
   sub->footer(input_forms_help());
-  return {sub, [args] { return run_flatten(*args); }};
+  return {sub, [args, sub] { return run_flatten(*args, *sub); }};
 }
 
 }  // namespace isoparam::cli

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common.hpp"
+#include "mpi_session.hpp"
 #include "signals.hpp"
 
 #ifndef ISOPARAM_VERSION
@@ -15,6 +16,10 @@
 
 int main(int argc, char** argv) {
   using namespace isoparam::cli;
+  const MpiSession mpi(argc, argv);
+  // Every rank of a distributed run meets the same errors (the library throws them on all
+  // ranks alike): rank 0 says them once.
+  if (mpi_rank() > 0) std::cerr.setstate(std::ios::badbit);
   CLI::App app{
       "isoparam: isosurfaces of 3-D scalar volumes, extracted by a face-consistent marching "
       "cubes whose vertices lie on lattice edges, and their parameterization by Nielson, Lee & "
@@ -65,6 +70,11 @@ int main(int argc, char** argv) {
   try {
     for (const Subcommand& c : commands)
       if (c.app->parsed()) {
+        if (mpi_ranks() > 1 && c.app->get_name() != "flatten")
+          throw UsageError(c.app->get_name() + " under mpirun with " +
+                           std::to_string(mpi_ranks()) +
+                           " ranks: only flatten runs distributed; run " + c.app->get_name() +
+                           " without mpirun");
         const int status = c.run();
         if (const int sig = received_signal()) {  // came too late to stop anything
           std::cerr << "isoparam: interrupted by " << signal_name(sig)

@@ -1,0 +1,667 @@
+// The distributed flatten (distributed.hpp, docs/distributed.md), after the extraction:
+//   topology across ranks: an edge is counted by the owner of its end point with the
+//     smaller global id, which holds every triangle at that vertex (the ghost cell layer),
+//     so Euler characteristic, boundary, non-manifold and misoriented edges are sums;
+//     components are a union over the ghost identifications (labels gathered to the root);
+//     boundary edges are gathered and stitched into loops on the root;
+//   the boundary map (eq. 1) on the root, broadcast (it is O(boundary));
+//   each rank's rows of (6) by system_row() (lib/solve: the one-process rows' arithmetic),
+//     columns numbered by an exclusive scan in the one-process unknown order;
+//   hypre: a ParCSR matrix through HYPRE_IJMatrix, BoomerAMG (HMIS, extended+i truncated to
+//     4, one level of aggressive coarsening) preconditioning GMRES(30); one setup, u and v
+//     solved one after the other;
+//   uv of the ghosts from their owners, cell vertices as means, gathered to the root.
+#include <HYPRE.h>
+#include <HYPRE_krylov.h>
+#include <HYPRE_parcsr_ls.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <sstream>
+
+#include "collective.hpp"
+#include "isoparam/detail/json_text.hpp"
+#include "isoparam/detail/timing.hpp"
+#include "isoparam/distributed.hpp"
+#include "isoparam/error.hpp"
+#include "isoparam/format.hpp"
+#include "isoparam/network.hpp"
+#include "isoparam/system.hpp"
+
+namespace isoparam {
+
+using detail::collectively;
+using detail::comm_rank;
+using detail::comm_size;
+using detail::seconds_since;
+using Clock = detail::Clock;
+
+namespace {
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+struct BoundaryEdge {
+  std::uint64_t from, to;  // global ids, along the triangle that uses the edge
+  Vec3 position;           // of `from`
+};
+
+std::string vertex_text(const VertexTag& t) {
+  static const char* kinds[] = {"x-edge", "y-edge", "z-edge", "cell"};
+  return std::string(kinds[static_cast<int>(t.kind) & 3]) + " at " + std::to_string(t.i) + "," +
+         std::to_string(t.j) + "," + std::to_string(t.k);
+}
+
+// Sums over ranks of int64 counters.
+template <std::size_t N>
+std::array<std::int64_t, N> sum_all(MPI_Comm comm, const std::array<std::int64_t, N>& mine) {
+  std::array<std::int64_t, N> out{};
+  MPI_Allreduce(mine.data(), out.data(), static_cast<int>(N), MPI_INT64_T, MPI_SUM, comm);
+  return out;
+}
+
+void check_hypre(HYPRE_Int err, const char* what) {
+  if (err && !HYPRE_CheckError(err, HYPRE_ERROR_CONV))
+    throw std::runtime_error(std::string("flatten (distributed): hypre failed in ") + what +
+                             " (error " + std::to_string(err) + ")");
+  HYPRE_ClearAllErrors();
+}
+
+}  // namespace
+
+FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
+                                  const FlattenOptions& options, std::vector<RankReport>* ranks,
+                                  int root) {
+  const int rank = comm_rank(comm), nranks = comm_size(comm);
+  const Clock::time_point t_start = Clock::now();
+  RankReport me;
+  Box region;
+  const ParamOptions& po = options.param;
+  collectively(comm, [&] {
+    if (root < 0 || root >= nranks)
+      throw InvalidInput("flatten (distributed): root rank " + std::to_string(root) +
+                         " is not a rank of the communicator (" + std::to_string(nranks) + ")");
+    options.validate();
+    const char* no = "is not supported over MPI ranks";
+    if (options.component)
+      throw InvalidInput(std::string("flatten (distributed): FlattenOptions::component ") + no +
+                         "; crop the volume (FlattenOptions::crop) so the surface is one disk, "
+                         "or run in one process to pick a component");
+    if (options.max_bytes || options.mc.max_bytes || po.max_bytes)
+      throw InvalidInput(std::string("flatten (distributed): a memory budget (max_bytes) ") +
+                         no + "; leave it at 0");
+    if (po.solver != SolverKind::Auto)
+      throw InvalidInput("flatten (distributed): the solve is hypre's BoomerAMG inside GMRES; "
+                         "leave ParamOptions::solver at auto (got " + to_string(po.solver) + ")");
+    if (options.progress || options.mc.progress || options.mc.progress_hook || po.progress ||
+        po.progress_hook || options.quality.progress_hook)
+      throw InvalidInput(std::string("flatten (distributed): progress hooks ") + no +
+                         "; leave them unset");
+    region = crop_region(options.crop, field.lattice(), "flatten", field.describe());
+  });
+
+  // Extract.
+  Clock::time_point t0 = Clock::now();
+  McOptions mc = options.mc;
+  mc.region = region;
+  DistributedSurface ds = extract_distributed(comm, field, options.iso, mc);
+  me.extract = seconds_since(t0);
+  if (ds.global_triangles == 0)
+    throw InvalidInput("flatten: the surface at iso " + format_double(options.iso) +
+                       " is empty: no lattice edge of " + field.describe() +
+                       (options.crop.empty() ? "" : " inside the crop " + region.to_string()) +
+                       " crosses it; pick an isovalue inside the data range" + (options.crop.empty() ? "" : " or a larger crop"));
+
+  // Topology across ranks.
+  t0 = Clock::now();
+  const TriMesh& mesh = ds.local.mesh;
+  const std::vector<VertexTag>& tags = ds.local.tags;
+  const std::vector<std::uint64_t>& gid = ds.global_id;
+  const std::size_t nl = tags.size();
+  struct HalfEdge {
+    std::uint64_t lo, hi;
+    std::uint32_t from, to;
+    bool forward;
+  };
+  std::vector<HalfEdge> he;
+  he.reserve(3 * mesh.triangles.size());
+  std::int64_t degenerate = 0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Triangle& tr = mesh.triangles[t];
+    if (tr[0] == tr[1] || tr[1] == tr[2] || tr[0] == tr[2]) {
+      if (t < ds.owned_triangles) ++degenerate;
+      continue;
+    }
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t a = tr[e], b = tr[(e + 1) % 3];
+      const bool fwd = gid[a] < gid[b];
+      if (!ds.owns(fwd ? a : b)) continue;  // counted by the smaller end's owner
+      he.push_back({std::min(gid[a], gid[b]), std::max(gid[a], gid[b]), a, b, fwd});
+    }
+  }
+  std::sort(he.begin(), he.end(), [](const HalfEdge& x, const HalfEdge& y) {
+    return std::tie(x.lo, x.hi, x.forward) < std::tie(y.lo, y.hi, y.forward);
+  });
+  std::int64_t edges = 0, nonmanifold = 0, misoriented = 0;
+  std::vector<BoundaryEdge> bedges;
+  for (std::size_t i = 0; i < he.size();) {
+    std::size_t j = i;
+    while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
+    ++edges;
+    const std::size_t uses = j - i;
+    if (uses == 1)
+      bedges.push_back({gid[he[i].from], gid[he[i].to], mesh.positions[he[i].from]});
+    else if (uses > 2)
+      ++nonmanifold;
+    else if (he[i].forward == he[i + 1].forward)
+      ++misoriented;
+    i = j;
+  }
+  he = {};
+  const auto sums = sum_all<6>(
+      comm, {static_cast<std::int64_t>(ds.owned_vertices), edges,
+             static_cast<std::int64_t>(ds.owned_triangles) - degenerate,
+             static_cast<std::int64_t>(bedges.size()), nonmanifold + degenerate, misoriented});
+  const std::int64_t g_edges = sums[1], euler = sums[0] - sums[1] + sums[2];
+
+  // Components: local labels (smallest global id), identified across ranks at the ghosts.
+  UnionFind uf(nl);
+  for (const Triangle& tr : mesh.triangles) {
+    uf.unite(tr[0], tr[1]);
+    uf.unite(tr[1], tr[2]);
+  }
+  std::vector<std::uint64_t> label(nl, std::numeric_limits<std::uint64_t>::max());
+  for (std::uint32_t v = 0; v < nl; ++v) {
+    std::uint64_t& l = label[uf.find(v)];
+    l = std::min(l, gid[v]);
+  }
+  for (std::uint32_t v = 0; v < nl; ++v) label[v] = label[uf.find(v)];
+  std::vector<std::uint64_t> owner_label = label;
+  ds.exchange(comm, owner_label);
+  std::vector<std::uint64_t> links;  // pairs: here, at the owner
+  for (std::size_t v = ds.owned_vertices; v < nl; ++v)
+    if (label[v] != owner_label[v]) links.insert(links.end(), {label[v], owner_label[v]});
+  std::vector<std::uint64_t> owned_labels(label.begin(), label.begin() + ds.owned_vertices);
+  std::sort(owned_labels.begin(), owned_labels.end());
+  owned_labels.erase(std::unique(owned_labels.begin(), owned_labels.end()), owned_labels.end());
+  const auto all_links = detail::gather_all(comm, links, root, &ds.bytes_sent);
+  const auto all_labels = detail::gather_all(comm, owned_labels, root, &ds.bytes_sent);
+  const auto all_bedges = detail::gather_all(comm, bedges, root, &ds.bytes_sent);
+  // On the root: components, and the boundary edges stitched into loops.
+  std::array<std::int64_t, 4> found{0, 0, 0, 0};  // components, loops, pinched, open
+  std::vector<std::uint64_t> loop_ids;
+  std::vector<Vec3> loop_pos;
+  if (rank == root) {
+    std::vector<std::uint64_t> names = all_labels;
+    names.insert(names.end(), all_links.begin(), all_links.end());
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    auto index = [&](std::uint64_t x) {
+      return static_cast<std::uint32_t>(std::lower_bound(names.begin(), names.end(), x) -
+                                        names.begin());
+    };
+    UnionFind cu(names.size());
+    for (std::size_t i = 0; i + 1 < all_links.size(); i += 2)
+      cu.unite(index(all_links[i]), index(all_links[i + 1]));
+    std::vector<std::uint32_t> roots;
+    for (std::uint64_t l : all_labels) roots.push_back(cu.find(index(l)));
+    std::sort(roots.begin(), roots.end());
+    found[0] = std::unique(roots.begin(), roots.end()) - roots.begin();
+
+    std::vector<BoundaryEdge> be = all_bedges;
+    std::sort(be.begin(), be.end(),
+              [](const BoundaryEdge& a, const BoundaryEdge& b) { return a.from < b.from; });
+    std::vector<std::uint64_t> tos;
+    for (std::size_t i = 0; i < be.size(); ++i) {
+      if (i && be[i].from == be[i - 1].from) ++found[2];
+      tos.push_back(be[i].to);
+    }
+    std::sort(tos.begin(), tos.end());
+    for (std::size_t i = 1; i < tos.size(); ++i)
+      if (tos[i] == tos[i - 1]) ++found[2];
+    std::vector<std::uint8_t> seen(be.size(), 0);
+    auto find_from = [&](std::uint64_t v) -> std::size_t {
+      const auto it = std::lower_bound(be.begin(), be.end(), v, [](const BoundaryEdge& e, std::uint64_t x) {
+        return e.from < x;
+      });
+      return it != be.end() && it->from == v ? static_cast<std::size_t>(it - be.begin()) : be.size();
+    };
+    // Loops start at their smallest vertex and follow the triangles' boundary halfedges,
+    // as analyze_topology's do.
+    for (std::size_t s = 0; s < be.size(); ++s) {
+      if (seen[s]) continue;
+      ++found[1];
+      const bool first = found[1] == 1;
+      for (std::size_t e = s; e < be.size() && !seen[e];) {
+        seen[e] = 1;
+        if (first) {
+          loop_ids.push_back(be[e].from);
+          loop_pos.push_back(be[e].position);
+        }
+        const std::size_t next = find_from(be[e].to);
+        if (next == be.size()) ++found[3];
+        e = next;
+      }
+    }
+  }
+  MPI_Bcast(found.data(), 4, MPI_INT64_T, root, comm);
+  const std::int64_t components = found[0], loops = found[1];
+  const std::string iso_text = format_double(options.iso);
+  if (sums[4] > 0)
+    throw TopologyError("flatten: the surface at iso " + iso_text + " is not a manifold (" +
+                        std::to_string(sums[4]) + " edges in more than two triangles or "
+                        "degenerate triangles); crop the volume (FlattenOptions::crop)");
+  if (sums[5] > 0)
+    throw TopologyError("flatten: the surface at iso " + iso_text +
+                        " is not consistently oriented (" + std::to_string(sums[5]) +
+                        " edges used twice in the same direction)");
+  if (components != 1)
+    throw TopologyError(
+        "flatten: the surface at iso " + iso_text + " has " + std::to_string(components) +
+        " components and one is flattened at a time; over MPI ranks a component cannot be "
+        "picked: crop the volume (FlattenOptions::crop) so the surface is one piece, or run "
+        "in one process to pick one (FlattenOptions::component)");
+  if (loops != 1 || euler != 1 || found[2] || found[3]) {
+    const std::int64_t g2 = 2 - euler - loops;
+    const std::int64_t genus = g2 >= 0 ? g2 / 2 : -((-g2 + 1) / 2);
+    std::string msg = "flatten: the surface is not a disk: " + std::to_string(ds.global_triangles) +
+                      " triangles, " + std::to_string(loops) + " boundary loop" +
+                      (loops == 1 ? "" : "s") + ", genus " + std::to_string(genus) +
+                      " (euler " + std::to_string(euler) + ")" +
+                      (found[2] ? ", pinched boundary" : "") +
+                      "; a disk has one boundary loop and euler characteristic 1 (genus 0). ";
+    msg += loops == 0 ? "A closed surface needs a boundary: crop the volume (FlattenOptions::crop) "
+                        "so the surface leaves it"
+                      : "Crop the volume (FlattenOptions::crop) to a box where the surface is "
+                        "one piece with one boundary loop";
+    throw TopologyError(msg);
+  }
+  me.topology = seconds_since(t0);
+
+  // The boundary map on the root, broadcast.
+  t0 = Clock::now();
+  std::vector<Vec2> loop_uv;
+  BoundaryMap bmap;
+  collectively(comm, [&] {
+    if (rank != root) return;
+    TriMesh bm;
+    bm.positions = loop_pos;
+    std::vector<std::uint32_t> idx(loop_pos.size());
+    std::iota(idx.begin(), idx.end(), 0u);
+    bmap = map_boundary(bm, idx, po.alpha, po.boundary, po.square_corners);
+    loop_uv = bmap.uv;
+  });
+  detail::broadcast(comm, loop_ids, root);
+  detail::broadcast(comm, loop_uv, root);
+  if (rank == root)  // the loop's ids and uv, to every other rank
+    ds.bytes_sent += static_cast<std::uint64_t>(nranks - 1) * loop_ids.size() * 24;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> on_loop(loop_ids.size());
+  for (std::uint32_t i = 0; i < loop_ids.size(); ++i) on_loop[i] = {loop_ids[i], i};
+  std::sort(on_loop.begin(), on_loop.end());
+  auto loop_index = [&](std::uint64_t g) -> std::int64_t {
+    const auto it = std::lower_bound(on_loop.begin(), on_loop.end(),
+                                     std::make_pair(g, std::uint32_t{0}));
+    return it != on_loop.end() && it->first == g ? static_cast<std::int64_t>(it->second)
+                                                 : std::int64_t{-1};
+  };
+  Vec2 centre{0.0, 0.0};
+  for (const Vec2& p : loop_uv) centre[0] += p[0], centre[1] += p[1];
+  centre[0] /= static_cast<double>(loop_uv.size());
+  centre[1] /= static_cast<double>(loop_uv.size());
+  me.boundary = seconds_since(t0);
+
+  // The network and the rows of (6) this rank owns.
+  t0 = Clock::now();
+  FourStarNetwork net;
+  std::vector<std::int64_t> ugid(nl, -1);
+  std::vector<std::uint32_t> rows_v;  // local vertex of each owned row
+  collectively(comm, [&] {
+    net = build_network(ds.local);
+    for (std::uint32_t v = 0; v < ds.owned_vertices; ++v) {
+      if (!tags[v].on_edge()) continue;
+      if (net.on_boundary[v]) {
+        if (loop_index(gid[v]) < 0)
+          throw InvalidInput("system (6): vertex " + std::to_string(gid[v]) + " (" +
+                             vertex_text(tags[v]) + ") is on the mesh boundary but not on the "
+                             "boundary loop (the surface has more than one boundary loop?)");
+        continue;
+      }
+      ugid[v] = static_cast<std::int64_t>(rows_v.size());
+      rows_v.push_back(v);
+    }
+  });
+  std::uint64_t nrows = rows_v.size(), row0 = 0, total_rows = 0;
+  MPI_Exscan(&nrows, &row0, 1, MPI_UINT64_T, MPI_SUM, comm);
+  if (rank == 0) row0 = 0;
+  MPI_Allreduce(&nrows, &total_rows, 1, MPI_UINT64_T, MPI_SUM, comm);
+  if (total_rows > static_cast<std::uint64_t>(std::numeric_limits<HYPRE_BigInt>::max()))
+    throw ResourceError("flatten (distributed): " + std::to_string(total_rows) +
+                        " unknowns are more than this hypre's " +
+                        std::to_string(sizeof(HYPRE_BigInt) * 8) + "-bit indices allow");
+  for (std::uint32_t v : rows_v) ugid[v] += static_cast<std::int64_t>(row0);
+  ds.exchange(comm, ugid);
+  struct Row {
+    SystemRow r;
+    std::array<std::uint32_t, 5> local;  // the entries' local vertices
+  };
+  std::vector<Row> rows(rows_v.size());
+  double min_weight = 1.0, max_log_ratio = 0.0;
+  std::size_t worst = rows.size();
+  collectively(comm, [&] {
+    for (std::size_t r = 0; r < rows_v.size(); ++r) {
+      const std::uint32_t v = rows_v[r];
+      const auto& nb = net.neighbour[v];
+      std::array<Vec3, 4> q{};
+      std::array<std::uint64_t, 4> column{};
+      std::array<Vec2, 4> fixed{};
+      for (int s = 0; s < 4; ++s) {
+        const auto plane = vertex_planes(tags[v])[static_cast<std::size_t>(s / 2)];
+        const std::string where = std::string(" in the plane ") + "xyz"[plane.family] + " = " +
+                                  std::to_string(plane.index);
+        if (nb[s] == kNoVertex)
+          throw InvalidInput("system (6): interior vertex " + std::to_string(gid[v]) + " (" +
+                             vertex_text(tags[v]) + ") has no " + (s % 2 ? "next" : "previous") +
+                             " network neighbour" + where +
+                             " (Theorem 2 violated: interior vertices need valence 4)");
+        q[s] = mesh.positions[nb[s]];
+        if (ugid[nb[s]] >= 0) {
+          column[s] = static_cast<std::uint64_t>(ugid[nb[s]]);
+          continue;
+        }
+        column[s] = kFixedColumn;
+        const std::int64_t li = loop_index(gid[nb[s]]);
+        if (li < 0)
+          throw InvalidInput("system (6): vertex " + std::to_string(gid[nb[s]]) + " (" +
+                             vertex_text(tags[nb[s]]) +
+                             ") is on the mesh boundary but not on the boundary loop given");
+        fixed[s] = loop_uv[static_cast<std::size_t>(li)];
+      }
+      Row& row = rows[r];
+      row.r = system_row(static_cast<std::uint64_t>(ugid[v]), mesh.positions[v], q, column, fixed,
+                         po.alpha);
+      if (row.r.bad_slot >= 0)
+        throw InvalidInput("system (6): the network edge from vertex " + std::to_string(gid[v]) +
+                           " (" + vertex_text(tags[v]) + ") to vertex " +
+                           std::to_string(gid[nb[row.r.bad_slot]]) +
+                           (row.r.not_finite ? " has a non-finite length"
+                                             : " has zero length (coincident points)"));
+      for (std::uint8_t k = 0; k < row.r.count; ++k) {
+        const std::uint64_t c = row.r.columns[k];
+        row.local[k] = v;
+        for (int s = 0; s < 4; ++s)
+          if (column[s] == c) row.local[k] = nb[s];
+      }
+      if (row.r.min_weight < min_weight) {
+        min_weight = row.r.min_weight;
+        if (min_weight < kMinWeight && worst == rows.size()) worst = r;
+      }
+      max_log_ratio = std::max(max_log_ratio, row.r.max_log_ratio);
+    }
+  });
+  double mw = 0.0, mr = 0.0;
+  MPI_Allreduce(&min_weight, &mw, 1, MPI_DOUBLE, MPI_MIN, comm);
+  MPI_Allreduce(&max_log_ratio, &mr, 1, MPI_DOUBLE, MPI_MAX, comm);
+  if (mw < kMinWeight) {
+    std::ostringstream m;
+    m << "system (6): alpha = " << po.alpha << " makes a weight |a,b,c| " << mw << ", below "
+      << kMinWeight << ": (6) would be numerically singular. Use |alpha| <= "
+      << std::log(1.0 / kMinWeight) / mr << " for this surface";
+    throw InvalidInput(m.str());
+  }
+  me.assemble = seconds_since(t0);
+
+  // Solve with hypre.
+  t0 = Clock::now();
+  SolveReport rep;
+  rep.solver = "boomeramg-gmres";
+  std::vector<Vec2> x(rows.size(), centre);
+  double setup_seconds = 0.0;
+  int its[2] = {0, 0};
+  const int max_it = static_cast<int>(std::min<std::int64_t>(po.max_iterations, 1 << 30));
+  if (total_rows > 0) {
+    const auto lo = static_cast<HYPRE_BigInt>(row0);
+    const auto hi = static_cast<HYPRE_BigInt>(row0 + nrows) - 1;  // lo - 1 when none
+    HYPRE_IJMatrix A;
+    check_hypre(HYPRE_IJMatrixCreate(comm, lo, hi, lo, hi, &A), "IJMatrixCreate");
+    HYPRE_IJMatrixSetObjectType(A, HYPRE_PARCSR);
+    std::vector<HYPRE_Int> sizes(rows.size());
+    std::vector<HYPRE_BigInt> row_ids(rows.size()), cols;
+    std::vector<HYPRE_Real> vals;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      sizes[r] = rows[r].r.count;
+      row_ids[r] = lo + static_cast<HYPRE_BigInt>(r);
+      for (std::uint8_t k = 0; k < rows[r].r.count; ++k) {
+        cols.push_back(static_cast<HYPRE_BigInt>(rows[r].r.columns[k]));
+        vals.push_back(rows[r].r.values[k]);
+      }
+    }
+    HYPRE_IJMatrixSetRowSizes(A, sizes.data());
+    HYPRE_IJMatrixInitialize(A);
+    if (!rows.empty())
+      HYPRE_IJMatrixSetValues(A, static_cast<HYPRE_Int>(rows.size()), sizes.data(), row_ids.data(),
+                              cols.data(), vals.data());
+    check_hypre(HYPRE_IJMatrixAssemble(A), "IJMatrixAssemble");
+    HYPRE_ParCSRMatrix pa;
+    HYPRE_IJMatrixGetObject(A, reinterpret_cast<void**>(&pa));
+    auto make_vec = [&](int c, bool initial) {
+      HYPRE_IJVector vec;
+      HYPRE_IJVectorCreate(comm, lo, hi, &vec);
+      HYPRE_IJVectorSetObjectType(vec, HYPRE_PARCSR);
+      HYPRE_IJVectorInitialize(vec);
+      std::vector<HYPRE_Real> val(rows.size());
+      for (std::size_t r = 0; r < rows.size(); ++r)
+        val[r] = initial ? x[r][static_cast<std::size_t>(c)] : rows[r].r.rhs[static_cast<std::size_t>(c)];
+      if (!rows.empty())
+        HYPRE_IJVectorSetValues(vec, static_cast<HYPRE_Int>(rows.size()), row_ids.data(), val.data());
+      HYPRE_IJVectorAssemble(vec);
+      return vec;
+    };
+    HYPRE_IJVector b[2] = {make_vec(0, false), make_vec(1, false)};
+    HYPRE_IJVector xv[2] = {make_vec(0, true), make_vec(1, true)};
+    HYPRE_ParVector pb[2], px[2];
+    for (int c = 0; c < 2; ++c) {
+      HYPRE_IJVectorGetObject(b[c], reinterpret_cast<void**>(&pb[c]));
+      HYPRE_IJVectorGetObject(xv[c], reinterpret_cast<void**>(&px[c]));
+    }
+    HYPRE_Solver amg, gmres;
+    HYPRE_BoomerAMGCreate(&amg);
+    HYPRE_BoomerAMGSetCoarsenType(amg, 10);  // HMIS
+    HYPRE_BoomerAMGSetInterpType(amg, 6);    // extended+i
+    HYPRE_BoomerAMGSetPMaxElmts(amg, 4);
+    HYPRE_BoomerAMGSetAggNumLevels(amg, 1);
+    HYPRE_BoomerAMGSetStrongThreshold(amg, 0.25);
+    HYPRE_BoomerAMGSetRelaxType(amg, 6);
+    HYPRE_BoomerAMGSetNumSweeps(amg, 1);
+    HYPRE_BoomerAMGSetMaxIter(amg, 1);
+    HYPRE_BoomerAMGSetTol(amg, 0.0);
+    HYPRE_BoomerAMGSetPrintLevel(amg, 0);
+    HYPRE_ParCSRGMRESCreate(comm, &gmres);
+    HYPRE_ParCSRGMRESSetKDim(gmres, 30);
+    HYPRE_ParCSRGMRESSetTol(gmres, po.tolerance);
+    HYPRE_ParCSRGMRESSetMaxIter(gmres, max_it);
+    HYPRE_ParCSRGMRESSetPrintLevel(gmres, 0);
+    HYPRE_ParCSRGMRESSetLogging(gmres, 1);
+    HYPRE_ParCSRGMRESSetPrecond(gmres, HYPRE_BoomerAMGSolve, HYPRE_BoomerAMGSetup, amg);
+    const Clock::time_point ts = Clock::now();
+    check_hypre(HYPRE_ParCSRGMRESSetup(gmres, pa, pb[0], px[0]), "GMRES setup");
+    setup_seconds = seconds_since(ts);
+    for (int c = 0; c < 2; ++c) {
+      check_hypre(HYPRE_ParCSRGMRESSolve(gmres, pa, pb[c], px[c]), "GMRES solve");
+      HYPRE_Int n_it = 0;
+      HYPRE_ParCSRGMRESGetNumIterations(gmres, &n_it);
+      its[c] = static_cast<int>(n_it);
+      std::vector<HYPRE_Real> val(rows.size());
+      if (!rows.empty())
+        HYPRE_IJVectorGetValues(xv[c], static_cast<HYPRE_Int>(rows.size()), row_ids.data(), val.data());
+      for (std::size_t r = 0; r < rows.size(); ++r) x[r][static_cast<std::size_t>(c)] = val[r];
+    }
+    HYPRE_ParCSRGMRESDestroy(gmres);
+    HYPRE_BoomerAMGDestroy(amg);
+    for (int c = 0; c < 2; ++c) {
+      HYPRE_IJVectorDestroy(b[c]);
+      HYPRE_IJVectorDestroy(xv[c]);
+    }
+    HYPRE_IJMatrixDestroy(A);
+  }
+
+  // uv of every local vertex: unknowns, the loop, the ghosts from their owners; then the
+  // residual of (6) over all rows, and the cell vertices as means of their neighbours.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Vec2> uv(nl, Vec2{nan, nan});
+  for (std::size_t r = 0; r < rows_v.size(); ++r) uv[rows_v[r]] = x[r];
+  for (std::uint32_t v = 0; v < nl; ++v)
+    if (const std::int64_t li = loop_index(gid[v]); li >= 0)
+      uv[v] = loop_uv[static_cast<std::size_t>(li)];
+  ds.exchange(comm, uv);
+  double sq[2] = {0.0, 0.0}, gsq[2];
+  for (const Row& row : rows) {
+    double ru = row.r.rhs[0], rv = row.r.rhs[1];
+    for (std::uint8_t k = 0; k < row.r.count; ++k) {
+      ru -= row.r.values[k] * uv[row.local[k]][0];
+      rv -= row.r.values[k] * uv[row.local[k]][1];
+    }
+    sq[0] += ru * ru + rv * rv;
+    sq[1] += row.r.rhs[0] * row.r.rhs[0] + row.r.rhs[1] * row.r.rhs[1];
+  }
+  MPI_Allreduce(sq, gsq, 2, MPI_DOUBLE, MPI_SUM, comm);
+  rep.relative_residual = gsq[1] > 0.0 ? std::sqrt(gsq[0]) / std::sqrt(gsq[1]) : std::sqrt(gsq[0]);
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> cell_nb;  // (cell vertex, neighbour gid)
+  std::vector<std::uint32_t> local_of;                            // parallel: neighbour's local
+  for (std::uint32_t t = 0; t < ds.owned_triangles; ++t) {
+    const Triangle& tr = mesh.triangles[t];
+    for (int e = 0; e < 3; ++e)
+      if (!tags[tr[e]].on_edge() && ds.owns(tr[e]))
+        for (int o = 1; o < 3; ++o) cell_nb.push_back({tr[e], gid[tr[(e + o) % 3]]});
+  }
+  std::sort(cell_nb.begin(), cell_nb.end());
+  cell_nb.erase(std::unique(cell_nb.begin(), cell_nb.end()), cell_nb.end());
+  {
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> by_gid(nl);
+    for (std::uint32_t v = 0; v < nl; ++v) by_gid[v] = {gid[v], v};
+    std::sort(by_gid.begin(), by_gid.end());
+    for (std::size_t i = 0; i < cell_nb.size();) {
+      const std::uint32_t c = cell_nb[i].first;
+      Vec2 m{0.0, 0.0};
+      std::size_t cnt = 0;
+      for (; i < cell_nb.size() && cell_nb[i].first == c; ++i, ++cnt) {
+        const auto it = std::lower_bound(by_gid.begin(), by_gid.end(),
+                                         std::make_pair(cell_nb[i].second, std::uint32_t{0}));
+        m[0] += uv[it->second][0];
+        m[1] += uv[it->second][1];
+      }
+      const double inv = 1.0 / static_cast<double>(cnt);
+      uv[c] = {m[0] * inv, m[1] * inv};
+    }
+  }
+  rep.iterations = std::max(its[0], its[1]);
+  rep.setup_seconds = setup_seconds;
+  rep.solve_seconds = seconds_since(t0) - setup_seconds;
+  rep.converged = std::isfinite(rep.relative_residual) && rep.relative_residual <= po.tolerance;
+  rep.status = rep.converged                                   ? SolveStatus::Converged
+               : !std::isfinite(rep.relative_residual)         ? SolveStatus::Breakdown
+               : std::max(its[0], its[1]) >= max_it            ? SolveStatus::MaxIterations
+                                                               : SolveStatus::Breakdown;
+  rep.status_detail = "hypre BoomerAMG inside GMRES(30) on " + std::to_string(nranks) +
+                      " ranks: " + std::to_string(its[0]) + " iterations for u, " +
+                      std::to_string(its[1]) + " for v";
+  me.solve = seconds_since(t0);
+
+  // Gather the result on the root.
+  t0 = Clock::now();
+  FlattenResult res;
+  res.solve = rep;
+  std::vector<Vec2> own_uv(uv.begin(), uv.begin() + ds.owned_vertices);
+  IsoSurface all = gather_surface(comm, ds, root);
+  std::vector<Vec2> all_uv = detail::gather_all(comm, own_uv, root, &ds.bytes_sent);
+  me.gather = seconds_since(t0);
+  me.owned_vertices = ds.owned_vertices;
+  me.ghost_vertices = nl - ds.owned_vertices;
+  me.unknowns = nrows;
+  me.bytes_sent = ds.bytes_sent;
+  me.total = seconds_since(t_start);
+  std::vector<RankReport> reports = detail::gather_all(comm, std::vector<RankReport>{me}, root);
+  if (rank != root) return res;
+  if (ranks) *ranks = reports;
+
+  res.input_description = field.describe();
+  res.input_lattice = field.lattice();
+  res.options = options;
+  res.surface = std::move(all);
+  res.uv = std::move(all_uv);
+  res.boundary.assign(loop_ids.begin(), loop_ids.end());
+  res.unknowns = total_rows;
+  res.component = 0;
+  Topology& topo = res.topology;
+  topo.vertices = static_cast<std::uint32_t>(ds.global_vertices);
+  topo.edges = static_cast<std::uint32_t>(g_edges);
+  topo.triangles = static_cast<std::uint32_t>(ds.global_triangles);
+  topo.boundary_edges = static_cast<std::uint32_t>(sums[3]);
+  topo.euler = euler;
+  ComponentInfo ci;
+  ci.vertices = topo.vertices;
+  ci.edges = topo.edges;
+  ci.triangles = topo.triangles;
+  ci.boundary_loops = 1;
+  ci.euler = euler;
+  ci.genus = 0;
+  const auto& P = res.surface.mesh.positions;
+  if (!P.empty()) ci.bbox_min = ci.bbox_max = P[0];
+  for (const Vec3& p : P)
+    for (int a = 0; a < 3; ++a) {
+      ci.bbox_min[a] = std::min(ci.bbox_min[a], p[a]);
+      ci.bbox_max[a] = std::max(ci.bbox_max[a], p[a]);
+    }
+  for (const Triangle& t : res.surface.mesh.triangles) {
+    const Vec3 &a = P[t[0]], &b = P[t[1]], &c = P[t[2]];
+    const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    ci.area += 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                                u[0] * w[1] - u[1] * w[0]);
+  }
+  topo.components = {ci};
+  topo.component_of_vertex.assign(topo.vertices, 0);
+  topo.boundary_loops = {res.boundary};
+  t0 = Clock::now();
+  res.quality = quality(res.surface.mesh, res.uv, options.quality);
+  res.timings.quality = seconds_since(t0);
+  res.timings.extract = me.extract;
+  res.timings.topology = me.topology;
+  res.timings.parameterize = me.boundary + me.assemble + me.solve;
+  res.timings.total = seconds_since(t_start);
+  return res;
+}
+
+std::string ranks_json(const std::vector<RankReport>& ranks) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (std::size_t r = 0; r < ranks.size(); ++r) {
+    const RankReport& m = ranks[r];
+    a.push_back({{"rank", r},
+                 {"owned_vertices", m.owned_vertices},
+                 {"ghost_vertices", m.ghost_vertices},
+                 {"unknowns", m.unknowns},
+                 {"bytes_sent", m.bytes_sent},
+                 {"seconds",
+                  {{"extract", m.extract},
+                   {"topology", m.topology},
+                   {"boundary", m.boundary},
+                   {"assemble", m.assemble},
+                   {"solve", m.solve},
+                   {"gather", m.gather},
+                   {"total", m.total}}}});
+  }
+  return detail::dump_json(a);
+}
+
+}  // namespace isoparam

@@ -1,0 +1,114 @@
+#pragma once
+// The distributed extraction and flatten over the ranks of an MPI communicator
+// (docs/distributed.md): every rank extracts the cells of its slab of brick layers (plus one
+// ghost layer of cells below, read from the field, not sent), vertices are named by their
+// lattice-edge key and owned by the rank of the edge's lower end point, numbered by an
+// exclusive scan; the topology and the boundary loop are found across ranks, system (6) is
+// assembled by row owners and solved by hypre's BoomerAMG inside GMRES; rank 0 gathers the
+// result. Built only with -DISOPARAM_MPI=ON.
+//
+// Every function here is collective over `comm`: all ranks call it with the same arguments
+// (the field: the same data on every rank, each reads only its slab). An error on any rank
+// is thrown on every rank (the lowest failing rank's message and exception type), so no
+// rank is left waiting in a collective.
+#include <mpi.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "isoparam/flatten.hpp"
+#include "isoparam/marching_cubes.hpp"
+#include "isoparam/volume.hpp"
+
+namespace isoparam {
+
+/// Slabs of whole brick layers along z, one per rank, balanced by the bricks that may hold
+/// the surface (a brick summary of each rank's share of the layers, gathered): rank r owns
+/// the lattice points with z[r] <= k < z[r + 1] (and the edges of those points, the cells
+/// whose lowest corner they are). A rank may own none (more ranks than layers with surface).
+struct SlabPartition {
+  Box region;                     ///< the extraction region (lattice points)
+  std::int64_t brick = 32;        ///< McOptions::brick: layers are brick cells thick
+  std::vector<std::int64_t> z;    ///< ranks + 1 plane bounds, z.front() = region.lo[2]
+  std::vector<std::uint64_t> layer_bricks;  ///< per brick layer: its bricks that may cross
+
+  int ranks() const { return static_cast<int>(z.size()) - 1; }
+  /// The rank that owns the points of plane k (region.lo[2] <= k < region.hi[2]).
+  int owner(std::int64_t k) const;
+  /// The cells rank r extracts: its own and one layer below (clipped to the region), as a
+  /// box of lattice points; empty when the rank owns no cell.
+  Box extract_box(int r) const;
+};
+
+/// The slabs for `comm`'s ranks (collective). Throws InvalidInput for a region that does not
+/// meet the lattice or is thinner than two points.
+SlabPartition partition_slabs(MPI_Comm comm, const ScalarField& field, double tau,
+                              const Box& region, std::int64_t brick);
+
+/// What one rank holds of a distributed surface.
+struct DistributedSurface {
+  SlabPartition partition;
+  int rank = 0;
+  /// Local vertices: the owned ones first, in the global order, then the ghosts (vertices of
+  /// other ranks that the local triangles name), by key. Local triangles: the owned cells'
+  /// first, in the global order, then those of the ghost cell layer below.
+  IsoSurface local;
+  std::uint32_t owned_vertices = 0, owned_triangles = 0;
+  std::uint64_t vertex_offset = 0, triangle_offset = 0;  ///< global id of the first owned
+  std::uint64_t global_vertices = 0, global_triangles = 0;
+  std::vector<std::uint64_t> global_id;  ///< per local vertex
+  std::vector<int> ghost_owner;          ///< per ghost (local id - owned_vertices)
+  McStats stats;                         ///< of the whole surface (sums over ranks)
+  std::uint64_t bytes_sent = 0;          ///< by this rank so far (ghost exchanges, gathers)
+
+  bool owns(std::uint32_t local_vertex) const { return local_vertex < owned_vertices; }
+  /// The owned vertices' values of a per-local-vertex array filled in on the ghosts from
+  /// their owners (one message each way per neighbour rank). T: trivially copyable.
+  template <class T>
+  void exchange(MPI_Comm comm, std::vector<T>& per_vertex);
+
+  // The ghost lists (set by extract_distributed): per peer rank, the local ghosts asked of
+  // it and the local owned vertices it asked for, in message order.
+  std::vector<std::vector<std::uint32_t>> asked, served;
+  void exchange_bytes(MPI_Comm comm, void* per_vertex, std::size_t size);
+};
+
+template <class T>
+void DistributedSurface::exchange(MPI_Comm comm, std::vector<T>& per_vertex) {
+  exchange_bytes(comm, per_vertex.data(), sizeof(T));
+}
+
+/// Extracts F = tau over the slabs (collective): `opt` as for extract_isosurface (region:
+/// the box to extract, empty for the whole lattice; brick: the slab granularity).
+/// Vertex and triangle ids are those of the one-process extract_isosurface(field, tau, opt).
+DistributedSurface extract_distributed(MPI_Comm comm, const ScalarField& field, double tau,
+                                       const McOptions& opt = {});
+
+/// The whole surface on rank `root` (the one-process extraction's vertices, tags and
+/// triangles in its order); other ranks get an empty one. Collective.
+IsoSurface gather_surface(MPI_Comm comm, DistributedSurface& surface, int root = 0);
+
+/// Seconds and bytes of one rank's distributed flatten.
+struct RankReport {
+  double extract = 0, topology = 0, boundary = 0, assemble = 0, solve = 0, gather = 0;
+  double total = 0;
+  std::uint64_t owned_vertices = 0, ghost_vertices = 0, unknowns = 0;
+  std::uint64_t bytes_sent = 0;  ///< ghost exchanges, the boundary's gather, the output's
+};
+
+/// flatten() over the ranks of `comm` (collective). Supported: FlattenOptions::iso, crop,
+/// mc.edge_clamp and mc.brick, param.alpha, boundary, square_corners, tolerance and
+/// max_iterations, quality; param.solver must be Auto (the solve is BoomerAMG inside
+/// GMRES); component, max_bytes and the progress hooks are refused (InvalidInput says so).
+/// The surface must be one disk. Rank `root` gets the whole result (surface, uv, boundary,
+/// topology of the disk, solve, quality, timings: its own), the others only the solve
+/// report; `ranks` (if given) gets every rank's RankReport on root.
+FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
+                                  const FlattenOptions& options,
+                                  std::vector<RankReport>* ranks = nullptr, int root = 0);
+
+/// The ranks' reports as JSON (an array of objects with the fields above).
+std::string ranks_json(const std::vector<RankReport>& ranks);
+
+}  // namespace isoparam

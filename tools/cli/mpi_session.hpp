@@ -1,0 +1,22 @@
+// MPI in the command-line program (built with -DISOPARAM_MPI=ON): started only when the
+// program was launched by mpirun / mpiexec (their environment says so), so a plain run of an
+// MPI build never touches MPI. Under mpirun with more than one rank, `flatten` runs
+// distributed (cmd_flatten.cpp) and the other commands refuse.
+#pragma once
+
+namespace isoparam::cli {
+
+/// MPI_Init in the constructor when launched under mpirun, MPI_Finalize in the destructor.
+class MpiSession {
+ public:
+  MpiSession(int& argc, char**& argv);
+  ~MpiSession();
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+};
+
+/// The ranks of MPI_COMM_WORLD (1 without MPI or without mpirun) and this process's rank.
+int mpi_ranks();
+int mpi_rank();
+
+}  // namespace isoparam::cli
