@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "isoparam/detail/budget.hpp"
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 #include "bricks.hpp"
 #include "table.hpp"
@@ -318,24 +319,40 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
     }
   std::uint64_t next_cell_vertex = plan.vertex_offset + plan.edges;
   Triangle* tri = out.mesh.triangles.data() + plan.triangle_offset;
+  // Per cell edge: the offset of its first corner in the brick's point grid and the mask of
+  // the axes below its own (its vertex's rank among the point's vertices). The cells' edges
+  // are walked by their set bits (a cell has 3 to 12 of them, usually 3 to 6): testing all
+  // twelve was the most mispredicted loop of the fill in perf (ch2better).
+  std::int64_t qoff[12];
+  unsigned lower[12];
+  for (int ed = 0; ed < 12; ++ed) {
+    const auto& co = kCornerOffset[kEdgeCorners[ed][0]];
+    qoff[ed] = co[0] + ex * (co[1] + ey * co[2]);
+    lower[ed] = (1u << detail::edge_axis(ed)) - 1u;
+  }
+  const std::uint32_t* vid = s.vid.data();
+  const std::uint8_t* emask = s.em.data();
   for_each_active_cell(r, cx, cy, cz, [&](std::int64_t x, std::int64_t y, std::int64_t z,
                                           unsigned signs) {
     const McCase& cs = c.table.by_id(resolve_case(c, v, o, x, y, z, signs, nullptr));
     std::uint32_t ids[14];
+    const std::int64_t q0 = x + ex * (y + ey * z);
+    for (unsigned m = cs.edge_mask; m; m &= m - 1) {
+      const int ed = std::countr_zero(m);
+      const auto q = static_cast<std::size_t>(q0 + qoff[ed]);
+      ids[ed] = vid[q] + count3(emask[q] & lower[ed]);
+    }
     Vec3 vpos[12];
-    for (int ed = 0; ed < 12; ++ed) {
-      if (!((cs.edge_mask >> ed) & 1)) continue;
-      const auto& co = kCornerOffset[kEdgeCorners[ed][0]];
-      const int a = detail::edge_axis(ed);
-      const std::int64_t qx = x + co[0], qy = y + co[1], qz = z + co[2];
-      const auto q = static_cast<std::size_t>(qx + ex * (qy + ey * qz));
-      ids[ed] = s.vid[q] + count3(s.em[q] & ((1u << a) - 1u));
-      if (cs.num_cell_vertices) {
+    if (cs.num_cell_vertices)
+      for (unsigned m = cs.edge_mask; m; m &= m - 1) {
+        const int ed = std::countr_zero(m);
+        const auto& co = kCornerOffset[kEdgeCorners[ed][0]];
+        const int a = detail::edge_axis(ed);
+        const std::int64_t qx = x + co[0], qy = y + co[1], qz = z + co[2];
         double p[3] = {double(o[0] + qx), double(o[1] + qy), double(o[2] + qz)};
         p[a] += edge_t(c, v, qx, qy, qz, a);
         vpos[ed] = c.lat.world(p[0], p[1], p[2]);
       }
-    }
     for (int m = 0; m < cs.num_cell_vertices; ++m) {
       // The cell vertex is the mean of its loop's vertices (documented in DESIGN.md).
       Vec3 sum{0, 0, 0};
@@ -502,7 +519,19 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   detail::check_budget(opt.max_bytes, held,
                        nv * (sizeof(Vec3) + sizeof(VertexTag)) + nt * sizeof(Triangle), "extract",
                        "McOptions::max_bytes");
-  // The three arrays are zeroed concurrently (std::vector value-initializes).
+  // The three arrays are zeroed concurrently (std::vector value-initializes). Before, their
+  // storage is advised huge pages and backed by all threads (populate_parallel): the first
+  // touch of fresh 4 KiB pages was most of the extraction on the project's VMs (ch2better,
+  // 70 MB of output: 165 ms of CPU to zero-fill on 4 KiB pages, one thread per array,
+  // against a 47 ms fill; 4 ms to back them on huge pages and 6 ms to zero-fill; docs/mc.md).
+  const auto back = [](auto& v, std::size_t n) {
+    v.reserve(n);
+    detail::advise_huge_pages(v.data(), n * sizeof(v[0]));
+    detail::populate_parallel(v.data(), n * sizeof(v[0]));
+  };
+  back(out.mesh.positions, nv);
+  back(out.tags, nv);
+  back(out.mesh.triangles, nt);
   tbb::parallel_invoke([&] { out.mesh.positions.resize(nv); }, [&] { out.tags.resize(nv); },
                        [&] { out.mesh.triangles.resize(nt); });
 

@@ -1,5 +1,11 @@
 #include "isoparam/detail/large_alloc.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cstdint>
+#include <algorithm>
 #include <cstdlib>
 
 #if defined(__linux__)
@@ -39,6 +45,39 @@ void* large_allocate(std::size_t bytes) {
   }
 #endif
   return ::operator new(bytes);
+}
+
+void advise_huge_pages(void* p, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  const auto lo = (reinterpret_cast<std::uintptr_t>(p) + kLargePage - 1) / kLargePage * kLargePage;
+  const auto hi = (reinterpret_cast<std::uintptr_t>(p) + bytes) / kLargePage * kLargePage;
+  if (p != nullptr && hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+void populate_parallel(void* p, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+  constexpr std::uintptr_t kPage = 4096;
+  const auto lo = (reinterpret_cast<std::uintptr_t>(p) + kPage - 1) / kPage * kPage;
+  const auto hi = (reinterpret_cast<std::uintptr_t>(p) + bytes) / kPage * kPage;
+  if (p == nullptr || hi <= lo) return;
+  const std::size_t pieces = (hi - lo + kLargePage - 1) / kLargePage;
+  std::atomic<bool> refused{false};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pieces, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      if (refused.load(std::memory_order_relaxed)) return;
+      const std::uintptr_t a = lo + i * kLargePage, b = std::min<std::uintptr_t>(a + kLargePage, hi);
+      // EINVAL: a kernel without it; ENOMEM/EFAULT: let the first write fault as usual.
+      if (::madvise(reinterpret_cast<void*>(a), b - a, MADV_POPULATE_WRITE) != 0) refused = true;
+    }
+  });
+#else
+  (void)p;
+  (void)bytes;
+#endif
 }
 
 void large_free(void* p, std::size_t bytes) noexcept {

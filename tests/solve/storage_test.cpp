@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <numeric>
 #include <random>
+#include <vector>
 
 #include "isoparam/detail/large_alloc.hpp"
 #include "solve/amg.hpp"
@@ -44,6 +45,27 @@ TEST(LargeAlloc, VectorsGrowAcrossTheThresholdAndKeepTheirValues) {
   copy.back() = 1.0;
   EXPECT_EQ(z.back(), 0.0);
   EXPECT_THROW(large_allocate(static_cast<std::size_t>(-1) - 1), std::bad_alloc);
+}
+
+// The advice and the parallel backing change no byte, at any alignment, partly written or
+// not (marching cubes calls them on a vector's reserved storage before resize()).
+TEST(LargeAlloc, HugePageAdviceAndParallelBackingKeepContents) {
+  const std::size_t n = 5 * kLargePage + 4097;
+  std::vector<unsigned char> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = static_cast<unsigned char>(i * 7 + 3);
+  advise_huge_pages(v.data() + 3, n - 5);
+  populate_parallel(v.data() + 1, n - 2);
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(v[i], static_cast<unsigned char>(i * 7 + 3)) << i;
+  std::vector<double> fresh;
+  fresh.reserve(n);
+  advise_huge_pages(fresh.data(), n * sizeof(double));
+  populate_parallel(fresh.data(), n * sizeof(double));
+  fresh.resize(n);
+  EXPECT_EQ(std::accumulate(fresh.begin(), fresh.end(), 0.0), 0.0);
+  advise_huge_pages(nullptr, 0);
+  populate_parallel(nullptr, 0);
+  populate_parallel(v.data() + 5, 100);  // no whole page inside: nothing to do
+  EXPECT_EQ(v[5], static_cast<unsigned char>(5 * 7 + 3));
 }
 
 TEST(SparseRowMatrix, TransposeAndEigenRoundTrip) {

@@ -26,6 +26,21 @@ void* large_allocate(std::size_t bytes);
 /// Frees a block of large_allocate with the same `bytes`.
 void large_free(void* p, std::size_t bytes) noexcept;
 
+/// Advises transparent huge pages for the 2 MiB-aligned part of [p, p + bytes), memory the
+/// caller owns (a std::vector's storage from malloc: what glibc.malloc.hugetlb=1 does for
+/// every big block, for this block only); a no-op where THP is off or the kernel lacks it.
+/// Measured on the project's VMs (docs/mc.md): zero-filling a fresh 70 MB std::vector took
+/// 165 ms of CPU on 4 KiB pages and 6 ms on huge pages.
+void advise_huge_pages(void* p, std::size_t bytes);
+
+/// Backs the whole pages inside [p, p + bytes) with writable memory now, without changing
+/// what they hold, 2 MiB pieces at a time spread over the calling task arena's threads
+/// (MADV_POPULATE_WRITE, Linux 5.14; a no-op elsewhere or where the kernel refuses). For an
+/// array about to be written by one thread, such as a std::vector's storage before
+/// resize() zero-fills it: the page faults, most of the cost of touching fresh memory on
+/// the VMs measured (docs/mc.md), are then taken by all threads at once.
+void populate_parallel(void* p, std::size_t bytes);
+
 /// std::allocator-like, on large_allocate. kDefaultInit: resize() leaves trivially
 /// constructible elements unwritten (arrays filled in parallel are then first touched by
 /// the threads that fill them, not by a serial zeroing pass; mapped blocks read as zero).
