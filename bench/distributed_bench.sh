@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Whole-program timings of the distributed flatten (docs/distributed.md): the one-process
-# flatten (no mpirun: Auto's solver), then `mpirun -n R isoparam flatten` for R = 1 and 2 on
+# flatten (no mpirun: Auto's solver), then `mpirun -n R isoparam flatten --distributed` for
+# R = 1 and 2 (BoomerAMG inside GMRES) on
 # the same input, best of REPEAT runs each (alternating), and the per-rank phases and bytes
 # sent from the report's `distributed` key of the best run.
 # Usage: bench/distributed_bench.sh BUILD_DIR [INPUT] [extra flatten args...]
@@ -18,6 +19,9 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1
+# Waiting ranks yield the core (on a loaded or oversubscribed machine busy polling took
+# 2.7x the solve time at 2 ranks: 4.8 s against 1.8 s, one run each).
+export OMPI_MCA_mpi_yield_when_idle=1
 run() {  # name, command...: wall seconds to stdout, report in $out/name.json if best
   local name="$1"; shift
   local t0 t1
@@ -31,7 +35,7 @@ for ((i = 0; i < repeat; ++i)); do
   for name in one mpi1 mpi2; do
     case $name in
       one) t=$(run one "$bin" flatten) ;;
-      mpi1) t=$(run mpi1 mpirun -n 1 "$bin" flatten) ;;
+      mpi1) t=$(run mpi1 mpirun -n 1 "$bin" flatten --distributed) ;;
       mpi2) t=$(run mpi2 mpirun -n 2 "$bin" flatten) ;;
     esac
     if [[ -z "${best[$name]:-}" ]] || (( $(echo "$t < ${best[$name]}" | bc) )); then

@@ -22,10 +22,10 @@ endforeach()
 # The command line: `mpiexec -n R isoparam flatten` writes one output, which a one-process
 # check compares with the library's one-process flatten (DistributedCli in cli_test.cpp).
 if(TARGET isoparam_cli)
-  foreach(_r 2 3)
+  foreach(_r 1 2 3)
     add_test(NAME distributed.cli_flatten_ranks_${_r}
       COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${_r} ${MPIEXEC_PREFLAGS}
-              $<TARGET_FILE:isoparam_cli> flatten synthetic:mold:20x60x80 --brick 8
+              $<TARGET_FILE:isoparam_cli> flatten synthetic:mold:20x60x80 --brick 8 --distributed
               --tolerance 1e-11 -o ${CMAKE_BINARY_DIR}/tests/tmp/mpi_cli_${_r}.ply
               --report ${CMAKE_BINARY_DIR}/tests/tmp/mpi_cli_${_r}.json ${MPIEXEC_POSTFLAGS})
     set_tests_properties(distributed.cli_flatten_ranks_${_r} PROPERTIES
@@ -36,4 +36,12 @@ if(TARGET isoparam_cli)
     COMMAND distributed_tests --gtest_filter=DistributedCli.*)
   set_tests_properties(distributed.cli_matches_one_process PROPERTIES
     ENVIRONMENT "${_mpi_env}" TIMEOUT 300 LABELS distributed FIXTURES_REQUIRED mpi_cli)
+  # What the distributed flatten does not take is refused, by name, with what to do instead.
+  add_test(NAME distributed.cli_refuses_component
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
+            $<TARGET_FILE:isoparam_cli> flatten synthetic:example1 --component 0
+            -o ${CMAKE_BINARY_DIR}/tests/tmp/mpi_refused.obj ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(distributed.cli_refuses_component PROPERTIES
+    ENVIRONMENT "${_mpi_env}" TIMEOUT 120 LABELS distributed PROCESSORS 2
+    PASS_REGULAR_EXPRESSION "--component is not supported distributed \\(crop the volume")
 endif()

@@ -1,4 +1,4 @@
-// `mpiexec -n R isoparam flatten` (run by the ctest fixtures distributed.cli_flatten_ranks_R
+// `mpiexec -n R isoparam flatten --distributed` (run by the ctest fixtures distributed.cli_flatten_ranks_R
 // just before this test, which runs in one process): its PLY holds the one-process
 // flatten's vertices, tags and triangles in its order and uv within 1e-8 of the unit disk's
 // size; its report has the distributed section and the one-process counts.
@@ -23,7 +23,7 @@ TEST(DistributedCli, FlattenUnderMpirunMatchesOneProcess) {
   o.param.tolerance = 1e-11;
   o.mc.brick = 8;  // as --brick 8: the vertex order is the one-process order for that brick
   const FlattenResult one = flatten(*field, o);
-  for (int r : {2, 3}) {
+  for (int r : {1, 2, 3}) {  // 1: mpirun -n 1 --distributed
     const std::string base = std::string(ISOPARAM_TEST_TMP) + "/mpi_cli_" + std::to_string(r);
     ASSERT_TRUE(std::filesystem::exists(base + ".ply")) << base << ".ply (made by the fixture)";
     const MeshWithUv m = read_mesh(base + ".ply");

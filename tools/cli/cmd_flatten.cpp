@@ -57,6 +57,7 @@ struct FlattenArgs {
   std::string max_bytes;  ///< "--max-bytes N[K|M|G|T]"
   int threads = 0;
   std::int64_t brick = 32;  ///< McOptions::brick (under mpirun also the slabs' granularity)
+  bool distributed = false;  ///< the distributed flatten even on one rank
   std::string resample;      ///< "NxM": also resample the flattened surface on that grid
   std::string resample_out;  ///< grid mesh path (default: OUT with _grid before the extension)
   DiskCliOptions disk;
@@ -65,8 +66,8 @@ struct FlattenArgs {
 // Under mpirun with R > 1 ranks: the options the distributed flatten does not take, given.
 void refuse_distributed(const CLI::App& sub, const DiskCliOptions& disk) {
   if (disk_chain_requested(disk))
-    throw UsageError("flatten under mpirun with " + std::to_string(mpi_ranks()) +
-                     " ranks: the multi-chart chain (--disks, --cut-plane, --close-tunnels, "
+    throw UsageError("flatten distributed (mpirun, " + std::to_string(mpi_ranks()) +
+                     " ranks): the multi-chart chain (--disks, --cut-plane, --close-tunnels, "
                      "--smooth) runs in one process; run without mpirun, or crop the volume "
                      "(--crop) so the surface is one disk");
   for (const char* o : {"--solver", "--multigrid-smoother", "--multigrid-cycle",
@@ -77,8 +78,8 @@ void refuse_distributed(const CLI::App& sub, const DiskCliOptions& disk) {
                             : std::string(o) == "--max-seconds"
                                 ? "bound the solve with --max-iterations"
                                 : "the solve is hypre's BoomerAMG inside GMRES; leave it out";
-    throw UsageError("flatten under mpirun with " + std::to_string(mpi_ranks()) + " ranks: " +
-                     o + " is not supported distributed (" + why +
+    throw UsageError("flatten distributed (mpirun, " + std::to_string(mpi_ranks()) +
+                     " ranks): " + o + " is not supported distributed (" + why +
                      "); or run without mpirun (docs/distributed.md lists what is supported)");
   }
 }
@@ -88,7 +89,10 @@ void write_text(const std::string& path, const std::string& text) {
 }
 
 int run_flatten(FlattenArgs& a, const CLI::App& sub) {
-  const bool distributed = mpi_ranks() > 1;
+  if (a.distributed && !mpi_started())
+    throw UsageError("flatten: --distributed needs a build with -DISOPARAM_MPI=ON launched by "
+                     "mpirun (e.g. mpirun -n 1 isoparam flatten --distributed ...)");
+  const bool distributed = mpi_ranks() > 1 || a.distributed;
   if (distributed) refuse_distributed(sub, a.disk);
   const bool default_run = a.input.empty();
   const std::string input_spec = default_run ? kDefaultInput : a.input;
@@ -327,6 +331,9 @@ Subcommand add_flatten_command(CLI::App& root) {
                   "the surface is the same for any value). Under mpirun the ranks own slabs "
                   "of whole brick layers along z: a smaller brick balances small volumes")
       ->check(CLI::Range(2, 1024));
+  sub->add_flag("--distributed", args->distributed,
+                "Under mpirun: the distributed flatten (hypre's BoomerAMG) also on one rank, to "
+                "compare with the one-process flatten; with more ranks it is implied");
   sub->add_option("-o,--output", args->output,
                   "OUT.obj (v world, one vt per v, f a/a b/b c/c) or OUT.ply (with u, v and tags)");
   sub->add_option("--report", args->report, "Write the JSON report here");

@@ -44,5 +44,12 @@ MpiSession::~MpiSession() {
 
 int mpi_ranks() { return g_ranks; }
 int mpi_rank() { return g_rank; }
+bool mpi_started() {
+#ifdef ISOPARAM_MPI
+  return g_started;
+#else
+  return false;
+#endif
+}
 
 }  // namespace isoparam::cli

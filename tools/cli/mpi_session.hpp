@@ -18,5 +18,7 @@ class MpiSession {
 /// The ranks of MPI_COMM_WORLD (1 without MPI or without mpirun) and this process's rank.
 int mpi_ranks();
 int mpi_rank();
+/// Whether MPI was started (an MPI build launched by mpirun, with any number of ranks).
+bool mpi_started();
 
 }  // namespace isoparam::cli
