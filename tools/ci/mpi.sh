@@ -8,6 +8,9 @@
 # "distributed"; tests/distributed/CMakeLists.txt sets the Open MPI variables for root and
 # containers).
 # Usage: tools/ci/mpi.sh; JOBS=N parallel jobs (2); BUILD_DIR (build-mpi).
+# Measured on the 2-core VM (loaded by other builds): 60 s with a warm ccache (20 s of it the
+# tests); without ccache the build reached 23 of its 85 steps in 4 minutes (stopped there:
+# about 15 minutes in all).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 jobs="${JOBS:-2}"
