@@ -11,6 +11,8 @@
 
 #include "isoparam/distributed.hpp"
 #include "isoparam/marching_cubes.hpp"
+#include "isoparam/streamed_volume.hpp"
+#include "isoparam/volume_io.hpp"
 #include "isoparam/synthetic.hpp"
 
 namespace isoparam {
@@ -76,6 +78,33 @@ TEST(DistributedExtract, Example1WithDefaultBricks) {
   // One brick layer (32 cells): every rank but one owns nothing.
   const auto f = synthetic::example1(32);
   expect_same_as_one_process(*f, 0.0, McOptions{});
+}
+
+TEST(DistributedExtract, StreamedFileEqualsTheInMemoryVolume) {
+  // Each rank streams its slab (and its share of the brick summary) from the file.
+  const Volume v = materialize(*synthetic::mold(20, 60, 80));
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  const std::string path =
+      std::string(ISOPARAM_TEST_TMP) + "/distributed_mold_" + std::to_string(ranks) + ".nrrd";
+  if (rank_of() == 0) {
+    NrrdWriteOptions w;
+    w.gzip = false;
+    write_nrrd(v, path, w);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  const auto streamed = StreamedVolume::open(path);
+  McOptions opt;
+  opt.brick = 8;
+  DistributedSurface d = extract_distributed(MPI_COMM_WORLD, *streamed, 0.0, opt);
+  const IsoSurface got = gather_surface(MPI_COMM_WORLD, d, 0);
+  EXPECT_GT(streamed->stats().bytes_read, 0u);
+  if (rank_of() != 0) return;
+  const IsoSurface want = extract_isosurface(v, 0.0, opt);
+  ASSERT_GT(want.mesh.triangles.size(), 1000u);
+  EXPECT_EQ(got.tags, want.tags);
+  EXPECT_EQ(got.mesh.positions, want.mesh.positions);
+  EXPECT_EQ(got.mesh.triangles, want.mesh.triangles);
 }
 
 TEST(DistributedExtract, SlabsBalanceCrossingBricks) {
