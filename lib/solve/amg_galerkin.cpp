@@ -36,8 +36,9 @@ struct CsrRows {
 // costs).
 struct BlockedRows {
   std::int64_t rows = 0, cols = 0;
-  std::vector<int, LargeAllocator<int, true>> col_store;
-  std::vector<double, LargeAllocator<double, true>> val_store;
+  // Sized by the products' count, written in part: on small pages (PartlyWrittenVector).
+  PartlyWrittenVector<int> col_store;
+  PartlyWrittenVector<double> val_store;
   LargeVector<std::int64_t> first;      // row i's first entry
   LargeVector<int> nnz;                 // row i's entries
   std::vector<std::int64_t> block_nnz;  // prefix sums of the blocks' entries

@@ -9,10 +9,12 @@
 #include "isoparam/parameterize.hpp"
 
 #include <cmath>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
 #include "isoparam/detail/budget.hpp"
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/network.hpp"
 #include "isoparam/solver.hpp"
@@ -151,7 +153,9 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
 
   mon.report("network", 0.0);
   need(96 * nv + 24 * nt, "the 4*-network");
-  const FourStarNetwork net = build_network(surface, options.progress_hook);
+  // Held until the solver's setup is done (SolveControl::after_setup, below).
+  std::optional<FourStarNetwork> net_held(build_network(surface, options.progress_hook));
+  const FourStarNetwork& net = *net_held;
   // The checks a built network can fail, against the boundary loop found above (the full
   // validate_network re-derives every mesh edge: as long as building the network).
   const NetworkReport check =
@@ -167,8 +171,7 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
       map_boundary(mesh, loop, options.alpha, options.boundary, options.square_corners);
   mon.report("assemble", 0.0);
   need(240 * nv, "system (6)");
-  const ConvexSystem sys =
-      assemble_system(surface, net, bmap, options.alpha, options.progress_hook);
+  ConvexSystem sys = assemble_system(surface, net, bmap, options.alpha, options.progress_hook);
   need(16 * sys.unknowns() + 16 * nv, "the solution");  // x, then uv
 
   Vec2 centre{0.0, 0.0};
@@ -183,6 +186,16 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
   Parameterization out;
   SolveControl control = solve_control(options);
   control.max_bytes = detail::budget_left(options.max_bytes, held);
+  // What only the solver's setup reads goes once the multigrid is built, before its
+  // Krylov vectors are first touched: the network (41 B per vertex) and the system's
+  // neighbours and weights (48 B per unknown; the line sweeps hold their own rows). At the
+  // solve, the peak of the whole call, the 1e6 relief's RSS was 89 B per vertex lower.
+  control.after_setup = [&] {
+    net_held.reset();
+    std::vector<std::array<std::uint32_t, 4>>().swap(sys.neighbours);
+    std::vector<std::array<double, 4>>().swap(sys.weights);
+    detail::release_free_memory();  // malloc kept them (below its mapping threshold)
+  };
   out.solve = solve_system(sys, net, options.solver, x, control);
   if (out.solve.status == SolveStatus::Cancelled)
     throw Cancelled("parameterize: the " + out.solve.solver + " solve was cancelled by "

@@ -8,6 +8,10 @@
 #include <algorithm>
 #include <cstdlib>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -21,7 +25,8 @@ std::size_t round_up(std::size_t bytes) {
 
 }  // namespace
 
-void* large_allocate(std::size_t bytes) {
+void* large_allocate(std::size_t bytes, bool huge_pages) {
+  (void)huge_pages;  // (not read where there is no mapping)
   if (bytes == 0) bytes = 1;
 #if defined(__linux__)
   if (bytes >= kLargePage) {
@@ -39,7 +44,7 @@ void* large_allocate(std::size_t bytes) {
     if (end > tail) ::munmap(reinterpret_cast<void*>(tail), end - tail);
     void* p = reinterpret_cast<void*>(aligned);
 #if defined(MADV_HUGEPAGE)
-    ::madvise(p, size, MADV_HUGEPAGE);  // advice only: failure leaves 4 KiB pages
+    if (huge_pages) ::madvise(p, size, MADV_HUGEPAGE);  // advice only: failure leaves 4 KiB pages
 #endif
     return p;
   }
@@ -90,6 +95,12 @@ void large_free(void* p, std::size_t bytes) noexcept {
   }
 #endif
   ::operator delete(p);
+}
+
+void release_free_memory() noexcept {
+#if defined(__GLIBC__)
+  ::malloc_trim(0);
+#endif
 }
 
 }  // namespace isoparam::detail

@@ -44,6 +44,12 @@ struct SolveControl {
   MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
   MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
   int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;  ///< MultigridOptions's
+  /// Called once by solve_system() when the multigrid's setup is done, before its first
+  /// iteration (other solvers do not call it). From then on the solve reads neither the
+  /// network nor the system's neighbours and weights (the line sweeps hold their own rows),
+  /// so the hook may release them; parameterize() does (89 B per vertex at 1e6 vertices,
+  /// freed before the Krylov vectors are first touched).
+  std::function<void()> after_setup{};
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
 SolveControl solve_control(const ParamOptions& options);

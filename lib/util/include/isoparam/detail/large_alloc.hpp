@@ -21,8 +21,10 @@ namespace isoparam::detail {
 inline constexpr std::size_t kLargePage = std::size_t{2} << 20;
 
 /// At least `bytes` (> 0) bytes, 2 MiB aligned when at least kLargePage; throws
-/// std::bad_alloc when the memory is not there.
-void* large_allocate(std::size_t bytes);
+/// std::bad_alloc when the memory is not there. huge_pages false: a mapped block is left on
+/// small pages (for arrays sized by an upper bound and written in part: a huge page is
+/// resident whole once any byte of it is written, a small page only where written).
+void* large_allocate(std::size_t bytes, bool huge_pages = true);
 /// Frees a block of large_allocate with the same `bytes`.
 void large_free(void* p, std::size_t bytes) noexcept;
 
@@ -44,20 +46,20 @@ void populate_parallel(void* p, std::size_t bytes);
 /// std::allocator-like, on large_allocate. kDefaultInit: resize() leaves trivially
 /// constructible elements unwritten (arrays filled in parallel are then first touched by
 /// the threads that fill them, not by a serial zeroing pass; mapped blocks read as zero).
-template <class T, bool kDefaultInit = false>
+template <class T, bool kDefaultInit = false, bool kHugePages = true>
 struct LargeAllocator {
   using value_type = T;
   template <class U>
   struct rebind {
-    using other = LargeAllocator<U, kDefaultInit>;
+    using other = LargeAllocator<U, kDefaultInit, kHugePages>;
   };
   LargeAllocator() = default;
   template <class U>
-  LargeAllocator(const LargeAllocator<U, kDefaultInit>&) noexcept {}
+  LargeAllocator(const LargeAllocator<U, kDefaultInit, kHugePages>&) noexcept {}
   T* allocate(std::size_t n) {
     static_assert(alignof(T) <= alignof(std::max_align_t));
     if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_alloc();
-    return static_cast<T*>(large_allocate(n * sizeof(T)));
+    return static_cast<T*>(large_allocate(n * sizeof(T), kHugePages));
   }
   void deallocate(T* p, std::size_t n) noexcept { large_free(p, n * sizeof(T)); }
   template <class U>
@@ -72,7 +74,7 @@ struct LargeAllocator {
     ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
   }
   template <class U>
-  bool operator==(const LargeAllocator<U, kDefaultInit>&) const noexcept {
+  bool operator==(const LargeAllocator<U, kDefaultInit, kHugePages>&) const noexcept {
     return true;
   }
 };
@@ -80,5 +82,16 @@ struct LargeAllocator {
 /// A vector whose big blocks are huge-page backed (value-initialized like std::vector).
 template <class T>
 using LargeVector = std::vector<T, LargeAllocator<T>>;
+
+/// A vector sized by an upper bound and written in part (resize() writes nothing), on small
+/// pages: only the pages written become resident. The multigrid's Galerkin products write
+/// 38 % (A P) and 16 % (R A P) of their bounds at 1e6 unknowns; on huge pages all of both
+/// bounds was resident, 290 MB, the setup's peak (docs/benchmarks.md).
+template <class T>
+using PartlyWrittenVector = std::vector<T, LargeAllocator<T, true, false>>;
+
+/// Hands the heap's free pages back to the system (glibc's malloc_trim; elsewhere a no-op):
+/// for a caller that has just freed large arrays malloc kept, before it maps new ones.
+void release_free_memory() noexcept;
 
 }  // namespace isoparam::detail
