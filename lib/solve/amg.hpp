@@ -242,10 +242,10 @@ struct KrylovReport {
 /// Preconditioned BiCGSTAB on both columns at once (each its own scalars; one SpMV and
 /// one preconditioner pass serve both). Stops when ||B - AX||_F / ||B||_F <= tol.
 /// `precond` == nullptr: unpreconditioned.
-/// BiCGSTAB's seven pair vectors (s shares r's), kept by a solver so that repeated solves
+/// BiCGSTAB's six pair vectors (s shares r's, z y's), kept by a solver so that repeated solves
 /// allocate nothing (sized on first use).
 struct KrylovWorkspace {
-  RawPairs r, rhat, p, v, y, z, t;
+  RawPairs r, rhat, p, v, y, t;  // s shares r, z = M s shares y
 };
 
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,

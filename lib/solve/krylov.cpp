@@ -61,11 +61,14 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   KrylovWorkspace local;
   KrylovWorkspace& ws = workspace ? *workspace : local;
   // Every vector is written before it is read (r by the residual, rhat from r, p and v
-  // zeroed, y and z by the preconditioner, t by the product).
-  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.z, &ws.t})
+  // zeroed, y by the preconditioner, t by the product).
+  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.t})
     if (vec->size() != sz) vec->resize(sz);
-  // s = r - alpha v is kept in r (r is not read again before r = s - omega t).
-  RawPairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &z = ws.z, &t = ws.t;
+  // s = r - alpha v is kept in r (r is not read again before r = s - omega t), and z = M s
+  // in y: x takes its alpha y in the pass that forms s, so y is free when z is made (six
+  // pair vectors, not seven: 16 B per unknown).
+  RawPairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &t = ws.t;
+  RawPairs& z = ws.y;
   // Fills and copies row-parallel (they first touch fresh pages).
   auto fill_zero = [&](RawPairs& q) {
     double* d = q.data();
@@ -150,10 +153,13 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
         [&](std::int64_t i) { return std::array<double, 2>{rh[2 * i] * vp[2 * i], rh[2 * i + 1] * vp[2 * i + 1]}; });
     for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
     double* sp = r.data();  // s, in place of r
+    const double* yp = y.data();
     parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
         sp[2 * i] -= alpha[0] * vp[2 * i];
         sp[2 * i + 1] -= alpha[1] * vp[2 * i + 1];
+        x[2 * i] += alpha[0] * yp[2 * i];
+        x[2 * i + 1] += alpha[1] * yp[2 * i + 1];
       }
     });
     apply_m(r, z);
@@ -166,16 +172,16 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
                                        tp[2 * i] * tp[2 * i], tp[2 * i + 1] * tp[2 * i + 1]};
         });
     for (int c = 0; c < 2; ++c) omega[c] = tst[2 + c] != 0.0 ? tst[c] / tst[2 + c] : 0.0;
-    // x and r updated, with ||W r||^2 and rhat . r of the new r in the same pass.
+    // x (its omega z) and r updated, with ||W r||^2 and rhat . r of the new r in the same pass.
     double* rp = r.data();
-    const double *yp = y.data(), *zp = z.data();
+    const double* zp = z.data();
     const auto upd = fused_block_sums<4>(
         n,
         [&](std::int64_t i0, std::int64_t i1) {
           for (std::int64_t i = i0; i < i1; ++i)
             for (int c = 0; c < 2; ++c) {
               const std::int64_t k = 2 * i + c;
-              x[k] += alpha[c] * yp[k] + omega[c] * zp[k];
+              x[k] += omega[c] * zp[k];
               rp[k] = sp[k] - omega[c] * tp[k];  // rp == sp: in place
             }
         },

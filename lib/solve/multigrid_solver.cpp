@@ -197,7 +197,7 @@ struct MultigridSolver::Impl {
     b.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
       for (auto* v :
-           {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.z, &krylov.t})
+           {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.t})
         v->resize(2 * n);
     } else {
       gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
@@ -248,9 +248,9 @@ double MultigridSolver::bytes_per_unknown() const {
   const double mat = static_cast<double>(impl_->a.bytes()) +
                      n * 8.0 * (impl_->balance.empty() ? 1.0 : 2.0) +
                      static_cast<double>(impl_->ones.size()) * 8.0;
-  // BiCGSTAB's seven pair vectors (GCR's kept directions), plus b as pairs.
+  // BiCGSTAB's six pair vectors (GCR's kept directions), plus b as pairs.
   const double krylov_vectors =
-      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 7.0) +
+      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 6.0) +
       1.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
