@@ -5,9 +5,12 @@ find_package(Eigen3 3.3 NO_MODULE REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(TIFF REQUIRED)
-# The pictures draw through Cairo (libcairo2-dev): raster, SVG and PDF surfaces.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# The pictures (ISOPARAM_BUILD_VIZ) draw through Cairo (libcairo2-dev): raster, SVG and PDF
+# surfaces. Nothing else needs it.
+if(ISOPARAM_BUILD_VIZ)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+endif()
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 # Debian's NIFTIConfig.cmake points at /usr/lib/libznz.so.* which the package does not
 # ship (it is under the multiarch dir), so find nifticlib by hand.

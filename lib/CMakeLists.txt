@@ -4,7 +4,10 @@
 # include that runs upward does not compile. The stages' objects make one library,
 # isoparam::isoparam, which is what consumers link (static or shared). Its private
 # dependencies are exported for static consumers; nifticlib as isoparam::nifti, which the
-# package config (cmake/isoparamConfig.cmake.in) defines.
+# package config (cmake/isoparamConfig.cmake.in) defines. The pictures (viz) are the top
+# stage and optional (ISOPARAM_BUILD_VIZ): nothing below them draws, and only they need
+# Cairo. The one-include header isoparam.hpp and the generated config.hpp (which says
+# whether the pictures are built) are in lib/include, above every stage.
 set(ISOPARAM_STAGES)
 
 # isoparam_stage(NAME [STAGES lower stages...] [LIBS external targets...])
@@ -33,11 +36,10 @@ isoparam_stage(mesh     STAGES util)
 isoparam_stage(mc       STAGES volume mesh)
 isoparam_stage(network  STAGES mc)
 isoparam_stage(quality  STAGES mesh LIBS nlohmann_json::nlohmann_json)
-isoparam_stage(viz      STAGES quality LIBS PkgConfig::CAIRO PNG::PNG TIFF::TIFF ZLIB::ZLIB)
 isoparam_stage(solve    STAGES network LIBS Eigen3::Eigen)
 isoparam_stage(disks    STAGES network)
-isoparam_stage(resample STAGES solve quality viz LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)
-isoparam_stage(pipeline STAGES solve disks resample quality viz LIBS nlohmann_json::nlohmann_json)
+isoparam_stage(resample STAGES solve quality LIBS Eigen3::Eigen nlohmann_json::nlohmann_json PNG::PNG TIFF::TIFF)
+isoparam_stage(pipeline STAGES solve disks resample quality LIBS nlohmann_json::nlohmann_json)
 # The distributed flatten (docs/distributed.md), only with -DISOPARAM_MPI=ON: MPI and hypre
 # are needed by nothing else, so the one-process build never looks for them.
 if(ISOPARAM_MPI)  # MPI and hypre are found by the top-level CMakeLists.txt
@@ -48,6 +50,16 @@ if(ISOPARAM_MPI)  # MPI and hypre are found by the top-level CMakeLists.txt
   # Its header names MPI_Comm: MPI is public.
   target_link_libraries(isoparam_distributed PUBLIC MPI::MPI_CXX)
 endif()
+if(ISOPARAM_BUILD_VIZ)
+  isoparam_stage(viz    STAGES pipeline LIBS PkgConfig::CAIRO)
+  set(ISOPARAM_WITH_VIZ 1)
+  set(_cairo PkgConfig::CAIRO)
+else()
+  set(ISOPARAM_WITH_VIZ 0)
+  set(_cairo)
+endif()
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/include/isoparam/config.hpp.in
+  ${CMAKE_CURRENT_BINARY_DIR}/include/isoparam/config.hpp @ONLY)
 
 set(_objects)
 set(_includes)
@@ -59,10 +71,12 @@ endforeach()
 add_library(isoparam ${_objects})
 add_library(isoparam::isoparam ALIAS isoparam)
 target_compile_features(isoparam PUBLIC cxx_std_20)
-target_include_directories(isoparam PUBLIC ${_includes} $<INSTALL_INTERFACE:include>)
+target_include_directories(isoparam PUBLIC ${_includes}
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(isoparam
   PUBLIC TBB::tbb
-  PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF PkgConfig::CAIRO
+  PRIVATE Eigen3::Eigen ZLIB::ZLIB PNG::PNG TIFF::TIFF ${_cairo}
           nlohmann_json::nlohmann_json
           $<BUILD_INTERFACE:isoparam_nifti> $<INSTALL_INTERFACE:isoparam::nifti>
           OpenVDB::openvdb Threads::Threads)
@@ -81,6 +95,8 @@ install(TARGETS isoparam EXPORT isoparamTargets
 foreach(_s ${ISOPARAM_STAGES})
   install(DIRECTORY ${_s}/include/isoparam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
+install(FILES include/isoparam/isoparam.hpp ${CMAKE_CURRENT_BINARY_DIR}/include/isoparam/config.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/isoparam)
 install(EXPORT isoparamTargets NAMESPACE isoparam:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/isoparam)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/isoparamConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/isoparamConfig.cmake

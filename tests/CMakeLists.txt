@@ -24,6 +24,9 @@ foreach(_dir ${_stages})
   get_filename_component(_stage ${_dir} NAME)
   if(IS_DIRECTORY ${_dir} AND NOT _stage STREQUAL "distributed")  # run under mpiexec: below
     file(GLOB _srcs CONFIGURE_DEPENDS ${_dir}/*_test.cpp)
+    if(_stage STREQUAL "viz" AND NOT ISOPARAM_BUILD_VIZ)
+      set(_srcs)  # no pictures built: their tests neither (the CLI's say it refuses them)
+    endif()
     if(NOT CGAL_FOUND)
       list(FILTER _srcs EXCLUDE REGEX "/mc/self_intersection_test\\.cpp$")
     endif()
@@ -60,7 +63,10 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE
 
 # The installed package works for a consumer, static and shared: install to a prefix, build
 # tests/install/consumer against it and run it. The kind this build makes is installed from
-# it; the other is built as a library-only tree by the test itself.
+# it; the other is built as a library-only tree by the test itself, with the pictures
+# (ISOPARAM_BUILD_VIZ) the other way round, so that every run checks both settings: the
+# library builds without them, and the package then needs no Cairo and installs no
+# picture headers.
 foreach(_kind static shared)
   set(_shared OFF)
   if(_kind STREQUAL "shared")
@@ -68,12 +74,18 @@ foreach(_kind static shared)
   endif()
   if((_shared AND BUILD_SHARED_LIBS) OR (NOT _shared AND NOT BUILD_SHARED_LIBS))
     set(_build_dir ${PROJECT_BINARY_DIR})
+    set(_viz ${ISOPARAM_BUILD_VIZ})
   else()
     set(_build_dir "")
+    if(ISOPARAM_BUILD_VIZ)
+      set(_viz OFF)
+    else()
+      set(_viz ON)
+    endif()
   endif()
   add_test(NAME install.find_package_${_kind}
     COMMAND ${CMAKE_COMMAND}
-      -DBUILD_DIR=${_build_dir} -DSHARED=${_shared} -DPROJECT_DIR=${PROJECT_SOURCE_DIR}
+      -DBUILD_DIR=${_build_dir} -DSHARED=${_shared} -DVIZ=${_viz} -DPROJECT_DIR=${PROJECT_SOURCE_DIR}
       -DLIB_DIR=${PROJECT_BINARY_DIR}-${_kind}-install-check
       -DGENERATOR=${CMAKE_GENERATOR} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
       -DCXX_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -DWERROR=${ISOPARAM_WERROR}

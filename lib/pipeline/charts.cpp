@@ -1,5 +1,5 @@
 // Multi-chart output (charts.hpp): shelf packing of parameterized disks into the unit
-// square, the packed mesh and picture.
+// square, the packed mesh (its picture is in lib/viz: pictures.hpp).
 #include "isoparam/charts.hpp"
 
 #include <algorithm>
@@ -178,13 +178,6 @@ void write_charts_mesh(const PackedCharts& packed, const std::string& path, bool
   o.tags = packed.tags;
   o.uv = packed.uv;
   write_mesh(packed.mesh, path, o);
-}
-
-void write_charts_picture(const PackedCharts& packed, const std::string& path,
-                          const DomainPictureOptions& options) {
-  picture_format(path);  // a bad extension is refused before the lines are built
-  write_domain_picture(packed.mesh, packed.uv, domain_lines(packed.mesh, packed.tags), path,
-                       options);
 }
 
 }  // namespace isoparam

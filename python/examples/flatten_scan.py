@@ -18,8 +18,11 @@ def main(argv):
     disks = isoparam.flatten_disks(field, iso, components="largest")
     for chart in disks.charts:
         print(f"{chart.name}: {len(chart.positions)} vertices, {chart.flipped} flipped")
-    isoparam.write_checkerboard(disks, out + "checker.png", checks=16)  # the surface, textured
-    isoparam.write_domain_picture(disks, out + "charts.png")  # the packed charts
+    if isoparam.pictures_built:
+        isoparam.write_checkerboard(disks, out + "checker.png", checks=16)  # the surface, textured
+        isoparam.write_domain_picture(disks, out + "charts.png")  # the packed charts
+    else:
+        print("no pictures: this isoparam was built without them (ISOPARAM_BUILD_VIZ=OFF)")
     disks.write(out + "charts.obj")  # one vt per v
     return 0
 

@@ -38,6 +38,10 @@ from ._core import (
 )
 
 __version__ = _core.__version__
+#: False when isoparam was built without pictures (ISOPARAM_BUILD_VIZ=OFF): then the picture
+#: functions (write_domain_picture, write_checkerboard, write_domain_checkerboard,
+#: write_quality_histograms, AlphaSearchResult.write_plot) raise NotImplementedError.
+pictures_built = _core.pictures_built
 
 _FLAT = _core._flatten_defaults()
 _DISKS = _core._disks_defaults()

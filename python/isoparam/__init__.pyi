@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+pictures_built: bool
 
 Crop = Union[None, str, Tuple[Tuple[int, int], Tuple[int, int], Tuple[int, int]],
              Sequence[Sequence[int]]]

@@ -6,10 +6,14 @@
 
 #include "isoparam/detail/resample_json.hpp"
 #include "isoparam/distance.hpp"
+#include "isoparam/config.hpp"
 #include "isoparam/error.hpp"
+#if ISOPARAM_WITH_VIZ
+#include "isoparam/pictures.hpp"
 #include "isoparam/plot.hpp"
 #include "isoparam/render.hpp"
 #include "isoparam/render3d.hpp"
+#endif
 #include "options.hpp"
 #include "results.hpp"
 
@@ -35,12 +39,23 @@ std::string resample_report(const TriMesh& mesh, const ResampledGrid& grid,
   return j.dump();
 }
 
+#if ISOPARAM_WITH_VIZ
 CheckerStyle checker(std::uint32_t checks) {
   CheckerStyle s;
   s.checks = checks;
   s.validate();
   return s;
 }
+#else
+/// A picture asked of a module built without the pictures (ISOPARAM_BUILD_VIZ=OFF).
+[[noreturn]] void no_pictures(const std::string& what) {
+  PyErr_SetString(PyExc_NotImplementedError,
+                  (what + ": this isoparam was built without pictures (ISOPARAM_BUILD_VIZ=OFF); "
+                          "rebuild with -DISOPARAM_BUILD_VIZ=ON (needs libcairo2-dev)")
+                      .c_str());
+  throw py::error_already_set();
+}
+#endif
 
 template <class F>
 void run_plain(F&& f) {
@@ -214,6 +229,7 @@ void bind_analysis(py::module_& m) {
       .def(
           "write_plot",
           [](const PyAlphaSearch& a, const std::string& path) {
+#if ISOPARAM_WITH_VIZ
             run_plain([&] {
               if (lower_ext(path) == ".png")
                 write_alpha_plot_png(*a.result, path);
@@ -222,6 +238,10 @@ void bind_analysis(py::module_& m) {
               else
                 throw InvalidInput("write_plot: '" + path + "' must end in .svg or .png");
             });
+#else
+            (void)a;
+            no_pictures("write_plot('" + path + "')");
+#endif
           },
           py::arg("path"), "The curve (alpha against the objective) as .svg or .png.");
 
@@ -269,6 +289,7 @@ void bind_analysis(py::module_& m) {
     });
   });
 
+#if ISOPARAM_WITH_VIZ
   m.def("_write_domain_picture",
         [](const py::object& src, const py::object& tri, const py::object& uv,
            const std::string& path, std::uint32_t size, bool triangulation, bool lines) {
@@ -338,6 +359,11 @@ void bind_analysis(py::module_& m) {
       return write_quality_histograms(quality(*v.mesh, v.uv), prefix, png);
     });
   });
+#else
+  for (const char* name : {"_write_domain_picture", "_write_checkerboard",
+                           "_write_domain_checkerboard", "_write_quality_histograms"})
+    m.def(name, [name](const py::args&) { no_pictures(std::string(name).substr(1)); });
+#endif
 }
 
 }  // namespace isoparam::python

@@ -2,6 +2,7 @@
 // The public names, signatures and defaults are in python/isoparam/__init__.py.
 #include "common.hpp"
 #include "isoparam/alpha_search.hpp"
+#include "isoparam/config.hpp"
 #include "isoparam/error.hpp"
 
 namespace isoparam::python {
@@ -28,6 +29,9 @@ PyObject* new_exception(py::module_& m, const char* name, py::tuple bases, const
 PYBIND11_MODULE(_core, m) {
   m.doc() = "isoparam's C++ core (use the package isoparam).";
   m.attr("__version__") = ISOPARAM_VERSION;
+  // Whether the pictures (write_domain_picture, write_checkerboard, AlphaSearch.write_plot,
+  // ...) are built; without them those raise NotImplementedError.
+  m.attr("pictures_built") = static_cast<bool>(ISOPARAM_WITH_VIZ);
 
   py::handle base(PyExc_Exception);
   PyObject* error =

@@ -148,12 +148,22 @@ def test_quality_resample_alpha_and_pictures(scratch):
                               max_evaluations=8)
     assert 0.0 <= a.best_alpha <= 1.0 and len(a.alphas) == len(a.objectives) <= 8
     assert a.report["objective"] == "stretch"
-    a.write_plot(str(scratch / "alpha.svg"))
-    isoparam.write_domain_picture(r, scratch / "d.svg")
-    isoparam.write_domain_picture(r, scratch / "d.png")
-    isoparam.write_checkerboard(r, scratch / "c.png")
-    isoparam.write_domain_checkerboard(r, scratch / "dc.png")
-    paths = isoparam.write_quality_histograms(r, scratch / "h")
+    pictures = [
+        lambda: a.write_plot(str(scratch / "alpha.svg")),
+        lambda: isoparam.write_domain_picture(r, scratch / "d.svg"),
+        lambda: isoparam.write_domain_picture(r, scratch / "d.png"),
+        lambda: isoparam.write_checkerboard(r, scratch / "c.png"),
+        lambda: isoparam.write_domain_checkerboard(r, scratch / "dc.png"),
+        lambda: isoparam.write_quality_histograms(r, scratch / "h"),
+    ]
+    if not isoparam.pictures_built:  # built with ISOPARAM_BUILD_VIZ=OFF: each says so
+        for draw in pictures:
+            with pytest.raises(NotImplementedError, match="ISOPARAM_BUILD_VIZ"):
+                draw()
+        assert not any(scratch.glob("*.png")) and not any(scratch.glob("*.svg"))
+        return
+    for draw in pictures:
+        paths = draw()
     for p in ["d.png", "c.png", "dc.png"]:
         assert (scratch / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p
     for p in ["d.svg", "alpha.svg", *paths]:
@@ -172,6 +182,9 @@ def test_example_script_on_the_skull(tmp_path):
     assert p.returncode == 0, p.stderr
     assert "component 0" in p.stdout
     for name in ("s_checker.png", "s_charts.png"):
-        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+        if isoparam.pictures_built:
+            assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+        else:
+            assert not (tmp_path / name).exists() and "no pictures" in p.stdout
     v, vt, f = __import__("conftest").read_obj(tmp_path / "s_charts.obj")
     assert len(v) == len(vt) > 1000

@@ -107,8 +107,9 @@ def test_write_matches_cli_obj_bytes(cli, scratch):
 def test_resample_equals_cli(cli, scratch):
     r = isoparam.flatten(isoparam.synthetic.example1())
     r.write(str(scratch / "e.obj"))
+    render = ["--render", scratch / "cli_render.png"] if isoparam.pictures_built else []
     cli("resample", scratch / "e.obj", "--grid", "24x30", "-o", scratch / "g.obj", "--report",
-        scratch / "g.json", "--render", scratch / "cli_render.png")
+        scratch / "g.json", *render)
     g = isoparam.resample(r, rows=24, cols=30)
     gv, gvt, gf = read_obj(scratch / "g.obj")
     inside = g.inside.reshape(-1)
@@ -120,5 +121,6 @@ def test_resample_equals_cli(cli, scratch):
               "degenerate_uv_triangles", "multiply_covered", "hausdorff", "rms", "bbox_diagonal"):
         assert g.report[k] == report[k], k
     assert strip_times(g.report["distance"]) == strip_times(report["distance"])
-    isoparam.write_checkerboard(r, scratch / "py_render.png", checks=12)
-    assert (scratch / "py_render.png").read_bytes() == (scratch / "cli_render.png").read_bytes()
+    if isoparam.pictures_built:
+        isoparam.write_checkerboard(r, scratch / "py_render.png", checks=12)
+        assert (scratch / "py_render.png").read_bytes() == (scratch / "cli_render.png").read_bytes()

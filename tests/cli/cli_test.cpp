@@ -15,8 +15,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "isoparam/config.hpp"
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "isoparam/resample.hpp"
@@ -429,7 +431,8 @@ namespace {
 // `flatten` with no input: Example 1 to example1.obj with one vt per v in the unit disk, the
 // report's contract keys, --resample's grid and distances, and the exit status for non-disks.
 TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
-  const Result r = run("flatten --report r.json --svg d.svg --resample 30x30");
+  const Result r = run("flatten --report r.json" +
+                       std::string(ISOPARAM_WITH_VIZ ? " --svg d.svg" : "") + " --resample 30x30");
   ASSERT_EQ(r.status, 0) << r.err;
   const MeshWithUv m = read_mesh(path("example1.obj").string());
   ASSERT_GT(m.mesh.num_vertices(), 1000u);
@@ -444,7 +447,7 @@ TEST_F(CliTest, FlattenWithoutInputWritesExample1WithUvReportAndGrid) {
   EXPECT_GT(j["resample"]["hausdorff"].get<double>(), 0.0);
   EXPECT_LT(j["resample"]["rms"].get<double>(), j["resample"]["hausdorff"].get<double>());
   EXPECT_TRUE(fs::exists(path("example1_grid.obj")));
-  EXPECT_TRUE(fs::exists(path("d.svg")));
+  EXPECT_EQ(fs::exists(path("d.svg")), ISOPARAM_WITH_VIZ != 0);
   expect_usage_error("flatten synthetic:sphere:32 -o s.obj", "not a disk");
   // The library's message names FlattenOptions::crop; the CLI says its flag instead.
   expect_usage_error("flatten synthetic:sphere:32 -o s.obj", "--crop x0:x1,y0:y1,z0:z1");
@@ -524,6 +527,7 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
                      "--multigrid-fine-pre");
 }
 
+#if ISOPARAM_WITH_VIZ
 // `--png` draws the parameter domain: a picture with the disk's lines on a background, the
 // same run's OBJ unchanged by asking for it; a path of another kind is bad usage.
 TEST_F(CliTest, FlattenPngDrawsTheParameterDomain) {
@@ -543,16 +547,18 @@ TEST_F(CliTest, FlattenPngDrawsTheParameterDomain) {
   expect_usage_error("flatten -o e.obj --png d.jpg", "--png");
   expect_usage_error("flatten synthetic:sphere:24 --disks auto -o s.obj --png s.png", "--picture");
 }
+#endif
 
 // `resample` on a flattened Example 1: grid point (r, c) is vertex r * M + c with its (u, v)
 // on the regular grid of the uv bounding box, the same grid as the library's resample(); the
 // report counts inside and outside points and gives the distance to the input; the pictures
-// and the geometry image are written.
+// and the geometry image are written (the pictures where they are built: ISOPARAM_BUILD_VIZ).
 TEST_F(CliTest, ResampleWritesTheGridItsReportAndPictures) {
   ASSERT_EQ(run("flatten -o e.obj").status, 0);
-  const Result r = run(
-      "resample e.obj --grid 20x30 -o g.obj --report g.json --render s.png --render-grid gs.png "
-      "--domain-picture dp.png --image gi.tiff --preview gi.png --points p.txt");
+  const std::string pictures =
+      ISOPARAM_WITH_VIZ ? " --render s.png --render-grid gs.png --domain-picture dp.png" : "";
+  const Result r = run("resample e.obj --grid 20x30 -o g.obj --report g.json" + pictures +
+                       " --image gi.tiff --preview gi.png --points p.txt");
   ASSERT_EQ(r.status, 0) << r.err;
   const MeshWithUv in = read_mesh(path("e.obj").string());
   const MeshWithUv g = read_mesh(path("g.obj").string());
@@ -578,9 +584,13 @@ TEST_F(CliTest, ResampleWritesTheGridItsReportAndPictures) {
   EXPECT_GT(lib.outside_count, 0u);  // the unit disk leaves its bounding box's corners
   EXPECT_GT(j["hausdorff"].get<double>(), 0.0);
   EXPECT_LE(j["rms"].get<double>(), j["hausdorff"].get<double>());
-  for (const char* k : {"grid", "render", "render_grid", "domain_picture", "image", "preview", "points"})
+  for (const char* k : {"grid", "image", "preview", "points"})
     EXPECT_TRUE(j["outputs"].contains(k)) << k;
-  for (const char* png : {"s.png", "gs.png", "dp.png", "gi.png"}) {
+  for (const char* k : {"render", "render_grid", "domain_picture"})
+    EXPECT_EQ(j["outputs"].contains(k), ISOPARAM_WITH_VIZ != 0) << k;
+  std::vector<std::string> pngs{"gi.png"};
+  if (ISOPARAM_WITH_VIZ) pngs.insert(pngs.end(), {"s.png", "gs.png", "dp.png"});
+  for (const std::string& png : pngs) {
     const Picture pic = read_png(path(png));
     EXPECT_GE(pic.width, 16u) << png;
     EXPECT_GE(pic.colours(), 3u) << png;
@@ -597,10 +607,11 @@ TEST_F(CliTest, ResampleWritesTheGridItsReportAndPictures) {
 
 // `--disks auto` on a closed sphere: cut at its middle plane into two disks, both
 // parameterized and packed into one OBJ with a vt per v inside the unit square; the report
-// lists the charts and the cut; `--picture` draws the packed domain.
+// lists the charts and the cut; `--picture` draws the packed domain (where the pictures are
+// built).
 TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
-  const Result r =
-      run("flatten synthetic:sphere:24 --disks auto -o c.obj --report c.json --picture c.png");
+  const Result r = run("flatten synthetic:sphere:24 --disks auto -o c.obj --report c.json" +
+                       std::string(ISOPARAM_WITH_VIZ ? " --picture c.png" : ""));
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(read_text(path("c.json")));
   ASSERT_EQ(j["charts"].size(), 2u);
@@ -631,6 +642,7 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
     EXPECT_GE(uv[1], 0.0);
     EXPECT_LE(uv[1], 1.0);
   }
+#if ISOPARAM_WITH_VIZ
   const Picture pic = read_png(path("c.png"));
   ASSERT_GE(pic.width, 64u) << "not a PNG";
   EXPECT_GE(pic.colours(), 3u);
@@ -639,6 +651,7 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
   const std::string svg = read_text(path("c.svg"));
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_EQ(read_text(path("c2.obj")), read_text(path("c.obj")));
+#endif
   expect_usage_error("flatten synthetic:sphere:24 --disks manual -o c.obj", "--disks");
   expect_usage_error("flatten synthetic:sphere:24 --disks auto -o c.obj --chart-vertices 10",
                      "--chart-vertices");
@@ -650,6 +663,7 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
 namespace isoparam {
 namespace {
 
+#if ISOPARAM_WITH_VIZ
 // The domain picture options: --svg, --png and --pdf draw the same picture in three files
 // (the SVG's viewBox and the PNG's size are the default 1024 pixels; the PDF is one page);
 // --picture draws the packed charts of --disks auto by its extension; a picture path with
@@ -687,6 +701,32 @@ TEST_F(CliTest, FlattenDrawsTheDomainAsSvgPngAndPdf) {
   EXPECT_EQ(read_text(path("c.pdf")).rfind("%PDF-", 0), 0u);
   expect_usage_error("flatten synthetic:sphere:24 --disks auto -o c.obj --pdf c.pdf", "--picture");
 }
+#else
+// Built without the pictures (ISOPARAM_BUILD_VIZ=OFF): every picture option is refused with
+// exit status 3 and one line naming the option and the build setting, before anything is
+// read or written (not even the mesh of -o).
+TEST_F(CliTest, PictureOptionsSayThePicturesWereNotBuilt) {
+  ASSERT_EQ(run("flatten -o e.obj").status, 0);
+  const std::pair<std::string, std::string> runs[] = {
+      {"flatten -o x.obj --svg d.svg", "--svg"},
+      {"flatten -o x.obj --png d.png", "--png"},
+      {"flatten -o x.obj --pdf d.pdf", "--pdf"},
+      {"flatten synthetic:sphere:24 --disks auto -o x.obj --picture c.png", "--picture"},
+      {"resample e.obj -o x.obj --render s.png", "--render"},
+      {"resample e.obj -o x.obj --render-grid gs.png", "--render-grid"},
+      {"resample e.obj -o x.obj --domain-picture dp.png", "--domain-picture"}};
+  for (const auto& [args, flag] : runs) {
+    const Result r = run(args);
+    EXPECT_EQ(r.status, 3) << args << "\nstderr: " << r.err;
+    EXPECT_TRUE(r.out.empty()) << args << "\nstdout: " << r.out;
+    EXPECT_EQ(r.err.rfind("isoparam: error: ", 0), 0u) << args << "\nstderr: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args;
+    EXPECT_NE(r.err.find(flag + " "), std::string::npos) << flag << "\nstderr: " << r.err;
+    EXPECT_NE(r.err.find("-DISOPARAM_BUILD_VIZ=ON"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(path("x.obj"))) << args;
+  }
+}
+#endif
 
 }  // namespace
 }  // namespace isoparam

@@ -78,17 +78,12 @@ TEST(FlattenDisks, SphereIsCutInTwoAutomatically) {
   }
   EXPECT_GE(j["steps"].size(), 4u);
   EXPECT_EQ(j["totals"]["charts"], 2);
-  // Outputs: one OBJ (one vt per v), the picture in both forms.
+  // Outputs: one OBJ (one vt per v); the picture: tests/viz/pictures_test.cpp.
   write_charts_mesh(r.packed, tmp("sphere.obj"));
   const MeshWithUv back = read_mesh(tmp("sphere.obj"));
   EXPECT_EQ(back.mesh.num_vertices(), r.packed.mesh.num_vertices());
   ASSERT_EQ(back.uv.size(), back.mesh.num_vertices());
   for (std::size_t v = 0; v < back.uv.size(); ++v) EXPECT_EQ(back.uv[v], r.packed.uv[v]);
-  write_charts_picture(r.packed, tmp("sphere.svg"));
-  write_charts_picture(r.packed, tmp("sphere.png"));
-  EXPECT_GT(std::filesystem::file_size(tmp("sphere.svg")), 1000u);
-  EXPECT_GT(std::filesystem::file_size(tmp("sphere.png")), 1000u);
-  EXPECT_THROW(write_charts_picture(r.packed, tmp("sphere.bmp")), InvalidInput);
 }
 
 TEST(FlattenDisks, ExplicitPlaneAndTorusHandle) {

@@ -9,7 +9,11 @@
 
 #include "common.hpp"
 #include "isoparam/atomic_file.hpp"
+#include "isoparam/config.hpp"
 #include "isoparam/error.hpp"
+#if ISOPARAM_WITH_VIZ
+#include "isoparam/pictures.hpp"
+#endif
 
 namespace isoparam::cli {
 
@@ -150,6 +154,7 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
   double write_seconds = 0;
   const Stopwatch tw;
   if (!mesh_path.empty()) write_charts_mesh(r.packed, mesh_path);
+#if ISOPARAM_WITH_VIZ
   if (!cli.picture.empty()) {
     // Dense meshes: the network lines alone, thinner, on a larger canvas (the triangulation
     // would cover the picture).
@@ -162,6 +167,9 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
     }
     write_charts_picture(r.packed, cli.picture, po);
   }
+#else
+  require_pictures("flatten", "--picture", cli.picture);  // checked before the chain too
+#endif
   if (!report_path.empty()) {
     write_file_atomically(report_path, r.report_json() + "\n", "report");
   }

@@ -20,7 +20,10 @@
 #include "isoparam/flatten.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "isoparam/distance.hpp"
+#include "isoparam/config.hpp"
+#if ISOPARAM_WITH_VIZ
 #include "isoparam/render.hpp"
+#endif
 #include "isoparam/resample.hpp"
 #include "isoparam/solver.hpp"
 #ifdef ISOPARAM_MPI
@@ -106,6 +109,10 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
   if (!a.svg.empty()) check_extension(a.svg, {".svg"}, "flatten: --svg path");
   if (!a.png.empty()) check_extension(a.png, {".png"}, "flatten: --png path");
   if (!a.pdf.empty()) check_extension(a.pdf, {".pdf"}, "flatten: --pdf path");
+  require_pictures("flatten", "--svg", a.svg);
+  require_pictures("flatten", "--png", a.png);
+  require_pictures("flatten", "--pdf", a.pdf);
+  require_pictures("flatten", "--picture", a.disk.picture);
 
   const ThreadLimit limit(a.threads);
   const std::uint64_t budget = a.max_bytes.empty() ? 0 : parse_bytes(a.max_bytes, "--max-bytes");
@@ -210,12 +217,14 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
   w.uv = res.uv;
   if (ext == ".ply") w.tags = res.surface.tags;
   write_mesh(res.surface.mesh, output, w);
+#if ISOPARAM_WITH_VIZ
   if (!a.svg.empty() || !a.png.empty() || !a.pdf.empty()) {
     const DomainLines lines = domain_lines(res.surface.mesh, res.surface.tags);
     if (!a.svg.empty()) write_domain_svg(res.surface.mesh, res.uv, lines, a.svg);
     if (!a.png.empty()) write_domain_png(res.surface.mesh, res.uv, lines, a.png);
     if (!a.pdf.empty()) write_domain_pdf(res.surface.mesh, res.uv, lines, a.pdf);
   }
+#endif
   std::string report = res.report_json();
 #ifdef ISOPARAM_MPI
   if (distributed) {

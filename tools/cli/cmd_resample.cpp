@@ -21,7 +21,10 @@
 #include "isoparam/atomic_file.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
+#include "isoparam/config.hpp"
+#if ISOPARAM_WITH_VIZ
 #include "isoparam/render3d.hpp"
+#endif
 #include "isoparam/resample.hpp"
 
 namespace isoparam::cli {
@@ -53,6 +56,9 @@ int run_resample(const ResampleArgs& a) {
   if (!a.preview.empty()) check_extension(a.preview, {".png"}, "resample: --preview");
   for (const std::string* p : {&a.render, &a.render_grid, &a.domain_picture})
     if (!p->empty()) check_extension(*p, {".png"}, "resample: picture");
+  require_pictures("resample", "--render", a.render);
+  require_pictures("resample", "--render-grid", a.render_grid);
+  require_pictures("resample", "--domain-picture", a.domain_picture);
   if (!a.report.empty()) check_extension(a.report, {".json"}, "resample: --report");
   const auto [rows, cols] = parse_grid_size(a.grid, "resample: --grid", true);
   ResampleOptions ro;
@@ -103,6 +109,7 @@ int run_resample(const ResampleArgs& a) {
 
   const TriMesh gm = quads > 0 ? grid_mesh(grid) : TriMesh{};
   const Stopwatch t_pictures;
+#if ISOPARAM_WITH_VIZ
   CheckerStyle style;
   style.checks = a.checks;
   style.validate();
@@ -126,6 +133,7 @@ int run_resample(const ResampleArgs& a) {
     write_domain_checker_png(in.mesh, in.uv, a.domain_picture, dc);
     outputs["domain_picture"] = a.domain_picture;
   }
+#endif
   const double picture_seconds = t_pictures.seconds();
 
   std::optional<DistanceReport> dist;

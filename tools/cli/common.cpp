@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "isoparam/config.hpp"
 #include "isoparam/error.hpp"
 #include "signals.hpp"
 #include "isoparam/streamed_volume.hpp"
@@ -412,6 +413,17 @@ std::string cli_terms(std::string text) {
   return text;
 }
 
+bool pictures_built() { return ISOPARAM_WITH_VIZ != 0; }
+
+void require_pictures(const std::string& command, const std::string& flag,
+                      const std::string& path) {
+  if (path.empty() || pictures_built()) return;
+  throw PicturesNotBuilt(command + ": " + flag + " " + path +
+                         " asks for a picture, and this isoparam was built without pictures "
+                         "(ISOPARAM_BUILD_VIZ=OFF); leave out " + flag +
+                         ", or rebuild with -DISOPARAM_BUILD_VIZ=ON (needs libcairo2-dev)");
+}
+
 int report_error(const std::exception_ptr& error) {
   int status = kExitFailure;
   std::string what;
@@ -422,6 +434,9 @@ int report_error(const std::exception_ptr& error) {
     what = e.what();
   } catch (const UsageError& e) {
     status = kExitUsage;
+    what = e.what();
+  } catch (const PicturesNotBuilt& e) {
+    status = kExitNoPictures;
     what = e.what();
   } catch (const InvalidInput& e) {
     status = kExitUsage;

@@ -28,10 +28,25 @@ class UsageError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+/// A picture asked of an isoparam built without the pictures (ISOPARAM_BUILD_VIZ=OFF):
+/// exit status 3.
+class PicturesNotBuilt : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Exit statuses (a stable contract for scripts).
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;  ///< I/O and other failures
-inline constexpr int kExitUsage = 2;    ///< bad usage or bad input
+inline constexpr int kExitFailure = 1;     ///< I/O and other failures
+inline constexpr int kExitUsage = 2;       ///< bad usage or bad input
+inline constexpr int kExitNoPictures = 3;  ///< a picture option, and no pictures built
+
+/// Whether this build draws pictures (lib/viz; isoparam/config.hpp).
+bool pictures_built();
+/// Throws PicturesNotBuilt naming `command` and `flag` if `path` is not empty and this build
+/// has no pictures; called before any work, so nothing is read or written.
+void require_pictures(const std::string& command, const std::string& flag,
+                      const std::string& path);
 
 /// A subcommand: its parser (owned by the parent app) and what to run once parsing is done.
 struct Subcommand {

@@ -1,12 +1,14 @@
 // isoparam: the command-line program. Each subcommand lives in its own file (cmd_*.cpp)
 // and registers itself on the root parser; this file parses, dispatches and maps errors
-// to exit statuses (0 success, 2 bad usage or bad input, 1 other failures).
+// to exit statuses (0 success, 2 bad usage or bad input, 1 other failures, 3 a picture
+// asked of a build without pictures).
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
 #include <vector>
 
 #include "common.hpp"
+#include "isoparam/config.hpp"
 #include "mpi_session.hpp"
 #include "signals.hpp"
 
@@ -25,10 +27,15 @@ int main(int argc, char** argv) {
       "cubes whose vertices lie on lattice edges, and their parameterization by Nielson, Lee & "
       "Zhang 2004, 'Lifting curve parameterization methods to isosurfaces'."};
   app.name("isoparam");
+#if ISOPARAM_WITH_VIZ
   app.set_version_flag("--version", "isoparam " ISOPARAM_VERSION);
+#else
+  app.set_version_flag("--version", "isoparam " ISOPARAM_VERSION " (built without pictures)");
+#endif
   app.require_subcommand(1);
   app.footer(
       "Exit status: 0 success, 2 bad usage or bad input, 1 other failures (I/O, ...),\n"
+      "3 a picture option in a build without pictures (ISOPARAM_BUILD_VIZ=OFF),\n"
       "130 / 143 interrupted by SIGINT / SIGTERM (outputs are complete or left as they were).\n"
       "Errors are one line on stderr: 'isoparam: error: <what and where>'.\n"
       "Run 'isoparam COMMAND --help' for a command's options.\n\n" +

@@ -3,12 +3,17 @@
 // hand), reads each back (read_field() for the first three, read_raw() for raw), checks the
 // values, flattens the disk and resamples it. Linking read_field() pulls in every private
 // dependency of the library (nifticlib, OpenVDB, zlib), so a package that does not export
-// them fails here, static or shared.
+// them fails here, static or shared. With the pictures (isoparam/config.hpp) it also draws
+// the parameter domain, which links Cairo through the package.
+#include <isoparam/config.hpp>
 #include <isoparam/error.hpp>
 #include <isoparam/flatten.hpp>
 #include <isoparam/resample.hpp>
 #include <isoparam/synthetic.hpp>
 #include <isoparam/volume_io.hpp>
+#if ISOPARAM_WITH_VIZ
+#include <isoparam/render.hpp>
+#endif
 
 #include <cstdint>
 #include <cstdio>
@@ -134,5 +139,15 @@ int main(int argc, char** argv) {
               r.surface.mesh.num_vertices(), r.solve.solver.c_str(),
               static_cast<long long>(r.solve.iterations),
               static_cast<unsigned long long>(g.inside_count), ro.rows * ro.cols);
+#if ISOPARAM_WITH_VIZ
+  const std::string picture = (dir / "example1_domain.png").string();
+  write_domain_picture(r.surface.mesh, r.uv, domain_lines(r.surface.mesh, r.surface.tags),
+                       picture);
+  if (!fs::exists(picture) || fs::file_size(picture) < 1000)
+    return fail("the domain picture was not written");
+  std::printf("consumer: drew %s\n", picture.c_str());
+#else
+  std::printf("consumer: no pictures in this package (ISOPARAM_BUILD_VIZ=OFF)\n");
+#endif
   return 0;
 }

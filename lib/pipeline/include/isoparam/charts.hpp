@@ -23,7 +23,6 @@
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/parameterize.hpp"
 #include "isoparam/quality.hpp"
-#include "isoparam/render.hpp"
 #include "isoparam/shroud.hpp"
 #include "isoparam/topology.hpp"
 #include "isoparam/volume.hpp"
@@ -91,11 +90,6 @@ PackedCharts pack_charts(std::span<const Chart> charts, const PackOptions& optio
 
 /// The packed mesh as OBJ (v, one vt per v, f) or PLY (with tags and uv), by extension.
 void write_charts_mesh(const PackedCharts& packed, const std::string& path, bool binary_ply = true);
-
-/// The packed domain as a picture (.svg, .png or .pdf by extension): each chart's
-/// triangulation, 4*-network lines and flipped triangles, as write_domain_picture() draws them.
-void write_charts_picture(const PackedCharts& packed, const std::string& path,
-                          const DomainPictureOptions& options = {});
 
 /// A step of the chain, for the report.
 struct DisksStep {

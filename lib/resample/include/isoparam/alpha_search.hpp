@@ -22,7 +22,6 @@
 #include "isoparam/distance.hpp"
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/parameterize.hpp"
-#include "isoparam/plot.hpp"
 #include "isoparam/quality.hpp"
 #include "isoparam/resample.hpp"
 
@@ -77,14 +76,6 @@ AlphaSearchResult search_alpha(const AlphaObjective& objective,
 /// {objective, interval: [lo, hi], best: {alpha, objective}, evaluations, converged,
 ///  bracket: [lo, hi], seconds, curve: [{alpha, objective[, error]}...]}; NaN as null.
 std::string to_json(const AlphaSearchResult& result);
-
-/// The curve as a plot (alpha against objective, points and a line, the best alpha marked).
-/// Empty title / labels are filled in ("alpha", the objective's name).
-void write_alpha_plot_svg(const AlphaSearchResult& result, const std::string& path,
-                          const PlotOptions& options = {});
-RgbImage render_alpha_plot(const AlphaSearchResult& result, const PlotOptions& options = {});
-void write_alpha_plot_png(const AlphaSearchResult& result, const std::string& path,
-                          const PlotOptions& options = {});
 
 // ---- Objectives built from the library's stages ----------------------------------------
 

@@ -1,5 +1,8 @@
 #pragma once
-// File and PNG output shared by the resampling and picture writers.
+// Whole-file and PNG output of plain rasters (no drawing): the geometry image's preview and
+// grid files here, and every raster of the pictures stage (lib/viz) above. It sits in
+// resample, the one stage below the pictures that writes rasters, so that the library
+// without pictures (ISOPARAM_BUILD_VIZ=OFF) needs libpng and libtiff but not Cairo.
 #include <cstdint>
 #include <span>
 #include <string>
