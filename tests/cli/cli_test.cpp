@@ -25,6 +25,7 @@
 #include "isoparam/synthetic.hpp"
 #include "isoparam/topology.hpp"
 #include "isoparam/volume_io.hpp"
+#include "temp_files.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -37,12 +38,7 @@ struct Result {
   std::string out, err;
 };
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using testing::read_text;
 
 std::string quote(const std::string& s) {
   std::string q = "'";

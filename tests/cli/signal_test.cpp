@@ -24,12 +24,7 @@ namespace fs = std::filesystem;
 namespace isoparam {
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using testing::read_text;
 
 class CliSignalTest : public ::testing::Test {
  protected:

@@ -15,40 +15,29 @@
 #include "isoparam/synthetic.hpp"
 #include "isoparam/volume_io.hpp"
 #include "mc_reference.hpp"
+#include "same_surface.hpp"
 
 namespace isoparam {
 namespace {
 
 std::string shared_file(const char* name) { return std::string(ISOPARAM_SHARED_DATA) + "/" + name; }
 
+using testing::extract_on_threads;
+
+// Bit for bit, and the same lattice work (edge vertices, cells, bricks) as the reference.
 void expect_same(const IsoSurface& a, const IsoSurface& b, const std::string& what) {
-  ASSERT_EQ(a.mesh.num_vertices(), b.mesh.num_vertices()) << what;
-  ASSERT_EQ(a.mesh.num_triangles(), b.mesh.num_triangles()) << what;
-  for (std::size_t v = 0; v < a.mesh.num_vertices(); ++v) {
-    ASSERT_EQ(a.mesh.positions[v], b.mesh.positions[v]) << what << ": vertex " << v;
-    ASSERT_EQ(a.tags[v], b.tags[v]) << what << ": tag " << v;
-  }
-  ASSERT_EQ(a.mesh.triangles, b.mesh.triangles) << what;
+  testing::expect_same_surface(a, b, what);
+  if (::testing::Test::HasFatalFailure()) return;
   EXPECT_EQ(a.stats.edge_vertices, b.stats.edge_vertices) << what;
-  EXPECT_EQ(a.stats.cell_vertices, b.stats.cell_vertices) << what;
-  EXPECT_EQ(a.stats.active_cells, b.stats.active_cells) << what;
-  EXPECT_EQ(a.stats.ambiguous_faces, b.stats.ambiguous_faces) << what;
   EXPECT_EQ(a.stats.cells, b.stats.cells) << what;
   EXPECT_EQ(a.stats.bricks, b.stats.bricks) << what;
-}
-
-IsoSurface on_threads(int threads, const ScalarField& f, double tau, const McOptions& o) {
-  tbb::task_arena arena(threads);
-  IsoSurface s;
-  arena.execute([&] { s = extract_isosurface(f, tau, o); });
-  return s;
 }
 
 // The reference, then the rewrite on 1, 2 and 4 threads, and with a summary.
 void check_field(const ScalarField& f, double tau, const McOptions& o, const std::string& what) {
   const IsoSurface ref = testing::reference::extract_isosurface(f, tau, o);
   for (int threads : {1, 2, 4})
-    expect_same(on_threads(threads, f, tau, o), ref, what + ", " + std::to_string(threads) + " threads");
+    expect_same(extract_on_threads(threads, f, tau, o), ref, what + ", " + std::to_string(threads) + " threads");
   const BrickSummary summary = BrickSummary::of(f, o);
   expect_same(extract_isosurface(f, tau, summary, o), ref, what + ", with a brick summary");
 }

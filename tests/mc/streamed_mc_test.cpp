@@ -16,6 +16,7 @@
 #include "isoparam/volume_io.hpp"
 #include "volume/io_test_util.hpp"
 #include "volume/stream_files.hpp"
+#include "same_surface.hpp"
 
 namespace isoparam {
 namespace {
@@ -25,25 +26,11 @@ namespace fs = std::filesystem;
 
 std::string tmp(const std::string& name) { return testing::io_tmp_path("streamed_mc", name); }
 
+using testing::extract_on_threads;
+
 void expect_same(const IsoSurface& a, const IsoSurface& b, const std::string& what) {
   ASSERT_GT(b.mesh.num_triangles(), 0u) << what << ": the test needs a surface";
-  ASSERT_EQ(a.mesh.num_vertices(), b.mesh.num_vertices()) << what;
-  ASSERT_EQ(a.mesh.num_triangles(), b.mesh.num_triangles()) << what;
-  for (std::size_t v = 0; v < a.mesh.num_vertices(); ++v) {
-    ASSERT_EQ(a.mesh.positions[v], b.mesh.positions[v]) << what << ": vertex " << v;
-    ASSERT_EQ(a.tags[v], b.tags[v]) << what << ": tag " << v;
-  }
-  ASSERT_EQ(a.mesh.triangles, b.mesh.triangles) << what;
-  EXPECT_EQ(a.stats.active_cells, b.stats.active_cells) << what;
-  EXPECT_EQ(a.stats.ambiguous_faces, b.stats.ambiguous_faces) << what;
-  EXPECT_EQ(a.stats.cell_vertices, b.stats.cell_vertices) << what;
-}
-
-IsoSurface on_threads(int threads, const ScalarField& f, double tau, const McOptions& o) {
-  tbb::task_arena arena(threads);
-  IsoSurface s;
-  arena.execute([&] { s = extract_isosurface(f, tau, o); });
-  return s;
+  testing::expect_same_surface(a, b, what);
 }
 
 /// The streamed field's surface on 1 and 2 threads, and with a summary, equals the
@@ -52,7 +39,7 @@ void check(const StreamedVolume& s, const Volume& v, double tau, const McOptions
            const std::string& what) {
   const IsoSurface ref = extract_isosurface(v, tau, o);
   for (int threads : {1, 2})
-    expect_same(on_threads(threads, s, tau, o), ref,
+    expect_same(extract_on_threads(threads, s, tau, o), ref,
                 what + ", " + std::to_string(threads) + " threads");
   expect_same(extract_isosurface(s, tau, BrickSummary::of(s, o), o), ref,
               what + ", with a summary");
@@ -173,14 +160,14 @@ TEST(StreamedMc, SameSurfaceOnTheRealVolumes) {
     StreamOptions so;
     so.cache_bytes = 8 << 20;
     const auto s = StreamedVolume::open(raw, so);
-    const IsoSurface ref = on_threads(2, v, c.iso, {});
-    expect_same(on_threads(2, *s, c.iso, {}), ref, std::string(c.file) + " streamed, 2 threads");
+    const IsoSurface ref = extract_on_threads(2, v, c.iso, {});
+    expect_same(extract_on_threads(2, *s, c.iso, {}), ref, std::string(c.file) + " streamed, 2 threads");
     if (std::string(c.file).find("brainmask") != std::string::npos) {
-      expect_same(on_threads(1, *s, c.iso, {}), ref, std::string(c.file) + " streamed, 1 thread");
+      expect_same(extract_on_threads(1, *s, c.iso, {}), ref, std::string(c.file) + " streamed, 1 thread");
       StreamOptions gz = so;
       gz.decompress_gzip = true;
       gz.temp_dir = fs::path(raw).parent_path().string();
-      expect_same(on_threads(2, *StreamedVolume::open(src, gz), c.iso, {}), ref,
+      expect_same(extract_on_threads(2, *StreamedVolume::open(src, gz), c.iso, {}), ref,
                   std::string(c.file) + " decompressed to a temporary");
     }
     fs::remove(raw);

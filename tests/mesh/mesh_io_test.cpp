@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "isoparam/error.hpp"
+#include "temp_files.hpp"
 
 namespace isoparam {
 namespace {
@@ -26,12 +27,7 @@ std::string tmp_path(const std::string& name) {
   return (fs::path(ISOPARAM_TEST_TMP) / ("mesh_io_" + name)).string();
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using testing::read_text;
 
 void spit(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary);
@@ -111,7 +107,7 @@ TEST(MeshIo, ObjRoundTripIsBitExact) {
   MeshWriteOptions o;
   o.uv = uv;
   write_mesh(m, p, o);
-  const std::string text = slurp(p);
+  const std::string text = read_text(p);
   EXPECT_NE(text.find("\nv 0.1 -0 0.3333333333333333\n"), std::string::npos) << text;
   EXPECT_NE(text.find("\nf 1/1 2/2 3/3\n"), std::string::npos) << text;
   const MeshWithUv r = read_mesh(p);
@@ -120,7 +116,7 @@ TEST(MeshIo, ObjRoundTripIsBitExact) {
   EXPECT_TRUE(r.tags.empty());
 
   write_obj(m, p);  // without uv
-  EXPECT_NE(slurp(p).find("\nf 1 2 3\n"), std::string::npos);
+  EXPECT_NE(read_text(p).find("\nf 1 2 3\n"), std::string::npos);
   const MeshWithUv r2 = read_mesh(p);
   expect_same(m, r2.mesh);
   EXPECT_TRUE(r2.uv.empty());
@@ -135,7 +131,7 @@ TEST(MeshIo, PlyBinaryRoundTripIsBitExactWithTags) {
   o.uv = uv;
   o.tags = tags;
   write_mesh(m, p, o);
-  const std::string text = slurp(p);
+  const std::string text = read_text(p);
   const std::string header = text.substr(0, text.find("end_header\n") + 11);
   EXPECT_EQ(header,
             "ply\nformat binary_little_endian 1.0\ncomment written by isoparam\n"
@@ -160,7 +156,7 @@ TEST(MeshIo, PlyAsciiRoundTripIsBitExact) {
   o.uv = uv;
   o.tags = tags;
   write_ply(m, p, o);
-  const std::string text = slurp(p);
+  const std::string text = read_text(p);
   EXPECT_NE(text.find("format ascii 1.0\n"), std::string::npos);
   EXPECT_NE(text.find("end_header\n0.1 -0 0.3333333333333333 1 2 3 0 0 1\n"), std::string::npos)
       << text;
@@ -171,7 +167,7 @@ TEST(MeshIo, PlyAsciiRoundTripIsBitExact) {
   EXPECT_EQ(r.tags, tags);
   // Without extras: only x, y, z.
   write_ply(m, p, MeshWriteOptions{false, {}, {}});
-  EXPECT_EQ(slurp(p).find("property int i"), std::string::npos);
+  EXPECT_EQ(read_text(p).find("property int i"), std::string::npos);
   const MeshWithUv r2 = read_mesh(p);
   expect_same(m, r2.mesh);
   EXPECT_TRUE(r2.uv.empty());
@@ -400,9 +396,9 @@ TEST(MeshIo, TextOutputIsIndependentOfThreads) {
   for (const char* name : {"threads.obj", "threads.ply"}) {
     const std::string p = tmp_path(name);
     tbb::task_arena(1).execute([&] { write_mesh(m, p, o); });
-    const std::string one = slurp(p);
+    const std::string one = read_text(p);
     write_mesh(m, p, o);
-    EXPECT_EQ(one, slurp(p)) << name;
+    EXPECT_EQ(one, read_text(p)) << name;
     const MeshWithUv r = read_mesh(p);
     expect_same(m, r.mesh);
     expect_same_uv(uv, r.uv);
@@ -428,9 +424,9 @@ TEST(MeshIo, BinaryPlyIsTheSerialEncodingForAnyThreads) {
   o.tags = tags;
   const std::string p = tmp_path("threads_binary.ply");
   tbb::task_arena(1).execute([&] { write_mesh(m, p, o); });
-  const std::string one = slurp(p);
+  const std::string one = read_text(p);
   tbb::task_arena(3).execute([&] { write_mesh(m, p, o); });
-  EXPECT_EQ(one, slurp(p));
+  EXPECT_EQ(one, read_text(p));
   // The body after the header, encoded here record by record (little endian).
   std::string body;
   auto put = [&](const auto& x) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "isoparam/error.hpp"
+#include "temp_files.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "isoparam/resample.hpp"
 #include "resample/resample_test_util.hpp"
@@ -21,12 +22,7 @@ std::string tmp(const std::string& name) {
   return std::string(ISOPARAM_TEST_TMP) + "/resample_" + name;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::read_text;
 
 ResampledGrid disk_grid(std::uint32_t rows, std::uint32_t cols) {
   const test::UvMesh m = test::hemisphere(1.5, 12, 40);
@@ -42,7 +38,7 @@ TEST(GridIo, ObjKeepsTheGridNumberingAndUv) {
   ASSERT_GT(g.outside_count, 0u);
   const std::string path = tmp("grid.obj");
   write_grid_mesh(g, path);
-  const std::string text = slurp(path);
+  const std::string text = read_text(path);
   EXPECT_NE(text.find("# isoparam resampled grid 13 x 11"), std::string::npos);
   EXPECT_NE(text.find(std::to_string(g.outside_count) + " outside"), std::string::npos);
   const MeshWithUv back = read_mesh(path);
@@ -71,7 +67,7 @@ TEST(GridIo, PlyBinaryAndAscii) {
   for (const bool binary : {true, false}) {
     const std::string path = tmp(binary ? "grid_bin.ply" : "grid_ascii.ply");
     write_grid_mesh(g, path, {.quads = true, .binary = binary});
-    const std::string file = slurp(path);
+    const std::string file = read_text(path);
     const std::string head = file.substr(0, file.find("end_header"));
     EXPECT_NE(head.find("property uchar inside"), std::string::npos);
     EXPECT_NE(head.find(binary ? "binary_little_endian" : "format ascii"), std::string::npos);
@@ -119,7 +115,7 @@ TEST(GridIo, PreviewPngHeader) {
   const ResampledGrid g = disk_grid(19, 31);
   const std::string path = tmp("gi.png");
   write_geometry_image_png(g, path);
-  const std::string png = slurp(path);
+  const std::string png = read_text(path);
   ASSERT_GT(png.size(), 33u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
   EXPECT_EQ(png.substr(12, 4), "IHDR");

@@ -19,19 +19,8 @@ namespace fs = std::filesystem;
 namespace isoparam {
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::path(ISOPARAM_TEST_TMP) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using testing::fresh_dir;
+using testing::read_text;
 
 TEST(AtomicFile, UnfinishedLeavesTheOlderFileAndNoTemporary) {
   const fs::path dir = fresh_dir("atomic_unfinished");
