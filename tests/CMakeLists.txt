@@ -32,7 +32,8 @@ foreach(_dir ${_stages})
     endif()
     if(_srcs)
       set(_exe ${_stage}_tests)
-      add_executable(${_exe} ${_srcs})
+      # thread_cap.cpp: ISOPARAM_TEST_MAX_THREADS caps TBB (the ThreadSanitizer job)
+      add_executable(${_exe} ${_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/thread_cap.cpp)
       target_link_libraries(${_exe} PRIVATE isoparam::isoparam isoparam_testing
         GTest::gtest GTest::gtest_main GTest::gmock isoparam_warnings
         Eigen3::Eigen OpenVDB::openvdb nlohmann_json::nlohmann_json TBB::tbb)

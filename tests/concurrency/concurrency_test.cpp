@@ -4,7 +4,6 @@
 // (oversubscribed on small machines). ctest label "concurrency" (run under ThreadSanitizer
 // by tools/ci/sanitizers.sh).
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -12,7 +11,6 @@
 #include <cstring>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -45,13 +43,6 @@ void expect_same(const FlattenResult& a, const FlattenResult& b, const std::stri
   EXPECT_TRUE(same_bits(a.quality.area_log_rms, b.quality.area_log_rms)) << what;
 }
 
-// ISOPARAM_TEST_MAX_THREADS caps TBB for the ThreadSanitizer run (tools/ci/sanitizers.sh).
-void cap_threads(std::optional<tbb::global_control>& c) {
-  if (const char* s = std::getenv("ISOPARAM_TEST_MAX_THREADS"))
-    c.emplace(tbb::global_control::max_allowed_parallelism,
-              static_cast<std::size_t>(std::max(1, std::atoi(s))));
-}
-
 struct Job {
   std::string name;
   const ScalarField* field;
@@ -66,8 +57,6 @@ FlattenOptions example1_options(SolverKind solver = SolverKind::Auto) {
 }
 
 TEST(Concurrency, EightFlattenCallsAtOnceGiveTheSerialBits) {
-  std::optional<tbb::global_control> cap;
-  cap_threads(cap);
   // One field shared (const) by four jobs, four fields of their own.
   const Volume shared = materialize(*synthetic::example1(56));
   const auto e40 = synthetic::example1(40), e72 = synthetic::example1(72);
@@ -123,8 +112,6 @@ TEST(Concurrency, EightFlattenCallsAtOnceGiveTheSerialBits) {
 }
 
 TEST(Concurrency, TheSameBitsAt1_3_7And16Threads) {
-  std::optional<tbb::global_control> cap;
-  cap_threads(cap);
   const auto field = synthetic::example1(80);  // > 2e4 unknowns: Auto runs the multigrid
   for (SolverKind k : {SolverKind::Auto, SolverKind::Direct}) {
     std::vector<FlattenResult> r;

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The distributed job (meant for CI beside the Release build; .ci/run does not call it yet):
+# The distributed job (.ci/run calls it after the Release build's tests, with BUILD_DIR=build:
+# that tree is reconfigured with the option, so only what MPI changes is rebuilt):
 # a build tree with -DISOPARAM_MPI=ON (Open MPI and hypre from Debian: tools/install-deps.sh
 # installs libopenmpi-dev, openmpi-bin and libhypre-dev), where only the library, the CLI
 # and the distributed tests are built, and the distributed tests are run: the extraction

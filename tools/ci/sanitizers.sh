@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The sanitizer jobs (meant for CI after the Release build and its tests; .ci/run does not
-# call this yet, see docs/server.md):
+# The sanitizer jobs (.ci/run calls this after the Release build, its tests and the
+# distributed job; times in docs/server.md):
 #  1. AddressSanitizer + UndefinedBehaviorSanitizer: the whole test suite except the
 #     install/server tests (label "install": they build their own trees against the
 #     installed package, which is the Release job's business), the tests over the real
@@ -11,7 +11,8 @@
 #  2. ThreadSanitizer: the concurrency tests (8 flatten() calls at once from std::threads on
 #     shared and own inputs) and the util tests (the progress hook from many threads). Debian's libtbb is not
 #     instrumented, so TSan cannot see the synchronization inside TBB's scheduler; the run
-#     limits TBB to one thread per caller (ISOPARAM_TEST_MAX_THREADS=1), which leaves the
+#     limits TBB to one thread per caller (ISOPARAM_TEST_MAX_THREADS=1, tests/thread_cap.cpp:
+#     in every test process), which leaves the
 #     races that matter for a server, between the callers' threads through shared state.
 # Usage: tools/ci/sanitizers.sh [asan|tsan|all] (default all); JOBS=N parallel jobs (2).
 set -euo pipefail
