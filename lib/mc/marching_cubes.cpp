@@ -470,30 +470,32 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   const auto count_one = [&](std::size_t id, const auto& v, const BitRows& r) {
     count_brick(ctx, v, r, layout.index(id), plans[id]);
   };
-  if (dense) {
-    for_brick_rows(*dense, layout, tau, scratch, cancelled, report,
-                   [&](std::size_t id) {
-                     if (may_cross(id)) return true;
-                     plans[id].skipped = true;
-                     return false;
-                   },
-                   count_one);
-  } else {
+  // Both passes visit the bricks use(id) accepts: a dense volume a row of bricks at a time
+  // (for_brick_rows), any other field brick by brick; report() once for every brick.
+  const auto for_bricks = [&](auto&& use, auto&& f) {
+    if (dense) {
+      for_brick_rows(*dense, layout, tau, scratch, cancelled, report, use, f);
+      return;
+    }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& br) {
                         Scratch& s = scratch.local();
                         for (std::size_t id = br.begin(); id < br.end(); ++id) {
                           if (cancelled.load(std::memory_order_relaxed)) return;
-                          if (!may_cross(id)) {
-                            plans[id].skipped = true;
-                          } else {
+                          if (use(id))
                             detail::with_brick(field, layout, layout.index(id), tau, s.brick,
-                                               [&](const auto& v, const BitRows& r) { count_one(id, v, r); });
-                          }
+                                               [&](const auto& v, const BitRows& r) { f(id, v, r); });
                           report();
                         }
                       });
-  }
+  };
+  for_bricks(
+      [&](std::size_t id) {
+        if (may_cross(id)) return true;
+        plans[id].skipped = true;
+        return false;
+      },
+      count_one);
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
 
   // Scan (serial, brick order: deterministic).
@@ -542,21 +544,7 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   const auto fill_one = [&](std::size_t id, const auto& v, const BitRows& r) {
     fill_brick(ctx, v, r, layout.index(id), plans, scratch.local(), out);
   };
-  if (dense) {
-    for_brick_rows(*dense, layout, tau, scratch, cancelled, report, has_output, fill_one);
-  } else {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plans.size(), 1),
-                      [&](const tbb::blocked_range<std::size_t>& br) {
-                        Scratch& s = scratch.local();
-                        for (std::size_t id = br.begin(); id < br.end(); ++id) {
-                          if (cancelled.load(std::memory_order_relaxed)) return;
-                          if (has_output(id))
-                            detail::with_brick(field, layout, layout.index(id), tau, s.brick,
-                                               [&](const auto& v, const BitRows& r) { fill_one(id, v, r); });
-                          report();
-                        }
-                      });
-  }
+  for_bricks(has_output, fill_one);
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
   mon.done("extract");
   return out;

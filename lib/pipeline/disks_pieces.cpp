@@ -49,6 +49,20 @@ std::string side_name(const IsoSurface& s, const PlaneCut& cut) {
   return std::string(above ? "above" : "below") + " " + cut.describe();
 }
 
+/// The names of the parts a plane cut made of piece `piece`: "<piece>, <side>", with " #k"
+/// on the k-th part of the same side.
+std::vector<std::string> part_names(const std::string& piece, const std::vector<IsoSurface>& parts,
+                                    const PlaneCut& cut) {
+  std::vector<std::string> plain, names;
+  for (const IsoSurface& part : parts) {
+    std::string nm = piece + ", " + side_name(part, cut);
+    const auto same = static_cast<std::size_t>(std::count(plain.begin(), plain.end(), nm));
+    plain.push_back(nm);
+    names.push_back(same ? nm + " #" + std::to_string(same + 1) : nm);
+  }
+  return names;
+}
+
 /// The components of a cut surface as separate pieces (each with its tags), largest first.
 std::vector<IsoSurface> split_components(const IsoSurface& s, Topology& topo) {
   topo = analyze_topology(s.mesh);
@@ -169,14 +183,9 @@ std::vector<Piece> cut_into_disks(const IsoSurface& surface, const Topology& top
         Topology t;
         std::vector<IsoSurface> parts = split_components(cs.surface, t);
         steps.push_back(cut_plane_step(p.name, cut, cs, parts.size()));
-        std::vector<std::string> names;
-        for (IsoSurface& part : parts) {
-          std::string nm = p.name + ", " + side_name(part, cut);
-          const auto same = static_cast<std::size_t>(std::count(names.begin(), names.end(), nm));
-          names.push_back(nm);
-          if (same) nm += " #" + std::to_string(same + 1);
-          next.push_back({nm, std::move(part), p.auto_cut, false, 0, {}});
-        }
+        const std::vector<std::string> names = part_names(p.name, parts, cut);
+        for (std::size_t k = 0; k < parts.size(); ++k)
+          next.push_back({names[k], std::move(parts[k]), p.auto_cut, false, 0, {}});
       }
       pieces = std::move(next);
     }
@@ -234,14 +243,9 @@ std::vector<Piece> cut_into_disks(const IsoSurface& surface, const Topology& top
           throw TopologyError("disks: " + p.name + " is closed with genus 0 and the middle plane " +
                               cut.describe() +
                               " does not cross it; give a plane that does (DisksOptions::cuts)");
-        std::vector<std::string> names;
-        for (IsoSurface& part : parts) {
-          std::string nm = p.name + ", " + side_name(part, cut);
-          const auto same = static_cast<std::size_t>(std::count(names.begin(), names.end(), nm));
-          names.push_back(nm);
-          if (same) nm += " #" + std::to_string(same + 1);
-          work.push_back({nm, std::move(part), true, false, 0, {}});
-        }
+        const std::vector<std::string> names = part_names(p.name, parts, cut);
+        for (std::size_t k = 0; k < parts.size(); ++k)
+          work.push_back({names[k], std::move(parts[k]), true, false, 0, {}});
         continue;
       }
       if (!options.cut_handles)
