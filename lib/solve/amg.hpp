@@ -47,7 +47,9 @@ class SparseRowMatrix {
     f1_ = f2_ = nullptr;
     view_nnz_ = 0;
   }
-  /// Room for nnz entries; their columns and values are the caller's to write.
+  /// Room for nnz entries, not written here: their columns and values are the caller's to
+  /// write, every one (the big blocks are first touched by the caller's own, often
+  /// parallel, writes instead of a serial zeroing pass).
   void resizeNonZeros(std::int64_t nnz) {
     col_.resize(static_cast<std::size_t>(nnz));
     val_.resize(static_cast<std::size_t>(nnz));
@@ -97,8 +99,8 @@ class SparseRowMatrix {
  private:
   std::int64_t rows_ = 0, cols_ = 0;
   LargeVector<int> ptr_{0};
-  LargeVector<int> col_;
-  LargeVector<double> val_;
+  std::vector<int, LargeAllocator<int, true>> col_;  // resize() writes nothing
+  std::vector<double, LargeAllocator<double, true>> val_;
   const int* view_col_ = nullptr;
   const double* view_val_ = nullptr;
   const double *f1_ = nullptr, *f2_ = nullptr;

@@ -29,70 +29,68 @@ struct CsrRows {
   std::int64_t end(std::int64_t k) const { return ptr[k + 1]; }
 };
 
-// A product's rows where spgemm computed them: each block of rows from its own offset
-// (an upper bound on the block's entries), row i at begin[i], nnz[i] entries; the gaps
-// between blocks are never written. A P, read once by R (A P), stays in this form: no
-// packed copy (at 1e7 unknowns 1.4 GB of fresh memory less, whose first touch is what it
-// costs).
-struct BlockedRows {
-  std::int64_t rows = 0, cols = 0;
-  // Sized by the products' count, written in part: on small pages (PartlyWrittenVector).
-  PartlyWrittenVector<int> col_store;
-  PartlyWrittenVector<double> val_store;
-  LargeVector<std::int64_t> first;      // row i's first entry
-  LargeVector<int> nnz;                 // row i's entries
-  std::vector<std::int64_t> block_nnz;  // prefix sums of the blocks' entries
-};
-
-struct BlockedRowsView {
-  const int* col;
-  const double* val;
-  const std::int64_t* first;
-  const int* nnz;
-  explicit BlockedRowsView(const BlockedRows& m)
-      : col(m.col_store.data()),
-        val(m.val_store.data()),
-        first(m.first.data()),
-        nnz(m.nnz.data()) {}
-  std::int64_t begin(std::int64_t k) const { return first[k]; }
-  std::int64_t end(std::int64_t k) const { return first[k] + nnz[k]; }
-};
-
-// C = A * B, A row-major CSR (its values through av: a scaled view's are formed here), B's rows through `b` (CsrRows or BlockedRowsView), parallel
-// over row blocks. Each row accumulates in the fixed order of A's row and B's rows (a
-// stable sort of few products, or a dense per-thread array), and its columns are sorted,
-// so the result is the same for any number of threads. Blocks write their rows into one
-// buffer at offsets from an upper bound on their entries (the products they form): no
-// per-block vectors (their first touch on small pages was a third of the product's time at
-// 1.1e6 unknowns). pack() makes it CSR.
-template <class B, class V>
-BlockedRows spgemm_blocked(const SparseRowMatrix& a, const V& av, const B& b, std::int64_t m) {
+// C = A * B (A's values through av: a scaled view's are formed here), parallel over row
+// blocks, in two passes. The counting pass finds each row's entries (its distinct columns,
+// by a per-thread stamp array of B's width); their prefix sums are C's row starts, so C is
+// allocated once at its exact size, on huge pages, and the numeric pass writes each row in
+// place, first touching those pages from all threads. Each row accumulates in the fixed
+// order of A's row and B's rows (a stable sort of few products, or a dense per-thread
+// array), and its columns are sorted, so the result is the same for any number of threads.
+// Measured (multigrid_bench example1_760/multigrid/1, 1.1e6 unknowns, one thread, against
+// the buffers sized by the products' count on small pages it replaces, alternated on a
+// loaded 2-core VM): Galerkin phase 0.66-0.73 -> 0.48-0.54 s, the process's page faults
+// 148k -> 90k; flatten's peak unchanged (relief 1e6: 583 B per vertex). The counting
+// passes are about 30 % of the products' CPU (perf).
+SparseRowMatrix spgemm(const SparseRowMatrix& a, const auto& av, const CsrRows& b, std::int64_t m) {
   const std::int64_t n = a.rows();
   const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
-  BlockedRows out;
-  out.rows = n;
-  out.cols = m;
-  // Upper bounds per block, then their offsets into the buffer.
-  std::vector<std::int64_t> bound(static_cast<std::size_t>(nblocks) + 1, 0);
+  SparseRowMatrix c(n, m);
+  int* cp = c.outerIndexPtr();
+  // Counting pass: row i's entries into cp[i + 1], each block's total into block_nnz.
+  std::vector<std::int64_t> block_nnz(static_cast<std::size_t>(nblocks) + 1, 0);
+  tbb::enumerable_thread_specific<std::vector<int>> stamps;
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
+    std::vector<int>& stamp = stamps.local();
+    if (stamp.empty()) stamp.assign(static_cast<std::size_t>(m), -1);
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      std::int64_t k = 0;
-      for (int q = ap[lo]; q < ap[hi]; ++q) k += b.end(ac[q]) - b.begin(ac[q]);
-      bound[static_cast<std::size_t>(blk + 1)] = k;
+      std::int64_t total = 0;
+      for (std::int64_t i = lo; i < hi; ++i) {
+        int cnt = 0;
+        for (int q = ap[i]; q < ap[i + 1]; ++q) {
+          const int k = ac[q];
+          for (std::int64_t z = b.begin(k); z < b.end(k); ++z) {
+            int& s = stamp[static_cast<std::size_t>(b.col[z])];
+            if (s != static_cast<int>(i)) {
+              s = static_cast<int>(i);
+              ++cnt;
+            }
+          }
+        }
+        cp[i + 1] = cnt;
+        total += cnt;
+      }
+      block_nnz[static_cast<std::size_t>(blk + 1)] = total;
     }
   });
   for (std::int64_t blk = 0; blk < nblocks; ++blk)
-    bound[static_cast<std::size_t>(blk + 1)] += bound[static_cast<std::size_t>(blk)];
-  out.col_store.resize(static_cast<std::size_t>(bound.back()));
-  out.val_store.resize(static_cast<std::size_t>(bound.back()));
-  out.first.resize(static_cast<std::size_t>(n));
-  out.nnz.resize(static_cast<std::size_t>(n));
-  out.block_nnz.assign(static_cast<std::size_t>(nblocks) + 1, 0);
-  // Dense accumulators of B's width, one per thread (allocated once, reset row by row: a
-  // row's result does not depend on which thread computes it).
+    block_nnz[static_cast<std::size_t>(blk + 1)] += block_nnz[static_cast<std::size_t>(blk)];
+  if (block_nnz.back() > std::numeric_limits<int>::max())
+    throw std::runtime_error("multigrid: operator too large");
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
+      int o = static_cast<int>(block_nnz[static_cast<std::size_t>(blk)]);
+      for (std::int64_t i = lo; i < hi; ++i) cp[i + 1] = o += cp[i + 1];
+    }
+  });
+  c.resizeNonZeros(block_nnz.back());
+  int* out_c = c.innerIndexPtr();
+  double* out_v = c.valuePtr();
+  // Numeric pass. Dense accumulators of B's width, one per thread (allocated once, reset
+  // row by row: a row's result does not depend on which thread computes it).
   struct Scratch {
     std::vector<double> acc;
     std::vector<char> used;
@@ -101,21 +99,13 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const V& av, const B& b, st
   tbb::enumerable_thread_specific<Scratch> scratch;
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     Scratch& sc = scratch.local();
-    if (sc.acc.empty()) {
-      sc.acc.assign(static_cast<std::size_t>(m), 0.0);
-      sc.used.assign(static_cast<std::size_t>(m), 0);
-    }
     std::vector<double>& acc = sc.acc;
     std::vector<char>& used = sc.used;
     std::vector<int>& touched = sc.touched;
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      const std::int64_t base = bound[static_cast<std::size_t>(blk)];
-      int* out_c = out.col_store.data() + base;
-      double* out_v = out.val_store.data() + base;
-      std::int64_t o = 0;
       for (std::int64_t i = lo; i < hi; ++i) {
-        out.first[static_cast<std::size_t>(i)] = base + o;
+        std::int64_t o = cp[i];
         // A row of few products (A P: ~12) is summed by a stable sort of its products by
         // column (equal columns keep the product order, as in the dense accumulator), which
         // stays in cache; longer rows use the dense accumulator.
@@ -134,7 +124,6 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const V& av, const B& b, st
               prod[y] = e;
             }
           }
-          int cnt = 0;
           for (int x = 0; x < np;) {
             const int j = prod[x].first;
             double v = 0.0;
@@ -142,10 +131,12 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const V& av, const B& b, st
             out_c[o] = j;
             out_v[o] = v;
             ++o;
-            ++cnt;
           }
-          out.nnz[static_cast<std::size_t>(i)] = cnt;
           continue;
+        }
+        if (acc.empty()) {
+          acc.assign(static_cast<std::size_t>(m), 0.0);
+          used.assign(static_cast<std::size_t>(m), 0);
         }
         touched.clear();
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
@@ -174,40 +165,6 @@ BlockedRows spgemm_blocked(const SparseRowMatrix& a, const V& av, const B& b, st
           acc[static_cast<std::size_t>(j)] = 0.0;
           used[static_cast<std::size_t>(j)] = 0;
         }
-        out.nnz[static_cast<std::size_t>(i)] = static_cast<int>(touched.size());
-      }
-      out.block_nnz[static_cast<std::size_t>(blk + 1)] = o;
-    }
-  });
-  for (std::int64_t blk = 0; blk < nblocks; ++blk)
-    out.block_nnz[static_cast<std::size_t>(blk + 1)] +=
-        out.block_nnz[static_cast<std::size_t>(blk)];
-  return out;
-}
-
-// The blocked rows packed into CSR (blocks in parallel).
-SparseRowMatrix pack(const BlockedRows& m) {
-  const std::int64_t n = m.rows;
-  const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
-  const std::int64_t nnz = m.block_nnz.back();
-  if (nnz > std::numeric_limits<int>::max()) throw std::runtime_error("multigrid: operator too large");
-  SparseRowMatrix c(n, m.cols);
-  c.resizeNonZeros(nnz);
-  int* cp = c.outerIndexPtr();
-  int* cc = c.innerIndexPtr();
-  double* cv = c.valuePtr();
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
-    for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
-      const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      const std::int64_t src = m.first[static_cast<std::size_t>(lo)];
-      const std::int64_t dst = m.block_nnz[static_cast<std::size_t>(blk)];
-      const std::int64_t len = m.block_nnz[static_cast<std::size_t>(blk + 1)] - dst;
-      std::copy_n(m.col_store.data() + src, len, cc + dst);
-      std::copy_n(m.val_store.data() + src, len, cv + dst);
-      std::int64_t o = dst;
-      for (std::int64_t i = lo; i < hi; ++i) {
-        o += m.nnz[static_cast<std::size_t>(i)];
-        cp[i + 1] = static_cast<int>(o);
       }
     }
   });
@@ -216,12 +173,12 @@ SparseRowMatrix pack(const BlockedRows& m) {
 
 }  // namespace
 
-// The Galerkin operator R A P: A P stays in its blocked rows (above), R (A P) is packed.
+// The Galerkin operator R A P: A P, then R (A P), each at its exact size.
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p) {
-  const BlockedRows ap = with_values(
-      a, [&](const auto& val) { return spgemm_blocked(a, val, CsrRows(p), p.cols()); });
-  return pack(spgemm_blocked(r, PlainValues{r.valuePtr()}, BlockedRowsView(ap), p.cols()));
+  const SparseRowMatrix ap =
+      with_values(a, [&](const auto& val) { return spgemm(a, val, CsrRows(p), p.cols()); });
+  return spgemm(r, PlainValues{r.valuePtr()}, CsrRows(ap), p.cols());
 }
 
 }  // namespace isoparam::detail::amg_kernels

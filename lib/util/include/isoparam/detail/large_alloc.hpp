@@ -83,13 +83,6 @@ struct LargeAllocator {
 template <class T>
 using LargeVector = std::vector<T, LargeAllocator<T>>;
 
-/// A vector sized by an upper bound and written in part (resize() writes nothing), on small
-/// pages: only the pages written become resident. The multigrid's Galerkin products write
-/// 38 % (A P) and 16 % (R A P) of their bounds at 1e6 unknowns; on huge pages all of both
-/// bounds was resident, 290 MB, the setup's peak (docs/benchmarks.md).
-template <class T>
-using PartlyWrittenVector = std::vector<T, LargeAllocator<T, true, false>>;
-
 /// Hands the heap's free pages back to the system (glibc's malloc_trim; elsewhere a no-op):
 /// for a caller that has just freed large arrays malloc kept, before it maps new ones.
 void release_free_memory() noexcept;
