@@ -247,7 +247,7 @@ struct KrylovReport {
 /// BiCGSTAB's six pair vectors (s shares r's, z y's), kept by a solver so that repeated solves
 /// allocate nothing (sized on first use).
 struct KrylovWorkspace {
-  RawPairs r, rhat, p, v, y, t;  // s shares r, z = M s shares y
+  RawPairs r, rhat, p, v, y, t;  // s shares r, z = M s shares y; rhat after a restart
 };
 
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,

@@ -60,14 +60,14 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   const auto sz = static_cast<std::size_t>(2 * n);
   KrylovWorkspace local;
   KrylovWorkspace& ws = workspace ? *workspace : local;
-  // Every vector is written before it is read (r by the residual, rhat from r, p and v
-  // zeroed, y by the preconditioner, t by the product).
-  for (auto* vec : {&ws.r, &ws.rhat, &ws.p, &ws.v, &ws.y, &ws.t})
+  // Every vector is written before it is read (r by the residual, p and v zeroed, y by the
+  // preconditioner, t by the product).
+  for (auto* vec : {&ws.r, &ws.p, &ws.v, &ws.y, &ws.t})
     if (vec->size() != sz) vec->resize(sz);
   // s = r - alpha v is kept in r (r is not read again before r = s - omega t), and z = M s
-  // in y: x takes its alpha y in the pass that forms s, so y is free when z is made (six
-  // pair vectors, not seven: 16 B per unknown).
-  RawPairs &r = ws.r, &rhat = ws.rhat, &p = ws.p, &v = ws.v, &y = ws.y, &t = ws.t;
+  // in y: x takes its alpha y in the pass that forms s, so y is free when z is made (one
+  // pair vector less: 16 B per unknown). With the shadow below, five in all.
+  RawPairs &r = ws.r, &p = ws.p, &v = ws.v, &y = ws.y, &t = ws.t;
   RawPairs& z = ws.y;
   // Fills and copies row-parallel (they first touch fresh pages).
   auto fill_zero = [&](RawPairs& q) {
@@ -88,7 +88,16 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;
   residual_pairs(a, b, x, r.data());
-  copy(r, rhat);
+  // The shadow residual: b itself, not r0 = b - A x0 (any vector not orthogonal to r0 will
+  // do; from x0 = 0 they are the same bits), so it has no vector of its own (16 B per
+  // unknown) until a restart makes it the residual of then.
+  const double* rh = b;
+  auto set_shadow = [&] {
+    if (ws.rhat.size() != sz) ws.rhat.resize(sz);
+    copy(r, ws.rhat);
+    rh = ws.rhat.data();
+  };
+  RawPairs().swap(ws.rhat);  // a previous solve's restart shadow
   std::array<double, 2> rho{1.0, 1.0}, alpha{1.0, 1.0}, omega{1.0, 1.0};
   auto relres = [&](const RawPairs& rr) {
     const auto q = norms2_pairs(rr.data(), n, measure);
@@ -103,7 +112,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       copy(in, out);
   };
   // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
-  std::array<double, 2> rho_next = dots_pairs(rhat.data(), r.data(), n);
+  std::array<double, 2> rho_next = dots_pairs(rh, r.data(), n);
   rep.status = "max_iterations";
   while (rel > tol) {
     if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
@@ -119,13 +128,13 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       }
     }
     if (restart) {  // Lost bi-orthogonality: restart with the current residual as shadow.
-      copy(r, rhat);
+      set_shadow();
       fill_zero(p);
       fill_zero(v);
       rho = {1.0, 1.0};
       alpha = {1.0, 1.0};
       omega = {1.0, 1.0};
-      rho_next = dots_pairs(rhat.data(), r.data(), n);
+      rho_next = dots_pairs(rh, r.data(), n);
       if (rho_next[0] + rho_next[1] == 0.0) {
         rep.status = "breakdown";
         break;
@@ -146,7 +155,6 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
     }
     rho = rho_new;
     apply_m(p, y);
-    const double* rh = rhat.data();
     double* vp = v.data();
     const auto rv = fused_block_sums<2>(
         n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, y.data(), vp, i0, i1); },

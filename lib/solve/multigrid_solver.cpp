@@ -196,9 +196,8 @@ struct MultigridSolver::Impl {
     // so their pages are first touched there.
     b.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
-      for (auto* v :
-           {&krylov.r, &krylov.rhat, &krylov.p, &krylov.v, &krylov.y, &krylov.t})
-        v->resize(2 * n);
+      // (Not rhat: the shadow residual is b, a vector of its own only after a restart.)
+      for (auto* v : {&krylov.r, &krylov.p, &krylov.v, &krylov.y, &krylov.t}) v->resize(2 * n);
     } else {
       gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
       gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
@@ -248,9 +247,10 @@ double MultigridSolver::bytes_per_unknown() const {
   const double mat = static_cast<double>(impl_->a.bytes()) +
                      n * 8.0 * (impl_->balance.empty() ? 1.0 : 2.0) +
                      static_cast<double>(impl_->ones.size()) * 8.0;
-  // BiCGSTAB's six pair vectors (GCR's kept directions), plus b as pairs.
+  // BiCGSTAB's five pair vectors (its shadow residual is b; a sixth after a restart), or
+  // GCR's kept directions; plus b as pairs.
   const double krylov_vectors =
-      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 6.0) +
+      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 5.0) +
       1.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
