@@ -20,6 +20,7 @@
 #include <span>
 #include <sstream>
 
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 
 namespace isoparam {
@@ -178,8 +179,14 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
   //    (1e6-vertex relief, one thread): sorting the 4e6 keys was a third of the build.
   FourStarNetwork net;
   net.num_vertices = nv;
-  std::vector<std::array<std::uint32_t, 4>> adj(nv, {kNone, kNone, kNone, kNone});
-  std::vector<std::array<std::uint8_t, 4>> seen(nv, {0, 0, 0, 0});  // occurrences, up to 2
+  // The per-vertex arrays are backed by all threads before their serial fills (the first
+  // touch of fresh small pages was most of those fills, as in the assembly of (6)).
+  std::vector<std::array<std::uint32_t, 4>> adj;
+  std::vector<std::array<std::uint8_t, 4>> seen;  // occurrences, up to 2
+  detail::reserve_backed(adj, nv);
+  detail::reserve_backed(seen, nv);
+  adj.assign(nv, {kNone, kNone, kNone, kNone});
+  seen.assign(nv, {0, 0, 0, 0});
   net.on_boundary.assign(nv, 0);
   auto add = [&](std::uint32_t v, int slot, std::uint32_t w, int family) {
     auto& a = adj[v];
@@ -320,6 +327,10 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
   });
   const std::size_t nl = recs.size();
   net.line_offsets.assign(nl + 1, 0);
+  detail::reserve_backed(net.line_vertices, verts.size());
+  detail::reserve_backed(net.neighbour, nv);
+  detail::reserve_backed(net.line_of, nv);
+  detail::reserve_backed(net.pos_in_line, nv);
   net.line_vertices.resize(verts.size());
   net.line_family.resize(nl);
   net.line_plane.resize(nl);

@@ -12,6 +12,7 @@
 #include <limits>
 #include <sstream>
 
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/system.hpp"
 #include "residual.hpp"
@@ -22,6 +23,7 @@ namespace isoparam {
 namespace {
 
 constexpr std::uint32_t kNone = kNoVertex;
+
 
 std::string vertex_text(const IsoSurface& s, std::uint32_t v) {
   const VertexTag& t = s.tags[v];
@@ -134,6 +136,11 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
   sys.num_vertices = static_cast<std::uint32_t>(nv);
   sys.boundary = bmap.loop;
   sys.boundary_uv = bmap.uv;
+  // The system's big arrays are backed by all threads before their serial fills
+  // (detail::reserve_backed): in a profile of the 1e6 relief on one thread, nine tenths of
+  // assemble_system's own samples were those fills' stores to fresh 4 KiB pages.
+  detail::reserve_backed(sys.vertex_boundary, nv);
+  detail::reserve_backed(sys.vertex_unknown, nv);
   sys.vertex_boundary.assign(nv, kNone);
   for (std::size_t i = 0; i < bmap.loop.size(); ++i) {
     const std::uint32_t v = bmap.loop[i];
@@ -164,13 +171,19 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
     sys.unknown_vertex.push_back(v);
   }
   const std::size_t n = sys.unknown_vertex.size();
+  detail::reserve_backed(sys.neighbours, n);
+  detail::reserve_backed(sys.weights, n);
+  detail::reserve_backed(sys.rhs, n);
+  detail::reserve_backed(sys.symmetric_scale, n);
   sys.neighbours.resize(n);
   sys.weights.resize(n);
   sys.rhs.assign(n, Vec2{0.0, 0.0});
   sys.symmetric_scale.assign(n, 1.0);
 
   // Pass 1: weights and entries per row.
-  std::vector<RowScratch> rows(n);
+  std::vector<RowScratch> rows;
+  detail::reserve_backed(rows, n);
+  rows.resize(n);
   const double rows_total = static_cast<double>(std::max<std::size_t>(n, 1));
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     mon.report("assemble", 0.6 * static_cast<double>(range.begin()) / rows_total);
@@ -224,6 +237,7 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
   });
 
   // Pass 2: first error in row order, and the row offsets.
+  detail::reserve_backed(sys.row_offsets, n + 1);
   sys.row_offsets.assign(n + 1, 0);
   for (std::size_t r = 0; r < n; ++r) {
     const RowScratch& row = rows[r];
@@ -277,6 +291,8 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
     throw InvalidInput(m.str());
   }
   // Pass 3: fill.
+  detail::reserve_backed(sys.columns, sys.row_offsets[n]);
+  detail::reserve_backed(sys.values, sys.row_offsets[n]);
   sys.columns.resize(sys.row_offsets[n]);
   sys.values.resize(sys.row_offsets[n]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {

@@ -43,6 +43,17 @@ void advise_huge_pages(void* p, std::size_t bytes);
 /// the VMs measured (docs/mc.md), are then taken by all threads at once.
 void populate_parallel(void* p, std::size_t bytes);
 
+/// Room for n elements in v (a std::vector about to be filled by a serial assign() or
+/// resize()), its storage advised huge pages and backed by all threads (advise_huge_pages,
+/// then populate_parallel): the serial fill then writes memory that is already there. For
+/// the stages' big arrays of public types, whose allocator cannot change.
+template <class T, class A>
+void reserve_backed(std::vector<T, A>& v, std::size_t n) {
+  v.reserve(n);
+  advise_huge_pages(v.data(), n * sizeof(T));
+  populate_parallel(v.data(), n * sizeof(T));
+}
+
 /// std::allocator-like, on large_allocate. kDefaultInit: resize() leaves trivially
 /// constructible elements unwritten (arrays filled in parallel are then first touched by
 /// the threads that fill them, not by a serial zeroing pass; mapped blocks read as zero).
