@@ -83,6 +83,8 @@ DisksStep step(std::string action, std::string target, std::string detail,
                std::vector<std::pair<std::string, double>> numbers = {});
 DisksStep close_tunnels_step(double iso, const TunnelClosingOptions& to,
                              const TunnelClosingReport& tr);
+DisksStep close_handles_step(double iso, const HandleClosingOptions& ho,
+                             const HandleClosingReport& hr);
 /// `whole`: no crop (the target is the volume), else the crop's region.
 DisksStep extract_step(bool whole, const Box& region, const IsoSurface& surface, double ext_iso);
 DisksStep smooth_step(ShroudEnergy energy, const ShroudReport& sr);

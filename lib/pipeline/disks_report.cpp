@@ -61,6 +61,31 @@ DisksStep close_tunnels_step(double iso, const TunnelClosingOptions& to,
        {"radii_tried", static_cast<double>(tr.steps.size())}});
 }
 
+DisksStep close_handles_step(double iso, const HandleClosingOptions& ho,
+                             const HandleClosingReport& hr) {
+  std::string what = std::string(ho.fill ? "filled " + std::to_string(hr.filled_voxels) : "") +
+                     (ho.fill && ho.carve ? " and " : "") +
+                     (ho.carve ? "carved " + std::to_string(hr.carved_voxels) : "");
+  return step(
+      "close_handles", "level set F = " + num(iso),
+      "closing and opening by balls of radius up to " + std::to_string(ho.max_radius) +
+          " voxels " + what + " voxels (budget " + std::to_string(hr.budget) +
+          (hr.budget_exhausted ? ", exhausted" : "") + "), " + std::to_string(hr.handles_closed) +
+          " handles closed (euler of the mask F > iso " + std::to_string(hr.euler_before) +
+          " -> " + std::to_string(hr.euler_after) + ")" +
+          (hr.changed_voxels ? " in the box " + hr.changed_box.to_string() : std::string()) +
+          "; the changed volume is extracted at the same iso",
+      {{"handles_closed", static_cast<double>(hr.handles_closed)},
+       {"changed_voxels", static_cast<double>(hr.changed_voxels)},
+       {"filled_voxels", static_cast<double>(hr.filled_voxels)},
+       {"carved_voxels", static_cast<double>(hr.carved_voxels)},
+       {"budget", static_cast<double>(hr.budget)},
+       {"euler_before", static_cast<double>(hr.euler_before)},
+       {"euler_after", static_cast<double>(hr.euler_after)},
+       {"max_radius", static_cast<double>(ho.max_radius)},
+       {"seconds", hr.seconds}});
+}
+
 DisksStep extract_step(bool whole, const Box& region, const IsoSurface& surface, double ext_iso) {
   return step("extract", whole ? "volume" : "crop " + region.to_string(),
               std::to_string(surface.mesh.num_vertices()) + " vertices, " +
@@ -303,6 +328,7 @@ std::string DisksResult::report_json() const {
                  {"degenerate_uv", degenerate_uv},
                  {"max_boundary_share", number(max_share)}};
   j["timings"] = {{"close_tunnels", number(timings.close_tunnels)},
+                  {"close_handles", number(timings.close_handles)},
                   {"extract", number(timings.extract)},
                   {"smooth", number(timings.smooth)},
                   {"topology", number(timings.topology)},

@@ -2,6 +2,7 @@
 // volume side (tunnels, extraction, smoothing, components), then the pieces
 // (disks_pieces.cpp), the charts (disks_charts.cpp), the packing; the report's steps and
 // JSON are in disks_report.cpp.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -24,6 +25,13 @@ void DisksOptions::validate() const {
                        mc.region.to_string() + ")");
   mc.validate();
   if (close_tunnels) tunnels.validate();
+  if (close_handles) {
+    if (close_tunnels)
+      throw InvalidInput(
+          "disks: close_tunnels and close_handles are both set; choose one (close_tunnels "
+          "binarizes the volume at iso, close_handles keeps its grey values)");
+    handles.validate();
+  }
   if (smooth) shroud.validate();
   components.validate();
   if (!(min_piece_fraction >= 0.0 && min_piece_fraction < 1.0))
@@ -78,6 +86,29 @@ DisksResult flatten_disks_chain(const ScalarField& field, double iso, const Disk
     const TunnelClosingReport& tr = res.tunnels;
     res.steps.push_back(detail::close_tunnels_step(iso, to, tr));
     res.timings.close_tunnels = seconds_since(t0);
+  }
+
+  if (options.close_handles) {
+    Clock::time_point t0 = Clock::now();
+    const auto* vol = dynamic_cast<const Volume*>(&field);
+    std::optional<Volume> dense;
+    if (!vol) {
+      dense = materialize(field);
+      vol = &*dense;
+    }
+    HandleClosingOptions ho = options.handles;
+    if (!options.crop.empty()) {
+      // The crop (clamped to the lattice) and a margin of the balls' reach.
+      const Box c = crop_region(options.crop, field.lattice(), "disks", field.describe());
+      for (std::size_t a = 0; a < 3; ++a) {
+        ho.region.lo[a] = std::max<std::int64_t>(0, c.lo[a] - ho.max_radius - 1);
+        ho.region.hi[a] = std::min<std::int64_t>(field.lattice().dims[a], c.hi[a] + ho.max_radius + 1);
+      }
+    }
+    closed = close_handles(*vol, iso, ho, &res.handles);
+    src = &*closed;
+    res.steps.push_back(detail::close_handles_step(iso, ho, res.handles));
+    res.timings.close_handles = seconds_since(t0);
   }
 
   // Extract.
@@ -166,6 +197,7 @@ DisksResult flatten_disks(const ScalarField& field, double iso, const DisksOptio
   };
   o.progress = hook;  // the chain's own reports go through the same lock
   o.mc.progress_hook = o.tunnels.mc.progress_hook = o.tunnels.progress_hook = hook;
+  o.handles.progress_hook = hook;
   o.param.progress_hook = o.quality.progress_hook = o.cut_graph.progress_hook = hook;
   o.shroud.progress = [hook, old = options.shroud.progress](std::int64_t it, double e) {
     if (!hook("shroud", 0.0)) throw Cancelled("shroud: cancelled by the progress hook");

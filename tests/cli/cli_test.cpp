@@ -653,6 +653,29 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
                      "--chart-vertices");
 }
 
+// --close-handles: a torus with a narrow hole has its handle closed in the volume before
+// extraction (the chain then cuts a sphere in two); the report says what changed; it does
+// not go with --close-tunnels.
+TEST_F(CliTest, FlattenDisksClosesAHandleInTheVolume) {
+  const Result r = run(
+      "flatten synthetic:torus:32:7:4.5 --disks auto --close-handles --handles-radius 3 "
+      "--handles-budget 0.2 --handles-max-set 0 -o t.obj --report t.json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(path("t.json")));
+  ASSERT_FALSE(j["steps"].empty());
+  const auto& s = j["steps"][0];
+  EXPECT_EQ(s["action"], "close_handles");
+  EXPECT_EQ(s["handles_closed"], 1);
+  EXPECT_GT(s["filled_voxels"].get<double>(), 0.0);
+  EXPECT_EQ(s["carved_voxels"], 0);
+  EXPECT_EQ(s["changed_voxels"], s["filled_voxels"]);
+  EXPECT_EQ(j["topology"]["largest_components"][0]["genus"], 0);
+  EXPECT_EQ(j["charts"].size(), 2u);
+  EXPECT_GE(j["timings"]["close_handles"].get<double>(), 0.0);
+  expect_usage_error("flatten synthetic:torus:32 --disks auto --close-handles --close-tunnels -o t.obj",
+                     "--close-handles");
+}
+
 }  // namespace
 }  // namespace isoparam
 

@@ -2,9 +2,12 @@
 // Shared helpers of the disks tests: binary masks of synthetic shapes, the real volumes.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/network.hpp"
@@ -23,6 +26,31 @@ inline Volume binary_mask(const ScalarField& f, double iso) {
   for (std::size_t i = 0; i < bits.size(); ++i)
     bits[i] = static_cast<double>(data[i]) > iso ? 1 : 0;
   return Volume(dense.lattice(), Volume::Storage(std::move(bits)), "mask of " + f.describe());
+}
+
+/// A sphere of radius r in an n^3 float volume, its field perturbed by a fixed hash noise
+/// of amplitude `noise` (voxels): the level set gets many small handles and bubbles, like a
+/// noisy scan's.
+inline Volume noisy_sphere(std::int64_t n, double r, double noise) {
+  Lattice lat;
+  lat.dims = {n, n, n};
+  std::vector<float> data(static_cast<std::size_t>(n * n * n));
+  const double c = 0.5 * static_cast<double>(n - 1);
+  std::size_t idx = 0;
+  for (std::int64_t k = 0; k < n; ++k)
+    for (std::int64_t j = 0; j < n; ++j)
+      for (std::int64_t i = 0; i < n; ++i, ++idx) {
+        std::uint64_t h = static_cast<std::uint64_t>(idx) * 0x9E3779B97F4A7C15ull;
+        h ^= h >> 31;
+        h *= 0xBF58476D1CE4E5B9ull;
+        h ^= h >> 29;
+        const double u = static_cast<double>(h >> 11) / 9007199254740992.0;  // [0, 1)
+        const double dx = static_cast<double>(i) - c, dy = static_cast<double>(j) - c,
+                     dz = static_cast<double>(k) - c;
+        data[idx] = static_cast<float>(r - std::sqrt(dx * dx + dy * dy + dz * dz) +
+                                       noise * (2.0 * u - 1.0));
+      }
+  return Volume(lat, Volume::Storage(std::move(data)), "noisy sphere");
 }
 
 inline std::string shared_file(const char* name) {

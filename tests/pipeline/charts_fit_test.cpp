@@ -28,38 +28,22 @@ namespace {
 constexpr double kMaxTotalShare = 0.35;
 constexpr double kMaxChartShare = 0.25;
 constexpr double kMaxChartShareNoisy = 0.95;
-
-/// A sphere of radius r in an n^3 float volume, its field perturbed by a fixed hash noise
-/// of amplitude `noise` (voxels): the level set gets many small handles and bubbles, like a
-/// noisy scan's.
-Volume noisy_sphere(std::int64_t n, double r, double noise) {
-  Lattice lat;
-  lat.dims = {n, n, n};
-  std::vector<float> data(static_cast<std::size_t>(n * n * n));
-  const double c = 0.5 * static_cast<double>(n - 1);
-  std::size_t idx = 0;
-  for (std::int64_t k = 0; k < n; ++k)
-    for (std::int64_t j = 0; j < n; ++j)
-      for (std::int64_t i = 0; i < n; ++i, ++idx) {
-        std::uint64_t h = static_cast<std::uint64_t>(idx) * 0x9E3779B97F4A7C15ull;
-        h ^= h >> 31;
-        h *= 0xBF58476D1CE4E5B9ull;
-        h ^= h >> 29;
-        const double u = static_cast<double>(h >> 11) / 9007199254740992.0;  // [0, 1)
-        const double dx = static_cast<double>(i) - c, dy = static_cast<double>(j) - c,
-                     dz = static_cast<double>(k) - c;
-        data[idx] = static_cast<float>(r - std::sqrt(dx * dx + dy * dy + dz * dz) +
-                                       noise * (2.0 * u - 1.0));
-      }
-  return Volume(lat, Volume::Storage(std::move(data)), "noisy sphere");
-}
+/// With the small handles closed in the volume first (close_handles), measured on the noisy
+/// sphere and the ch2 T1 crop (docs/charts.md): per chart of at least kSizedChart
+/// vertices, and over all charts. (A chart peeled off by a halving can be a dozen vertices,
+/// most of them on its boundary whatever the surface.)
+constexpr std::size_t kSizedChart = 1000;
+constexpr double kMaxSizedShareHandlesClosed = 0.25;
+constexpr double kMaxTotalShareHandlesClosed = 0.15;
 
 /// Every chart is a disk without flipped or degenerate uv triangles, its boundary within
 /// the bound, and the charts cover the chosen components up to the dropped pieces.
 void expect_clean_charts(const DisksResult& r, const std::string& what,
-                         double share_bound = kMaxChartShareNoisy) {
+                         double share_bound = kMaxChartShareNoisy,
+                         double sized_bound = kMaxChartShareNoisy,
+                         double total_bound = kMaxTotalShare) {
   ASSERT_FALSE(r.charts.empty()) << what;
-  double max_share = 0.0, charts_area = 0.0;
+  double max_share = 0.0, max_sized = 0.0, charts_area = 0.0;
   std::uint64_t vertices = 0, boundary = 0;
   for (const Chart& c : r.charts) {
     EXPECT_EQ(c.boundary_loops, 1u) << what << ": " << c.name;
@@ -70,13 +54,19 @@ void expect_clean_charts(const DisksResult& r, const std::string& what,
     EXPECT_LE(c.boundary_share(), share_bound)
         << what << ": " << c.name << " has " << c.boundary.size() << " of "
         << c.surface.mesh.num_vertices() << " vertices on its boundary";
+    if (c.surface.mesh.num_vertices() >= kSizedChart) {
+      EXPECT_LE(c.boundary_share(), sized_bound)
+          << what << ": " << c.name << " has " << c.boundary.size() << " of "
+          << c.surface.mesh.num_vertices() << " vertices on its boundary";
+      max_sized = std::max(max_sized, c.boundary_share());
+    }
     max_share = std::max(max_share, c.boundary_share());
     charts_area += c.area;
     vertices += c.surface.mesh.num_vertices();
     boundary += c.boundary.size();
   }
   const double total_share = static_cast<double>(boundary) / static_cast<double>(vertices);
-  EXPECT_LE(total_share, kMaxTotalShare) << what;
+  EXPECT_LE(total_share, total_bound) << what;
   double chosen = 0.0, dropped = 0.0;
   for (std::uint32_t c : r.components) chosen += r.topology.components[c].area;
   for (const DisksStep& s : r.steps)
@@ -86,7 +76,7 @@ void expect_clean_charts(const DisksResult& r, const std::string& what,
   EXPECT_NEAR(charts_area + dropped, chosen, 1e-6 * chosen) << what;
   std::cout << "[ charts   ] " << what << ": " << r.charts.size() << " charts, " << vertices
             << " vertices, boundary share " << total_share << " in all, at most " << max_share
-            << " per chart, dropped "
+            << " per chart (" << max_sized << " of " << kSizedChart << "+ vertices), dropped "
             << (chosen > 0 ? 100.0 * dropped / chosen : 0.0) << "% of the area, "
             << r.timings.total << " s\n";
 }
@@ -107,13 +97,46 @@ TEST(ChartsFit, GyroidHighGenus) {
 }
 
 TEST(ChartsFit, NoisySphereWithSmallHandles) {
-  const Volume v = noisy_sphere(64, 24.0, 1.3);
+  const Volume v = testing::noisy_sphere(64, 24.0, 1.3);
   DisksOptions o;
   o.chart_vertices = 5000;
   const DisksResult r = flatten_disks(v, 0.0, o);
   EXPECT_GE(genus_of_largest(r), 20) << "the noise should make many small handles";
   std::cout << "[ charts   ] noisy sphere: genus " << genus_of_largest(r) << "\n";
   expect_clean_charts(r, "noisy sphere 64^3");
+}
+
+TEST(ChartsFit, ClosingHandlesShortensTheBoundary) {
+  // The same noisy sphere with its small handles closed in the volume first: fewer
+  // handles, shorter cut graphs, less of every chart on its boundary.
+  const Volume v = testing::noisy_sphere(64, 24.0, 1.3);
+  DisksOptions o;
+  o.chart_vertices = 5000;
+  const DisksResult plain = flatten_disks(v, 0.0, o);
+  o.close_handles = true;
+  const DisksResult r = flatten_disks(v, 0.0, o);
+  ASSERT_FALSE(r.steps.empty());
+  EXPECT_EQ(r.steps.front().action, "close_handles");
+  EXPECT_GT(r.handles.handles_closed, 0);
+  EXPECT_LE(genus_of_largest(r), genus_of_largest(plain) / 4)
+      << genus_of_largest(plain) << " -> " << genus_of_largest(r);
+  auto total_share = [](const DisksResult& x) {
+    std::uint64_t b = 0, nv = 0;
+    for (const Chart& c : x.charts) {
+      b += c.boundary.size();
+      nv += c.surface.mesh.num_vertices();
+    }
+    return static_cast<double>(b) / static_cast<double>(nv);
+  };
+  EXPECT_LT(total_share(r), 0.75 * total_share(plain));
+  std::cout << "[ charts   ] noisy sphere, handles closed: genus " << genus_of_largest(plain)
+            << " -> " << genus_of_largest(r) << ", boundary share of all charts "
+            << total_share(plain) << " -> " << total_share(r) << "\n";
+  expect_clean_charts(r, "noisy sphere 64^3, handles closed", kMaxChartShareNoisy,
+                      kMaxSizedShareHandlesClosed, kMaxTotalShareHandlesClosed);
+  DisksOptions both;
+  both.close_handles = both.close_tunnels = true;
+  EXPECT_THROW(both.validate(), InvalidInput);
 }
 
 TEST(ChartsFit, OneDiskOptionStillFlattensSmallPieces) {
@@ -133,7 +156,7 @@ TEST(ChartsFit, OneDiskOptionStillFlattensSmallPieces) {
 }
 
 TEST(ChartsFit, SameChartsForAnyThreadCount) {
-  const Volume v = noisy_sphere(48, 18.0, 1.3);
+  const Volume v = testing::noisy_sphere(48, 18.0, 1.3);
   DisksOptions o;
   o.chart_vertices = 2000;
   DisksResult one, all;
@@ -157,6 +180,7 @@ struct RealCase {
   const char* file;
   double iso;
   Box crop;  ///< empty: the whole volume
+  bool close_handles = false;
 };
 
 class ChartsFitReal : public ::testing::TestWithParam<RealCase> {};
@@ -167,8 +191,14 @@ TEST_P(ChartsFitReal, EveryChartClean) {
   const Volume v = read_nrrd(testing::shared_file(c.file));
   DisksOptions o;
   o.crop = c.crop;
+  o.close_handles = c.close_handles;
   const DisksResult r = flatten_disks(v, c.iso, o);
-  expect_clean_charts(r, std::string(c.file) + " at " + std::to_string(c.iso));
+  expect_clean_charts(r,
+                      std::string(c.file) + " at " + std::to_string(c.iso) +
+                          (c.close_handles ? ", handles closed" : ""),
+                      kMaxChartShareNoisy,
+                      c.close_handles ? kMaxSizedShareHandlesClosed : kMaxChartShareNoisy,
+                      c.close_handles ? kMaxTotalShareHandlesClosed : kMaxTotalShare);
 }
 
 Box box(std::int64_t x0, std::int64_t y0, std::int64_t z0, std::int64_t x1, std::int64_t y1,
@@ -194,7 +224,9 @@ INSTANTIATE_TEST_SUITE_P(
                       RealCase{"dxsamples_mri_head_128x128x16.nrrd", 19258, {}},
                       RealCase{"mricron_ch2better_301x370x316.nrrd", 74, box(100, 130, 120, 200, 230, 200)},
                       RealCase{"mricron_ch2better_301x370x316.nrrd", 93, box(100, 130, 120, 200, 230, 200)},
-                      RealCase{"mricron_ch2better_301x370x316.nrrd", 114, box(100, 130, 120, 200, 230, 200)}),
+                      RealCase{"mricron_ch2better_301x370x316.nrrd", 114, box(100, 130, 120, 200, 230, 200)},
+                      RealCase{"mricron_ch2_181x217x181.nrrd", 60, box(40, 40, 60, 140, 180, 140), true},
+                      RealCase{"mricron_ch2_181x217x181.nrrd", 90, box(40, 40, 60, 140, 180, 140), true}),
     [](const ::testing::TestParamInfo<RealCase>& p) {
       std::string n = std::string(p.param.file).substr(0, 12) + "_" +
                       std::to_string(p.index);

@@ -60,6 +60,28 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
                  "(default 0.01)")
       ->check(CLI::Range(0.0, 1.0))
       ->group(group);
+  cmd.add_flag("--close-handles", out.close_handles,
+               "Before extraction, close small handles of the grey-value level set: tunnels "
+               "of F > iso are filled and bridges carved where closings by balls of radius "
+               "1..--handles-radius remove a handle, smallest first within --handles-budget; "
+               "those voxels get the grey closing (opening) of the field, all others keep "
+               "their values, and the volume is extracted at the same iso. Fewer handles: "
+               "shorter cut graphs, less of each chart on its boundary")
+      ->group(group);
+  cmd.add_option("--handles-radius", out.handles_radius,
+                 "Largest ball radius of --close-handles in voxels (default 2)")
+      ->check(CLI::Range(1, 16))
+      ->group(group);
+  cmd.add_option("--handles-budget", out.handles_fraction,
+                 "Most voxels --close-handles may change, as a fraction of the voxels F > iso "
+                 "(default 0.01)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(group);
+  cmd.add_option("--handles-max-set", out.handles_max_set,
+                 "Leave alone a connected set of proposed voxels larger than N, such as a "
+                 "narrow fold that a closing would fill whole (default 32; 0: no bound)")
+      ->check(CLI::Range(0, 1 << 30))
+      ->group(group);
   cmd.add_flag("--smooth", out.smooth,
                "Shroud smoothing: move each vertex along its own lattice edge (tags kept) to "
                "lower a smoothness energy (exact coordinate steps over a colouring, parallel, "
@@ -108,7 +130,8 @@ void add_disk_options(CLI::App& cmd, DiskCliOptions& out) {
 }
 
 bool disk_chain_requested(const DiskCliOptions& o) {
-  return o.disks == "auto" || !o.cut_planes.empty() || o.close_tunnels || o.smooth;
+  return o.disks == "auto" || !o.cut_planes.empty() || o.close_tunnels || o.close_handles ||
+         o.smooth;
 }
 
 DisksOptions make_disks_options(const DiskCliOptions& o, const Box& crop, const ParamOptions& param,
@@ -127,6 +150,14 @@ DisksOptions make_disks_options(const DiskCliOptions& o, const Box& crop, const 
   d.close_tunnels = o.close_tunnels;
   d.tunnels.max_radius = o.close_radius;
   d.tunnels.max_changed_fraction = o.close_fraction;
+  if (o.close_tunnels && o.close_handles)
+    throw UsageError(
+        "--close-tunnels and --close-handles: choose one (--close-tunnels binarizes the "
+        "volume at iso, --close-handles keeps its grey values)");
+  d.close_handles = o.close_handles;
+  d.handles.max_radius = o.handles_radius;
+  d.handles.max_changed_fraction = o.handles_fraction;
+  d.handles.max_set_voxels = static_cast<std::uint64_t>(o.handles_max_set);
   d.smooth = o.smooth;
   if (o.smooth_energy == "membrane")
     d.shroud.energy = ShroudEnergy::Membrane;

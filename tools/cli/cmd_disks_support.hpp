@@ -29,6 +29,10 @@ struct DiskCliOptions {
   bool close_tunnels = false;
   int close_radius = 4;
   double close_fraction = 0.01;
+  bool close_handles = false;
+  int handles_radius = 2;
+  double handles_fraction = 0.01;
+  int handles_max_set = 32;
   bool smooth = false;
   std::string smooth_energy = "umbrella";
   int smooth_iterations = 100;
@@ -44,7 +48,8 @@ struct DiskCliOptions {
 /// Adds the flags to `flatten_cmd` (skipping --component if it exists already).
 void add_disk_options(CLI::App& flatten_cmd, DiskCliOptions& out);
 
-/// True when --disks auto or any of --cut-plane, --close-tunnels, --smooth was given.
+/// True when --disks auto or any of --cut-plane, --close-tunnels, --close-handles, --smooth
+/// was given.
 bool disk_chain_requested(const DiskCliOptions& o);
 
 /// The library options for the chain. Throws UsageError for a bad --component or

@@ -396,6 +396,7 @@ std::string cli_terms(std::string text) {
       {"DisksOptions::auto_cut_closed", "--disks auto"},
       {"DisksOptions::cut_handles", "--disks auto"},
       {"DisksOptions::close_tunnels", "--close-tunnels"},
+      {"DisksOptions::close_handles", "--close-handles"},
       {"ParamOptions::solver = SolverKind::Sweep", "--solver sweep"},
       {"ParamOptions::solver = SolverKind::Direct", "--solver direct"},
       {"FlattenOptions::max_bytes", "--max-bytes"},

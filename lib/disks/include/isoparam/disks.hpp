@@ -312,6 +312,91 @@ struct TunnelClosingReport {
 Volume close_tunnels(const Volume& mask, const TunnelClosingOptions& options = {},
                      TunnelClosingReport* report = nullptr);
 
+// ---------------------------------------------------------------------------------------
+// Closing small handles of a grey-value level set (volume side).
+
+struct HandleClosingOptions {
+  /// Radii (voxels, a Euclidean ball in index units) tried in turn, 1, 2, ... max_radius;
+  /// at each, tunnels through the solid F > iso are filled, then tunnels through the
+  /// outside (bridges of the solid) are carved.
+  std::int32_t max_radius = 2;
+  /// The most voxels it may change in all (filled and carved), as a fraction of the voxels
+  /// F > iso (of the region) and as an absolute count; the smaller bound applies (0 = no
+  /// absolute bound).
+  double max_changed_fraction = 0.01;
+  std::uint64_t max_changed_voxels = 0;
+  /// A proposed set larger than this is left alone (0: no bound): a closing also proposes
+  /// the whole of a narrow fold, and a set that plugs a handle somewhere along it would
+  /// fill the fold with it; a small handle is plugged by a few voxels.
+  std::uint64_t max_set_voxels = 32;
+  /// A change is taken only if the voxels around it on the side it shrinks stay connected
+  /// to each other without it (breadth-first fronts from all of them at once meet before
+  /// they have visited this many voxels, and none dies out): it then closes a handle,
+  /// rather than sealing off a cavity or cutting a piece off, which raise chi as well. The
+  /// search bounds the length of the loop around a handle it closes.
+  std::uint64_t max_search_voxels = 100000;
+  bool fill = true;   ///< fill tunnels of F > iso
+  bool carve = true;  ///< carve bridges (tunnels of F <= iso)
+  /// Lattice box to work in (half-open; empty: the whole lattice). flatten_disks sets it to
+  /// its crop grown by max_radius + 1 voxels.
+  Box region{};
+  /// The common hook (progress.hpp), stage "handles", called per radius and side.
+  ProgressHook progress_hook{};
+  void validate() const;
+};
+
+struct HandleClosingStep {
+  std::int32_t radius = 0;
+  bool fill = true;              ///< filled (true) or carved (false)
+  std::uint64_t candidates = 0;  ///< 26-connected sets the closing proposes
+  std::uint64_t accepted = 0;    ///< of those, the ones taken whole (they remove a handle)
+  std::uint64_t single = 0;      ///< voxels of the other sets taken one by one
+  std::uint64_t voxels = 0;      ///< voxels changed
+};
+
+struct HandleClosingReport {
+  /// Euler characteristic of the grey-value surface F = iso extracted from the region
+  /// (grey_surface_euler of the region's sub-volume) before and after; handles_closed =
+  /// (after - before) / 2.
+  std::int64_t euler_before = 0, euler_after = 0;
+  std::int64_t handles_closed = 0;
+  std::uint64_t inside_before = 0;  ///< voxels F > iso in the region
+  std::uint64_t filled_voxels = 0, carved_voxels = 0, changed_voxels = 0;
+  std::uint64_t budget = 0;
+  bool budget_exhausted = false;
+  Box changed_box{};  ///< bounding box of the changed voxels (empty if none)
+  std::vector<HandleClosingStep> steps;
+  double seconds = 0.0;
+};
+
+/// Closes small handles of the level set F = iso of a grey-value volume by changing field
+/// values near it, keeping the grey values elsewhere (so marching cubes still interpolates
+/// the scan). For r = 1 .. max_radius, first on the solid F > iso, then on the outside
+/// F <= iso: the binary closing by a ball of radius r proposes the voxels it would add (as
+/// close_tunnels does), split into 26-connected sets. Each proposed voxel would get the
+/// value of the grey closing (filling: min over the ball of the max over the ball) or
+/// opening (carving) of the current field by the same ball, restricted to the region:
+/// thresholding commutes with flat morphology, so that value is on the other side of iso,
+/// and it is one of the field's own values (exact in every voxel type). A set is taken only
+/// if those values raise the Euler characteristic of the extracted grey-value surface
+/// (computed locally, with the faces' asymptotic decisions: it plugs a tunnel or cuts a
+/// bridge rather than filling a fold or joining two pieces), smallest first within the
+/// budget; then the voxels of the sets not taken are tried one at a time (raster order,
+/// each against the field as it stands), and one is taken if it alone raises the Euler
+/// characteristic: a tunnel one voxel across is plugged by one voxel even where the
+/// closing proposes the whole fold around it. Either is taken only if the side it shrinks
+/// stays connected around it (max_search_voxels), so the rise of chi is a handle closed
+/// and not a cavity sealed or a piece cut off; a voxel is changed at most once. Returns the new volume (same type and
+/// lattice). Deterministic for any number of threads. Throws InvalidInput for invalid
+/// options, a non-finite iso or a region outside the lattice.
+Volume close_handles(const Volume& field, double iso, const HandleClosingOptions& options = {},
+                     HandleClosingReport* report = nullptr);
+
+/// Euler characteristic of the marching cubes surface of the field at iso (what
+/// analyze_topology(extract_isosurface(field, iso)).euler gives: the cells' loops from their
+/// corner signs and the asymptotic decisions on their ambiguous faces), from local counts.
+std::int64_t grey_surface_euler(const ScalarField& field, double iso);
+
 /// Euler characteristic of the marching cubes surface of the binary mask F > iso (what
 /// analyze_topology(extract_isosurface(binarized mask, 0.5)).euler gives), from local
 /// counts alone. For tests and for close_tunnels.

@@ -93,7 +93,7 @@ void write_charts_mesh(const PackedCharts& packed, const std::string& path, bool
 
 /// A step of the chain, for the report.
 struct DisksStep {
-  std::string action;  ///< "close_tunnels", "extract", "smooth", "components", "cut_plane",
+  std::string action;  ///< "close_tunnels", "close_handles", "extract", "smooth", "components", "cut_plane",
                        ///< "drop_piece", "auto_cut", "split_regions", "cut_graph", "disk",
                        ///< "resolve_exact", "repair", "split_chart", "parameterize"
   std::string target;  ///< what it acted on ("component 0", "component 0, x = 90 side 1")
@@ -106,6 +106,13 @@ struct DisksOptions {
   McOptions mc{};  ///< mc.region must stay empty (use crop)
   bool close_tunnels = false;
   TunnelClosingOptions tunnels{};  ///< tunnels.iso is set to the chain's iso
+  /// Before extraction, close small handles of the grey-value level set (close_handles:
+  /// fill tunnels and carve bridges up to handles.max_radius voxels, changing field values
+  /// only there; the volume is then extracted at the same iso). Fewer handles make shorter
+  /// cut graphs and charts with less of their vertices on the boundary. Not together with
+  /// close_tunnels (which binarizes the volume).
+  bool close_handles = false;
+  HandleClosingOptions handles{};  ///< handles.region is set from the crop
   bool smooth = false;
   ShroudOptions shroud{};
   ComponentChoice components{};
@@ -175,7 +182,7 @@ struct DisksOptions {
 /// parallel, each parameterized and measured); quality is the sum of the charts' quality
 /// times inside it.
 struct DisksTimings {
-  double close_tunnels = 0, extract = 0, smooth = 0, topology = 0, cut = 0, parameterize = 0,
+  double close_tunnels = 0, close_handles = 0, extract = 0, smooth = 0, topology = 0, cut = 0, parameterize = 0,
          quality = 0, pack = 0, total = 0;
 };
 
@@ -186,6 +193,7 @@ struct DisksResult {
   std::vector<std::uint32_t> components;  ///< chosen, as numbered in `topology`
   std::vector<DisksStep> steps;
   TunnelClosingReport tunnels;  ///< if options.close_tunnels
+  HandleClosingReport handles;  ///< if options.close_handles
   ShroudReport shroud;          ///< if options.smooth
   DisksTimings timings;
   std::string input_description;
