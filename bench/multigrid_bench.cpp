@@ -27,6 +27,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "isoparam/surface_ops.hpp"
@@ -46,6 +47,7 @@
 #endif
 
 namespace {
+using Clock = std::chrono::steady_clock;
 
 using namespace isoparam;
 
@@ -158,6 +160,48 @@ void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, Mult
   record(st, spec, label, c.sys, r, bytes, levels);
   // The setup's phases (MultigridSolver::setup_phases), in seconds: setup_<phase>.
   for (const auto& [name, seconds] : phases) st.counters["setup_" + name] = seconds;
+}
+
+// How often the default multigrid calls the caller's hook (MultigridOptions::on_work,
+// which flatten() turns into its progress report and cancellation check): the longest gap
+// between two calls in the setup and in the solve, in ms (the latency of a cancellation),
+// and the calls made. The hook takes a clock reading under a mutex.
+void run_hook_gaps(benchmark::State& st, const CaseSpec& spec, int threads) {
+  const Case* cp = case_or_skip(st, spec);
+  if (!cp) return;
+  const Case& c = *cp;
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  std::mutex m;
+  Clock::time_point last;
+  double gap = 0.0;
+  std::int64_t calls = 0;
+  MultigridOptions o;
+  o.on_work = [&] {
+    std::lock_guard lock(m);
+    const auto now = Clock::now();
+    gap = std::max(gap, std::chrono::duration<double, std::milli>(now - last).count());
+    last = now;
+    ++calls;
+  };
+  double setup_gap = 0.0, solve_gap = 0.0, setup_calls = 0.0;
+  for (auto _ : st) {
+    std::vector<Vec2> x(c.sys.unknowns(), Vec2{0, 0});
+    last = Clock::now();
+    gap = 0.0;
+    calls = 0;
+    MultigridSolver mg(c.sys, c.net, o);
+    setup_gap = gap;
+    setup_calls = static_cast<double>(calls);
+    gap = 0.0;
+    last = Clock::now();
+    mg.solve(x, SolveControl{});
+    solve_gap = gap;
+    benchmark::DoNotOptimize(x.data());
+  }
+  st.counters["unknowns"] = static_cast<double>(c.sys.unknowns());
+  st.counters["setup_max_gap_ms"] = setup_gap;
+  st.counters["setup_calls"] = setup_calls;
+  st.counters["solve_max_gap_ms"] = solve_gap;
 }
 
 void run_lu(benchmark::State& st, const CaseSpec& spec) {
@@ -610,6 +654,7 @@ int main(int argc, char** argv) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
       });
     }
+    reg("multigrid_hook_gaps/2", [spec](benchmark::State& st) { run_hook_gaps(st, spec, 2); });
     // The line sweeps before and after the coarse correction, with V- and W-cycles.
     MultigridOptions ls_v = def;
     ls_v.cycle = MultigridOptions::Cycle::V;

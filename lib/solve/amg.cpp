@@ -68,8 +68,8 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
       // The strength threshold halves per level (coarse operators couple more weakly
       // and more widely); if aggregation then stalls (fewer than 1.6 rows per
       // aggregate), every coupling counts as strong for this level.
-      nc = aggregate(A, opt.strength * std::pow(0.5, l), agg);
-      if (nc * 8 > n * 5) nc = aggregate(A, 0.0, agg);
+      nc = aggregate(A, opt.strength * std::pow(0.5, l), agg, opt.on_work);
+      if (nc * 8 > n * 5) nc = aggregate(A, 0.0, agg, opt.on_work);
     }
     tick(0);
     if (nc >= n) {  // coarse enough, or no coarsening possible: solve directly here
@@ -91,11 +91,11 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     constexpr double kMaxRowNonzeros = 30.0;
     if (static_cast<double>(A.nonZeros()) > kMaxRowNonzeros * static_cast<double>(n)) plain = true;
     const double omega = plain ? 0.0 : opt.prolongator_omega;
-    SparseRowMatrix p = smoothed_prolongator(A, agg, nc, omega);
+    SparseRowMatrix p = smoothed_prolongator(A, agg, nc, omega, opt.on_work);
     tick(1);
-    SparseRowMatrix r = transpose(p);
+    SparseRowMatrix r = transpose(p, opt.on_work);
     tick(2);
-    next_op = galerkin(r, A, p);
+    next_op = galerkin(r, A, p, opt.on_work);
     tick(3);
     lev.p = std::move(p);
     lev.r = std::move(r);
@@ -288,10 +288,20 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
   }
   const int npre = opt_.pre_at(l);
   const int npost = opt_.post_at(l);
-  if (opt_.on_work) opt_.on_work();
+  // The caller's hook between the level's steps (each one pass over the level: on the
+  // finest level of 1.1e6 unknowns, the work from the coarse correction to the next
+  // cycle's restriction was 0.11 s wall between two calls on the loaded 2-core VM).
+  auto work = [&] {
+    if (opt_.on_work) opt_.on_work();
+  };
+  work();
   if (npre > 0) {
     lev.smoother->pre_from_zero(b, x, n);
-    for (int s = 1; s < npre; ++s) lev.smoother->pre(b, x);
+    for (int s = 1; s < npre; ++s) {
+      work();
+      lev.smoother->pre(b, x);
+    }
+    work();
     residual_pairs(lev.a(), b, x, lev.res.data());
     spmv_pairs(lev.r, lev.res.data(), lev.bc.data());
   } else {
@@ -299,8 +309,12 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     spmv_pairs(lev.r, b, lev.bc.data());
   }
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
+  work();
   prolong_add(lev.p, lev.xc.data(), x, npre > 0);
-  for (int s = 0; s < npost; ++s) lev.smoother->post(b, x);
+  for (int s = 0; s < npost; ++s) {
+    work();
+    lev.smoother->post(b, x);
+  }
 }
 
 }  // namespace isoparam::detail

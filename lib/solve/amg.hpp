@@ -110,8 +110,14 @@ class SparseRowMatrix {
 /// Conversions for callers and tests that build with Eigen, and for the coarse LU.
 SparseRowMatrix from_eigen(const Eigen::SparseMatrix<double, Eigen::RowMajor, int>& m);
 Eigen::SparseMatrix<double> to_eigen(const SparseRowMatrix& m);
+/// The caller's work hook inside the setup (AmgOptions::on_work; may be empty). The setup's
+/// kernels call it once per block of rows they process (kRowBlock rows in a parallel loop,
+/// from any of its threads; every 2^16 rows in a serial one), so a hook that throws
+/// Cancelled stops the setup within a block's work, about a millisecond, not at the end of
+/// a phase (the Galerkin product of the finest level alone took 0.4 s at 1.1e6 unknowns).
+using WorkHook = std::function<void()>;
 /// The transpose (columns sorted), built deterministically.
-SparseRowMatrix transpose(const SparseRowMatrix& m);
+SparseRowMatrix transpose(const SparseRowMatrix& m, const WorkHook& on_work = {});
 
 /// A vector of n (u, v) pairs, interleaved: x[2*i] is u_i, x[2*i+1] is v_i.
 using Pairs = LargeVector<double>;
@@ -175,6 +181,10 @@ class Amg {
   Amg(const SparseRowMatrix& a, const AmgOptions& opt,
       const std::function<std::shared_ptr<const PairSmoother>()>& make_fine_smoother);
   ~Amg();
+  /// Calls the options' on_work hook, if any (for the Krylov loops around the cycles).
+  void work() const {
+    if (opt_.on_work) opt_.on_work();
+  }
   Amg(const Amg&) = delete;
   Amg& operator=(const Amg&) = delete;
 
@@ -219,14 +229,15 @@ std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double
 /// |a_ij a_ji| >= theta^2 |a_ii a_jj| grouped around roots; agg gets each row's aggregate,
 /// the return value is their number. Deterministic: roots are picked serially in row
 /// order, the rest runs row-parallel with the same result for any thread count.
-std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg);
+std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg,
+                       const WorkHook& on_work = {});
 
 /// Row factors y for the column balance of a: diag(y) a has column sums close to its row
 /// sums, so that its symmetric part is (nearly) a weakly diagonally dominant M-matrix. One
 /// Gauss-Seidel sweep on a^T y = a 1 from y = 1, over fixed blocks of rows (Jacobi across
 /// blocks: the same factors for any number of threads); a needs a structurally symmetric
 /// pattern (a_ji is looked up where a_ij is stored). Factors are clamped to [1/8, 8].
-std::vector<double> column_balance(const SparseRowMatrix& a);
+std::vector<double> column_balance(const SparseRowMatrix& a, const WorkHook& on_work = {});
 /// Row i of a times y[i], rows in parallel.
 void scale_rows(SparseRowMatrix& a, const std::vector<double>& y);
 

@@ -24,12 +24,12 @@ namespace {
 
 template <class V>
 std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double theta,
-                              LargeVector<int>& agg) {
+                              LargeVector<int>& agg, const WorkHook& on_work) {
   const std::int64_t n = a.rows();
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
   LargeVector<double> diag(static_cast<std::size_t>(n), 0.0);
-  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i)
       for (int q = ap[i]; q < ap[i + 1]; ++q)
         if (ac[q] == i) diag[static_cast<std::size_t>(i)] = std::abs(val(i, q));
@@ -42,7 +42,7 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   std::vector<char, LargeAllocator<char, true>> is_strong(static_cast<std::size_t>(a.nonZeros()));
   LargeVector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
   std::vector<int, LargeAllocator<int, true>> strong;  // filled row-parallel below
-  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
   for (std::int64_t i = r0; i < r1; ++i) {
     int cnt = 0;
     for (int q = ap[i]; q < ap[i + 1]; ++q) {
@@ -59,8 +59,9 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   });
   for (std::int64_t i = 0; i < n; ++i)
     strong_ptr[static_cast<std::size_t>(i + 1)] += strong_ptr[static_cast<std::size_t>(i)];
+  work(on_work);
   strong.resize(static_cast<std::size_t>(strong_ptr[static_cast<std::size_t>(n)]));
-  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i) {
       int o = strong_ptr[static_cast<std::size_t>(i)];
       for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q)
@@ -75,6 +76,7 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   };
   // Phase 1: a root whose strong neighbours are all free takes them.
   for (std::int64_t i = 0; i < n; ++i) {
+    if (i % kSerialRows == 0) work(on_work);
     if (agg[static_cast<std::size_t>(i)] >= 0) continue;
     auto [b, e] = nbrs(i);
     bool free = true;
@@ -88,10 +90,10 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   // Each row reads phase 1's result and writes only its own entry: rows in parallel, the
   // same result as in row order.
   std::vector<int, LargeAllocator<int, true>> phase1(static_cast<std::size_t>(n));  // copied into
-  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
     std::copy(agg.begin() + r0, agg.begin() + r1, phase1.begin() + r0);
   });
-  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i) {
       if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
       // Only through strong couplings: a weak one (a cluster vertex's outward edge) must
@@ -112,6 +114,7 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   });
   // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
   for (std::int64_t i = 0; i < n; ++i) {
+    if (i % kSerialRows == 0) work(on_work);
     if (agg[static_cast<std::size_t>(i)] >= 0) continue;
     agg[static_cast<std::size_t>(i)] = count;
     auto [b, e] = nbrs(i);
@@ -123,7 +126,8 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
 }
 
 template <class V>
-std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val) {
+std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val,
+                                          const WorkHook& on_work) {
   constexpr std::int64_t kBlock = 4096;
   const std::int64_t n = a.rows();
   const int* ap = a.outerIndexPtr();
@@ -133,6 +137,7 @@ std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val
   using Range = tbb::blocked_range<std::int64_t>;
   tbb::parallel_for(Range(0, nb, 1), [&](const Range& r) {
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      work(on_work);
       const std::int64_t lo = blk * kBlock, hi = std::min(n, lo + kBlock);
       for (std::int64_t i = lo; i < hi; ++i) {
         double s = 0.0, d = 0.0;
@@ -159,12 +164,15 @@ std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val
 // Both with the values a holds: a scaled view's rows are scaled where they are read. (Both
 // results are independent of a row scaling in exact arithmetic -- the strength measure and
 // the balanced rows' ratios are -- but the view gives the same bits as the scaled copy.)
-std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg) {
-  return with_values(a, [&](const auto& val) { return aggregate_values(a, val, theta, agg); });
+std::int64_t aggregate(const SparseRowMatrix& a, double theta, LargeVector<int>& agg,
+                       const WorkHook& on_work) {
+  return with_values(a, [&](const auto& val) {
+    return aggregate_values(a, val, theta, agg, on_work);
+  });
 }
 
-std::vector<double> column_balance(const SparseRowMatrix& a) {
-  return with_values(a, [&](const auto& val) { return column_balance_values(a, val); });
+std::vector<double> column_balance(const SparseRowMatrix& a, const WorkHook& on_work) {
+  return with_values(a, [&](const auto& val) { return column_balance_values(a, val, on_work); });
 }
 
 void scale_rows(SparseRowMatrix& a, const std::vector<double>& y) {
@@ -188,7 +196,7 @@ namespace {
 template <class V>
 SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& val,
                                             const LargeVector<int>& agg, std::int64_t nc,
-                                            double omega) {
+                                            double omega, const WorkHook& on_work) {
   const std::int64_t n = A.rows();
   SparseRowMatrix p(n, nc);
     // Written before they are read (each row's entries and count by its own task): left
@@ -199,7 +207,7 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
     // At most one entry per entry of A (the diagonal's aggregate is i's own).
     std::vector<int, LargeAllocator<int, true>> cols(static_cast<std::size_t>(A.nonZeros()));
     std::vector<double, LargeAllocator<double, true>> vals(static_cast<std::size_t>(A.nonZeros()));
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
         int* c = cols.data() + ap[i];
         double* v = vals.data() + ap[i];
@@ -243,7 +251,7 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
     int* pp = p.outerIndexPtr();
     pp[0] = 0;
     for (std::int64_t i = 0; i < n; ++i) pp[i + 1] = pp[i] + row_nnz[static_cast<std::size_t>(i)];
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
         std::copy_n(cols.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.innerIndexPtr() + pp[i]);
         std::copy_n(vals.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.valuePtr() + pp[i]);
@@ -254,9 +262,9 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
 }  // namespace
 
 SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
-                                     std::int64_t nc, double omega) {
+                                     std::int64_t nc, double omega, const WorkHook& on_work) {
   return with_values(A, [&](const auto& val) {
-    return smoothed_prolongator_values(A, val, agg, nc, omega);
+    return smoothed_prolongator_values(A, val, agg, nc, omega, on_work);
   });
 }
 

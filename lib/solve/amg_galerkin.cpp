@@ -40,8 +40,10 @@ struct CsrRows {
 // the buffers sized by the products' count on small pages it replaces, alternated on a
 // loaded 2-core VM): Galerkin phase 0.66-0.73 -> 0.48-0.54 s, the process's page faults
 // 148k -> 90k; flatten's peak unchanged (relief 1e6: 583 B per vertex). The counting
-// passes are about 30 % of the products' CPU (perf).
-SparseRowMatrix spgemm(const SparseRowMatrix& a, const auto& av, const CsrRows& b, std::int64_t m) {
+// passes are about 30 % of the products' CPU (perf). The caller's hook runs before each
+// block of both passes.
+SparseRowMatrix spgemm(const SparseRowMatrix& a, const auto& av, const CsrRows& b, std::int64_t m,
+                       const WorkHook& on_work) {
   const std::int64_t n = a.rows();
   const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
   const int* ap = a.outerIndexPtr();
@@ -55,6 +57,7 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const auto& av, const CsrRows& 
     std::vector<int>& stamp = stamps.local();
     if (stamp.empty()) stamp.assign(static_cast<std::size_t>(m), -1);
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      work(on_work);
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
       std::int64_t total = 0;
       for (std::int64_t i = lo; i < hi; ++i) {
@@ -103,6 +106,7 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const auto& av, const CsrRows& 
     std::vector<char>& used = sc.used;
     std::vector<int>& touched = sc.touched;
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
+      work(on_work);
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
       for (std::int64_t i = lo; i < hi; ++i) {
         std::int64_t o = cp[i];
@@ -175,10 +179,10 @@ SparseRowMatrix spgemm(const SparseRowMatrix& a, const auto& av, const CsrRows& 
 
 // The Galerkin operator R A P: A P, then R (A P), each at its exact size.
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
-                         const SparseRowMatrix& p) {
-  const SparseRowMatrix ap =
-      with_values(a, [&](const auto& val) { return spgemm(a, val, CsrRows(p), p.cols()); });
-  return spgemm(r, PlainValues{r.valuePtr()}, CsrRows(ap), p.cols());
+                         const SparseRowMatrix& p, const WorkHook& on_work) {
+  const SparseRowMatrix ap = with_values(
+      a, [&](const auto& val) { return spgemm(a, val, CsrRows(p), p.cols(), on_work); });
+  return spgemm(r, PlainValues{r.valuePtr()}, CsrRows(ap), p.cols(), on_work);
 }
 
 }  // namespace isoparam::detail::amg_kernels

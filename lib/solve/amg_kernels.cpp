@@ -50,7 +50,7 @@ Eigen::SparseMatrix<double> to_eigen(const SparseRowMatrix& m) {
 
 // Counting sort by column: rows are visited in order, so each row of the transpose comes
 // out with its columns sorted; serial (a fraction of the setup: 0.05 s of 1.4 s at 1.1e6).
-SparseRowMatrix transpose(const SparseRowMatrix& m) {
+SparseRowMatrix transpose(const SparseRowMatrix& m, const WorkHook& on_work) {
   if (m.is_view()) throw std::invalid_argument("transpose: not of a scaled view");
   SparseRowMatrix t(m.cols(), m.rows());
   t.resizeNonZeros(m.nonZeros());
@@ -61,12 +61,15 @@ SparseRowMatrix transpose(const SparseRowMatrix& m) {
   for (std::int64_t q = 0; q < m.nonZeros(); ++q) ++tp[mc[q] + 1];
   for (std::int64_t c = 0; c < m.cols(); ++c) tp[c + 1] += tp[c];
   LargeVector<int> next(tp, tp + m.cols());
-  for (std::int64_t i = 0; i < m.rows(); ++i)
+  work(on_work);
+  for (std::int64_t i = 0; i < m.rows(); ++i) {
+    if (i % kSerialRows == 0) work(on_work);
     for (int q = mp[i]; q < mp[i + 1]; ++q) {
       const int o = next[static_cast<std::size_t>(mc[q])]++;
       t.innerIndexPtr()[o] = static_cast<int>(i);
       t.valuePtr()[o] = mv[q];
     }
+  }
   return t;
 }
 

@@ -21,10 +21,26 @@ namespace isoparam::detail::amg_kernels {
 inline constexpr std::int64_t kRowBlock = 4096;   // rows per parallel task in SpMV-like loops
 inline constexpr std::int64_t kSumBlock = 16384;  // pairs per partial sum in reductions
 
+inline constexpr std::int64_t kSerialRows = std::int64_t{1} << 16;  // rows between hook calls in serial loops
 template <class F>
 void parallel_rows(std::int64_t n, F&& f) {
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, kRowBlock),
                     [&](const tbb::blocked_range<std::int64_t>& r) { f(r.begin(), r.end()); });
+}
+// The setup's hook (amg.hpp: WorkHook), where one is set.
+inline void work(const WorkHook& on_work) {
+  if (on_work) on_work();
+}
+// parallel_rows for the setup's loops: the hook runs before each kRowBlock rows (a task's
+// range may be longer than the grain size: the partitioner splits only as far as it needs).
+template <class F>
+void parallel_rows(std::int64_t n, const WorkHook& on_work, F&& f) {
+  parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t b = r0; b < r1; b += kRowBlock) {
+      work(on_work);
+      f(b, std::min(r1, b + kRowBlock));
+    }
+  });
 }
 
 // A matrix's entry values: the stored ones, or a scaled view's (amg.hpp), value(i, q) for
@@ -124,10 +140,10 @@ std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, 
 /// The smoothed prolongator P = (I - omega D^-1 A) P0 of the aggregation `agg` (nc
 /// aggregates); omega = 0 gives the piecewise constant P0.
 SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
-                                     std::int64_t nc, double omega);
+                                     std::int64_t nc, double omega, const WorkHook& on_work = {});
 
 /// The Galerkin operator R A P (deterministic for any thread count).
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
-                         const SparseRowMatrix& p);
+                         const SparseRowMatrix& p, const WorkHook& on_work = {});
 
 }  // namespace isoparam::detail::amg_kernels

@@ -82,11 +82,21 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       std::copy(f + 2 * r0, f + 2 * r1, d + 2 * r0);
     });
   };
+  // The hierarchy's hook (the caller's cancellation check) between the vector passes: at
+  // 1.1e6 unknowns the passes before the first cycle took 0.26 s of wall time (first touch
+  // of the vectors) and one iteration's passes outside the cycles 0.1 s, on the loaded VM.
+  auto work = [&] {
+    if (precond) precond->work();
+  };
+  work();
   fill_zero(p);  // the recurrences start from p = v = 0
+  work();
   fill_zero(v);
+  work();
   KrylovReport rep;
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;
+  work();
   residual_pairs(a, b, x, r.data());
   // The shadow residual: b itself, not r0 = b - A x0 (any vector not orthogonal to r0 will
   // do; from x0 = 0 they are the same bits), so it has no vector of its own (16 B per
@@ -111,6 +121,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
     else
       copy(in, out);
   };
+  work();
   // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
   std::array<double, 2> rho_next = dots_pairs(rh, r.data(), n);
   rep.status = "max_iterations";
@@ -154,12 +165,14 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       });
     }
     rho = rho_new;
+    work();
     apply_m(p, y);
     double* vp = v.data();
     const auto rv = fused_block_sums<2>(
         n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, y.data(), vp, i0, i1); },
         [&](std::int64_t i) { return std::array<double, 2>{rh[2 * i] * vp[2 * i], rh[2 * i + 1] * vp[2 * i + 1]}; });
     for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
+    work();
     double* sp = r.data();  // s, in place of r
     const double* yp = y.data();
     parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
@@ -170,6 +183,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
         x[2 * i + 1] += alpha[1] * yp[2 * i + 1];
       }
     });
+    work();
     apply_m(r, z);
     double* tp = t.data();
     // t = A z with t . s and t . t (columns u, v) in the same pass.
@@ -180,6 +194,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
                                        tp[2 * i] * tp[2 * i], tp[2 * i + 1] * tp[2 * i + 1]};
         });
     for (int c = 0; c < 2; ++c) omega[c] = tst[2 + c] != 0.0 ? tst[c] / tst[2 + c] : 0.0;
+    work();
     // x (its omega z) and r updated, with ||W r||^2 and rhat . r of the new r in the same pass.
     double* rp = r.data();
     const double* zp = z.data();

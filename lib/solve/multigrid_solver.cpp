@@ -31,8 +31,8 @@ using detail::seconds_since;
 class LineSweepSmoother final : public detail::PairSmoother {
  public:
   LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
-                    const std::vector<double>& inv_scale)
-      : sweep_(sys, net, inv_scale), n_(sys.unknowns()) {}
+                    const std::vector<double>& inv_scale, const std::function<void()>& on_work)
+      : sweep_(sys, net, inv_scale, on_work), n_(sys.unknowns()), on_work_(on_work) {}
   void pre(const double* b, double* x) const override { run(b, x, false); }
   void post(const double* b, double* x) const override { run(b, x, true); }
   std::string name() const override { return "line-sweep"; }
@@ -43,10 +43,11 @@ class LineSweepSmoother final : public detail::PairSmoother {
     // Vec2 is two doubles: the interleaved pairs are the same bytes.
     static_assert(sizeof(Vec2) == 2 * sizeof(double));
     sweep_.smooth(std::span<const Vec2>(reinterpret_cast<const Vec2*>(b), n_),
-                  std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse);
+                  std::span<Vec2>(reinterpret_cast<Vec2*>(x), n_), reverse, on_work_);
   }
   LineSweepSolver sweep_;
   std::size_t n_;
+  std::function<void()> on_work_;  // the caller's hook, between the phases of a sweep
 };
 
 }  // namespace
@@ -152,7 +153,7 @@ struct MultigridSolver::Impl {
       // The rows' factors for the column balance (see MultigridOptions::balance), the view's
       // second factor; the stopping measure and the line sweeps' right side follow the
       // final scale.
-      balance = detail::column_balance(a);
+      balance = detail::column_balance(a, options.on_work);
       a.set_row_factors(f1, balance.data());
       for (std::size_t r = 0; r < n; ++r) inv_scale[r] = 1.0 / scale(r);
     }
@@ -162,7 +163,7 @@ struct MultigridSolver::Impl {
     std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       make_fine = [&]() -> std::shared_ptr<const detail::PairSmoother> {
-        auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale);
+        auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale, options.on_work);
         // Rows (40 B each, two per unknown), their right-side factors (8 B), the periodic
         // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
         // in place).
@@ -303,6 +304,7 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
     }
     if (!zero) zero_start.store(false, std::memory_order_relaxed);
   });
+  impl_->amg->work();
   if (zero_start.load() && impl_->options.nested) impl_->amg->nested_start(b.data(), xp);
   const detail::KrylovReport k =
       impl_->options.cycle == MultigridOptions::Cycle::K

@@ -26,6 +26,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <utility>
@@ -204,8 +205,10 @@ struct LineSweepSolver::Impl {
   // Six phases in order (reverse: Z-odd first). The pieces of a chunk are solved two at a
   // time, in order (the last alone when their count is odd).
   template <bool kRhs>
-  void sweep_on(Vec2* x, const Vec2* b, bool reverse) const {
+  void sweep_on(Vec2* x, const Vec2* b, bool reverse,
+                const std::function<void()>& between_phases = {}) const {
     for (int k = 0; k < 6; ++k) {
+      if (k > 0 && between_phases) between_phases();
       const int phase = reverse ? 5 - k : k;
       const std::uint32_t c0 = phase_chunk[static_cast<std::size_t>(phase)];
       const std::uint32_t c1 = phase_chunk[static_cast<std::size_t>(phase) + 1];
@@ -247,7 +250,8 @@ struct LineSweepSolver::Impl {
 };
 
 LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork& net,
-                                 std::span<const double> smoother_scale)
+                                 std::span<const double> smoother_scale,
+                                 const std::function<void()>& on_work)
     : impl_(std::make_unique<Impl>()) {
   const auto t0 = Clock::now();
   Impl& s = *impl_;
@@ -268,6 +272,12 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
         throw InvalidInput("line sweep: smoother right-side scale " + std::to_string(i) +
                            " is not a positive finite number");
   }
+  // The hook also runs between the serial steps before the phases (on the finest level of
+  // 1.1e6 unknowns they were 80 ms of wall time without a call, on the loaded 2-core VM).
+  auto work = [&] {
+    if (on_work) on_work();
+  };
+  work();
   // State index of every vertex on the network: unknowns first, then boundary vertices.
   auto state_index = [&](std::uint32_t v) -> std::uint32_t {
     if (sys.vertex_unknown[v] != kNone) return sys.vertex_unknown[v];
@@ -282,6 +292,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   for (std::size_t l = 0; l < net.num_lines(); ++l)
     phase_lines[2u * net.line_family[l] + net.line_colour[l]].push_back(
         static_cast<std::uint32_t>(l));
+  work();
 
   // The six phases are built concurrently, each into its own arrays (a phase's rows are
   // one row per unknown on a line of its family and colour), then concatenated in phase
@@ -296,11 +307,17 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     std::exception_ptr error;
   };
   std::array<PhaseOut, 6> outs;
+  // The caller's hook, every kHookRows rows of a phase; once it has thrown (Cancelled),
+  // the other phases stop at their next call. Errors of the build itself do not stop the
+  // others (the first phase's error is the one reported, whatever the timing).
+  constexpr std::uint32_t kHookRows = 1u << 14;
+  std::atomic<bool> hook_threw{false};
   // Rows per phase (one per unknown on each of its lines), so every phase writes its rows
   // in place: no regrowth, no concatenation copy.
   {
     std::size_t base = 0;
     for (int phase = 0; phase < 6; ++phase) {
+      work();
       outs[static_cast<std::size_t>(phase)].base = base;
       for (std::uint32_t l : phase_lines[static_cast<std::size_t>(phase)]) {
         const std::uint32_t* lv = net.line_begin(l);
@@ -389,7 +406,18 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   std::vector<std::uint32_t> seq;
   {
     const int family = phase / 2;
+    std::uint32_t next_hook = 0;
     for (std::uint32_t l : phase_lines[static_cast<std::size_t>(phase)]) {
+      if (on_work && out.rows >= next_hook) {
+        if (hook_threw.load(std::memory_order_relaxed)) return;
+        try {
+          on_work();
+        } catch (...) {
+          hook_threw.store(true, std::memory_order_relaxed);
+          throw;
+        }
+        next_hook = out.rows + kHookRows;
+      }
       const std::uint32_t m = net.line_size(l);
       const std::uint32_t* lv = net.line_begin(l);
       auto fixed = [&](std::uint32_t v) { return sys.vertex_unknown[v] == kNone; };
@@ -448,6 +476,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   for (const PhaseOut& out : outs) total_pieces += out.pieces.size();
   s.pieces.reserve(total_pieces);
   for (int phase = 0; phase < 6; ++phase) {
+    work();
     PhaseOut& out = outs[static_cast<std::size_t>(phase)];
     const auto row0 = static_cast<std::uint32_t>(out.base);
     const std::size_t first_piece = s.pieces.size();
@@ -495,7 +524,8 @@ std::size_t LineSweepSolver::bytes() const {
          s.partial.capacity() * sizeof(double);
 }
 
-void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse) const {
+void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse,
+                             const std::function<void()>& between_phases) const {
   const Impl& s = *impl_;
   const std::size_t n = s.sys->unknowns();
   if (x.size() != n || b.size() != n)
@@ -504,7 +534,7 @@ void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool re
                        " unknowns");
   // In place on x: the rows skip fixed neighbours (state index >= n), so no state copy is
   // needed.
-  s.sweep_on<true>(x.data(), b.data(), reverse);
+  s.sweep_on<true>(x.data(), b.data(), reverse, between_phases);
 }
 
 void LineSweepSolver::sweep(std::span<Vec2> x) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <atomic>
 #include <filesystem>
 
 #include "isoparam/error.hpp"
@@ -181,6 +182,56 @@ TEST(Multigrid, SetupPhasesAddUpToTheSetup) {
     } else {
       EXPECT_EQ(line_sweep, 0.0);
     }
+  }
+}
+
+// The setup calls the caller's hook inside its phases, not only between them: once per
+// block of 4096 rows in each row pass of the hierarchy (aggregation 4 passes, prolongator 2,
+// each product 1) and every 2^14 rows of the line sweeps' factoring, so a cancellation stops
+// it within a block's work. Before, the hook ran only between phases (about 7 calls per
+// level, 50 here), and a cancelled setup at 1.1e6 unknowns ran on for the whole Galerkin
+// product (0.4 s).
+TEST(Multigrid, SetupCallsTheHookWithinItsPhasesAndStopsWhereItThrows) {
+  const Built b = build(testing::example1_surface(256), 0.5);
+  const auto n = static_cast<std::int64_t>(b.sys.unknowns());
+  ASSERT_GT(n, 100000);
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
+    MultigridOptions o = options_for(smoother);
+    std::atomic<std::int64_t> calls{0};
+    o.on_work = [&] { calls.fetch_add(1, std::memory_order_relaxed); };
+    { MultigridSolver mg(b.sys, b.net, o); }
+    const std::int64_t blocks = (n + 4095) / 4096;
+    EXPECT_GE(calls.load(), 7 * blocks) << n << " unknowns";
+    // Thrown from the k-th call, anywhere in the setup (inside TBB's loops too), the
+    // hook's exception leaves the constructor as it is: Cancelled, not a wrapped error.
+    // (The count depends a little on how TBB splits the loops: k stays below 90% of it.)
+    const std::int64_t total = calls.load();
+    for (std::int64_t k = 1; k <= total * 9 / 10; k += std::max<std::int64_t>(1, total / 16)) {
+      std::atomic<std::int64_t> seen{0};
+      o.on_work = [&] {
+        if (seen.fetch_add(1, std::memory_order_relaxed) + 1 == k) throw Cancelled("multigrid");
+      };
+      EXPECT_THROW(MultigridSolver(b.sys, b.net, o), Cancelled) << "call " << k << " of " << total;
+    }
+  }
+}
+
+TEST(Multigrid, LineSweepSetupCallsTheHookPerPhaseAndStopsWhereItThrows) {
+  const Built b = build(testing::example1_surface(256), 0.5);
+  std::atomic<int> calls{0};
+  { LineSweepSolver s(b.sys, b.net, {}, [&] { calls.fetch_add(1); }); }
+  // Each of the six phases calls it before its first line and every 2^14 rows after.
+  const auto rows = static_cast<int>(2 * b.sys.unknowns());
+  EXPECT_GE(calls.load(), 6 + rows / (1 << 14) - 6);
+  EXPECT_GE(calls.load(), 6);
+  for (int k : {1, 4, calls.load()}) {
+    std::atomic<int> seen{0};
+    EXPECT_THROW(LineSweepSolver(b.sys, b.net, {},
+                                 [&] {
+                                   if (seen.fetch_add(1) + 1 == k) throw Cancelled("line sweep");
+                                 }),
+                 Cancelled)
+        << k;
   }
 }
 

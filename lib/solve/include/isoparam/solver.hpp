@@ -73,9 +73,13 @@ class LineSweepSolver {
  public:
   /// smoother_scale: empty, or one positive factor d_i per unknown; smooth() then sweeps
   /// A x = D b (D = diag(d)), so a caller that holds a row-scaled right side S b passes
-  /// d = 1 / S and needs no rescaling pass.
+  /// d = 1 / S and needs no rescaling pass. on_work (may be empty) is called while the
+  /// lines are factored, about every 2^14 rows of each of the six phases, from the threads
+  /// that build them (possibly at once); if it throws (Cancelled), the other phases stop at
+  /// their next call and the constructor rethrows it.
   LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network,
-                  std::span<const double> smoother_scale = {});
+                  std::span<const double> smoother_scale = {},
+                  const std::function<void()>& on_work = {});
   ~LineSweepSolver();
   LineSweepSolver(LineSweepSolver&&) noexcept;
   LineSweepSolver& operator=(LineSweepSolver&&) noexcept;
@@ -88,7 +92,11 @@ class LineSweepSolver {
   /// are then zero, b carries them; D: the smoother_scale, identity when empty), in place
   /// on x: the multigrid smoother. reverse: the six phases in the opposite order (Z-odd
   /// first), for post-smoothing. Uses no workspace: safe to call concurrently on distinct x.
-  void smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse) const;
+  /// between_phases (may be empty) runs between the six phases (a caller's cancellation
+  /// check: one phase is a sixth of a sweep); what it throws leaves smooth() with x partly
+  /// swept.
+  void smooth(std::span<const Vec2> b, std::span<Vec2> x, bool reverse,
+              const std::function<void()>& between_phases = {}) const;
 
   double setup_seconds() const;
   std::size_t pieces() const;           ///< tridiagonal systems per sweep
