@@ -636,13 +636,33 @@ std::vector<std::vector<std::int64_t>> closing_sets(const Bits& bits, const Dims
   };
   // Dilation: within r of an inside voxel. Erosion of it: more than r from a voxel
   // outside the dilation.
-  f.assign(np, kFar);
-  for_box([&](std::size_t p) { f[p] = bits[p] ? 0.0f : kFar; });
-  edt(f, d, lo, hi);
   std::vector<std::uint8_t> dil(np, 0);
-  for_box([&](std::size_t p) { dil[p] = static_cast<double>(f[p]) <= r2 ? 1 : 0; });
-  for_box([&](std::size_t p) { f[p] = dil[p] ? kFar : 0.0f; });
-  edt(f, d, lo, hi);
+  if (r == 1) {
+    // The ball of radius 1 is a voxel and its face neighbours: the same sets without the
+    // transforms (f > r2 marks the eroded voxels, as the transform would).
+    auto all_or_any = [&](std::size_t p, const std::vector<std::uint8_t>& m, bool all) {
+      const auto q = static_cast<std::int64_t>(p);
+      const std::int64_t c[3] = {q % d.nx, (q / d.nx) % d.ny, q / (d.nx * d.ny)};
+      const std::int64_t stride[3] = {1, d.nx, d.nx * d.ny};
+      for (std::size_t a = 0; a < 3; ++a)
+        for (const std::int64_t s : {-1, 1}) {
+          if (c[a] + s < lo[a] || c[a] + s >= hi[a]) continue;
+          const bool v = m[static_cast<std::size_t>(q + s * stride[a])] != 0;
+          if (all ? !v : v) return !all;
+        }
+      return all;
+    };
+    for_box([&](std::size_t p) { dil[p] = bits[p] || all_or_any(p, bits, false) ? 1 : 0; });
+    f.assign(np, 0.0f);
+    for_box([&](std::size_t p) { f[p] = dil[p] && all_or_any(p, dil, true) ? kFar : 0.0f; });
+  } else {
+    f.assign(np, kFar);
+    for_box([&](std::size_t p) { f[p] = bits[p] ? 0.0f : kFar; });
+    edt(f, d, lo, hi);
+    for_box([&](std::size_t p) { dil[p] = static_cast<double>(f[p]) <= r2 ? 1 : 0; });
+    for_box([&](std::size_t p) { f[p] = dil[p] ? kFar : 0.0f; });
+    edt(f, d, lo, hi);
+  }
   // Candidates: closed but not inside; 26-connected sets, labelled in raster order.
   std::vector<std::vector<std::int64_t>> sets;
   std::fill(label.begin(), label.end(), -1);
@@ -942,6 +962,7 @@ Volume close_handles(const Volume& field, double iso, const HandleClosingOptions
     return static_cast<double>(g[static_cast<std::size_t>(d.at(i, j, k))]) - iso;
   };
   rep.euler_before = grey_euler_sum(d, value_of);
+  std::int64_t euler = rep.euler_before;  // plus the change of every voxel or set taken
   std::uint64_t budget = static_cast<std::uint64_t>(options.max_changed_fraction *
                                                     static_cast<double>(rep.inside_before));
   if (options.max_changed_voxels) budget = std::min(budget, options.max_changed_voxels);
@@ -1029,6 +1050,7 @@ Volume close_handles(const Volume& field, double iso, const HandleClosingOptions
           continue;
         ++step.accepted;
         whole[s] = 1;
+        euler += delta[s];
         step.voxels += sets[s].size();
         rep.changed_voxels += sets[s].size();
         for (const std::int64_t q0 : sets[s]) take(q0);
@@ -1046,14 +1068,16 @@ Volume close_handles(const Volume& field, double iso, const HandleClosingOptions
           }
           one[0] = q0;
           const auto p0 = static_cast<std::size_t>(q0);
-          if (changed[p0] ||
-              grey_euler_change(d, g, iso, one, [p0](std::size_t p) { return p == p0; },
-                                proposed) <= 0 ||
+          if (changed[p0]) continue;
+          const std::int64_t dv =
+              grey_euler_change(d, g, iso, one, [p0](std::size_t p) { return p == p0; }, proposed);
+          if (dv <= 0 ||
               !touches_solid(d, side, one, [p0](std::size_t p) { return p == p0; }) ||
               !stays_connected(d, side, one, [p0](std::size_t p) { return p == p0; },
                                options.max_search_voxels, stamp, &tick))
             continue;
           ++step.single;
+          euler += dv;
           ++step.voxels;
           ++rep.changed_voxels;
           take(q0);
@@ -1062,7 +1086,7 @@ Volume close_handles(const Volume& field, double iso, const HandleClosingOptions
       (fill ? rep.filled_voxels : rep.carved_voxels) += step.voxels;
       rep.steps.push_back(step);
     }
-  rep.euler_after = grey_euler_sum(d, value_of);
+  rep.euler_after = euler;
   rep.handles_closed = (rep.euler_after - rep.euler_before) / 2;
   if (rep.changed_voxels > 0)
     for (std::size_t a = 0; a < 3; ++a) {

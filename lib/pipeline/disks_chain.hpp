@@ -20,9 +20,10 @@ struct Piece {
   std::string name;
   IsoSurface surface;
   bool auto_cut = false;     ///< produced by an automatic cut already
-  bool region = false;       ///< a region of partition_regions: not split again, never dropped
+  bool region = false;       ///< a region of partition_regions: never dropped
   std::uint32_t splits = 0;  ///< times halved because its chart flipped
   std::vector<std::uint32_t> order;  ///< sort key of its chart (halves follow their parent)
+  bool resplit = false;  ///< a region of a region split again (too big): not split again
 };
 
 /// What one chart's parameterization did besides the chart itself.
@@ -34,7 +35,8 @@ struct ChartWork {
   std::uint64_t flipped_first = 0, flipped_exact = 0;
   std::uint64_t degenerate_first = 0, degenerate_exact = 0;
   std::uint32_t repair_rounds = 0;
-  std::uint64_t broken_before_repair = 0;
+  std::uint64_t broken_before_repair = 0, broken_after_repair = 0;
+  std::uint64_t repaired_first = 0;  ///< vertices the repair of the first solution moved
 };
 
 /// Triangles that make the map not a map: flipped, or degenerate in uv (incl. non-finite).

@@ -35,7 +35,41 @@ Parameterization parameterize_chart(const Chart& ch, const ParamOptions& param) 
   }
 }
 
-/// Parameterizes and measures one disk (see DisksOptions::exact_if_flipped).
+/// Local repair of a map's flipped and degenerate uv triangles (DisksOptions::
+/// max_repair_rounds): the trials are judged by their flipped and degenerate triangles (the
+/// 3-D degenerate ones are the same in every trial); the full quality is measured once at
+/// the end if a trial was kept. Returns the vertices moved; `rounds` counts the trials.
+std::uint64_t repair_map(const TriMesh& mesh, std::vector<Vec2>& uv, QualityReport& q,
+                         const DisksOptions& options, std::uint32_t& rounds) {
+  std::vector<std::uint32_t> bad = q.flipped_triangles;
+  bad.insert(bad.end(), q.degenerate_triangles.begin(), q.degenerate_triangles.end());
+  std::size_t best = bad.size();
+  const std::size_t floor = q.degenerate_3d;
+  std::uint64_t moved_kept = 0;
+  bool changed = false;
+  for (std::uint32_t round = 0; round < options.max_repair_rounds && best > floor; ++round) {
+    std::vector<Vec2> trial = uv;
+    const std::uint64_t moved = relax_uv(mesh, trial, bad, 1u << round);
+    const OrientationReport o = classify_orientation(mesh, trial, options.quality);
+    ++rounds;
+    if (o.flipped.size() + o.degenerate.size() < best) {
+      best = o.flipped.size() + o.degenerate.size();
+      uv = std::move(trial);
+      moved_kept += moved;
+      changed = true;
+      bad = o.flipped;
+      bad.insert(bad.end(), o.degenerate.begin(), o.degenerate.end());
+    }
+  }
+  if (changed) q = quality(mesh, uv, options.quality);
+  return moved_kept;
+}
+
+/// Parameterizes and measures one disk: the solve, the local repair of what is left
+/// (max_repair_rounds), and only if that leaves flipped or degenerate uv triangles an exact
+/// re-solve (exact_if_flipped), repaired the same way, kept if it has fewer. (Repair first:
+/// on the whole ch2 T1 at iso 60 the exact re-solve was tried on 17 charts and never kept,
+/// while the repair alone cleaned most of them; the LU was a fifth of the chain's CPU.)
 void make_chart(Piece& piece, const DisksOptions& options, std::uint64_t param_budget, Chart& ch,
                 ChartWork& w) {
   ch.name = piece.name;
@@ -49,6 +83,12 @@ void make_chart(Piece& piece, const DisksOptions& options, std::uint64_t param_b
   ch.solve = std::move(pz.solve);
   Clock::time_point tq = Clock::now();
   ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
+  w.broken_before_repair = broken(ch.quality);
+  if (w.broken_before_repair > 0 && options.max_repair_rounds > 0)
+    ch.repaired_vertices =
+        repair_map(ch.surface.mesh, ch.uv, ch.quality, options, w.repair_rounds);
+  w.broken_after_repair = broken(ch.quality);
+  w.repaired_first = ch.repaired_vertices;
   w.quality_seconds = seconds_since(tq);
   if (options.exact_if_flipped && broken(ch.quality) > 0 &&
       ch.solve.solver != to_string(SolverKind::Direct) &&
@@ -58,6 +98,10 @@ void make_chart(Piece& piece, const DisksOptions& options, std::uint64_t param_b
     Parameterization pe = parameterize_chart(ch, exact);
     tq = Clock::now();
     QualityReport qe = quality(ch.surface.mesh, pe.uv, options.quality);
+    std::uint64_t moved = 0;
+    std::uint32_t rounds = 0;
+    if (broken(qe) > 0 && options.max_repair_rounds > 0)
+      moved = repair_map(ch.surface.mesh, pe.uv, qe, options, rounds);
     w.quality_seconds += seconds_since(tq);
     w.resolved = true;
     w.first_solver = ch.solve.solver;
@@ -70,36 +114,8 @@ void make_chart(Piece& piece, const DisksOptions& options, std::uint64_t param_b
       ch.boundary = std::move(pe.boundary);
       ch.solve = std::move(pe.solve);
       ch.quality = std::move(qe);
+      ch.repaired_vertices = moved;
     }
-  }
-  // Local repair of what is left (DisksOptions::max_repair_rounds); the trials are judged
-  // by their flipped and degenerate triangles (the 3-D degenerate ones are the same in
-  // every trial), the full quality is measured once at the end.
-  w.broken_before_repair = broken(ch.quality);
-  if (w.broken_before_repair > 0 && options.max_repair_rounds > 0) {
-    tq = Clock::now();
-    std::vector<std::uint32_t> bad = ch.quality.flipped_triangles;
-    bad.insert(bad.end(), ch.quality.degenerate_triangles.begin(),
-               ch.quality.degenerate_triangles.end());
-    std::size_t best = bad.size();
-    const std::size_t floor = ch.quality.degenerate_3d;
-    bool changed = false;
-    for (std::uint32_t round = 0; round < options.max_repair_rounds && best > floor; ++round) {
-      std::vector<Vec2> trial = ch.uv;
-      const std::uint64_t moved = relax_uv(ch.surface.mesh, trial, bad, 1u << round);
-      const OrientationReport o = classify_orientation(ch.surface.mesh, trial, options.quality);
-      ++w.repair_rounds;
-      if (o.flipped.size() + o.degenerate.size() < best) {
-        best = o.flipped.size() + o.degenerate.size();
-        ch.uv = std::move(trial);
-        ch.repaired_vertices += moved;
-        changed = true;
-        bad = o.flipped;
-        bad.insert(bad.end(), o.degenerate.begin(), o.degenerate.end());
-      }
-    }
-    if (changed) ch.quality = quality(ch.surface.mesh, ch.uv, options.quality);
-    w.quality_seconds += seconds_since(tq);
   }
   const Topology t = analyze_topology(ch.surface.mesh, options.param.progress_hook);
   ch.boundary_loops = static_cast<std::uint32_t>(t.boundary_loops.size());
@@ -158,8 +174,8 @@ std::vector<Chart> chart_rounds(std::vector<Piece> disks, const DisksOptions& op
       const ChartWork& w = work[i];
       quality_seconds += w.quality_seconds;
       ch.splits = disks[i].splits;
-      if (w.resolved) steps.push_back(resolve_exact_step(ch, w));
       if (w.repair_rounds > 0) steps.push_back(repair_step(ch, w));
+      if (w.resolved) steps.push_back(resolve_exact_step(ch, w));
       steps.push_back(parameterize_step(ch));
       const std::uint64_t bad = broken(ch.quality);
       if (bad == 0) {

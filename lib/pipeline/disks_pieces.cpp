@@ -206,7 +206,8 @@ std::vector<Piece> cut_into_disks(const IsoSurface& surface, const Topology& top
                           p.auto_cut,
                           p.region,
                           p.splits,
-                          {}});
+                          {},
+                          p.resplit});
         continue;
       }
       const double a = t.components.front().area;
@@ -258,7 +259,16 @@ std::vector<Piece> cut_into_disks(const IsoSurface& surface, const Topology& top
             "; allow cut graphs (DisksOptions::cut_handles) or close the tunnels in the "
             "mask (DisksOptions::close_tunnels)");
       const std::size_t nv = p.surface.mesh.num_vertices();
-      if (options.chart_vertices > 0 && !p.region && nv > options.chart_vertices) {
+      // A region more than twice the size asked for (geodesic Voronoi cells of farthest
+      // points are uneven: 40237 vertices in the ch2 T1 crop at iso 60 with charts of
+      // 15000) is split once more; its chart would otherwise be halved past one bad
+      // triangle at a time, each round solving the whole of it again.
+      const bool too_big =
+          options.chart_vertices > 0 &&
+          (p.region ? !p.resplit && nv > 2 * static_cast<std::size_t>(options.chart_vertices)
+                    : nv > options.chart_vertices);
+      if (too_big) {
+        const bool again = p.region;
         const auto k =
             static_cast<std::uint32_t>((nv + options.chart_vertices - 1) / options.chart_vertices);
         mon.report("regions", 0.0);
@@ -267,7 +277,10 @@ std::vector<Piece> cut_into_disks(const IsoSurface& surface, const Topology& top
                         std::to_string(nv) + " vertices, " + describe(pi) + ", charts of about " +
                             std::to_string(options.chart_vertices) + " vertices",
                         steps);
-        for (Piece& q : parts) work.push_back(std::move(q));
+        for (Piece& q : parts) {
+          q.resplit = again;
+          work.push_back(std::move(q));
+        }
         continue;
       }
       if (p.region)

@@ -194,10 +194,12 @@ DisksStep split_step(const std::string& action, const std::string& target, const
 
 DisksStep resolve_exact_step(const Chart& ch, const ChartWork& w) {
   return step("resolve_exact", ch.name,
-              "the " + w.first_solver + " solution flipped " + std::to_string(w.flipped_first) +
-                  " triangles (" + std::to_string(w.degenerate_first) +
-                  " degenerate in uv), the direct solve " + std::to_string(w.flipped_exact) + " (" +
-                  std::to_string(w.degenerate_exact) + ")" +
+              "after the repair the " + w.first_solver + " solution flipped " +
+                  std::to_string(w.flipped_first) + " triangles (" +
+                  std::to_string(w.degenerate_first) +
+                  " degenerate in uv), the direct solve with its own repair " +
+                  std::to_string(w.flipped_exact) + " (" + std::to_string(w.degenerate_exact) +
+                  ")" +
                   (w.flipped_exact + w.degenerate_exact < w.flipped_first + w.degenerate_first
                        ? ": the direct one is kept"
                        : ": the first is kept"),
@@ -213,12 +215,12 @@ DisksStep repair_step(const Chart& ch, const ChartWork& w) {
       std::to_string(w.broken_before_repair) +
           " flipped or degenerate uv triangles; the vertices around them placed at the mean "
           "of their mesh neighbours in " +
-          std::to_string(w.repair_rounds) + " rounds (" + std::to_string(ch.repaired_vertices) +
-          " vertices moved): " + std::to_string(broken(ch.quality)) + " left",
+          std::to_string(w.repair_rounds) + " rounds (" + std::to_string(w.repaired_first) +
+          " vertices moved): " + std::to_string(w.broken_after_repair) + " left",
       {{"before", static_cast<double>(w.broken_before_repair)},
-       {"after", static_cast<double>(broken(ch.quality))},
+       {"after", static_cast<double>(w.broken_after_repair)},
        {"rounds", static_cast<double>(w.repair_rounds)},
-       {"vertices", static_cast<double>(ch.repaired_vertices)}});
+       {"vertices", static_cast<double>(w.repaired_first)}});
 }
 
 DisksStep parameterize_step(const Chart& ch) {
