@@ -145,7 +145,10 @@ def flatten(field, *, iso=_FLAT["iso"], crop=None, component=None,
 
 def flatten_disks(field, iso, *, crop=None, components=_DISKS["components"], cuts=(),
                   close_tunnels=_DISKS["close_tunnels"], close_radius=_DISKS["close_radius"],
-                  close_budget=_DISKS["close_budget"], smooth=_DISKS["smooth"],
+                  close_budget=_DISKS["close_budget"], close_handles=_DISKS["close_handles"],
+                  handles_radius=_DISKS["handles_radius"],
+                  handles_budget=_DISKS["handles_budget"],
+                  handles_max_set=_DISKS["handles_max_set"], smooth=_DISKS["smooth"],
                   smooth_energy=_DISKS["smooth_energy"],
                   smooth_iterations=_DISKS["smooth_iterations"], min_piece=_DISKS["min_piece"],
                   auto_cut=_DISKS["auto_cut"], cut_handles=_DISKS["cut_handles"],
@@ -171,6 +174,8 @@ def flatten_disks(field, iso, *, crop=None, components=_DISKS["components"], cut
 
     components: 'largest', 'all', 'K' (index), 'rank:K', 'seed:I,J,K'; cuts: plane cuts
     applied in order ('x=90', 'n=A,B,C:D'); close_tunnels / close_radius / close_budget;
+    close_handles / handles_radius / handles_budget / handles_max_set (close small handles
+    of a grey-value level set before extraction);
     smooth / smooth_energy / smooth_iterations (shroud smoothing for masks); min_piece;
     auto_cut (cut closed spheres in two); cut_handles (cut graphs); exact_if_flipped;
     pack_gap, equal_density; max_bytes (the chain's memory budget, 0: none); and the

@@ -213,7 +213,9 @@ def flatten(field: Field, *, iso: float = 0.0, crop: Crop = None, component: Opt
 
 def flatten_disks(field: Field, iso: float, *, crop: Crop = None, components: str = "largest",
                   cuts: Union[str, Sequence[str]] = (), close_tunnels: bool = False,
-                  close_radius: int = 4, close_budget: float = 0.01, smooth: bool = False,
+                  close_radius: int = 4, close_budget: float = 0.01,
+                  close_handles: bool = False, handles_radius: int = 2,
+                  handles_budget: float = 0.01, handles_max_set: int = 32, smooth: bool = False,
                   smooth_energy: Literal["umbrella", "membrane"] = "umbrella",
                   smooth_iterations: int = 100, min_piece: float = 0.002, auto_cut: bool = True,
                   cut_handles: bool = True, exact_if_flipped: bool = True,

@@ -85,6 +85,10 @@ py::dict disks_defaults() {
   d["close_tunnels"] = o.close_tunnels;
   d["close_radius"] = o.tunnels.max_radius;
   d["close_budget"] = o.tunnels.max_changed_fraction;
+  d["close_handles"] = o.close_handles;
+  d["handles_radius"] = o.handles.max_radius;
+  d["handles_budget"] = o.handles.max_changed_fraction;
+  d["handles_max_set"] = o.handles.max_set_voxels;
   d["smooth"] = o.smooth;
   d["smooth_energy"] = energy_name(o.shroud.energy);
   d["smooth_iterations"] = o.shroud.max_iterations;
@@ -190,6 +194,10 @@ DisksOptions disks_options(const py::dict& d) {
   take(d, "close_tunnels", o.close_tunnels);
   take(d, "close_radius", o.tunnels.max_radius);
   take(d, "close_budget", o.tunnels.max_changed_fraction);
+  take(d, "close_handles", o.close_handles);
+  take(d, "handles_radius", o.handles.max_radius);
+  take(d, "handles_budget", o.handles.max_changed_fraction);
+  take(d, "handles_max_set", o.handles.max_set_voxels);
   take(d, "smooth", o.smooth);
   const std::string energy = text(d, "smooth_energy", energy_name(o.shroud.energy));
   if (energy == "membrane")

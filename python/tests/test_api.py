@@ -188,3 +188,14 @@ def test_example_script_on_the_skull(tmp_path):
             assert not (tmp_path / name).exists() and "no pictures" in p.stdout
     v, vt, f = __import__("conftest").read_obj(tmp_path / "s_charts.obj")
     assert len(v) == len(vt) > 1000
+
+
+def test_flatten_disks_closes_a_handle():
+    torus = isoparam.synthetic.torus(32, 7.0, 4.5)
+    d = isoparam.flatten_disks(torus, isoparam.synthetic.torus_iso, close_handles=True,
+                               handles_radius=3, handles_budget=0.2, handles_max_set=0)
+    step = d.report["steps"][0]
+    assert step["action"] == "close_handles"
+    assert step["handles_closed"] == 1 and step["carved_voxels"] == 0
+    assert d.report["topology"]["largest_components"][0]["genus"] == 0
+    assert len(d.charts) == 2
