@@ -846,6 +846,10 @@ void HandleClosingOptions::validate() const {
                        format_double(max_changed_fraction));
   if (!fill && !carve)
     throw InvalidInput("close handles: neither fill nor carve is set, so nothing would change");
+  if (max_search_voxels == 0)
+    throw InvalidInput(
+        "close handles: max_search_voxels must be at least 1 (no handle can be checked "
+        "without a search)");
 }
 
 namespace {

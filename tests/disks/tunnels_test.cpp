@@ -281,6 +281,9 @@ TEST(CloseHandles, BadInput) {
   o.region = Box{{0, 0, 0}, {17, 16, 16}};
   EXPECT_THROW(close_handles(v, 0.0, o), InvalidInput);
   o = {};
+  o.max_search_voxels = 0;
+  EXPECT_THROW(close_handles(v, 0.0, o), InvalidInput);
+  o = {};
   o.max_changed_fraction = 1.5;
   EXPECT_THROW(close_handles(v, 0.0, o), InvalidInput);
   EXPECT_THROW(close_handles(v, std::nan(""), {}), InvalidInput);
