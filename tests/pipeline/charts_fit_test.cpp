@@ -157,20 +157,27 @@ TEST(ChartsFit, OneDiskOptionStillFlattensSmallPieces) {
 
 TEST(ChartsFit, SameChartsForAnyThreadCount) {
   const Volume v = testing::noisy_sphere(48, 18.0, 1.3);
-  DisksOptions o;
-  o.chart_vertices = 2000;
-  DisksResult one, all;
-  {
-    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-    one = flatten_disks(v, 0.0, o);
-  }
-  all = flatten_disks(v, 0.0, o);
-  ASSERT_GT(one.charts.size(), 2u);
-  ASSERT_EQ(one.charts.size(), all.charts.size());
-  for (std::size_t k = 0; k < one.charts.size(); ++k) {
-    EXPECT_EQ(one.charts[k].name, all.charts[k].name);
-    EXPECT_EQ(one.charts[k].surface.mesh.triangles, all.charts[k].surface.mesh.triangles);
-    EXPECT_EQ(one.charts[k].uv, all.charts[k].uv) << one.charts[k].name;
+  for (const bool close : {false, true}) {
+    DisksOptions o;
+    o.chart_vertices = 2000;
+    o.close_handles = close;
+    DisksResult one, all;
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      one = flatten_disks(v, 0.0, o);
+    }
+    all = flatten_disks(v, 0.0, o);
+    ASSERT_GT(one.charts.size(), 2u);
+    ASSERT_EQ(one.charts.size(), all.charts.size());
+    EXPECT_EQ(one.handles.changed_voxels, all.handles.changed_voxels);
+    if (close) {
+      EXPECT_GT(one.handles.changed_voxels, 0u);
+    }
+    for (std::size_t k = 0; k < one.charts.size(); ++k) {
+      EXPECT_EQ(one.charts[k].name, all.charts[k].name);
+      EXPECT_EQ(one.charts[k].surface.mesh.triangles, all.charts[k].surface.mesh.triangles);
+      EXPECT_EQ(one.charts[k].uv, all.charts[k].uv) << one.charts[k].name;
+    }
   }
 }
 
