@@ -56,8 +56,77 @@ struct UnionFind {
 
 struct BoundaryEdge {
   std::uint64_t from, to;  // global ids, along the triangle that uses the edge
+  std::uint64_t label;     // the local component label of `from` (see below)
   Vec3 position;           // of `from`
 };
+
+// Per local component label (the smallest global id of a connected piece of a rank's
+// triangles): what the rank counts of it (owned vertices, the edges and boundary edges it
+// counts, owned triangles), summed per component on the root.
+struct LabelCounts {
+  std::uint64_t label = 0;
+  std::int64_t vertices = 0, edges = 0, triangles = 0, boundary_edges = 0;
+};
+
+// Keeps the local vertices with keep[v] and the triangles on them (a component: all or
+// none of a triangle's corners), renumbered in the same order on every rank (owned ones by
+// an exclusive scan, the ghosts' new ids from their owners), with the ghost lists filtered
+// alike on both sides (a ghost and its owned original are in the same component). Returns
+// the kept vertices' global ids before (collective).
+std::vector<std::uint64_t> keep_vertices(MPI_Comm comm, DistributedSurface& ds,
+                                         const std::vector<std::uint8_t>& keep) {
+  const std::size_t nl = ds.global_id.size();
+  std::uint64_t owned = 0, owned_tris = 0;
+  for (std::uint32_t v = 0; v < ds.owned_vertices; ++v) owned += keep[v];
+  for (std::uint32_t t = 0; t < ds.owned_triangles; ++t) owned_tris += keep[ds.local.mesh.triangles[t][0]];
+  std::array<std::uint64_t, 2> mine{owned, owned_tris}, offset{0, 0}, total{0, 0};
+  MPI_Exscan(mine.data(), offset.data(), 2, MPI_UINT64_T, MPI_SUM, comm);
+  if (comm_rank(comm) == 0) offset = {0, 0};
+  MPI_Allreduce(mine.data(), total.data(), 2, MPI_UINT64_T, MPI_SUM, comm);
+  std::vector<std::uint64_t> fresh(nl, 0);
+  std::uint64_t g = offset[0];
+  for (std::uint32_t v = 0; v < ds.owned_vertices; ++v)
+    if (keep[v]) fresh[v] = g++;
+  ds.exchange(comm, fresh);  // the ghosts' new ids, through the old lists
+  constexpr std::uint32_t kGone = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> index(nl, kGone);
+  std::vector<std::uint64_t> before;
+  std::uint32_t c = 0;
+  TriMesh& m = ds.local.mesh;
+  for (std::size_t v = 0; v < nl; ++v) {
+    if (!keep[v]) continue;
+    index[v] = c;
+    m.positions[c] = m.positions[v];
+    ds.local.tags[c] = ds.local.tags[v];
+    before.push_back(ds.global_id[v]);
+    ds.global_id[c] = fresh[v];
+    if (v >= ds.owned_vertices)
+      ds.ghost_owner[c - owned] = ds.ghost_owner[v - ds.owned_vertices];
+    ++c;
+  }
+  m.positions.resize(c);
+  ds.local.tags.resize(c);
+  ds.global_id.resize(c);
+  ds.ghost_owner.resize(c - owned);
+  std::size_t kept_tris = 0;
+  for (const Triangle& t : m.triangles)
+    if (keep[t[0]]) m.triangles[kept_tris++] = {index[t[0]], index[t[1]], index[t[2]]};
+  m.triangles.resize(kept_tris);
+  for (auto* lists : {&ds.asked, &ds.served})
+    for (std::vector<std::uint32_t>& l : *lists) {
+      std::size_t o = 0;
+      for (std::uint32_t v : l)
+        if (keep[v]) l[o++] = index[v];
+      l.resize(o);
+    }
+  ds.owned_vertices = static_cast<std::uint32_t>(owned);
+  ds.owned_triangles = static_cast<std::uint32_t>(owned_tris);
+  ds.vertex_offset = offset[0];
+  ds.triangle_offset = offset[1];
+  ds.global_vertices = total[0];
+  ds.global_triangles = total[1];
+  return before;
+}
 
 std::string vertex_text(const VertexTag& t) {
   static const char* kinds[] = {"x-edge", "y-edge", "z-edge", "cell"};
@@ -96,10 +165,6 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
                          " is not a rank of the communicator (" + std::to_string(nranks) + ")");
     options.validate();
     const char* no = "is not supported over MPI ranks";
-    if (options.component)
-      throw InvalidInput(std::string("flatten (distributed): FlattenOptions::component ") + no +
-                         "; crop the volume (FlattenOptions::crop) so the surface is one disk, "
-                         "or run in one process to pick a component");
     if (options.max_bytes || options.mc.max_bytes || po.max_bytes)
       throw InvalidInput(std::string("flatten (distributed): a memory budget (max_bytes) ") +
                          no + "; leave it at 0");
@@ -130,7 +195,32 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   const TriMesh& mesh = ds.local.mesh;
   const std::vector<VertexTag>& tags = ds.local.tags;
   const std::vector<std::uint64_t>& gid = ds.global_id;
-  const std::size_t nl = tags.size();
+  std::size_t nl = tags.size();
+
+  // Components: local labels (smallest global id of a piece of this rank's triangles),
+  // identified across ranks at the ghosts.
+  UnionFind uf(nl);
+  for (const Triangle& tr : mesh.triangles) {
+    uf.unite(tr[0], tr[1]);
+    uf.unite(tr[1], tr[2]);
+  }
+  std::vector<std::uint64_t> label(nl, std::numeric_limits<std::uint64_t>::max());
+  for (std::uint32_t v = 0; v < nl; ++v) {
+    std::uint64_t& l = label[uf.find(v)];
+    l = std::min(l, gid[v]);
+  }
+  for (std::uint32_t v = 0; v < nl; ++v) label[v] = label[uf.find(v)];
+  std::vector<std::uint64_t> lab = label;  // the distinct local labels, sorted
+  std::sort(lab.begin(), lab.end());
+  lab.erase(std::unique(lab.begin(), lab.end()), lab.end());
+  std::vector<LabelCounts> counts(lab.size());
+  for (std::size_t i = 0; i < lab.size(); ++i) counts[i].label = lab[i];
+  auto counts_of = [&](std::uint32_t v) -> LabelCounts& {
+    return counts[static_cast<std::size_t>(std::lower_bound(lab.begin(), lab.end(), label[v]) -
+                                           lab.begin())];
+  };
+  for (std::uint32_t v = 0; v < ds.owned_vertices; ++v) ++counts_of(v).vertices;
+
   struct HalfEdge {
     std::uint64_t lo, hi;
     std::uint32_t from, to;
@@ -145,6 +235,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
       if (t < ds.owned_triangles) ++degenerate;
       continue;
     }
+    if (t < ds.owned_triangles) ++counts_of(tr[0]).triangles;
     for (int e = 0; e < 3; ++e) {
       const std::uint32_t a = tr[e], b = tr[(e + 1) % 3];
       const bool fwd = gid[a] < gid[b];
@@ -161,13 +252,17 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     std::size_t j = i;
     while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
     ++edges;
+    LabelCounts& lc = counts_of(he[i].from);
+    ++lc.edges;
     const std::size_t uses = j - i;
-    if (uses == 1)
-      bedges.push_back({gid[he[i].from], gid[he[i].to], mesh.positions[he[i].from]});
-    else if (uses > 2)
+    if (uses == 1) {
+      bedges.push_back({gid[he[i].from], gid[he[i].to], lc.label, mesh.positions[he[i].from]});
+      ++lc.boundary_edges;
+    } else if (uses > 2) {
       ++nonmanifold;
-    else if (he[i].forward == he[i + 1].forward)
+    } else if (he[i].forward == he[i + 1].forward) {
       ++misoriented;
+    }
     i = j;
   }
   he = {};
@@ -176,19 +271,8 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
              static_cast<std::int64_t>(ds.owned_triangles) - degenerate,
              static_cast<std::int64_t>(bedges.size()), nonmanifold + degenerate, misoriented});
   const std::int64_t g_edges = sums[1], euler = sums[0] - sums[1] + sums[2];
+  const std::uint64_t whole_vertices = ds.global_vertices, whole_triangles = ds.global_triangles;
 
-  // Components: local labels (smallest global id), identified across ranks at the ghosts.
-  UnionFind uf(nl);
-  for (const Triangle& tr : mesh.triangles) {
-    uf.unite(tr[0], tr[1]);
-    uf.unite(tr[1], tr[2]);
-  }
-  std::vector<std::uint64_t> label(nl, std::numeric_limits<std::uint64_t>::max());
-  for (std::uint32_t v = 0; v < nl; ++v) {
-    std::uint64_t& l = label[uf.find(v)];
-    l = std::min(l, gid[v]);
-  }
-  for (std::uint32_t v = 0; v < nl; ++v) label[v] = label[uf.find(v)];
   std::vector<std::uint64_t> owner_label = label;
   ds.exchange(comm, owner_label);
   std::vector<std::uint64_t> links;  // pairs: here, at the owner
@@ -197,16 +281,31 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   std::vector<std::uint64_t> owned_labels(label.begin(), label.begin() + ds.owned_vertices);
   std::sort(owned_labels.begin(), owned_labels.end());
   owned_labels.erase(std::unique(owned_labels.begin(), owned_labels.end()), owned_labels.end());
+  counts.erase(std::remove_if(counts.begin(), counts.end(),
+                              [](const LabelCounts& c) {
+                                return c.vertices == 0 && c.edges == 0 && c.triangles == 0;
+                              }),
+               counts.end());
   const auto all_links = detail::gather_all(comm, links, root, &ds.bytes_sent);
   const auto all_labels = detail::gather_all(comm, owned_labels, root, &ds.bytes_sent);
+  const auto all_counts = detail::gather_all(comm, counts, root, &ds.bytes_sent);
   const auto all_bedges = detail::gather_all(comm, bedges, root, &ds.bytes_sent);
-  // On the root: components, and the boundary edges stitched into loops.
-  std::array<std::int64_t, 4> found{0, 0, 0, 0};  // components, loops, pinched, open
-  std::vector<std::uint64_t> loop_ids;
+  // On the root: the components (numbered as analyze_topology numbers them: by triangles,
+  // descending, ties by smallest vertex), the one to flatten, and the boundary edges
+  // stitched into loops.
+  // found: components, the chosen one's loops, pinched and open boundary edges, vertices,
+  // edges, triangles, boundary edges, and every component's loops together.
+  std::array<std::int64_t, 9> found{};
+  const std::int64_t wanted = options.component ? static_cast<std::int64_t>(*options.component) : 0;
+  std::vector<std::uint64_t> loop_ids;  // the chosen component's first loop
   std::vector<Vec3> loop_pos;
+  std::vector<std::uint64_t> keep_labels;          // the chosen component's local labels
+  std::vector<ComponentInfo> infos;                // per component, on the root
+  std::vector<std::vector<std::uint32_t>> loops_all;  // every loop (whole-surface ids)
   if (rank == root) {
     std::vector<std::uint64_t> names = all_labels;
     names.insert(names.end(), all_links.begin(), all_links.end());
+    for (const LabelCounts& c : all_counts) names.push_back(c.label);
     std::sort(names.begin(), names.end());
     names.erase(std::unique(names.begin(), names.end()), names.end());
     auto index = [&](std::uint64_t x) {
@@ -216,18 +315,52 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     UnionFind cu(names.size());
     for (std::size_t i = 0; i + 1 < all_links.size(); i += 2)
       cu.unite(index(all_links[i]), index(all_links[i + 1]));
+    // A component per root that holds an owned label; the union keeps the smallest name as
+    // root, so the root is the component's smallest vertex.
     std::vector<std::uint32_t> roots;
     for (std::uint64_t l : all_labels) roots.push_back(cu.find(index(l)));
     std::sort(roots.begin(), roots.end());
-    found[0] = std::unique(roots.begin(), roots.end()) - roots.begin();
+    roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
+    std::vector<LabelCounts> per(roots.size());
+    auto component_of = [&](std::uint64_t name) {
+      return static_cast<std::size_t>(
+          std::lower_bound(roots.begin(), roots.end(), cu.find(index(name))) - roots.begin());
+    };
+    for (const LabelCounts& c : all_counts) {
+      LabelCounts& p = per[component_of(c.label)];
+      p.vertices += c.vertices;
+      p.edges += c.edges;
+      p.triangles += c.triangles;
+      p.boundary_edges += c.boundary_edges;
+    }
+    std::vector<std::size_t> order(roots.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      return per[x].triangles > per[y].triangles;  // roots ascending: ties by smallest vertex
+    });
+    std::vector<std::int64_t> number(roots.size());
+    for (std::size_t c = 0; c < order.size(); ++c) number[order[c]] = static_cast<std::int64_t>(c);
+    found[0] = static_cast<std::int64_t>(roots.size());
+    const bool exists = wanted < found[0];
+    const std::size_t chosen = exists ? order[static_cast<std::size_t>(wanted)] : roots.size();
+    if (exists) {
+      for (std::uint64_t nm : names)
+        if (component_of(nm) == chosen) keep_labels.push_back(nm);
+      found[5] = per[chosen].vertices;
+      found[6] = per[chosen].edges;
+      found[7] = per[chosen].triangles;
+      found[8] = per[chosen].boundary_edges;
+    }
 
     std::vector<BoundaryEdge> be = all_bedges;
     std::sort(be.begin(), be.end(),
               [](const BoundaryEdge& a, const BoundaryEdge& b) { return a.from < b.from; });
+    std::vector<std::size_t> edge_component(be.size());
+    for (std::size_t i = 0; i < be.size(); ++i) edge_component[i] = component_of(be[i].label);
     std::vector<std::uint64_t> tos;
     for (std::size_t i = 0; i < be.size(); ++i) {
-      if (i && be[i].from == be[i - 1].from) ++found[2];
-      tos.push_back(be[i].to);
+      if (i && be[i].from == be[i - 1].from && edge_component[i] == chosen) ++found[2];
+      if (edge_component[i] == chosen) tos.push_back(be[i].to);
     }
     std::sort(tos.begin(), tos.end());
     for (std::size_t i = 1; i < tos.size(); ++i)
@@ -241,24 +374,44 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     };
     // Loops start at their smallest vertex and follow the triangles' boundary halfedges,
     // as analyze_topology's do.
+    std::vector<std::int64_t> loops_per(roots.size(), 0);
     for (std::size_t s = 0; s < be.size(); ++s) {
       if (seen[s]) continue;
-      ++found[1];
-      const bool first = found[1] == 1;
+      const std::size_t comp = edge_component[s];
+      ++loops_per[comp];
+      ++found[4];
+      const bool record = comp == chosen && ++found[1] == 1;
+      loops_all.emplace_back();
       for (std::size_t e = s; e < be.size() && !seen[e];) {
         seen[e] = 1;
-        if (first) {
+        loops_all.back().push_back(static_cast<std::uint32_t>(be[e].from));
+        if (record) {
           loop_ids.push_back(be[e].from);
           loop_pos.push_back(be[e].position);
         }
         const std::size_t next = find_from(be[e].to);
-        if (next == be.size()) ++found[3];
+        if (next == be.size() && comp == chosen) ++found[3];
         e = next;
       }
     }
+    // Every component as analyze_topology describes it (area and box: the chosen one's,
+    // below, from the gathered surface).
+    infos.resize(roots.size());
+    for (std::size_t r = 0; r < roots.size(); ++r) {
+      ComponentInfo& ci = infos[static_cast<std::size_t>(number[r])];
+      ci.vertices = static_cast<std::uint32_t>(per[r].vertices);
+      ci.edges = static_cast<std::uint32_t>(per[r].edges);
+      ci.triangles = static_cast<std::uint32_t>(per[r].triangles);
+      ci.boundary_loops = static_cast<std::uint32_t>(loops_per[r]);
+      ci.euler = per[r].vertices - per[r].edges + per[r].triangles;
+      const std::int64_t g2 = 2 - ci.euler - loops_per[r];
+      ci.genus = g2 >= 0 ? g2 / 2 : -((-g2 + 1) / 2);
+      ci.first_vertex = static_cast<std::uint32_t>(names[roots[r]]);
+    }
   }
-  MPI_Bcast(found.data(), 4, MPI_INT64_T, root, comm);
+  MPI_Bcast(found.data(), static_cast<int>(found.size()), MPI_INT64_T, root, comm);
   const std::int64_t components = found[0], loops = found[1];
+  const std::int64_t chosen_euler = found[5] - found[6] + found[7];
   const std::string iso_text = format_double(options.iso);
   if (sums[4] > 0)
     throw TopologyError("flatten: the surface at iso " + iso_text + " is not a manifold (" +
@@ -268,26 +421,59 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     throw TopologyError("flatten: the surface at iso " + iso_text +
                         " is not consistently oriented (" + std::to_string(sums[5]) +
                         " edges used twice in the same direction)");
-  if (components != 1)
+  if (!options.component && components != 1)
     throw TopologyError(
         "flatten: the surface at iso " + iso_text + " has " + std::to_string(components) +
-        " components and one is flattened at a time; over MPI ranks a component cannot be "
-        "picked: crop the volume (FlattenOptions::crop) so the surface is one piece, or run "
-        "in one process to pick one (FlattenOptions::component)");
-  if (loops != 1 || euler != 1 || found[2] || found[3]) {
-    const std::int64_t g2 = 2 - euler - loops;
+        " components and one is flattened at a time: pick one (FlattenOptions::component, 0 "
+        "the largest by triangles) or crop the volume (FlattenOptions::crop)");
+  if (wanted >= components)
+    throw InvalidInput("flatten: component " + std::to_string(wanted) +
+                       " does not exist: the surface at iso " + iso_text + " has " +
+                       std::to_string(components) + " component" + (components == 1 ? "" : "s") +
+                       ", numbered from 0, largest first (FlattenOptions::component)");
+  if (loops != 1 || chosen_euler != 1 || found[2] || found[3]) {
+    const std::int64_t g2 = 2 - chosen_euler - loops;
     const std::int64_t genus = g2 >= 0 ? g2 / 2 : -((-g2 + 1) / 2);
-    std::string msg = "flatten: the surface is not a disk: " + std::to_string(ds.global_triangles) +
-                      " triangles, " + std::to_string(loops) + " boundary loop" +
-                      (loops == 1 ? "" : "s") + ", genus " + std::to_string(genus) +
-                      " (euler " + std::to_string(euler) + ")" +
-                      (found[2] ? ", pinched boundary" : "") +
+    std::string msg = std::string("flatten: ") +
+                      (components == 1 ? "the surface" : "component " + std::to_string(wanted)) +
+                      " is not a disk: " + std::to_string(found[7]) + " triangles, " +
+                      std::to_string(loops) + " boundary loop" + (loops == 1 ? "" : "s") +
+                      ", genus " + std::to_string(genus) + " (euler " +
+                      std::to_string(chosen_euler) + ")" + (found[2] ? ", pinched boundary" : "") +
                       "; a disk has one boundary loop and euler characteristic 1 (genus 0). ";
     msg += loops == 0 ? "A closed surface needs a boundary: crop the volume (FlattenOptions::crop) "
                         "so the surface leaves it"
                       : "Crop the volume (FlattenOptions::crop) to a box where the surface is "
                         "one piece with one boundary loop";
     throw TopologyError(msg);
+  }
+  // Several components: only the chosen one's vertices and triangles stay, renumbered in
+  // the one-process order of select_component (increasing old id).
+  if (components > 1) {
+    detail::broadcast(comm, keep_labels, root);
+    std::vector<std::uint8_t> keep(nl);
+    for (std::size_t v = 0; v < nl; ++v)
+      keep[v] = std::binary_search(keep_labels.begin(), keep_labels.end(), label[v]) ? 1 : 0;
+    label = {};
+    owner_label = {};
+    const std::vector<std::uint64_t> before = keep_vertices(comm, ds, keep);
+    nl = tags.size();
+    // The loop's vertices by their new ids: each filled in by its owner.
+    std::uint64_t loop_size = loop_ids.size();
+    MPI_Bcast(&loop_size, 1, MPI_UINT64_T, root, comm);
+    std::vector<std::uint64_t> old_loop = loop_ids;
+    old_loop.resize(loop_size);
+    MPI_Bcast(old_loop.data(), static_cast<int>(loop_size), MPI_UINT64_T, root, comm);
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> at(loop_size);
+    for (std::uint32_t i = 0; i < loop_size; ++i) at[i] = {old_loop[i], i};
+    std::sort(at.begin(), at.end());
+    std::vector<std::uint64_t> fresh(loop_size, 0), summed(loop_size, 0);
+    for (std::uint32_t v = 0; v < ds.owned_vertices; ++v) {
+      const auto it = std::lower_bound(at.begin(), at.end(), std::make_pair(before[v], std::uint32_t{0}));
+      if (it != at.end() && it->first == before[v]) fresh[it->second] = gid[v];
+    }
+    MPI_Allreduce(fresh.data(), summed.data(), static_cast<int>(loop_size), MPI_UINT64_T, MPI_SUM, comm);
+    if (rank == root) loop_ids = summed;
   }
   me.topology = seconds_since(t0);
 
@@ -603,20 +789,18 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   res.uv = std::move(all_uv);
   res.boundary.assign(loop_ids.begin(), loop_ids.end());
   res.unknowns = total_rows;
-  res.component = 0;
+  // The topology of the whole extraction, as flatten() reports it: every component's
+  // counts, loops and genus; area and box only of the flattened one; component_of_vertex
+  // is not filled when there are several (the other components' vertices are not
+  // gathered).
+  res.component = static_cast<std::uint32_t>(wanted);
   Topology& topo = res.topology;
-  topo.vertices = static_cast<std::uint32_t>(ds.global_vertices);
+  topo.vertices = static_cast<std::uint32_t>(whole_vertices);
   topo.edges = static_cast<std::uint32_t>(g_edges);
-  topo.triangles = static_cast<std::uint32_t>(ds.global_triangles);
+  topo.triangles = static_cast<std::uint32_t>(whole_triangles);
   topo.boundary_edges = static_cast<std::uint32_t>(sums[3]);
   topo.euler = euler;
-  ComponentInfo ci;
-  ci.vertices = topo.vertices;
-  ci.edges = topo.edges;
-  ci.triangles = topo.triangles;
-  ci.boundary_loops = 1;
-  ci.euler = euler;
-  ci.genus = 0;
+  ComponentInfo& ci = infos.at(static_cast<std::size_t>(wanted));
   const auto& P = res.surface.mesh.positions;
   if (!P.empty()) ci.bbox_min = ci.bbox_max = P[0];
   for (const Vec3& p : P)
@@ -630,9 +814,9 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     ci.area += 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
                                 u[0] * w[1] - u[1] * w[0]);
   }
-  topo.components = {ci};
-  topo.component_of_vertex.assign(topo.vertices, 0);
-  topo.boundary_loops = {res.boundary};
+  topo.components = std::move(infos);
+  if (components == 1) topo.component_of_vertex.assign(topo.vertices, 0);
+  topo.boundary_loops = std::move(loops_all);
   t0 = Clock::now();
   res.quality = quality(res.surface.mesh, res.uv, options.quality);
   res.timings.quality = seconds_since(t0);

@@ -37,11 +37,19 @@ if(TARGET isoparam_cli)
   set_tests_properties(distributed.cli_matches_one_process PROPERTIES
     ENVIRONMENT "${_mpi_env}" TIMEOUT 300 LABELS distributed FIXTURES_REQUIRED mpi_cli)
   # What the distributed flatten does not take is refused, by name, with what to do instead.
-  add_test(NAME distributed.cli_refuses_component
+  add_test(NAME distributed.cli_refuses_solver
     COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
-            $<TARGET_FILE:isoparam_cli> flatten synthetic:example1 --component 0
+            $<TARGET_FILE:isoparam_cli> flatten synthetic:example1 --solver direct
             -o ${CMAKE_BINARY_DIR}/tests/tmp/mpi_refused.obj ${MPIEXEC_POSTFLAGS})
-  set_tests_properties(distributed.cli_refuses_component PROPERTIES
+  set_tests_properties(distributed.cli_refuses_solver PROPERTIES
     ENVIRONMENT "${_mpi_env}" TIMEOUT 120 LABELS distributed PROCESSORS 2
-    PASS_REGULAR_EXPRESSION "--component is not supported distributed \\(crop the volume")
+    PASS_REGULAR_EXPRESSION "--solver is not supported distributed \\(the solve is hypre")
+  # --component reaches the distributed flatten (the library's message, in the CLI's terms).
+  add_test(NAME distributed.cli_component_is_checked
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
+            $<TARGET_FILE:isoparam_cli> flatten synthetic:example1 --component 3
+            -o ${CMAKE_BINARY_DIR}/tests/tmp/mpi_refused.obj ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(distributed.cli_component_is_checked PROPERTIES
+    ENVIRONMENT "${_mpi_env}" TIMEOUT 120 LABELS distributed PROCESSORS 2
+    PASS_REGULAR_EXPRESSION "component 3 does not exist: the surface at iso [^ ]+ has 1 component, numbered from 0, largest first \\(--component K\\)")
 endif()

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "isoparam/distributed.hpp"
@@ -89,6 +90,81 @@ TEST(DistributedFlatten, MoldEqualsOneProcess) {
   expect_same_flatten(*f, o);
 }
 
+// Three pieces across the slabs: two bowls (spheres cut by the crop at z < 13, radii 9 and
+// 6, each a disk reaching every slab) and a small closed sphere inside the lowest slabs.
+std::unique_ptr<ProceduralField> bowls() {
+  Lattice l;
+  l.dims = {48, 32, 24};
+  auto f = [](double i, double j, double k) {
+    const double a = 9.0 - std::sqrt((i - 14) * (i - 14) + (j - 16) * (j - 16) + (k - 12) * (k - 12));
+    const double b = 6.0 - std::sqrt((i - 36) * (i - 36) + (j - 16) * (j - 16) + (k - 12) * (k - 12));
+    const double c = 2.5 - std::sqrt((i - 36) * (i - 36) + (j - 5) * (j - 5) + (k - 4) * (k - 4));
+    return std::max({a, b, c});
+  };
+  return std::make_unique<ProceduralField>(l, f, "two bowls and a ball", std::nullopt, 1.0);
+}
+
+TEST(DistributedFlatten, ChosenComponentEqualsOneProcess) {
+  const auto f = bowls();
+  FlattenOptions o;
+  o.iso = 0.0;
+  o.crop = Box{{0, 0, 0}, {48, 32, 13}};
+  o.mc.brick = 3;
+  for (std::uint32_t k : {0u, 1u}) {
+    o.component = k;
+    expect_same_flatten(*f, o);
+    // The whole extraction's topology, component by component, as one process reports it.
+    const FlattenResult d = flatten_distributed(MPI_COMM_WORLD, *f, o);
+    if (rank_of() != 0) continue;
+    const FlattenResult one = flatten(*f, o);
+    EXPECT_EQ(d.component, k);
+    ASSERT_EQ(d.topology.components.size(), 3u);
+    ASSERT_EQ(one.topology.components.size(), 3u);
+    EXPECT_EQ(d.topology.boundary_loops.size(), one.topology.boundary_loops.size());
+    EXPECT_EQ(d.topology.triangles, one.topology.triangles);
+    for (std::size_t c = 0; c < 3; ++c) {
+      const ComponentInfo &x = d.topology.components[c], &y = one.topology.components[c];
+      EXPECT_EQ(x.vertices, y.vertices) << c;
+      EXPECT_EQ(x.edges, y.edges) << c;
+      EXPECT_EQ(x.triangles, y.triangles) << c;
+      EXPECT_EQ(x.boundary_loops, y.boundary_loops) << c;
+      EXPECT_EQ(x.euler, y.euler) << c;
+      EXPECT_EQ(x.genus, y.genus) << c;
+      EXPECT_EQ(x.first_vertex, y.first_vertex) << c;
+    }
+    EXPECT_NEAR(d.topology.components[k].area, one.topology.components[k].area,
+                1e-9 * one.topology.components[k].area);
+  }
+}
+
+TEST(DistributedFlatten, AClosedComponentIsRefusedOnEveryRank) {
+  const auto f = bowls();
+  FlattenOptions o;
+  o.crop = Box{{0, 0, 0}, {48, 32, 13}};
+  o.mc.brick = 3;
+  std::string m;
+  try {
+    flatten_distributed(MPI_COMM_WORLD, *f, o);
+  } catch (const TopologyError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("3 components"), std::string::npos) << m;
+  EXPECT_NE(m.find("FlattenOptions::component"), std::string::npos) << m;
+  o.component = 2;  // the ball
+  m.clear();
+  try {
+    flatten_distributed(MPI_COMM_WORLD, *f, o);
+  } catch (const TopologyError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("component 2 is not a disk"), std::string::npos) << m;
+  EXPECT_NE(m.find("0 boundary loops"), std::string::npos) << m;
+  EXPECT_NE(m.find("euler 2"), std::string::npos) << m;
+  if (rank_of() == 0) {
+    EXPECT_THROW(flatten(*f, o), TopologyError);
+  }
+}
+
 template <class E>
 std::string message_of(const std::function<void()>& f) {
   try {
@@ -115,9 +191,10 @@ TEST(DistributedFlatten, ErrorsAreThrownOnEveryRank) {
   EXPECT_NE(m.find("components"), std::string::npos) << m;
 
   FlattenOptions c = o;
-  c.component = 0;
+  c.component = 1;  // the sphere has one
   m = message_of<InvalidInput>([&] { flatten_distributed(MPI_COMM_WORLD, *sphere, c); });
-  EXPECT_NE(m.find("FlattenOptions::component"), std::string::npos) << m;
+  EXPECT_NE(m.find("component 1 does not exist"), std::string::npos) << m;
+  EXPECT_NE(m.find("has 1 component, numbered from 0"), std::string::npos) << m;
   c = o;
   c.param.solver = SolverKind::Direct;
   m = message_of<InvalidInput>([&] { flatten_distributed(MPI_COMM_WORLD, *sphere, c); });

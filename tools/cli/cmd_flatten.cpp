@@ -74,11 +74,9 @@ void refuse_distributed(const CLI::App& sub, const DiskCliOptions& disk) {
                      "--smooth) runs in one process; run without mpirun, or crop the volume "
                      "(--crop) so the surface is one disk");
   for (const char* o : {"--solver", "--multigrid-smoother", "--multigrid-cycle",
-                        "--multigrid-fine-pre", "--max-seconds", "--component"}) {
+                        "--multigrid-fine-pre", "--max-seconds"}) {
     if (!sub.get_option_no_throw(o) || sub.count(o) == 0) continue;
-    const std::string why = std::string(o) == "--component"
-                                ? "crop the volume (--crop) so the surface is one disk"
-                            : std::string(o) == "--max-seconds"
+    const std::string why = std::string(o) == "--max-seconds"
                                 ? "bound the solve with --max-iterations"
                                 : "the solve is hypre's BoomerAMG inside GMRES; leave it out";
     throw UsageError("flatten distributed (mpirun, " + std::to_string(mpi_ranks()) +

@@ -100,10 +100,12 @@ struct RankReport {
 /// flatten() over the ranks of `comm` (collective). Supported: FlattenOptions::iso, crop,
 /// mc.edge_clamp and mc.brick, param.alpha, boundary, square_corners, tolerance and
 /// max_iterations, quality; param.solver must be Auto (the solve is BoomerAMG inside
-/// GMRES); component, max_bytes and the progress hooks are refused (InvalidInput says so).
-/// The surface must be one disk. Rank `root` gets the whole result (surface, uv, boundary,
-/// topology of the disk, solve, quality, timings: its own), the others only the solve
-/// report; `ranks` (if given) gets every rank's RankReport on root.
+/// GMRES); component (as flatten() numbers them; the chosen one must be a disk); max_bytes
+/// and the progress hooks are refused (InvalidInput says so).
+/// The surface (or the chosen component) must be one disk. Rank `root` gets the whole
+/// result (the component's surface, uv and boundary; the whole extraction's topology, as
+/// flatten() gives it, without component_of_vertex when there are several components;
+/// solve, quality, timings: its own), the others only the solve report; `ranks` (if given) gets every rank's RankReport on root.
 FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
                                   const FlattenOptions& options,
                                   std::vector<RankReport>* ranks = nullptr, int root = 0);
