@@ -71,8 +71,9 @@ void refuse_distributed(const CLI::App& sub, const DiskCliOptions& disk) {
   if (disk_chain_requested(disk))
     throw UsageError("flatten distributed (mpirun, " + std::to_string(mpi_ranks()) +
                      " ranks): the multi-chart chain (--disks, --cut-plane, --close-tunnels, "
-                     "--smooth) runs in one process; run without mpirun, or crop the volume "
-                     "(--crop) so the surface is one disk");
+                     "--close-handles, --smooth) runs in one process; run without mpirun, or "
+                     "crop the volume (--crop) or pick a component (--component K) so the "
+                     "surface is one disk");
   for (const char* o : {"--solver", "--multigrid-smoother", "--multigrid-cycle",
                         "--multigrid-fine-pre", "--max-seconds"}) {
     if (!sub.get_option_no_throw(o) || sub.count(o) == 0) continue;
