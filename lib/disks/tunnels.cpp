@@ -53,62 +53,14 @@ namespace {
 
 using Bits = std::vector<std::uint8_t>;
 
+const std::vector<std::uint8_t>& grey_loop_table();  // below
+
+// The binary mask's loops per corner configuration: the grey-value table's with every
+// ambiguous face's inside corners cut off (decision 0 on all six faces).
 std::array<std::uint8_t, 256> build_loop_table() {
   std::array<std::uint8_t, 256> table{};
-  // Cube edges: pairs of corners differing in one bit (corner b = x + 2 y + 4 z).
-  std::array<std::array<int, 2>, 12> edge{};
-  int ne = 0;
-  for (int c = 0; c < 8; ++c)
-    for (int a = 0; a < 3; ++a)
-      if (!(c & (1 << a))) edge[static_cast<std::size_t>(ne++)] = {c, c | (1 << a)};
-  auto edge_id = [&](int p, int q) {
-    for (int e = 0; e < 12; ++e) {
-      const auto& ed = edge[static_cast<std::size_t>(e)];
-      if ((ed[0] == p && ed[1] == q) || (ed[0] == q && ed[1] == p)) return e;
-    }
-    return -1;
-  };
-  for (int cfg = 0; cfg < 256; ++cfg) {
-    auto in = [&](int c) { return (cfg >> c) & 1; };
-    std::array<int, 12> parent{};
-    std::iota(parent.begin(), parent.end(), 0);
-    auto find = [&](int x) {
-      while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)];
-      return x;
-    };
-    auto unite = [&](int a, int b) { parent[static_cast<std::size_t>(find(a))] = find(b); };
-    for (int a = 0; a < 3; ++a)
-      for (int s = 0; s < 2; ++s) {
-        const int u = (a + 1) % 3, w = (a + 2) % 3;
-        const int base = s << a;
-        const int q[4] = {base, base | (1 << u), base | (1 << u) | (1 << w), base | (1 << w)};
-        int fe[4];
-        int crossed = 0;
-        for (int i = 0; i < 4; ++i) {
-          fe[i] = edge_id(q[i], q[(i + 1) % 4]);
-          crossed += in(q[i]) != in(q[(i + 1) % 4]) ? 1 : 0;
-        }
-        if (crossed == 2) {
-          int first = -1;
-          for (int i = 0; i < 4; ++i)
-            if (in(q[i]) != in(q[(i + 1) % 4])) {
-              if (first < 0)
-                first = fe[i];
-              else
-                unite(first, fe[i]);
-            }
-        } else if (crossed == 4) {
-          for (int i = 0; i < 4; ++i)
-            if (in(q[i])) unite(fe[(i + 3) % 4], fe[i]);  // cut off each inside corner
-        }
-      }
-    int loops = 0;
-    for (int e = 0; e < 12; ++e) {
-      const auto& ed = edge[static_cast<std::size_t>(e)];
-      if (in(ed[0]) != in(ed[1]) && find(e) == e) ++loops;
-    }
-    table[static_cast<std::size_t>(cfg)] = static_cast<std::uint8_t>(loops);
-  }
+  const std::vector<std::uint8_t>& grey = grey_loop_table();
+  for (std::size_t cfg = 0; cfg < 256; ++cfg) table[cfg] = grey[cfg * 64];
   return table;
 }
 
