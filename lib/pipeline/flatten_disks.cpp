@@ -68,14 +68,16 @@ DisksResult flatten_disks_chain(const ScalarField& field, double iso, const Disk
   const ScalarField* src = &field;
   double ext_iso = iso;
   std::optional<Volume> closed;
+  // The volume a closing works on: the field itself, or a dense copy of it.
+  std::optional<Volume> dense;
+  auto as_volume = [&]() -> const Volume& {
+    if (const auto* v = dynamic_cast<const Volume*>(&field)) return *v;
+    if (!dense) dense = materialize(field);
+    return *dense;
+  };
   if (options.close_tunnels) {
     Clock::time_point t0 = Clock::now();
-    const auto* vol = dynamic_cast<const Volume*>(&field);
-    std::optional<Volume> dense;
-    if (!vol) {
-      dense = materialize(field);
-      vol = &*dense;
-    }
+    const Volume* vol = &as_volume();
     TunnelClosingOptions to = options.tunnels;
     to.iso = iso;
     to.mc = options.mc;
@@ -90,12 +92,7 @@ DisksResult flatten_disks_chain(const ScalarField& field, double iso, const Disk
 
   if (options.close_handles) {
     Clock::time_point t0 = Clock::now();
-    const auto* vol = dynamic_cast<const Volume*>(&field);
-    std::optional<Volume> dense;
-    if (!vol) {
-      dense = materialize(field);
-      vol = &*dense;
-    }
+    const Volume* vol = &as_volume();
     HandleClosingOptions ho = options.handles;
     if (!options.crop.empty()) {
       // The crop (clamped to the lattice) and a margin of the balls' reach.
