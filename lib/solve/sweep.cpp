@@ -97,10 +97,11 @@ struct Piece {
 struct LineSweepSolver::Impl {
   const ConvexSystem* sys = nullptr;
   std::uint32_t unknowns = 0;
-  // The smoother's right-side factors c_j = 2 d_self / pivot, one per row in row order (a
-  // stream, where d gathered by the row's vertex would be one more scattered read); only
-  // with a smoother scale: without one c_j = 2 / pivot comes from the row.
-  std::vector<double, DefaultInitAllocator<double>> rhs_factor;
+  // The smoother scale d (the caller's array, which outlives the solver), or null. A row's
+  // right-side factor c_j = 2 q_j d_self is formed where it is used, from d gathered at the
+  // row's vertex beside b's value there (it was a stream of its own, one double per row:
+  // 16 B per unknown; the same operations, so the same bits).
+  const double* scale = nullptr;
   std::vector<Row, DefaultInitAllocator<Row>> rows;
   // The periodic pieces' Sherman-Morrison vectors, one value per row of theirs (open
   // pieces, nearly all, have none: 8 bytes per row saved).
@@ -127,9 +128,7 @@ struct LineSweepSolver::Impl {
   template <bool kRhs, int L>
   void solve_pieces(const Piece* const* p, Vec2* x, const Vec2* b) const {
     const std::uint32_t n = unknowns;
-    const bool scaled = !rhs_factor.empty();
-    const double* cf[L];
-    for (int k = 0; k < L; ++k) cf[k] = rhs_factor.data() + (scaled ? p[k]->begin : 0);
+    const double* const sc = scale;
     const Row* r[L];
     std::uint32_t m[L];
     double yu[L], yv[L];
@@ -154,7 +153,7 @@ struct LineSweepSolver::Impl {
           const std::uint32_t i1 = f1 ? q.self : q.o1;
           const double w0 = f0 ? 0.0 : q.p0;
           const double w1 = f1 ? 0.0 : p1;
-          const double c = scaled ? cf[k][j] : 2.0 * q.q;
+          const double c = sc ? 2.0 * q.q * sc[q.self] : 2.0 * q.q;
           tu = w0 * x[i0][0] + w1 * x[i1][0] + c * b[q.self][0];
           tv = w0 * x[i0][1] + w1 * x[i1][1] + c * b[q.self][1];
         } else {
@@ -271,6 +270,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       if (!(std::isfinite(smoother_scale[i]) && smoother_scale[i] > 0.0))
         throw InvalidInput("line sweep: smoother right-side scale " + std::to_string(i) +
                            " is not a positive finite number");
+    s.scale = smoother_scale.data();
   }
   // The hook also runs between the serial steps before the phases (on the finest level of
   // 1.1e6 unknowns they were 80 ms of wall time without a call, on the loaded 2-core VM).
@@ -325,7 +325,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       }
     }
     s.rows.resize(base);  // uninitialized: every row is written by its phase
-    if (!smoother_scale.empty()) s.rhs_factor.resize(base);
   }
   auto build_phase = [&](int phase, PhaseOut& out) {
   std::vector<double> lower, diag, upper, inv_d, g, zz;
@@ -395,8 +394,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       row.l = lower[j] * inv_d[j];
       row.p0 *= inv_d[j];
       row.q = inv_d[j];
-      if (!smoother_scale.empty())
-        s.rhs_factor[out.base + p.begin + j] = 2.0 * inv_d[j] * smoother_scale[row.self];
     }
     p.wl *= inv_d[0];
     p.wr *= inv_d[m - 1];
@@ -518,7 +515,7 @@ std::size_t LineSweepSolver::rows() const { return impl_->rows.size(); }
 
 std::size_t LineSweepSolver::bytes() const {
   const Impl& s = *impl_;
-  return s.rows.capacity() * sizeof(Row) + s.rhs_factor.capacity() * sizeof(double) +
+  return s.rows.capacity() * sizeof(Row) +
          s.z.capacity() * sizeof(double) + s.pieces.capacity() * sizeof(Piece) +
          s.chunk_begin.capacity() * sizeof(std::uint32_t) + s.state.capacity() * sizeof(Vec2) +
          s.partial.capacity() * sizeof(double);

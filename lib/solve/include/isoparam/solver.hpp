@@ -73,10 +73,11 @@ class LineSweepSolver {
  public:
   /// smoother_scale: empty, or one positive factor d_i per unknown; smooth() then sweeps
   /// A x = D b (D = diag(d)), so a caller that holds a row-scaled right side S b passes
-  /// d = 1 / S and needs no rescaling pass. on_work (may be empty) is called while the
-  /// lines are factored, about every 2^14 rows of each of the six phases, from the threads
-  /// that build them (possibly at once); if it throws (Cancelled), the other phases stop at
-  /// their next call and the constructor rethrows it.
+  /// d = 1 / S and needs no rescaling pass. Like the system, the scale's array is read
+  /// where it is used: it must outlive the solver. on_work (may be empty) is called while
+  /// the lines are factored, about every 2^14 rows of each of the six phases, from the
+  /// threads that build them (possibly at once); if it throws (Cancelled), the other phases
+  /// stop at their next call and the constructor rethrows it.
   LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network,
                   std::span<const double> smoother_scale = {},
                   const std::function<void()>& on_work = {});
@@ -102,7 +103,7 @@ class LineSweepSolver {
   std::size_t pieces() const;           ///< tridiagonal systems per sweep
   std::size_t periodic_pieces() const;  ///< of those, periodic ones
   std::size_t rows() const;             ///< line rows per sweep (twice the unknowns)
-  /// Bytes held: 40 per row (48 with a smoother scale), the periodic pieces' 8 per row,
+  /// Bytes held: 40 per row, the periodic pieces' 8 per row,
   /// the pieces; after the first sweep() or solve(), 16 per unknown and boundary vertex.
   std::size_t bytes() const;
 
