@@ -19,6 +19,7 @@
 #include <memory>
 #include <sstream>
 
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 
 namespace isoparam {
@@ -74,6 +75,9 @@ Stars build_stars(const TriMesh& mesh) {
   Stars s;
   const std::size_t nv = mesh.num_vertices(), nt = mesh.num_triangles();
   const Triangle* tris = mesh.triangles.data();
+  // The per-vertex and per-corner arrays are backed by all threads before the serial
+  // passes below write them (detail::reserve_backed; as in the assembly of (6)).
+  detail::reserve_backed(s.begin, nv + 1);
   s.begin.assign(nv + 1, 0);
   std::uint32_t* cnt = s.begin.data() + 1;
   for (std::size_t t = 0; t < nt; ++t) {
@@ -95,6 +99,8 @@ Stars build_stars(const TriMesh& mesh) {
     sum += c;
   }
   s.corners.reset(new std::uint32_t[sum]);  // every entry is written below: not zeroed
+  detail::advise_huge_pages(s.corners.get(), std::size_t{sum} * sizeof(std::uint32_t));
+  detail::populate_parallel(s.corners.get(), std::size_t{sum} * sizeof(std::uint32_t));
   std::uint32_t* out = s.corners.get();
   for (std::size_t t = 0; t < nt; ++t) {
     const Triangle& tri = tris[t];
@@ -203,7 +209,9 @@ std::vector<std::uint32_t> fan_labels(const Triangle* tris, const Stars& s, std:
 
 class UnionFind {
  public:
-  explicit UnionFind(std::size_t n) : parent_(n) {
+  explicit UnionFind(std::size_t n) {
+    reserve_backed(parent_, n);  // backed by all threads before the serial fill
+    parent_.resize(n);
     for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<std::uint32_t>(i);
   }
   /// Hands the storage on (the object is then empty).
@@ -306,6 +314,7 @@ Topology analyze_topology(const TriMesh& mesh, const ProgressHook& hook) {
   // Components first (their raw numbers, in order of smallest vertex, go in
   // component_of_vertex), so the star pass can be attributed to them.
   std::vector<std::uint32_t>& comp = topo.component_of_vertex;
+  detail::reserve_backed(comp, nv);
   comp.assign(nv, kNoComponent);
   std::vector<std::uint32_t> raw_first;    // smallest vertex per raw component
   std::vector<std::uint32_t> lower_edges;  // per vertex: edges to larger neighbours
