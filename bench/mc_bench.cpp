@@ -31,7 +31,8 @@
 // bytes/vertex (output bytes over vertices: isoparam positions 24 + tags 16 per vertex and 12
 // per triangle; VTK 12 per point plus its cell array; OpenVDB 12 per point, 16 per quad, 12
 // per triangle), output_bytes, peak_bytes (the most heap the call had allocated at once
-// beyond what was allocated before it, output included: malloc is counted in this binary),
+// beyond what was allocated before it, output included: malloc and mmap are counted in this
+// binary; isoparam's mesh arrays of 2 MiB and more are mappings of their own),
 // vs_vtk (this run's time over VTK's in the same case and thread count; the isoparam and
 // OpenVDB rows follow the VTK row of their case).
 //
@@ -44,6 +45,9 @@
 // Run: GLIBC_TUNABLES=glibc.malloc.hugetlb=1 build/bench/mc_bench --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
 #include <malloc.h>
+#include <sys/mman.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -138,6 +142,18 @@ void free(void* p) {
   if (!p) return;
   heap::add(-static_cast<std::int64_t>(malloc_usable_size(p)));
   __libc_free(p);
+}
+// Mappings made outside malloc (glibc's malloc maps through its internal __mmap, not these):
+// isoparam's MeshArray blocks of 2 MiB and more, mapped whole and trimmed to 2 MiB alignment.
+void* mmap(void* addr, std::size_t n, int prot, int flags, int fd, off_t off) {
+  void* p = reinterpret_cast<void*>(::syscall(SYS_mmap, addr, n, prot, flags, fd, off));
+  if (p != MAP_FAILED) heap::add(static_cast<std::int64_t>(n));
+  return p;
+}
+int munmap(void* addr, std::size_t n) {
+  const auto r = static_cast<int>(::syscall(SYS_munmap, addr, n));
+  if (r == 0) heap::add(-static_cast<std::int64_t>(n));
+  return r;
 }
 }
 

@@ -59,7 +59,7 @@ double block_sum(std::size_t n, const F& f) {
   return s;
 }
 
-Vec3 neighbour_mean(const Adjacency& adj, const std::vector<Vec3>& p, std::uint32_t v) {
+Vec3 neighbour_mean(const Adjacency& adj, const MeshArray<Vec3>& p, std::uint32_t v) {
   Vec3 m{0, 0, 0};
   const std::uint32_t d = adj.degree(v);
   if (d == 0) return p[v];
@@ -69,7 +69,7 @@ Vec3 neighbour_mean(const Adjacency& adj, const std::vector<Vec3>& p, std::uint3
   return m;
 }
 
-double energy_of(const Adjacency& adj, const std::vector<Vec3>& p, ShroudEnergy kind) {
+double energy_of(const Adjacency& adj, const MeshArray<Vec3>& p, ShroudEnergy kind) {
   const std::size_t n = p.size();
   if (kind == ShroudEnergy::Membrane)
     return block_sum(n, [&](std::size_t v) {
@@ -173,7 +173,7 @@ ShroudReport smooth_shroud(IsoSurface& surface, const ShroudOptions& options) {
         lat.origin[ax] +
         lat.spacing[ax] * (static_cast<double>(detail::tag_coord(t, t.axis())) + 1.0 - delta);
   }
-  const std::vector<Vec3> start = mesh.positions;
+  const MeshArray<Vec3> start = mesh.positions;
 
   const detail::EdgeTable table = detail::build_edge_table(mesh, "shroud");
   const Adjacency adj = detail::build_adjacency(table, n);
@@ -187,7 +187,7 @@ ShroudReport smooth_shroud(IsoSurface& surface, const ShroudOptions& options) {
     for (std::uint32_t v = 0; v < n; ++v) order[fill[colour[v]]++] = v;
   }
 
-  std::vector<Vec3>& p = mesh.positions;
+  MeshArray<Vec3>& p = mesh.positions;
   // Clamp into [delta, 1 - delta] first: a start outside moves onto the bound.
   for (std::size_t v = 0; v < n; ++v)
     if (surface.tags[v].on_edge()) {

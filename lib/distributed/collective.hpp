@@ -76,10 +76,11 @@ inline int comm_size(MPI_Comm comm) {
   return r;
 }
 
-/// MPI_Gatherv of a trivially copyable array to `root` (bytes; counts must fit an int).
-template <class T>
-std::vector<T> gather_all(MPI_Comm comm, const std::vector<T>& mine, int root,
-                          std::uint64_t* bytes_sent = nullptr) {
+/// MPI_Gatherv of a trivially copyable array to `root` (bytes; counts must fit an int), into
+/// a vector of the same type (a mesh's MeshArray or a std::vector).
+template <class T, class A>
+std::vector<T, A> gather_all(MPI_Comm comm, const std::vector<T, A>& mine, int root,
+                             std::uint64_t* bytes_sent = nullptr) {
   const int n = comm_size(comm), rank = comm_rank(comm);
   const std::uint64_t my_bytes = mine.size() * sizeof(T);
   if (my_bytes > static_cast<std::uint64_t>(INT_MAX))
@@ -87,7 +88,7 @@ std::vector<T> gather_all(MPI_Comm comm, const std::vector<T>& mine, int root,
   int count = static_cast<int>(my_bytes);
   std::vector<int> counts(rank == root ? n : 0), offsets(rank == root ? n : 0);
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm);
-  std::vector<T> all;
+  std::vector<T, A> all;
   if (rank == root) {
     std::int64_t total = 0;
     for (int r = 0; r < n; ++r) {

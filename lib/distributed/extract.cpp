@@ -364,10 +364,10 @@ DistributedSurface extract_distributed(MPI_Comm comm, const ScalarField& field, 
 }
 
 IsoSurface gather_surface(MPI_Comm comm, DistributedSurface& d, int root) {
-  std::vector<Vec3> pos(d.local.mesh.positions.begin(),
-                        d.local.mesh.positions.begin() + d.owned_vertices);
-  std::vector<VertexTag> tags(d.local.tags.begin(), d.local.tags.begin() + d.owned_vertices);
-  std::vector<Triangle> tris(d.owned_triangles);
+  MeshArray<Vec3> pos(d.local.mesh.positions.begin(),
+                      d.local.mesh.positions.begin() + d.owned_vertices);
+  MeshArray<VertexTag> tags(d.local.tags.begin(), d.local.tags.begin() + d.owned_vertices);
+  MeshArray<Triangle> tris(d.owned_triangles);  // every element written below
   for (std::uint32_t t = 0; t < d.owned_triangles; ++t)
     for (int c = 0; c < 3; ++c)
       tris[t][c] = static_cast<std::uint32_t>(d.global_id[d.local.mesh.triangles[t][c]]);

@@ -193,7 +193,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   // Topology across ranks.
   t0 = Clock::now();
   const TriMesh& mesh = ds.local.mesh;
-  const std::vector<VertexTag>& tags = ds.local.tags;
+  const MeshArray<VertexTag>& tags = ds.local.tags;
   const std::vector<std::uint64_t>& gid = ds.global_id;
   std::size_t nl = tags.size();
 
@@ -484,7 +484,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   collectively(comm, [&] {
     if (rank != root) return;
     TriMesh bm;
-    bm.positions = loop_pos;
+    bm.positions.assign(loop_pos.begin(), loop_pos.end());
     std::vector<std::uint32_t> idx(loop_pos.size());
     std::iota(idx.begin(), idx.end(), 0u);
     bmap = map_boundary(bm, idx, po.alpha, po.boundary, po.square_corners);

@@ -22,7 +22,6 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <atomic>
@@ -35,7 +34,6 @@
 #include <vector>
 
 #include "isoparam/detail/budget.hpp"
-#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 #include "bricks.hpp"
 #include "table.hpp"
@@ -521,21 +519,13 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   detail::check_budget(opt.max_bytes, held,
                        nv * (sizeof(Vec3) + sizeof(VertexTag)) + nt * sizeof(Triangle), "extract",
                        "McOptions::max_bytes");
-  // The three arrays are zeroed concurrently (std::vector value-initializes). Before, their
-  // storage is advised huge pages and backed by all threads (populate_parallel): the first
-  // touch of fresh 4 KiB pages was most of the extraction on the project's VMs (ch2better,
-  // 70 MB of output: 165 ms of CPU to zero-fill on 4 KiB pages, one thread per array,
-  // against a 47 ms fill; 4 ms to back them on huge pages and 6 ms to zero-fill; docs/mc.md).
-  const auto back = [](auto& v, std::size_t n) {
-    v.reserve(n);
-    detail::advise_huge_pages(v.data(), n * sizeof(v[0]));
-    detail::populate_parallel(v.data(), n * sizeof(v[0]));
-  };
-  back(out.mesh.positions, nv);
-  back(out.tags, nv);
-  back(out.mesh.triangles, nt);
-  tbb::parallel_invoke([&] { out.mesh.positions.resize(nv); }, [&] { out.tags.resize(nv); },
-                       [&] { out.mesh.triangles.resize(nt); });
+  // The output arrays are sized without being written (MeshArray: no zero-fill) on their own
+  // huge-page mappings (2 MiB and more); pass 2 writes every element once, so its threads
+  // are the first to touch the pages they fill. Before, std::vector's resize zero-filled
+  // them, one thread per array: on the gyroid, 5.3 GB written twice (docs/mc.md).
+  out.mesh.positions.resize(nv);
+  out.tags.resize(nv);
+  out.mesh.triangles.resize(nt);
 
   const auto has_output = [&](std::size_t id) {
     const BrickPlan& p = plans[id];

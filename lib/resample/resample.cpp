@@ -476,7 +476,8 @@ std::vector<Vec3> placeholder_positions(const ResampledGrid& grid) {
 
 TriMesh grid_mesh(const ResampledGrid& grid) {
   TriMesh m;
-  m.positions = placeholder_positions(grid);
+  const std::vector<Vec3> placeholders = placeholder_positions(grid);
+  m.positions.assign(placeholders.begin(), placeholders.end());
   const auto quads = grid_quads(grid);
   m.triangles.reserve(2 * quads.size());
   const auto d2 = [&](std::uint32_t a, std::uint32_t b) {

@@ -20,12 +20,12 @@ static_assert(sizeof(VertexTag) == 16 && offsetof(VertexTag, kind) == 12,
               "tags are viewed as (V, 4) int32");
 static_assert(std::endian::native == std::endian::little, "tags are viewed as little-endian int32");
 
-py::array positions_array(std::shared_ptr<const void> owner, const std::vector<Vec3>& p) {
+py::array positions_array(std::shared_ptr<const void> owner, const MeshArray<Vec3>& p) {
   return shared_array<double>(std::move(owner), p.empty() ? nullptr : p.data()->data(),
                               {static_cast<py::ssize_t>(p.size()), 3});
 }
 
-py::array triangles_array(std::shared_ptr<const void> owner, const std::vector<Triangle>& t) {
+py::array triangles_array(std::shared_ptr<const void> owner, const MeshArray<Triangle>& t) {
   return shared_array<std::uint32_t>(std::move(owner), t.empty() ? nullptr : t.data()->data(),
                                      {static_cast<py::ssize_t>(t.size()), 3});
 }
@@ -41,14 +41,14 @@ py::array index_array(std::shared_ptr<const void> owner, const std::vector<std::
                                      {static_cast<py::ssize_t>(v.size())});
 }
 
-void make_tags_viewable(std::vector<VertexTag>& tags) {
+void make_tags_viewable(MeshArray<VertexTag>& tags) {
   for (VertexTag& t : tags) {
     auto* bytes = reinterpret_cast<unsigned char*>(&t);
     std::memset(bytes + offsetof(VertexTag, kind) + 1, 0, 3);
   }
 }
 
-py::array tags_array(std::shared_ptr<const void> owner, const std::vector<VertexTag>& tags) {
+py::array tags_array(std::shared_ptr<const void> owner, const MeshArray<VertexTag>& tags) {
   const auto* data = reinterpret_cast<const std::int32_t*>(tags.data());
   return shared_array<std::int32_t>(std::move(owner), data,
                                     {static_cast<py::ssize_t>(tags.size()), 4});

@@ -52,12 +52,12 @@ py::array owned_array(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
 /// loop (B,) uint32 over buffers owned by `owner`. Tags are viewed in place: VertexTag is
 /// three int32 and a uint8 kind, whose padding bytes make_tags_viewable() zeroes once, so
 /// the 16 bytes read as four little-endian int32 without changing any tag's value.
-py::array positions_array(std::shared_ptr<const void> owner, const std::vector<Vec3>& p);
-py::array triangles_array(std::shared_ptr<const void> owner, const std::vector<Triangle>& t);
-py::array tags_array(std::shared_ptr<const void> owner, const std::vector<VertexTag>& tags);
+py::array positions_array(std::shared_ptr<const void> owner, const MeshArray<Vec3>& p);
+py::array triangles_array(std::shared_ptr<const void> owner, const MeshArray<Triangle>& t);
+py::array tags_array(std::shared_ptr<const void> owner, const MeshArray<VertexTag>& tags);
 py::array uv_array(std::shared_ptr<const void> owner, const std::vector<std::array<double, 2>>& uv);
 py::array index_array(std::shared_ptr<const void> owner, const std::vector<std::uint32_t>& v);
-void make_tags_viewable(std::vector<VertexTag>& tags);
+void make_tags_viewable(MeshArray<VertexTag>& tags);
 
 /// json.loads(text): the reports as dicts with the CLI's JSON keys.
 py::object json_dict(const std::string& text);
@@ -95,7 +95,7 @@ struct PySurface {
 /// The mesh and uv of a result, for the functions that take "a result or arrays".
 struct MeshView {
   const TriMesh* mesh = nullptr;
-  const std::vector<VertexTag>* tags = nullptr;  ///< may be null
+  const MeshArray<VertexTag>* tags = nullptr;  ///< may be null
   std::span<const std::array<double, 2>> uv;
   std::shared_ptr<const void> owner;
   std::optional<TriMesh> copy;  ///< when made from arrays

@@ -66,7 +66,7 @@ PySurface wrap_surface(IsoSurface&& s) {
   return PySurface{std::make_shared<IsoSurface>(std::move(s))};
 }
 
-void write_mesh_file(const TriMesh& mesh, const std::vector<VertexTag>* tags,
+void write_mesh_file(const TriMesh& mesh, const MeshArray<VertexTag>* tags,
                      std::span<const std::array<double, 2>> uv, const std::string& path,
                      bool binary) {
   MeshWriteOptions w;

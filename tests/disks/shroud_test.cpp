@@ -131,14 +131,14 @@ TEST(SelfIntersections, FindsCrossingTriangles) {
   s.mesh.positions = {{1, 1, 1.5},   {2, 1, 1.5},   {1.5, 2, 1.5},     // flat triangle
                       {1.5, 1.4, 1}, {1.5, 1.4, 2}, {1.5, 1.9, 1.7}};  // pierces it
   s.mesh.triangles = {{0, 1, 2}, {3, 4, 5}};
-  s.tags.resize(6);
+  s.tags.assign(6, VertexTag{});
   EXPECT_EQ(count_self_intersections(s.mesh, s.lattice), 1u);
   s.mesh.positions[3] = {1.5, 1.4, 1.6};  // now above it
   EXPECT_EQ(count_self_intersections(s.mesh, s.lattice), 0u);
   // Sharing a vertex is not an intersection; folding onto the neighbour is.
   s.mesh.positions = {{1, 1, 1.5}, {2, 1, 1.5}, {1.5, 2, 1.5}, {1.5, 0.2, 1.5}};
   s.mesh.triangles = {{0, 1, 2}, {1, 0, 3}};
-  s.tags.resize(4);
+  s.tags.assign(4, VertexTag{});
   EXPECT_EQ(count_self_intersections(s.mesh, s.lattice), 0u);
   s.mesh.positions[3] = {1.5, 1.8, 1.5};  // the second triangle folded onto the first
   EXPECT_EQ(count_self_intersections(s.mesh, s.lattice), 1u);

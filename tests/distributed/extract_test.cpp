@@ -126,7 +126,7 @@ TEST(DistributedExtract, SlabsBalanceCrossingBricks) {
     EXPECT_LE(mine, total / p.ranks() + max_layer) << "rank " << r;
   }
   // Ghost ids name real vertices of their owners (exchange of the owners' keys).
-  std::vector<VertexTag> tags = d.local.tags;
+  MeshArray<VertexTag> tags = d.local.tags;
   d.exchange(MPI_COMM_WORLD, tags);
   for (std::size_t v = d.owned_vertices; v < tags.size(); ++v)
     EXPECT_EQ(tags[v], d.local.tags[v]);

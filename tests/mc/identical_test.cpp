@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <random>
 
@@ -23,6 +24,9 @@ namespace {
 std::string shared_file(const char* name) { return std::string(ISOPARAM_SHARED_DATA) + "/" + name; }
 
 using testing::extract_on_threads;
+
+// Keeps the compiler from dropping the stores to a block that is freed right after.
+void benchmark_clobber(void* p) { asm volatile("" : : "r"(p) : "memory"); }
 
 // Bit for bit, and the same lattice work (edge vertices, cells, bricks) as the reference.
 void expect_same(const IsoSurface& a, const IsoSurface& b, const std::string& what) {
@@ -132,6 +136,33 @@ TEST(McIdentical, DenseRowsCutAtAnyBitOffset) {
     McOptions o;
     o.brick = brick;
     check_field(balls, 0.0, o, "balls brick " + std::to_string(brick));
+  }
+}
+
+// The output arrays are sized without being written (MeshArray, no zero-fill) and pass 2
+// fills them, so every element must be written by the fill. Over storage that held a
+// pattern just before (small arrays come from the heap the pattern's blocks went back to;
+// arrays of 2 MiB and more are fresh mappings, which read as zero, and no vertex or
+// triangle of a surface is all zero: a vertex at t = 0 of its edge or a triangle (0, 0, 0)),
+// the surface is the zero-filled reference's, on 1, 2 and 4 threads.
+TEST(McIdentical, OutputIsWrittenWholeOverDirtyStorage) {
+  const auto sphere = synthetic::sphere(41, 15.3);
+  const auto gyroid = synthetic::gyroid(64, 63.0 / 8.0);  // about 0.3 M triangles: mapped arrays
+  for (const ScalarField* f : {static_cast<const ScalarField*>(sphere.get()),
+                               static_cast<const ScalarField*>(gyroid.get())}) {
+    const IsoSurface ref = testing::reference::extract_isosurface(*f, 0.0, {});
+    ASSERT_GT(ref.mesh.num_triangles(), 1000u);
+    for (int threads : {1, 2, 4}) {
+      for (const std::size_t bytes : {ref.mesh.num_vertices() * sizeof(Vec3), ref.mesh.num_vertices() * sizeof(VertexTag),
+                                      ref.mesh.num_triangles() * sizeof(Triangle)}) {
+        void* dirt = ::operator new(bytes);
+        std::memset(dirt, 0xa5, bytes);
+        benchmark_clobber(dirt);
+        ::operator delete(dirt);
+      }
+      expect_same(extract_on_threads(threads, *f, 0.0, {}), ref,
+                  f->describe() + " over dirty storage, " + std::to_string(threads) + " threads");
+    }
   }
 }
 

@@ -346,9 +346,11 @@ inline IsoSurface extract_isosurface(const ScalarField& field, double tau, const
   if (nv > std::numeric_limits<std::uint32_t>::max())
     throw InvalidInput(field.describe() + ": surface has " + std::to_string(nv) +
                        " vertices, more than 32-bit vertex ids allow; extract a sub-box (--crop)");
-  out.mesh.positions.resize(nv);
-  out.tags.resize(nv);
-  out.mesh.triangles.resize(nt);
+  // Zero-filled (what std::vector's resize did), so that identical_test compares the
+  // unwritten-then-filled arrays of the extraction against arrays that start at zero.
+  out.mesh.positions.assign(nv, Vec3{});
+  out.tags.assign(nv, VertexTag{});
+  out.mesh.triangles.assign(nt, Triangle{});
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bricks.size(), 1),
                     [&](const tbb::blocked_range<std::size_t>& r) {

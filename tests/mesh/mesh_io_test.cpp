@@ -53,7 +53,7 @@ std::vector<Vec2> tricky_uv() {
           {-0.0, 2.0 / 3.0}};
 }
 
-std::vector<VertexTag> tags4() {
+MeshArray<VertexTag> tags4() {
   return {{1, 2, 3, VertexKind::XEdge},
           {-4, 5, 2147483647, VertexKind::YEdge},
           {7, -2147483647 - 1, 9, VertexKind::ZEdge},
@@ -203,7 +203,7 @@ TEST(MeshIo, ReadsPlyBigEndianFloatAndPolygons) {
   const MeshWithUv r = read_mesh(p);
   ASSERT_EQ(r.mesh.num_vertices(), 4u);
   EXPECT_EQ(r.mesh.positions[3], (Vec3{0, 1, 0.5}));
-  EXPECT_EQ(r.mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}}));
+  EXPECT_EQ(r.mesh.triangles, (MeshArray<Triangle>{{0, 1, 2}, {0, 2, 3}}));
   ASSERT_EQ(r.uv.size(), 4u);
   EXPECT_EQ(r.uv[2], (Vec2{1, 1}));
 }
@@ -223,14 +223,14 @@ TEST(MeshIo, ReadsObjForms) {
   const MeshWithUv r = read_mesh(p);
   ASSERT_EQ(r.mesh.num_vertices(), 4u);
   EXPECT_EQ(r.mesh.positions[2], (Vec3{1, 1, 0}));
-  EXPECT_EQ(r.mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}}));
+  EXPECT_EQ(r.mesh.triangles, (MeshArray<Triangle>{{0, 1, 2}, {0, 2, 3}}));
   ASSERT_EQ(r.uv.size(), 4u);  // vt index == v index everywhere
   EXPECT_EQ(r.uv[3], (Vec2{0, 1}));
 
   // a//c and polygons: a pentagon becomes a fan of three triangles; no uv.
   spit(p, "v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 1 0\nf 1//1 2//1 3//1 4//1 5//1\n");
   const MeshWithUv r2 = read_mesh(p);
-  EXPECT_EQ(r2.mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
+  EXPECT_EQ(r2.mesh.triangles, (MeshArray<Triangle>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
   EXPECT_TRUE(r2.uv.empty());
 
   // One vt per v, faces without vt: uv[k] = vt[k].

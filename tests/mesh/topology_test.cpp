@@ -17,8 +17,8 @@ using Loop = std::vector<std::uint32_t>;
 
 TriMesh make(std::vector<Vec3> p, std::vector<Triangle> t) {
   TriMesh m;
-  m.positions = std::move(p);
-  m.triangles = std::move(t);
+  m.positions.assign(p.begin(), p.end());
+  m.triangles.assign(t.begin(), t.end());
   return m;
 }
 

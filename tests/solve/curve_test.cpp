@@ -264,7 +264,7 @@ TEST(Tridiagonal, SingularSystemIsReported) {
 
 TriMesh loop_mesh(const std::vector<Vec3>& pts) {
   TriMesh m;
-  m.positions = pts;
+  m.positions.assign(pts.begin(), pts.end());
   return m;
 }
 

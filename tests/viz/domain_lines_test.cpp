@@ -150,7 +150,7 @@ TEST(DomainLines, SameForAnyThreadCount) {
 TEST(DomainLines, BadInputThrows) {
   const auto field = synthetic::example1(16);
   IsoSurface s = extract_isosurface(*field, synthetic::example1_iso);
-  std::vector<VertexTag> tags = s.tags;
+  MeshArray<VertexTag> tags = s.tags;
   tags.pop_back();
   EXPECT_THROW(domain_lines(s.mesh, tags), InvalidInput);
   s.mesh.triangles[0][2] = static_cast<std::uint32_t>(s.mesh.num_vertices());

@@ -53,7 +53,7 @@ struct McStats {
 
 struct IsoSurface {
   TriMesh mesh;
-  std::vector<VertexTag> tags;  ///< one per vertex
+  MeshArray<VertexTag> tags;  ///< one per vertex
   Lattice lattice;              ///< of the field it came from
   double iso = 0.0;
   McStats stats;

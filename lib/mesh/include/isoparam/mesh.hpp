@@ -4,15 +4,26 @@
 #include <cstdint>
 #include <vector>
 
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/lattice.hpp"
 
 namespace isoparam {
 
 using Triangle = std::array<std::uint32_t, 3>;
 
+/// The arrays of a mesh (positions, triangles, vertex tags): a std::vector whose blocks of
+/// 2 MiB and more are mapped on their own and advised huge pages, and whose resize(n) and
+/// MeshArray<T>(n) leave the new elements UNWRITTEN (the element types are trivial). Use
+/// assign(n, value) or resize(n, value) where the elements must start at a value. Why: the
+/// marching cubes' threads write every element of their output, so they are the first to
+/// touch its pages; a value-initializing resize zero-filled the gyroid's 5.3 GB (one thread
+/// per array) before the fill wrote it again (docs/mc.md).
+template <class T>
+using MeshArray = std::vector<T, detail::LargeAllocator<T, /*kDefaultInit=*/true>>;
+
 struct TriMesh {
-  std::vector<Vec3> positions;       ///< world coordinates
-  std::vector<Triangle> triangles;   ///< counter-clockwise seen from the outside (low F)
+  MeshArray<Vec3> positions;       ///< world coordinates
+  MeshArray<Triangle> triangles;   ///< counter-clockwise seen from the outside (low F)
 
   std::size_t num_vertices() const { return positions.size(); }
   std::size_t num_triangles() const { return triangles.size(); }
@@ -26,10 +37,11 @@ enum class VertexKind : std::uint8_t {
   Cell = 3,   ///< inside cell (i,j,k) (the few loops with no valid triangulation)
 };
 
-/// The lattice element a vertex belongs to (16 bytes).
+/// The lattice element a vertex belongs to (16 bytes). Trivial (no member initializers),
+/// so that a MeshArray of tags is not zeroed when it is sized; VertexTag{} is all zero.
 struct VertexTag {
-  std::int32_t i = 0, j = 0, k = 0;
-  VertexKind kind = VertexKind::XEdge;
+  std::int32_t i, j, k;
+  VertexKind kind;
 
   bool on_edge() const { return kind != VertexKind::Cell; }
   int axis() const { return static_cast<int>(kind); }  ///< edge axis (0,1,2) for edge vertices

@@ -44,7 +44,7 @@ void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
 struct MeshWithUv {
   TriMesh mesh;
   std::vector<Vec2> uv;         ///< one per vertex, or empty if the file has none
-  std::vector<VertexTag> tags;  ///< PLY with i, j, k, kind properties; else empty
+  MeshArray<VertexTag> tags;  ///< PLY with i, j, k, kind properties; else empty
 };
 
 /// Reads by extension (.obj or .ply, any case).

@@ -74,7 +74,7 @@ struct ChartPlacement {
 /// All charts as one mesh, with per-vertex uv packed into [0, 1]^2 without overlap.
 struct PackedCharts {
   TriMesh mesh;
-  std::vector<VertexTag> tags;
+  MeshArray<VertexTag> tags;
   std::vector<Vec2> uv;
   std::vector<std::uint32_t> vertex_offset;    ///< chart c: vertices [off[c], off[c+1])
   std::vector<std::uint32_t> triangle_offset;  ///< chart c: triangles [off[c], off[c+1])
