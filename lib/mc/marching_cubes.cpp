@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "isoparam/detail/budget.hpp"
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
 #include "bricks.hpp"
 #include "table.hpp"
@@ -519,13 +520,20 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   detail::check_budget(opt.max_bytes, held,
                        nv * (sizeof(Vec3) + sizeof(VertexTag)) + nt * sizeof(Triangle), "extract",
                        "McOptions::max_bytes");
-  // The output arrays are sized without being written (MeshArray: no zero-fill) on their own
-  // huge-page mappings (2 MiB and more); pass 2 writes every element once, so its threads
-  // are the first to touch the pages they fill. Before, std::vector's resize zero-filled
-  // them, one thread per array: on the gyroid, 5.3 GB written twice (docs/mc.md).
-  out.mesh.positions.resize(nv);
-  out.tags.resize(nv);
-  out.mesh.triangles.resize(nt);
+  // The output arrays are sized without being written (MeshArray: no zero-fill; blocks of
+  // 2 MiB and more on their own huge-page mappings) and backed by all threads
+  // (populate_parallel); pass 2 writes every element once. Before, std::vector's resize
+  // zero-filled them, one thread per array. gyroid512 (5.3 GB of output), process CPU, best
+  // of 3, loaded 2-core VM: 2.87 -> 2.67 s on 1 thread, 2.93 -> 2.72 on 2. Leaving the page
+  // faults to the fill's threads instead was slower there (4.5-5.2 s on 2 threads against
+  // 3.1-3.3 in the same session): backing first in 2 MiB pieces is kept (docs/mc.md).
+  const auto size = [](auto& v, std::size_t n) {
+    v.resize(n);
+    detail::populate_parallel(v.data(), n * sizeof(v[0]));
+  };
+  size(out.mesh.positions, nv);
+  size(out.tags, nv);
+  size(out.mesh.triangles, nt);
 
   const auto has_output = [&](std::size_t id) {
     const BrickPlan& p = plans[id];
