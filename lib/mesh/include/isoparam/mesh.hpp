@@ -15,9 +15,9 @@ using Triangle = std::array<std::uint32_t, 3>;
 /// 2 MiB and more are mapped on their own and advised huge pages, and whose resize(n) and
 /// MeshArray<T>(n) leave the new elements UNWRITTEN (the element types are trivial). Use
 /// assign(n, value) or resize(n, value) where the elements must start at a value. Why: the
-/// marching cubes' threads write every element of their output, so they are the first to
-/// touch its pages; a value-initializing resize zero-filled the gyroid's 5.3 GB (one thread
-/// per array) before the fill wrote it again (docs/mc.md).
+/// marching cubes' threads write every element of their output; a value-initializing resize
+/// zero-filled the gyroid's 5.3 GB (one thread per array) before the fill wrote it again
+/// (docs/mc.md).
 template <class T>
 using MeshArray = std::vector<T, detail::LargeAllocator<T, /*kDefaultInit=*/true>>;
 
