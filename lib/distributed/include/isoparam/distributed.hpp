@@ -64,9 +64,10 @@ struct DistributedSurface {
 
   bool owns(std::uint32_t local_vertex) const { return local_vertex < owned_vertices; }
   /// The owned vertices' values of a per-local-vertex array filled in on the ghosts from
-  /// their owners (one message each way per neighbour rank). T: trivially copyable.
-  template <class T>
-  void exchange(MPI_Comm comm, std::vector<T>& per_vertex);
+  /// their owners (one message each way per neighbour rank). T: trivially copyable; any
+  /// allocator (a mesh's MeshArray or a std::vector).
+  template <class T, class A>
+  void exchange(MPI_Comm comm, std::vector<T, A>& per_vertex);
 
   // The ghost lists (set by extract_distributed): per peer rank, the local ghosts asked of
   // it and the local owned vertices it asked for, in message order.
@@ -74,8 +75,8 @@ struct DistributedSurface {
   void exchange_bytes(MPI_Comm comm, void* per_vertex, std::size_t size);
 };
 
-template <class T>
-void DistributedSurface::exchange(MPI_Comm comm, std::vector<T>& per_vertex) {
+template <class T, class A>
+void DistributedSurface::exchange(MPI_Comm comm, std::vector<T, A>& per_vertex) {
   exchange_bytes(comm, per_vertex.data(), sizeof(T));
 }
 
