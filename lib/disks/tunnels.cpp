@@ -148,11 +148,13 @@ std::int64_t euler_sum(const Dims& d, const In& in) {
       [](std::int64_t a, std::int64_t b) { return a + b; });
 }
 
-/// Change of chi when the voxels `set` (linear indices) become inside. The elements
-/// touched are those with a corner in the set; each is counted once (by its key).
-std::int64_t euler_change(const Dims& d, const Bits& mask, const std::vector<std::int64_t>& set,
-                          const std::vector<std::int32_t>& label, std::int32_t id) {
-  std::vector<std::int64_t> cells, faces, edges;  // keys: linear * 3 + axis for faces/edges
+/// The cells, faces and edges (keys: linear, and linear * 3 + axis) with a corner in `set`.
+void touched_elements(const Dims& d, const std::vector<std::int64_t>& set,
+                      std::vector<std::int64_t>& cells, std::vector<std::int64_t>& faces,
+                      std::vector<std::int64_t>& edges) {
+  cells.clear();
+  faces.clear();
+  edges.clear();
   for (const std::int64_t p : set) {
     const std::int64_t i = p % d.nx, j = (p / d.nx) % d.ny, k = p / (d.nx * d.ny);
     for (int c = 0; c < 8; ++c) {
@@ -178,6 +180,14 @@ std::int64_t euler_change(const Dims& d, const Bits& mask, const std::vector<std
     std::sort(v->begin(), v->end());
     v->erase(std::unique(v->begin(), v->end()), v->end());
   }
+}
+
+/// Change of chi when the voxels `set` (linear indices) become inside. The elements
+/// touched are those with a corner in the set; each is counted once (by its key).
+std::int64_t euler_change(const Dims& d, const Bits& mask, const std::vector<std::int64_t>& set,
+                          const std::vector<std::int32_t>& label, std::int32_t id) {
+  std::vector<std::int64_t> cells, faces, edges;  // keys: linear * 3 + axis for faces/edges
+  touched_elements(d, set, cells, faces, edges);
   auto before = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
     return mask[static_cast<std::size_t>(d.at(i, j, k))] != 0;
   };
@@ -324,39 +334,6 @@ std::int64_t grey_euler_sum(const Dims& d, const Val& val) {
       [](std::int64_t a, std::int64_t b) { return a + b; });
 }
 
-/// The cells, faces and edges (keys: linear, and linear * 3 + axis) with a corner in `set`.
-void touched_elements(const Dims& d, const std::vector<std::int64_t>& set,
-                      std::vector<std::int64_t>& cells, std::vector<std::int64_t>& faces,
-                      std::vector<std::int64_t>& edges) {
-  cells.clear();
-  faces.clear();
-  edges.clear();
-  for (const std::int64_t p : set) {
-    const std::int64_t i = p % d.nx, j = (p / d.nx) % d.ny, k = p / (d.nx * d.ny);
-    for (int c = 0; c < 8; ++c) {
-      const std::int64_t a = i - (c & 1), b = j - ((c >> 1) & 1), e = k - ((c >> 2) & 1);
-      if (a >= 0 && b >= 0 && e >= 0) cells.push_back(d.at(a, b, e));
-    }
-    const std::int64_t q[3] = {i, j, k};
-    for (int ax = 0; ax < 3; ++ax) {
-      const int u = (ax + 1) % 3, w = (ax + 2) % 3;
-      for (int m = 0; m < 4; ++m) {
-        std::int64_t r[3] = {q[0], q[1], q[2]};
-        r[u] -= m & 1;
-        r[w] -= (m >> 1) & 1;
-        if (r[0] >= 0 && r[1] >= 0 && r[2] >= 0) faces.push_back(d.at(r[0], r[1], r[2]) * 3 + ax);
-      }
-      std::int64_t r[3] = {q[0], q[1], q[2]};
-      edges.push_back(d.at(r[0], r[1], r[2]) * 3 + ax);
-      r[ax] -= 1;
-      if (r[ax] >= 0) edges.push_back(d.at(r[0], r[1], r[2]) * 3 + ax);
-    }
-  }
-  for (auto* v : {&cells, &faces, &edges}) {
-    std::sort(v->begin(), v->end());
-    v->erase(std::unique(v->begin(), v->end()), v->end());
-  }
-}
 
 /// Change of the grey surface's chi when the voxels of `set` (changed(p) true for exactly
 /// those) take the values `proposed`.
