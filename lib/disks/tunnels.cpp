@@ -131,15 +131,17 @@ std::int64_t edge_term(const Dims& d, int a, std::int64_t i, std::int64_t j, std
   return x != in(q[0], q[1], q[2]) ? 1 : 0;
 }
 
-template <class In>
-std::int64_t euler_sum(const Dims& d, const In& in) {
+// chi over the whole lattice: `cell(i, j, k)` gives a cell's term (the binary mask's loops,
+// or the grey-value surface's, below), the faces and edges come from the inside test.
+template <class In, class Cell>
+std::int64_t euler_sum(const Dims& d, const In& in, const Cell& cell) {
   return tbb::parallel_reduce(
       tbb::blocked_range<std::int64_t>(0, d.nz, 1), std::int64_t{0},
       [&](const tbb::blocked_range<std::int64_t>& r, std::int64_t acc) {
         for (std::int64_t k = r.begin(); k < r.end(); ++k)
           for (std::int64_t j = 0; j < d.ny; ++j)
             for (std::int64_t i = 0; i < d.nx; ++i) {
-              acc += cell_term(d, i, j, k, in);
+              acc += cell(i, j, k);
               for (int a = 0; a < 3; ++a)
                 acc += face_term(d, a, i, j, k, in) + edge_term(d, a, i, j, k, in);
             }
@@ -316,22 +318,19 @@ std::int64_t grey_cell_term(const Dims& d, std::int64_t i, std::int64_t j, std::
   return grey_loop_table()[static_cast<std::size_t>(cfg * 64 + dec)];
 }
 
+template <class In>
+std::int64_t euler_sum(const Dims& d, const In& in) {
+  return euler_sum(d, in, [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return cell_term(d, i, j, k, in);
+  });
+}
+
 template <class Val>
 std::int64_t grey_euler_sum(const Dims& d, const Val& val) {
   auto in = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return val(i, j, k) > 0.0; };
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::int64_t>(0, d.nz, 1), std::int64_t{0},
-      [&](const tbb::blocked_range<std::int64_t>& r, std::int64_t acc) {
-        for (std::int64_t k = r.begin(); k < r.end(); ++k)
-          for (std::int64_t j = 0; j < d.ny; ++j)
-            for (std::int64_t i = 0; i < d.nx; ++i) {
-              acc += grey_cell_term(d, i, j, k, val);
-              for (int a = 0; a < 3; ++a)
-                acc += face_term(d, a, i, j, k, in) + edge_term(d, a, i, j, k, in);
-            }
-        return acc;
-      },
-      [](std::int64_t a, std::int64_t b) { return a + b; });
+  return euler_sum(d, in, [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return grey_cell_term(d, i, j, k, val);
+  });
 }
 
 
