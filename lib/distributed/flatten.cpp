@@ -61,11 +61,11 @@ struct BoundaryEdge {
 };
 
 // Per local component label (the smallest global id of a connected piece of a rank's
-// triangles): what the rank counts of it (owned vertices, the edges and boundary edges it
-// counts, owned triangles), summed per component on the root.
+// triangles): what the rank counts of it (owned vertices, the edges it counts, owned
+// triangles), summed per component on the root.
 struct LabelCounts {
   std::uint64_t label = 0;
-  std::int64_t vertices = 0, edges = 0, triangles = 0, boundary_edges = 0;
+  std::int64_t vertices = 0, edges = 0, triangles = 0;
 };
 
 // Keeps the local vertices with keep[v] and the triangles on them (a component: all or
@@ -257,7 +257,6 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     const std::size_t uses = j - i;
     if (uses == 1) {
       bedges.push_back({gid[he[i].from], gid[he[i].to], lc.label, mesh.positions[he[i].from]});
-      ++lc.boundary_edges;
     } else if (uses > 2) {
       ++nonmanifold;
     } else if (he[i].forward == he[i + 1].forward) {
@@ -293,9 +292,9 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   // On the root: the components (numbered as analyze_topology numbers them: by triangles,
   // descending, ties by smallest vertex), the one to flatten, and the boundary edges
   // stitched into loops.
-  // found: components, the chosen one's loops, pinched and open boundary edges, vertices,
-  // edges, triangles, boundary edges, and every component's loops together.
-  std::array<std::int64_t, 9> found{};
+  // found: components; the chosen one's loops, pinched and open boundary edges, vertices,
+  // edges and triangles.
+  std::array<std::int64_t, 7> found{};
   const std::int64_t wanted = options.component ? static_cast<std::int64_t>(*options.component) : 0;
   std::vector<std::uint64_t> loop_ids;  // the chosen component's first loop
   std::vector<Vec3> loop_pos;
@@ -331,7 +330,6 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
       p.vertices += c.vertices;
       p.edges += c.edges;
       p.triangles += c.triangles;
-      p.boundary_edges += c.boundary_edges;
     }
     std::vector<std::size_t> order(roots.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
@@ -346,10 +344,9 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     if (exists) {
       for (std::uint64_t nm : names)
         if (component_of(nm) == chosen) keep_labels.push_back(nm);
-      found[5] = per[chosen].vertices;
-      found[6] = per[chosen].edges;
-      found[7] = per[chosen].triangles;
-      found[8] = per[chosen].boundary_edges;
+      found[4] = per[chosen].vertices;
+      found[5] = per[chosen].edges;
+      found[6] = per[chosen].triangles;
     }
 
     std::vector<BoundaryEdge> be = all_bedges;
@@ -379,7 +376,6 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
       if (seen[s]) continue;
       const std::size_t comp = edge_component[s];
       ++loops_per[comp];
-      ++found[4];
       const bool record = comp == chosen && ++found[1] == 1;
       loops_all.emplace_back();
       for (std::size_t e = s; e < be.size() && !seen[e];) {
@@ -411,7 +407,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   }
   MPI_Bcast(found.data(), static_cast<int>(found.size()), MPI_INT64_T, root, comm);
   const std::int64_t components = found[0], loops = found[1];
-  const std::int64_t chosen_euler = found[5] - found[6] + found[7];
+  const std::int64_t chosen_euler = found[4] - found[5] + found[6];
   const std::string iso_text = format_double(options.iso);
   if (sums[4] > 0)
     throw TopologyError("flatten: the surface at iso " + iso_text + " is not a manifold (" +
@@ -436,7 +432,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     const std::int64_t genus = g2 >= 0 ? g2 / 2 : -((-g2 + 1) / 2);
     std::string msg = std::string("flatten: ") +
                       (components == 1 ? "the surface" : "component " + std::to_string(wanted)) +
-                      " is not a disk: " + std::to_string(found[7]) + " triangles, " +
+                      " is not a disk: " + std::to_string(found[6]) + " triangles, " +
                       std::to_string(loops) + " boundary loop" + (loops == 1 ? "" : "s") +
                       ", genus " + std::to_string(genus) + " (euler " +
                       std::to_string(chosen_euler) + ")" + (found[2] ? ", pinched boundary" : "") +
@@ -459,11 +455,9 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     const std::vector<std::uint64_t> before = keep_vertices(comm, ds, keep);
     nl = tags.size();
     // The loop's vertices by their new ids: each filled in by its owner.
-    std::uint64_t loop_size = loop_ids.size();
-    MPI_Bcast(&loop_size, 1, MPI_UINT64_T, root, comm);
     std::vector<std::uint64_t> old_loop = loop_ids;
-    old_loop.resize(loop_size);
-    MPI_Bcast(old_loop.data(), static_cast<int>(loop_size), MPI_UINT64_T, root, comm);
+    detail::broadcast(comm, old_loop, root);
+    const std::size_t loop_size = old_loop.size();
     std::vector<std::pair<std::uint64_t, std::uint32_t>> at(loop_size);
     for (std::uint32_t i = 0; i < loop_size; ++i) at[i] = {old_loop[i], i};
     std::sort(at.begin(), at.end());
