@@ -90,6 +90,18 @@ TEST(DistributedFlatten, MoldEqualsOneProcess) {
   expect_same_flatten(*f, o);
 }
 
+template <class E>
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    return std::string("wrong type: ") + e.what();
+  }
+  return "no exception";
+}
+
 // Three pieces across the slabs: two bowls (spheres cut by the crop at z < 13, radii 9 and
 // 6, each a disk reaching every slab) and a small closed sphere inside the lowest slabs.
 std::unique_ptr<ProceduralField> bowls() {
@@ -142,39 +154,17 @@ TEST(DistributedFlatten, AClosedComponentIsRefusedOnEveryRank) {
   FlattenOptions o;
   o.crop = Box{{0, 0, 0}, {48, 32, 13}};
   o.mc.brick = 3;
-  std::string m;
-  try {
-    flatten_distributed(MPI_COMM_WORLD, *f, o);
-  } catch (const TopologyError& e) {
-    m = e.what();
-  }
+  std::string m = message_of<TopologyError>([&] { flatten_distributed(MPI_COMM_WORLD, *f, o); });
   EXPECT_NE(m.find("3 components"), std::string::npos) << m;
   EXPECT_NE(m.find("FlattenOptions::component"), std::string::npos) << m;
   o.component = 2;  // the ball
-  m.clear();
-  try {
-    flatten_distributed(MPI_COMM_WORLD, *f, o);
-  } catch (const TopologyError& e) {
-    m = e.what();
-  }
+  m = message_of<TopologyError>([&] { flatten_distributed(MPI_COMM_WORLD, *f, o); });
   EXPECT_NE(m.find("component 2 is not a disk"), std::string::npos) << m;
   EXPECT_NE(m.find("0 boundary loops"), std::string::npos) << m;
   EXPECT_NE(m.find("euler 2"), std::string::npos) << m;
   if (rank_of() == 0) {
     EXPECT_THROW(flatten(*f, o), TopologyError);
   }
-}
-
-template <class E>
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("wrong type: ") + e.what();
-  }
-  return "no exception";
 }
 
 TEST(DistributedFlatten, ErrorsAreThrownOnEveryRank) {
