@@ -328,7 +328,8 @@ std::string DisksResult::report_json() const {
                  {"triangles", nt},
                  {"flipped", flipped},
                  {"degenerate_uv", degenerate_uv},
-                 {"max_boundary_share", number(max_share)}};
+                 {"max_boundary_share", number(max_share)},
+                 {"unconverged", unconverged_charts()}};
   j["timings"] = {{"close_tunnels", number(timings.close_tunnels)},
                   {"close_handles", number(timings.close_handles)},
                   {"extract", number(timings.extract)},
@@ -340,6 +341,11 @@ std::string DisksResult::report_json() const {
                   {"pack", number(timings.pack)},
                   {"total", number(timings.total)}};
   return detail::dump_json(j);
+}
+
+std::size_t DisksResult::unconverged_charts() const {
+  return static_cast<std::size_t>(std::count_if(
+      charts.begin(), charts.end(), [](const Chart& c) { return !c.solve.converged; }));
 }
 
 }  // namespace isoparam

@@ -63,7 +63,8 @@ struct Picture {
   std::size_t colours() const {
     std::vector<std::uint32_t> c(rgba.size() / 4);
     for (std::size_t i = 0; i < c.size(); ++i)
-      c[i] = static_cast<std::uint32_t>(rgba[4 * i]) << 24 | static_cast<std::uint32_t>(rgba[4 * i + 1]) << 16 |
+      c[i] = static_cast<std::uint32_t>(rgba[4 * i]) << 24 |
+             static_cast<std::uint32_t>(rgba[4 * i + 1]) << 16 |
              static_cast<std::uint32_t>(rgba[4 * i + 2]) << 8 | rgba[4 * i + 3];
     std::sort(c.begin(), c.end());
     return static_cast<std::size_t>(std::unique(c.begin(), c.end()) - c.begin());
@@ -625,6 +626,7 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
   }
   EXPECT_EQ(j["totals"]["charts"], 2);
   EXPECT_EQ(j["totals"]["degenerate_uv"], 0);
+  EXPECT_EQ(j["totals"]["unconverged"], 0);
   EXPECT_GT(j["totals"]["max_boundary_share"].get<double>(), 0.0);
   bool cut = false;
   for (const auto& s : j["steps"]) cut |= s["action"] == "auto_cut";
@@ -653,13 +655,33 @@ TEST_F(CliTest, FlattenDisksAutoCutsASphereIntoTwoCharts) {
                      "--chart-vertices");
 }
 
+// A chart whose solve stops short of its tolerance fails the run (exit 1), as a single disk's
+// does, after writing the mesh and the report: the summary names the charts and the report
+// counts them. (Before, --disks exited 0 with those charts' uv in the file.)
+TEST_F(CliTest, FlattenDisksExitsOneWhenAChartDidNotConverge) {
+  const std::string args =
+      "flatten synthetic:sphere:48 --disks auto --solver multigrid -o u.obj --report u.json";
+  const Result r = run(args + " --max-iterations 1");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.out.find("2 of 2 charts did not reach the tolerance"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(read_text(path("u.json")));
+  EXPECT_EQ(j["totals"]["unconverged"], 2);
+  for (const auto& c : j["charts"]) EXPECT_FALSE(c["solve"]["converged"].get<bool>());
+  EXPECT_EQ(read_mesh(path("u.obj").string()).mesh.num_vertices(),
+            j["totals"]["vertices"].get<std::size_t>());
+  // The same run with the default caps converges and exits 0.
+  const Result ok = run(args);
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(read_text(path("u.json")))["totals"]["unconverged"], 0);
+}
+
 // --close-handles: a torus with a narrow hole has its handle closed in the volume before
 // extraction (the chain then cuts a sphere in two); the report says what changed; it does
 // not go with --close-tunnels.
 TEST_F(CliTest, FlattenDisksClosesAHandleInTheVolume) {
-  const Result r = run(
-      "flatten synthetic:torus:32:7:4.5 --disks auto --close-handles --handles-radius 3 "
-      "--handles-budget 0.2 --handles-max-set 0 -o t.obj --report t.json");
+  const Result r =
+      run("flatten synthetic:torus:32:7:4.5 --disks auto --close-handles --handles-radius 3 "
+          "--handles-budget 0.2 --handles-max-set 0 -o t.obj --report t.json");
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(read_text(path("t.json")));
   ASSERT_FALSE(j["steps"].empty());
@@ -672,8 +694,9 @@ TEST_F(CliTest, FlattenDisksClosesAHandleInTheVolume) {
   EXPECT_EQ(j["topology"]["largest_components"][0]["genus"], 0);
   EXPECT_EQ(j["charts"].size(), 2u);
   EXPECT_GE(j["timings"]["close_handles"].get<double>(), 0.0);
-  expect_usage_error("flatten synthetic:torus:32 --disks auto --close-handles --close-tunnels -o t.obj",
-                     "--close-handles");
+  expect_usage_error(
+      "flatten synthetic:torus:32 --disks auto --close-handles --close-tunnels -o t.obj",
+      "--close-handles");
 }
 
 }  // namespace

@@ -234,8 +234,21 @@ int run_disks(const ScalarField& field, double iso, const DisksOptions& options,
   if (!mesh_path.empty()) o << "  wrote     " << mesh_path << "\n";
   if (!cli.picture.empty()) o << "  wrote     " << cli.picture << "\n";
   if (!report_path.empty()) o << "  wrote     " << report_path << "\n";
+  // As for one disk (cmd_flatten): the output is written, and a solve short of its
+  // tolerance makes the run fail, so that scripts do not take that uv for a converged one.
+  const std::size_t unconverged = r.unconverged_charts();
+  if (unconverged > 0) {
+    o << "  solve     " << unconverged << " of " << r.charts.size()
+      << " charts did not reach the tolerance:";
+    std::size_t named = 0;
+    for (const Chart& c : r.charts)
+      if (!c.solve.converged && named++ < 8)
+        o << (named > 1 ? "; " : " ") << c.name << " (" << to_string(c.solve.status) << ")";
+    if (unconverged > 8) o << "; ...";
+    o << " (raise --max-iterations or --max-seconds, or see the report)\n";
+  }
   log << o.str() << std::flush;
-  return kExitOk;
+  return unconverged == 0 ? kExitOk : kExitFailure;
 }
 
 }  // namespace isoparam::cli

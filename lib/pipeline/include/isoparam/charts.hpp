@@ -208,12 +208,16 @@ struct DisksResult {
   /// steps [{action, target, detail, <numbers>}], charts [{name, vertices, triangles,
   /// boundary_loops, euler, area, unknowns, boundary_vertices, boundary_share (boundary
   /// vertices / vertices), splits (times its piece was halved), repaired_vertices, placement {scale, offset,
-  /// size}, solve {solver, iterations, relative_residual, converged, status,,
+  /// size}, solve {solver, iterations, relative_residual, converged, status,
   /// status_detail, seconds},
   /// quality {flipped, ... as to_json(QualityReport)}}], pack {fill, gap},
-  /// totals {charts, vertices, triangles, flipped, degenerate_uv, max_boundary_share},
-  /// timings {...}.
+  /// totals {charts, vertices, triangles, flipped, degenerate_uv, max_boundary_share,
+  /// unconverged}, timings {...}.
   std::string report_json() const;
+
+  /// The charts whose solve did not reach its tolerance (solve.converged false): their uv is
+  /// written like the others', as a single flatten's is, and the CLI exits 1 for them.
+  std::size_t unconverged_charts() const;
 };
 
 /// Runs the chain. Throws InvalidInput for bad options or an empty surface, TopologyError
