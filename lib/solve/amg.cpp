@@ -25,7 +25,10 @@ struct Amg::Level {
   const SparseRowMatrix* op = nullptr;  // the operator: &own, or level 0's the caller's
   const SparseRowMatrix& a() const { return *op; }
   SparseRowMatrix p;  // prolongation to this level from the next (rows: this level)
-  SparseRowMatrix r;  // restriction = p^T
+  // The restriction P^T: its pattern only once the Galerkin product has read its values
+  // (restrict_pairs reads each from p; 8 B per entry of P less: 20 B per unknown on the
+  // finest level of the 1e6 relief, whose P has 2.5 entries per row).
+  SparseRowMatrix r;
   std::unique_ptr<PairSmoother> own_smoother;
   const PairSmoother* smoother = nullptr;
   // Workspace, sized but not written by the setup: every cycle writes each before it reads
@@ -97,6 +100,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     tick(2);
     next_op = galerkin(r, A, p, opt.on_work);
     tick(3);
+    r.drop_values();
     lev.p = std::move(p);
     lev.r = std::move(r);
     // The residual after pre-smoothing; the finest level without pre-smoothing restricts b
@@ -164,6 +168,33 @@ double Amg::operator_complexity() const {
 void Amg::apply(const double* b, double* x) const { cycle(0, b, x); }
 
 namespace {
+// y = P^T x over the rows of r, the pattern of P^T (transpose(p): row j lists the rows i of
+// P with an entry in column j, in increasing i), each value P_ij found in P's row i (a few
+// sorted entries): the products and sums of an SpMV with the stored transpose, in the same
+// order, so the same bits, without its values.
+void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const double* x, double* y) {
+  const int* rptr = r.outerIndexPtr();
+  const int* rcol = r.innerIndexPtr();
+  const int* pptr = p.outerIndexPtr();
+  const int* pcol = p.innerIndexPtr();
+  const double* pval = p.valuePtr();
+  parallel_rows(r.rows(), [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t j = r0; j < r1; ++j) {
+      double su = 0.0, sv = 0.0;
+      for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
+        const int i = rcol[q];
+        int e = pptr[i];
+        while (pcol[e] != j) ++e;  // present: r is p's pattern transposed
+        const double w = pval[e];
+        su += w * x[2 * i];
+        sv += w * x[2 * i + 1];
+      }
+      y[2 * j] = su;
+      y[2 * j + 1] = sv;
+    }
+  });
+}
+
 // x += P xc (P: a level's prolongation), rows in parallel.
 void prolong_add(const SparseRowMatrix& p, const double* xc, double* x, bool add) {
   const int* ptr = p.outerIndexPtr();
@@ -192,7 +223,7 @@ void Amg::nested_start(const double* b, double* x) const {
   // Right sides: level l + 1's is levels_[l]->bc.
   const double* bl = b;
   for (std::size_t l = 0; l + 1 < nl; ++l) {
-    spmv_pairs(levels_[l]->r, bl, levels_[l]->bc.data());
+    restrict_pairs(levels_[l]->r, levels_[l]->p, bl, levels_[l]->bc.data());
     bl = levels_[l]->bc.data();
   }
   coarse_solve(nl - 1, levels_[nl - 2]->bc.data(), levels_[nl - 2]->xc.data());
@@ -303,10 +334,10 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     }
     work();
     residual_pairs(lev.a(), b, x, lev.res.data());
-    spmv_pairs(lev.r, lev.res.data(), lev.bc.data());
+    restrict_pairs(lev.r, lev.p, lev.res.data(), lev.bc.data());
   } else {
     // From x = 0 the residual is b: restrict it directly, and the prolongation sets x.
-    spmv_pairs(lev.r, b, lev.bc.data());
+    restrict_pairs(lev.r, lev.p, b, lev.bc.data());
   }
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
   work();

@@ -90,10 +90,14 @@ class SparseRowMatrix {
     f1_ = f1;
     f2_ = f2;
   }
+  /// Its values freed, its pattern kept (the multigrid's restrictions: amg.cpp); valuePtr()
+  /// is then null.
+  void drop_values() { decltype(val_)().swap(val_); }
   /// Bytes of the arrays it owns (a view: its row starts).
   std::uint64_t bytes() const {
     return static_cast<std::uint64_t>(ptr_.size()) * sizeof(int) +
-           static_cast<std::uint64_t>(col_.size()) * (sizeof(int) + sizeof(double));
+           static_cast<std::uint64_t>(col_.size()) * sizeof(int) +
+           static_cast<std::uint64_t>(val_.size()) * sizeof(double);
   }
 
  private:
