@@ -31,8 +31,9 @@ using detail::seconds_since;
 class LineSweepSmoother final : public detail::PairSmoother {
  public:
   LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
-                    const std::vector<double>& inv_scale, const std::function<void()>& on_work)
-      : sweep_(sys, net, inv_scale, on_work), n_(sys.unknowns()), on_work_(on_work) {}
+                    const std::vector<double>& inv_scale, const std::function<void()>& on_work,
+                    bool single)
+      : sweep_(sys, net, inv_scale, on_work, single), n_(sys.unknowns()), on_work_(on_work) {}
   void pre(const double* b, double* x) const override { run(b, x, false); }
   void post(const double* b, double* x) const override { run(b, x, true); }
   std::string name() const override { return "line-sweep"; }
@@ -163,8 +164,9 @@ struct MultigridSolver::Impl {
     std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
       make_fine = [&]() -> std::shared_ptr<const detail::PairSmoother> {
-        auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale, options.on_work);
-        // Rows (40 B each, two per unknown), their right-side factors (8 B), the periodic
+        auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale, options.on_work,
+                                                     options.single_precision_sweeps);
+        // Rows (24 B each in single precision, 40 in double; two per unknown), the periodic
         // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
         // in place).
         smoother_bytes = s->sweep().bytes();

@@ -4,10 +4,10 @@
 // boundary vertices' fixed uv (n..n+nb-1), u and v interleaved, so a line row gathers its
 // other-plane neighbours from one array whether they are unknown or fixed. Every line
 // piece (a tridiagonal system) is a contiguous run of Row records in phase order; a Row
-// holds everything the row needs in one 40-byte record (see Row): its own state index, its
-// two other-plane neighbours and their weight, and its Thomas factors. Pieces of one phase
-// are grouped into chunks of at least kChunkRows rows, the unit of parallel work; a chunk
-// solves its pieces two at a time, their recurrences interleaved.
+// holds everything the row needs in one 40-byte record (24 in single precision; see Row):
+// its own state index, its two other-plane neighbours and their weight, and its Thomas
+// factors. Pieces of one phase are grouped into chunks of at least kChunkRows rows, the unit
+// of parallel work; a chunk solves its pieces two at a time, their recurrences interleaved.
 //
 // Speed: rows stored over their Thomas pivots (one multiply-subtract on each recurrence's
 // critical path), two pieces interleaved, 40-byte rows; the measurements, and the orders and
@@ -73,15 +73,22 @@ using DefaultInitAllocator = detail::LargeAllocator<T, true>;
 // not stored. The line matrices are factored with w+ = 1 - w- for the same reason, so the
 // factors and the rows agree; either differs from (6)'s stored weight by at most an ulp
 // of the row, which moves the plain sweep's fixed point by a relative residual of ~1e-16.
-struct Row {
+//
+// The multigrid's smoother may hold its factors in single precision (24-byte rows, 32 B per
+// unknown less; single_precision_rows): the sweep is then the exact Thomas solve of lines
+// whose factors are rounded to float, still a fixed linear map, which is all a
+// preconditioner needs; every operation is done in double on the rounded factors.
+template <class T>
+struct RowOf {
   std::uint32_t self;    // state index of this row's vertex
   std::uint32_t o0, o1;  // state indices of its neighbours in its other plane (>= n: fixed)
-  std::uint32_t pad;
-  double l;              // lower_j q (lower = -w-_j); unused in a piece's row 0 (y_{-1} = 0)
-  double p0;             // ow0 q
-  double q;              // 1 / d_j
+  T l;                   // lower_j q (lower = -w-_j); unused in a piece's row 0 (y_{-1} = 0)
+  T p0;                  // ow0 q
+  T q;                   // 1 / d_j
 };
-static_assert(sizeof(Row) == 40);
+using Row = RowOf<double>;
+using RowF = RowOf<float>;
+static_assert(sizeof(Row) == 40 && sizeof(RowF) == 24);
 
 struct Piece {
   std::uint32_t begin, end;   // rows
@@ -102,7 +109,10 @@ struct LineSweepSolver::Impl {
   // row's vertex beside b's value there (it was a stream of its own, one double per row:
   // 16 B per unknown; the same operations, so the same bits).
   const double* scale = nullptr;
+  // The rows in double, or (single_precision_rows) in float: one of the two is empty.
   std::vector<Row, DefaultInitAllocator<Row>> rows;
+  std::vector<RowF, DefaultInitAllocator<RowF>> rows_f;
+  bool single = false;
   // The periodic pieces' Sherman-Morrison vectors, one value per row of theirs (open
   // pieces, nearly all, have none: 8 bytes per row saved).
   std::vector<double> z;
@@ -125,16 +135,16 @@ struct LineSweepSolver::Impl {
   // bit. kRhs: the smoother form, rows = (other plane) + 2 b_j (scaled: c b_j), on x of the
   // unknowns only (boundary values are zero in A x = b: fixed neighbours and the ends are
   // skipped); otherwise b is unused and x is the whole state, fixed boundary uv included.
-  template <bool kRhs, int L>
-  void solve_pieces(const Piece* const* p, Vec2* x, const Vec2* b) const {
+  template <bool kRhs, int L, class R>
+  void solve_pieces(const R* all_rows, const Piece* const* p, Vec2* x, const Vec2* b) const {
     const std::uint32_t n = unknowns;
     const double* const sc = scale;
-    const Row* r[L];
+    const R* r[L];
     std::uint32_t m[L];
     double yu[L], yv[L];
     std::uint32_t longest = 0;
     for (int k = 0; k < L; ++k) {
-      r[k] = rows.data() + p[k]->begin;
+      r[k] = all_rows + p[k]->begin;
       m[k] = p[k]->end - p[k]->begin;
       yu[k] = yv[k] = 0.0;
       longest = std::max(longest, m[k]);
@@ -142,23 +152,24 @@ struct LineSweepSolver::Impl {
     for (std::uint32_t j = 0; j < longest; ++j) {
       for (int k = 0; k < L; ++k) {
         if (j >= m[k]) continue;
-        const Row& q = r[k][j];
+        const R& q = r[k][j];
         double tu, tv;
-        const double p1 = q.q - q.p0;
+        const double qq = q.q, p0 = q.p0, ql = q.l;
+        const double p1 = qq - p0;
         if constexpr (kRhs) {
           // A fixed neighbour (state index >= n) reads the row's own vertex with weight 0:
           // selects, no branch.
           const bool f0 = q.o0 >= n, f1 = q.o1 >= n;
           const std::uint32_t i0 = f0 ? q.self : q.o0;
           const std::uint32_t i1 = f1 ? q.self : q.o1;
-          const double w0 = f0 ? 0.0 : q.p0;
+          const double w0 = f0 ? 0.0 : p0;
           const double w1 = f1 ? 0.0 : p1;
-          const double c = sc ? 2.0 * q.q * sc[q.self] : 2.0 * q.q;
+          const double c = sc ? 2.0 * qq * sc[q.self] : 2.0 * qq;
           tu = w0 * x[i0][0] + w1 * x[i1][0] + c * b[q.self][0];
           tv = w0 * x[i0][1] + w1 * x[i1][1] + c * b[q.self][1];
         } else {
-          tu = q.p0 * x[q.o0][0] + p1 * x[q.o1][0];
-          tv = q.p0 * x[q.o0][1] + p1 * x[q.o1][1];
+          tu = p0 * x[q.o0][0] + p1 * x[q.o1][0];
+          tv = p0 * x[q.o0][1] + p1 * x[q.o1][1];
           if (j == 0) {
             tu += p[k]->wl * x[p[k]->left][0];
             tv += p[k]->wl * x[p[k]->left][1];
@@ -168,8 +179,8 @@ struct LineSweepSolver::Impl {
             tv += p[k]->wr * x[p[k]->right][1];
           }
         }
-        yu[k] = tu - q.l * yu[k];
-        yv[k] = tv - q.l * yv[k];
+        yu[k] = tu - ql * yu[k];
+        yv[k] = tv - ql * yv[k];
         x[q.self] = {yu[k], yv[k]};
       }
     }
@@ -177,9 +188,10 @@ struct LineSweepSolver::Impl {
     for (std::uint32_t s = 1; s < longest; ++s) {
       for (int k = 0; k < L; ++k) {
         if (s >= m[k]) continue;
-        const Row& q = r[k][m[k] - 1 - s];
+        const R& q = r[k][m[k] - 1 - s];
         Vec2& xj = x[q.self];
-        const double g = -q.q - q.l;
+        const double qq = q.q, ql = q.l;
+        const double g = -qq - ql;
         yu[k] = xj[0] - g * yu[k];
         yv[k] = xj[1] - g * yv[k];
         xj = {yu[k], yv[k]};
@@ -187,7 +199,7 @@ struct LineSweepSolver::Impl {
     }
     for (int k = 0; k < L; ++k) {
       if (!p[k]->periodic) continue;
-      const Row* rk = r[k];
+      const R* rk = r[k];
       const Vec2& x0 = x[rk[0].self];
       const Vec2& xl = x[rk[m[k] - 1].self];
       const double su = (x0[0] + p[k]->v_last * xl[0]) * p[k]->sm;
@@ -206,6 +218,14 @@ struct LineSweepSolver::Impl {
   template <bool kRhs>
   void sweep_on(Vec2* x, const Vec2* b, bool reverse,
                 const std::function<void()>& between_phases = {}) const {
+    if (single)
+      sweep_rows<kRhs>(rows_f.data(), x, b, reverse, between_phases);
+    else
+      sweep_rows<kRhs>(rows.data(), x, b, reverse, between_phases);
+  }
+  template <bool kRhs, class R>
+  void sweep_rows(const R* all_rows, Vec2* x, const Vec2* b, bool reverse,
+                  const std::function<void()>& between_phases) const {
     for (int k = 0; k < 6; ++k) {
       if (k > 0 && between_phases) between_phases();
       const int phase = reverse ? 5 - k : k;
@@ -220,11 +240,11 @@ struct LineSweepSolver::Impl {
               const std::uint32_t e = chunk_begin[c + 1];
               for (; p + 2 <= e; p += 2) {
                 const Piece* two[2] = {&pieces[p], &pieces[p + 1]};
-                solve_pieces<kRhs, 2>(two, x, b);
+                solve_pieces<kRhs, 2>(all_rows, two, x, b);
               }
               if (p < e) {
                 const Piece* one[1] = {&pieces[p]};
-                solve_pieces<kRhs, 1>(one, x, b);
+                solve_pieces<kRhs, 1>(all_rows, one, x, b);
               }
             }
           },
@@ -233,6 +253,15 @@ struct LineSweepSolver::Impl {
   }
 
   void sweep() { sweep_on<false>(state.data(), nullptr, false); }
+
+  // sweep() and solve() iterate the sweep to (6)'s own solution: not on rounded factors.
+  void refuse_single(const char* what) const {
+    if (single)
+      throw InvalidInput(std::string("line sweep: ") + what +
+                         " iterates to the solution of (6) and needs the rows in double "
+                         "precision; this solver holds them in single precision, for smooth() "
+                         "only (construct it with single_precision_rows = false)");
+  }
 
   void make_state() {
     if (!state.empty() || sys->unknowns() + sys->boundary.size() == 0) return;
@@ -250,11 +279,13 @@ struct LineSweepSolver::Impl {
 
 LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork& net,
                                  std::span<const double> smoother_scale,
-                                 const std::function<void()>& on_work)
+                                 const std::function<void()>& on_work,
+                                 bool single_precision_rows)
     : impl_(std::make_unique<Impl>()) {
   const auto t0 = Clock::now();
   Impl& s = *impl_;
   s.sys = &sys;
+  s.single = single_precision_rows;
   const std::size_t n = sys.unknowns();
   if (n + sys.boundary.size() >= kNone)
     throw InvalidInput("line sweep: " + std::to_string(n + sys.boundary.size()) +
@@ -324,10 +355,37 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
         for (std::uint32_t k = 0; k < net.line_size(l); ++k) base += sys.vertex_unknown[lv[k]] != kNone;
       }
     }
-    s.rows.resize(base);  // uninitialized: every row is written by its phase
+    // Uninitialized: every row is written by its phase.
+    if (s.single)
+      s.rows_f.resize(base);
+    else
+      s.rows.resize(base);
   }
   auto build_phase = [&](int phase, PhaseOut& out) {
-  std::vector<double> lower, diag, upper, inv_d, g, zz;
+  std::vector<double> lower, diag, upper, inv_d, g, zz, p0w;
+  // Row k of the phase (k < out.rows), in whichever precision the rows are held.
+  auto put_row = [&](std::size_t k, std::uint32_t self, std::uint32_t o0, std::uint32_t o1) {
+    if (s.single)
+      s.rows_f[out.base + k] = RowF{self, o0, o1, 0.0f, 0.0f, 0.0f};
+    else
+      s.rows[out.base + k] = Row{self, o0, o1, 0.0, 0.0, 0.0};
+  };
+  auto set_factors = [&](std::size_t k, double l, double p0, double q) {
+    if (s.single) {
+      RowF& r = s.rows_f[out.base + k];
+      r.l = static_cast<float>(l);
+      r.p0 = static_cast<float>(p0);
+      r.q = static_cast<float>(q);
+    } else {
+      Row& r = s.rows[out.base + k];
+      r.l = l;
+      r.p0 = p0;
+      r.q = q;
+    }
+  };
+  auto self_of = [&](std::size_t k) {
+    return s.single ? s.rows_f[out.base + k].self : s.rows[out.base + k].self;
+  };
   // Emits one piece: the unknown vertices seq[0..m) of line l in order, with Dirichlet ends
   // (mesh vertex ids; kNone for a periodic piece).
   auto emit = [&](const std::vector<std::uint32_t>& seq, int family, std::uint32_t left,
@@ -336,7 +394,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     const bool periodic = left == kNone;
     Piece p{};
     p.begin = out.rows;
-    Row* const rows = s.rows.data() + out.base;
     p.end = p.begin + static_cast<std::uint32_t>(m);
     p.periodic = periodic;
     lower.assign(m, 0.0);
@@ -344,6 +401,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     upper.assign(m, 0.0);
     inv_d.assign(m, 0.0);
     g.assign(m, 0.0);
+    p0w.assign(m, 0.0);
     for (std::size_t j = 0; j < m; ++j) {
       if (j + kSetupAhead < m) {
         // The row's inputs are scattered by vertex and unknown: fetch a few rows ahead.
@@ -364,12 +422,8 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       const auto& nb = sys.neighbours[r];
       lower[j] = -w[2 * slot];
       upper[j] = -(1.0 - w[2 * slot]);  // w+ = 1 - w- (see Row)
-      Row row{};
-      row.self = r;
-      row.o0 = state_index(nb[2 * other]);
-      row.o1 = state_index(nb[2 * other + 1]);
-      row.p0 = w[2 * other];  // divided by the pivot below
-      rows[out.rows++] = row;
+      put_row(out.rows++, r, state_index(nb[2 * other]), state_index(nb[2 * other + 1]));
+      p0w[j] = w[2 * other];  // divided by the pivot below
       if (j == 0 && !periodic) p.wl = w[2 * slot];
       if (j + 1 == m && !periodic) p.wr = 1.0 - w[2 * slot];
     }
@@ -379,7 +433,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
       p.z = static_cast<std::uint32_t>(out.z.size());  // within the phase, until concatenated
       out.z.insert(out.z.end(), zz.begin(), zz.end());
-      p.left = p.right = rows[p.begin].self;
+      p.left = p.right = self_of(p.begin);
       ++out.periodic;
     } else {
       ok = detail::factor_tridiagonal(lower, diag, upper, inv_d, g);
@@ -389,12 +443,8 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     if (!ok)
       throw InvalidInput("line sweep: the tridiagonal system of a line through vertex " +
                          std::to_string(seq[0]) + " is singular (non-finite weights?)");
-    for (std::size_t j = 0; j < m; ++j) {
-      Row& row = rows[p.begin + j];
-      row.l = lower[j] * inv_d[j];
-      row.p0 *= inv_d[j];
-      row.q = inv_d[j];
-    }
+    for (std::size_t j = 0; j < m; ++j)
+      set_factors(p.begin + j, lower[j] * inv_d[j], p0w[j] * inv_d[j], inv_d[j]);
     p.wl *= inv_d[0];
     p.wr *= inv_d[m - 1];
     out.pieces.push_back(p);
@@ -511,11 +561,11 @@ LineSweepSolver& LineSweepSolver::operator=(LineSweepSolver&&) noexcept = defaul
 double LineSweepSolver::setup_seconds() const { return impl_->setup_seconds; }
 std::size_t LineSweepSolver::pieces() const { return impl_->pieces.size(); }
 std::size_t LineSweepSolver::periodic_pieces() const { return impl_->periodic; }
-std::size_t LineSweepSolver::rows() const { return impl_->rows.size(); }
+std::size_t LineSweepSolver::rows() const { return impl_->rows.size() + impl_->rows_f.size(); }
 
 std::size_t LineSweepSolver::bytes() const {
   const Impl& s = *impl_;
-  return s.rows.capacity() * sizeof(Row) +
+  return s.rows.capacity() * sizeof(Row) + s.rows_f.capacity() * sizeof(RowF) +
          s.z.capacity() * sizeof(double) + s.pieces.capacity() * sizeof(Piece) +
          s.chunk_begin.capacity() * sizeof(std::uint32_t) + s.state.capacity() * sizeof(Vec2) +
          s.partial.capacity() * sizeof(double);
@@ -536,6 +586,7 @@ void LineSweepSolver::smooth(std::span<const Vec2> b, std::span<Vec2> x, bool re
 
 void LineSweepSolver::sweep(std::span<Vec2> x) {
   Impl& s = *impl_;
+  s.refuse_single("sweep()");
   const std::size_t n = s.sys->unknowns();
   if (x.size() != n)
     throw InvalidInput("line sweep: " + std::to_string(x.size()) + " values for " +
@@ -549,6 +600,7 @@ void LineSweepSolver::sweep(std::span<Vec2> x) {
 SolveReport LineSweepSolver::solve(std::span<Vec2> x, const SolveControl& control) {
   control.validate();
   Impl& s = *impl_;
+  s.refuse_single("solve()");
   const std::size_t n = s.sys->unknowns();
   if (x.size() != n)
     throw InvalidInput("line sweep: " + std::to_string(x.size()) + " values for " +

@@ -6,7 +6,9 @@
 #include <tbb/task_arena.h>
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
+#include <tuple>
 
 #include "isoparam/error.hpp"
 #include "isoparam/network.hpp"
@@ -308,6 +310,42 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
     const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 2 : 5;
     EXPECT_LE(its.back(), its.front() + slack) << alpha << ": " << its.front() << " -> " << its[1] << " -> " << its.back();
   }
+}
+
+// The line sweeps' factors in single precision (the default) change the preconditioner, not
+// the system: the same iteration count as with double rows within one, the same solution
+// within the iterative tolerance, and the smoother's rows take 24 bytes instead of 40. A
+// single-precision sweep refuses to iterate to (6)'s own solution.
+TEST(Multigrid, SinglePrecisionSweepsKeepTheIterationsAndTheSolution) {
+  for (double alpha : {0.5, 1.0}) {
+    SCOPED_TRACE(alpha);
+    const Built b = build(testing::example1_surface(128), alpha);
+    auto run = [&](bool single) {
+      MultigridOptions o;
+      o.single_precision_sweeps = single;
+      MultigridSolver mg(b.sys, b.net, o);
+      std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+      SolveControl c;
+      c.tolerance = 1e-10;
+      const SolveReport r = mg.solve(x, c);
+      EXPECT_TRUE(r.converged) << r.status;
+      EXPECT_LE(r.relative_residual, 1e-10);
+      return std::tuple{x, r.iterations, mg.bytes_per_unknown()};
+    };
+    const auto [xs, its, bytes_s] = run(true);
+    const auto [xd, itd, bytes_d] = run(false);
+    EXPECT_LE(std::abs(its - itd), 1) << its << " against " << itd;
+    EXPECT_LE(max_diff(xs, xd), testing::tol::kUvAgreement);
+    // Two rows per unknown, 16 bytes less each (a few rows of an unknown on no line aside).
+    EXPECT_NEAR(bytes_d - bytes_s, 32.0, 1.0);
+  }
+  const Built b = build(testing::example1_surface(48), 0.5);
+  LineSweepSolver single(b.sys, b.net, {}, {}, true);
+  std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+  EXPECT_THROW(single.solve(x, SolveControl{}), InvalidInput);
+  EXPECT_THROW(single.sweep(x), InvalidInput);
+  std::vector<Vec2> rhs(b.sys.unknowns(), Vec2{1.0, 0.5});
+  EXPECT_NO_THROW(single.smooth(rhs, x, false));
 }
 
 TEST(Multigrid, AutoPicksMultigridForLargeSystemsAndStillConverges) {

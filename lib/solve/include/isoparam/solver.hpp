@@ -77,10 +77,14 @@ class LineSweepSolver {
   /// where it is used: it must outlive the solver. on_work (may be empty) is called while
   /// the lines are factored, about every 2^14 rows of each of the six phases, from the
   /// threads that build them (possibly at once); if it throws (Cancelled), the other phases
-  /// stop at their next call and the constructor rethrows it.
+  /// stop at their next call and the constructor rethrows it. single_precision_rows: the
+  /// lines' factors held in float (24 bytes a row instead of 40), for smooth() as a
+  /// multigrid's smoother (a fixed linear map on rounded factors, arithmetic in double);
+  /// solve() and sweep() then throw InvalidInput.
   LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network,
                   std::span<const double> smoother_scale = {},
-                  const std::function<void()>& on_work = {});
+                  const std::function<void()>& on_work = {},
+                  bool single_precision_rows = false);
   ~LineSweepSolver();
   LineSweepSolver(LineSweepSolver&&) noexcept;
   LineSweepSolver& operator=(LineSweepSolver&&) noexcept;
@@ -103,7 +107,7 @@ class LineSweepSolver {
   std::size_t pieces() const;           ///< tridiagonal systems per sweep
   std::size_t periodic_pieces() const;  ///< of those, periodic ones
   std::size_t rows() const;             ///< line rows per sweep (twice the unknowns)
-  /// Bytes held: 40 per row, the periodic pieces' 8 per row,
+  /// Bytes held: 40 per row (24 in single precision), the periodic pieces' 8 per row,
   /// the pieces; after the first sweep() or solve(), 16 per unknown and boundary vertex.
   std::size_t bytes() const;
 
@@ -207,6 +211,9 @@ struct MultigridOptions {
   /// smoothest error of the nonsymmetric matrix, more so the larger the surface. Costs one
   /// pass over (6).
   bool balance = true;
+  /// The line sweeps' factors in single precision (24-byte rows, 32 B per unknown less;
+  /// LineSweepSolver's single_precision_rows). Measured in docs/benchmarks.md.
+  bool single_precision_sweeps = true;
   /// Called between the setup's phases (per level) and at each level of every cycle, so a
   /// caller's progress hook is reached every few ms of work (solve_system() passes its
   /// hook's tick; it may throw Cancelled, which then leaves the solver unusable).
