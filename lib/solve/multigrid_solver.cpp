@@ -159,20 +159,26 @@ struct MultigridSolver::Impl {
       for (std::size_t r = 0; r < n; ++r) inv_scale[r] = 1.0 / scale(r);
     }
     phase("balance");
-    // The line sweeps, made by the hierarchy once its coarse levels are built (amg.hpp);
-    // their setup is its "fine_smoother" phase, reported as "line_sweep".
-    std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
+    // The line sweeps first, then the hook that frees what only they read (the network, the
+    // system's neighbours, weights and vertex maps), then the hierarchy: its finest Galerkin
+    // product A P, the setup's peak, then no longer shares the memory with them. On the 1e6
+    // relief the process's RSS at that product was 491 MiB with the sweeps made after it,
+    // against a solve's 504.
+    std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
-      make_fine = [&]() -> std::shared_ptr<const detail::PairSmoother> {
-        auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale, options.on_work,
-                                                     options.single_precision_sweeps);
-        // Rows (24 B each in single precision, 40 in double; two per unknown), the periodic
-        // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
-        // in place).
-        smoother_bytes = s->sweep().bytes();
-        return s;
-      };
+      auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale, options.on_work,
+                                                   options.single_precision_sweeps);
+      // Rows (24 B each in single precision, 40 in double; two per unknown), the periodic
+      // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
+      // in place).
+      smoother_bytes = s->sweep().bytes();
+      fine = std::move(s);
+      phase("line_sweep");
     }
+    if (options.after_fine_smoother) options.after_fine_smoother();
+    mark = seconds_since(t0);  // the hook's time is the caller's
+    std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
+    if (fine) make_fine = [&] { return fine; };
     detail::AmgOptions o;
     o.pre_sweeps = o.post_sweeps = options.sweeps;
     o.fine_pre_sweeps = options.fine_pre_sweeps;
@@ -192,8 +198,10 @@ struct MultigridSolver::Impl {
       throw InvalidInput(std::string("multigrid: the hierarchy cannot be built (") + e.what() +
                          "); solve with ParamOptions::solver = SolverKind::Direct");
     }
+    // (The hierarchy's "fine_smoother" phase only hands over the sweeps made above.)
     for (const auto& [name, seconds] : amg->setup_phases())
-      phases.emplace_back(name == "fine_smoother" ? "line_sweep" : name, seconds);
+      if (name != "fine_smoother") phases.emplace_back(name, seconds);
+    if (!fine) phases.emplace_back("line_sweep", 0.0);
     mark = seconds_since(t0);
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.

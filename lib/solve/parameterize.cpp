@@ -186,14 +186,16 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
   Parameterization out;
   SolveControl control = solve_control(options);
   control.max_bytes = detail::budget_left(options.max_bytes, held);
-  // What only the solver's setup reads goes once the multigrid is built, before its
-  // Krylov vectors are first touched: the network (41 B per vertex) and the system's
-  // neighbours and weights (48 B per unknown; the line sweeps hold their own rows). At the
-  // solve, the peak of the whole call, the 1e6 relief's RSS was 89 B per vertex lower.
+  // What only the line sweeps' setup reads goes once they are built, before the hierarchy's
+  // products and the Krylov vectors are first touched: the network (41 B per vertex), the
+  // system's neighbours and weights (48 B per unknown; the line sweeps hold their own rows)
+  // and its vertex -> unknown and vertex -> boundary maps (8 B per vertex).
   control.after_setup = [&] {
     net_held.reset();
     std::vector<std::array<std::uint32_t, 4>>().swap(sys.neighbours);
     std::vector<std::array<double, 4>>().swap(sys.weights);
+    std::vector<std::uint32_t>().swap(sys.vertex_unknown);
+    std::vector<std::uint32_t>().swap(sys.vertex_boundary);
     detail::release_free_memory();  // malloc kept them (below its mapping threshold)
   };
   out.solve = solve_system(sys, net, options.solver, x, control);

@@ -494,8 +494,8 @@ SolveReport solve_with(const ConvexSystem& system, const FourStarNetwork& networ
         mo.cycle = control.multigrid_cycle;
         mo.fine_pre_sweeps = control.multigrid_fine_pre_sweeps;
         if (mon) mo.on_work = [mon] { mon->tick("multigrid"); };
+        mo.after_fine_smoother = control.after_setup;
         MultigridSolver s(system, network, mo);
-        if (control.after_setup) control.after_setup();
         SolveControl c = control;
         if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);
         rep = s.solve(x, c);

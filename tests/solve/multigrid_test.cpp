@@ -348,6 +348,48 @@ TEST(Multigrid, SinglePrecisionSweepsKeepTheIterationsAndTheSolution) {
   EXPECT_NO_THROW(single.smooth(rhs, x, false));
 }
 
+// After the line sweeps are built (MultigridOptions::after_fine_smoother, which
+// solve_system() passes SolveControl::after_setup) the solver reads neither the network nor
+// the system's neighbours, weights and vertex maps: with all of them released by the hook,
+// once and before the hierarchy, the solution is the same bits.
+TEST(Multigrid, TheHookAfterTheSweepsMayReleaseWhatOnlyTheyRead) {
+  Built b = build(testing::example1_surface(96), 0.5);
+  std::vector<Vec2> kept(b.sys.unknowns(), Vec2{0, 0});
+  {
+    MultigridSolver mg(b.sys, b.net);
+    ASSERT_TRUE(mg.solve(kept, tight()).converged);
+  }
+  int calls = 0;
+  MultigridOptions o;
+  o.after_fine_smoother = [&] {
+    ++calls;
+    b.net = FourStarNetwork{};
+    std::vector<std::array<std::uint32_t, 4>>().swap(b.sys.neighbours);
+    std::vector<std::array<double, 4>>().swap(b.sys.weights);
+    std::vector<std::uint32_t>().swap(b.sys.vertex_unknown);
+    std::vector<std::uint32_t>().swap(b.sys.vertex_boundary);
+  };
+  MultigridSolver mg(b.sys, b.net, o);
+  EXPECT_EQ(calls, 1);
+  EXPECT_GE(mg.levels(), 2u);
+  std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+  ASSERT_TRUE(mg.solve(x, tight()).converged);
+  EXPECT_TRUE(x == kept);
+  // Through solve_system, as parameterize() uses it.
+  Built c = build(testing::example1_surface(96), 0.5);
+  SolveControl control = tight();
+  int seen = 0;
+  control.after_setup = [&] {
+    ++seen;
+    c.net = FourStarNetwork{};
+    std::vector<std::uint32_t>().swap(c.sys.vertex_unknown);
+  };
+  std::vector<Vec2> y(c.sys.unknowns(), Vec2{0, 0});
+  EXPECT_TRUE(solve_system(c.sys, c.net, SolverKind::Multigrid, y, control).converged);
+  EXPECT_EQ(seen, 1);
+  EXPECT_TRUE(y == kept);
+}
+
 TEST(Multigrid, AutoPicksMultigridForLargeSystemsAndStillConverges) {
   SolveControl c;
   ConvexSystem big;

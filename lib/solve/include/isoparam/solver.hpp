@@ -44,11 +44,12 @@ struct SolveControl {
   MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
   MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
   int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;  ///< MultigridOptions's
-  /// Called once by solve_system() when the multigrid's setup is done, before its first
-  /// iteration (other solvers do not call it). From then on the solve reads neither the
-  /// network nor the system's neighbours and weights (the line sweeps hold their own rows),
-  /// so the hook may release them; parameterize() does (89 B per vertex at 1e6 vertices,
-  /// freed before the Krylov vectors are first touched).
+  /// Called once by solve_system() inside the multigrid's setup, once its line sweeps are
+  /// built and before its hierarchy (MultigridOptions::after_fine_smoother; other solvers
+  /// do not call it). From then on the solve reads neither the network nor the system's
+  /// neighbours, weights, vertex_unknown and vertex_boundary (the line sweeps hold their own
+  /// rows), so the hook may release them; parameterize() does (97 B per vertex at 1e6
+  /// vertices, freed before the hierarchy's Galerkin products and the Krylov vectors).
   std::function<void()> after_setup{};
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
@@ -214,6 +215,11 @@ struct MultigridOptions {
   /// The line sweeps' factors in single precision (24-byte rows, 32 B per unknown less;
   /// LineSweepSolver's single_precision_rows). Measured in docs/benchmarks.md.
   bool single_precision_sweeps = true;
+  /// Called once during the setup, after the line sweeps are built and before the
+  /// hierarchy: from then on the solver reads neither the network nor the system's
+  /// neighbours, weights, vertex_unknown and vertex_boundary, so the hook may release them
+  /// (solve_system() passes SolveControl::after_setup).
+  std::function<void()> after_fine_smoother{};
   /// Called between the setup's phases (per level) and at each level of every cycle, so a
   /// caller's progress hook is reached every few ms of work (solve_system() passes its
   /// hook's tick; it may throw Cancelled, which then leaves the solver unusable).
