@@ -19,6 +19,7 @@
 //   ./build/bench/flatten_bench                                # 1e5 and 1e6 (~2-3 min)
 //   ./build/bench/flatten_bench --benchmark_filter=1e7         # opt-in: the 1e7 cases
 //   ./build/bench/flatten_bench --benchmark_filter='relief_1e6/' # one case
+//   ./build/bench/flatten_bench --benchmark_filter='^alphas/'    # three alphas, prepared or not
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 #include <tbb/task_arena.h>
@@ -281,6 +282,64 @@ void run_stages(benchmark::State& st, const CaseSpec& spec, int threads) {
     for (const auto& [name, sec] : cpu) st.counters["cpu_" + name + "_s"] = sec;
 }
 
+// Several alphas on one surface (the alpha search, a server answering requests on one
+// disk): parameterize() once per alpha against a PreparedSurface made once (its disk check
+// and 4*-network) and then parameterize(alpha) per alpha. The same uv bits (tested); the
+// counters are the wall seconds of each way over the alphas 0, 0.5 and 1, the preparation's
+// share, and with one thread the calling thread's CPU seconds (steadier on a loaded
+// machine).
+void run_alphas(benchmark::State& st, const CaseSpec& spec, int threads) {
+  const auto field = spec.make();
+  const FlattenOptions opt = options_for(spec);
+  tbb::task_arena arena(threads);
+  auto thread_cpu = [] {
+    rusage u{};
+    getrusage(RUSAGE_THREAD, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  const double alphas[] = {0.0, 0.5, 1.0};
+  double one_shot = 0, prepared = 0, prepare = 0, cpu_one_shot = 0, cpu_prepared = 0;
+  for (auto _ : st) {
+    arena.execute([&] {
+      const FlattenResult r = flatten(*field, opt);  // the disk, as flatten() selects it
+      using clock = std::chrono::steady_clock;
+      auto t0 = clock::now();
+      double c0 = thread_cpu();
+      for (const double a : alphas) {
+        ParamOptions p = opt.param;
+        p.alpha = a;
+        benchmark::DoNotOptimize(parameterize(r.surface, p).uv.data());
+      }
+      one_shot = std::chrono::duration<double>(clock::now() - t0).count();
+      cpu_one_shot = thread_cpu() - c0;
+      t0 = clock::now();
+      c0 = thread_cpu();
+      const PreparedSurface prep(r.surface, opt.param);
+      prepare = std::chrono::duration<double>(clock::now() - t0).count();
+      for (const double a : alphas) {
+        ParamOptions p = opt.param;
+        p.alpha = a;
+        benchmark::DoNotOptimize(prep.parameterize(p).uv.data());
+      }
+      prepared = std::chrono::duration<double>(clock::now() - t0).count();
+      cpu_prepared = thread_cpu() - c0;
+      st.counters["vertices"] = static_cast<double>(r.surface.mesh.num_vertices());
+      st.counters["prepared_MB"] = static_cast<double>(prep.bytes()) / 1e6;
+    });
+    st.SetIterationTime(prepared);
+  }
+  st.counters["one_shot_s"] = one_shot;
+  st.counters["prepared_s"] = prepared;
+  st.counters["prepare_s"] = prepare;
+  st.counters["speedup"] = prepared > 0 ? one_shot / prepared : 0.0;
+  if (threads == 1) {
+    st.counters["cpu_one_shot_s"] = cpu_one_shot;
+    st.counters["cpu_prepared_s"] = cpu_prepared;
+    st.counters["cpu_speedup"] = cpu_prepared > 0 ? cpu_one_shot / cpu_prepared : 0.0;
+  }
+}
+
 // The writers on the 1e6 relief's flattened disk: OBJ with vt, binary and ascii PLY with
 // tags and uv, into the system's temporary folder (removed after).
 struct WriteCase {
@@ -386,6 +445,13 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1)
           ->UseManualTime();
+    if (spec.name.find("1e7") == std::string::npos)
+      for (int threads : {1, 2})
+        benchmark::RegisterBenchmark(("alphas/" + spec.name + "/threads:" + std::to_string(threads)).c_str(),
+                                     [spec, threads](benchmark::State& st) { run_alphas(st, spec, threads); })
+            ->Unit(benchmark::kMillisecond)
+            ->Iterations(1)
+            ->UseManualTime();
     benchmark::RegisterBenchmark(("peak/" + spec.name + "/threads:2").c_str(),
                                  [spec](benchmark::State& st) { run_peak(st, spec, 2); })
         ->Unit(benchmark::kMillisecond)

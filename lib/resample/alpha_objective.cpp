@@ -44,22 +44,25 @@ AlphaObjective make_alpha_objective(const IsoSurface& surface,
   options.resample.validate();
   options.distance.validate();
   options.quality.validate();
-  auto surf = std::make_shared<const IsoSurface>(surface);
+  // The topology check and the 4*-network once, for every alpha (PreparedSurface).
+  auto prep = std::make_shared<const PreparedSurface>(surface, options.param);
+  const TriMesh& mesh = prep->surface().mesh;
   const AlphaObjectiveOptions o = options;
   double diagonal = 0.0;
-  if (!surf->mesh.positions.empty()) {
-    Vec3 lo = surf->mesh.positions[0], hi = lo;
-    for (const Vec3& p : surf->mesh.positions)
+  if (!mesh.positions.empty()) {
+    Vec3 lo = mesh.positions[0], hi = lo;
+    for (const Vec3& p : mesh.positions)
       for (std::size_t a = 0; a < 3; ++a) {
         lo[a] = std::min(lo[a], p[a]);
         hi[a] = std::max(hi[a], p[a]);
       }
     diagonal = std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
   }
-  return [surf, o, diagonal](double alpha) -> double {
+  return [prep, o, diagonal](double alpha) -> double {
     ParamOptions p = o.param;
     p.alpha = alpha;
-    const Parameterization par = parameterize(*surf, p);
+    const Parameterization par = prep->parameterize(p);
+    const TriMesh& surface_mesh = prep->surface().mesh;
     if (o.require_converged && !par.solve.converged)
       throw AlphaEvaluationFailed("alpha " + format_double(alpha) + ": the " + par.solve.solver +
                                   " solve stopped with status " + to_string(par.solve.status) +
@@ -69,13 +72,13 @@ AlphaObjective make_alpha_objective(const IsoSurface& surface,
     switch (o.criterion) {
       case AlphaCriterion::ResampleHausdorff:
       case AlphaCriterion::ResampleRms: {
-        const ResampledGrid grid = resample(surf->mesh, par.uv, o.resample);
+        const ResampledGrid grid = resample(surface_mesh, par.uv, o.resample);
         const TriMesh gm = grid_mesh(grid);
         if (gm.triangles.empty())
           throw AlphaEvaluationFailed(
               "alpha " + format_double(alpha) + ": no cell of the " + std::to_string(grid.rows) +
               " x " + std::to_string(grid.cols) + " grid lies inside the parameter domain");
-        const DistanceReport d = surface_distance(gm, surf->mesh, o.distance);
+        const DistanceReport d = surface_distance(gm, surface_mesh, o.distance);
         value = o.criterion == AlphaCriterion::ResampleHausdorff ? d.hausdorff : d.rms;
         if (o.relative)
           value = diagonal > 0.0 ? value / diagonal : std::numeric_limits<double>::quiet_NaN();
@@ -84,7 +87,7 @@ AlphaObjective make_alpha_objective(const IsoSurface& surface,
       case AlphaCriterion::StretchL2:
       case AlphaCriterion::AngleDistortion:
       case AlphaCriterion::AreaDistortion: {
-        const QualityReport q = quality(surf->mesh, par.uv, o.quality);
+        const QualityReport q = quality(surface_mesh, par.uv, o.quality);
         value = o.criterion == AlphaCriterion::StretchL2         ? q.stretch_l2
                 : o.criterion == AlphaCriterion::AngleDistortion ? q.conformal_area_mean
                                                                  : q.area_log_rms;

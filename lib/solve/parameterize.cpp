@@ -9,6 +9,7 @@
 #include "isoparam/parameterize.hpp"
 
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -107,9 +108,11 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
   return parameterize(surface, rest, topo);
 }
 
-Parameterization parameterize(const IsoSurface& surface, const ParamOptions& options,
-                              const Topology& topo) {
-  check_input(surface, options);
+namespace {
+
+// The disk check of both entry points and of PreparedSurface: TopologyError with what was
+// found and what to do otherwise.
+void require_disk(const IsoSurface& surface, const Topology& topo) {
   const TriMesh& mesh = surface.mesh;
   if (topo.vertices != mesh.num_vertices() || topo.triangles != mesh.num_triangles())
     throw InvalidInput("parameterize: the topology given is of another mesh (" +
@@ -117,16 +120,6 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
                        std::to_string(topo.triangles) + " triangles; the surface has " +
                        std::to_string(mesh.num_vertices()) + " and " +
                        std::to_string(mesh.num_triangles()) + ")");
-  Progress mon(options.progress_hook);
-  // Upper estimates of what each step allocates (bytes per vertex / unknown of their arrays
-  // and temporaries), checked against the budget before the step; they add up.
-  const std::uint64_t nv = mesh.num_vertices(), nt = mesh.num_triangles();
-  std::uint64_t held = 0;
-  auto need = [&](std::uint64_t bytes, const char* stage) {
-    detail::check_budget(options.max_bytes, held, bytes, std::string("parameterize: ") + stage,
-                         "ParamOptions::max_bytes");
-    held += bytes;
-  };
   if (!topo.is_disk()) {
     std::ostringstream s;
     const std::int64_t genus =
@@ -150,22 +143,41 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
       << "(FlattenOptions::crop) so the surface leaves it";
     throw TopologyError(s.str());
   }
+}
 
-  mon.report("network", 0.0);
-  need(96 * nv + 24 * nt, "the 4*-network");
-  // Held until the solver's setup is done (SolveControl::after_setup, below).
-  std::optional<FourStarNetwork> net_held(build_network(surface, options.progress_hook));
-  const FourStarNetwork& net = *net_held;
-  // The checks a built network can fail, against the boundary loop found above (the full
-  // validate_network re-derives every mesh edge: as long as building the network).
-  const NetworkReport check =
-      check_network(net, surface, topo.boundary_loops.front(), options.progress_hook);
+// Upper estimate of what the network and its temporaries take.
+std::uint64_t network_bytes(const TriMesh& mesh) {
+  return 96 * std::uint64_t{mesh.num_vertices()} + 24 * std::uint64_t{mesh.num_triangles()};
+}
+
+// The network of a disk and its checks against the boundary loop (the full validate_network
+// re-derives every mesh edge: as long as building the network).
+FourStarNetwork checked_network(const IsoSurface& surface, const std::vector<std::uint32_t>& loop,
+                                const ProgressHook& hook) {
+  FourStarNetwork net = build_network(surface, hook);
+  const NetworkReport check = check_network(net, surface, loop, hook);
   if (!check.ok())
     throw InvalidInput("parameterize: the surface's 4*-network is broken: " + check.summary() +
                        " (the surface must come from this project's marching cubes, with "
                        "its vertex tags)");
+  return net;
+}
 
-  const auto& loop = topo.boundary_loops.front();
+// From the network on: the boundary map (eq. 1), system (6), the solve, uv. `owned`, where
+// given, holds `net` and is emptied once the solver's setup no longer needs it; `held` is
+// what the caller already counted against options.max_bytes.
+Parameterization solve_on_network(const IsoSurface& surface, const FourStarNetwork& net,
+                                  std::optional<FourStarNetwork>* owned,
+                                  const std::vector<std::uint32_t>& loop,
+                                  const ParamOptions& options, std::uint64_t held) {
+  const TriMesh& mesh = surface.mesh;
+  Progress mon(options.progress_hook);
+  const std::uint64_t nv = mesh.num_vertices();
+  auto need = [&](std::uint64_t bytes, const char* stage) {
+    detail::check_budget(options.max_bytes, held, bytes, std::string("parameterize: ") + stage,
+                         "ParamOptions::max_bytes");
+    held += bytes;
+  };
   mon.report("boundary", 0.0);
   const BoundaryMap bmap =
       map_boundary(mesh, loop, options.alpha, options.boundary, options.square_corners);
@@ -187,11 +199,12 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
   SolveControl control = solve_control(options);
   control.max_bytes = detail::budget_left(options.max_bytes, held);
   // What only the line sweeps' setup reads goes once they are built, before the hierarchy's
-  // products and the Krylov vectors are first touched: the network (41 B per vertex), the
-  // system's neighbours and weights (48 B per unknown; the line sweeps hold their own rows)
-  // and its vertex -> unknown and vertex -> boundary maps (8 B per vertex).
+  // products and the Krylov vectors are first touched: the network (41 B per vertex; unless
+  // a PreparedSurface holds it for its next calls), the system's neighbours and weights
+  // (48 B per unknown; the line sweeps hold their own rows) and its vertex -> unknown and
+  // vertex -> boundary maps (8 B per vertex).
   control.after_setup = [&] {
-    net_held.reset();
+    if (owned) owned->reset();
     std::vector<std::array<std::uint32_t, 4>>().swap(sys.neighbours);
     std::vector<std::array<double, 4>>().swap(sys.weights);
     std::vector<std::uint32_t>().swap(sys.vertex_unknown);
@@ -208,5 +221,87 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& opt
   out.unknowns = sys.unknowns();
   return out;
 }
+
+}  // namespace
+
+Parameterization parameterize(const IsoSurface& surface, const ParamOptions& options,
+                              const Topology& topo) {
+  check_input(surface, options);
+  require_disk(surface, topo);
+  Progress mon(options.progress_hook);
+  mon.report("network", 0.0);
+  // Upper estimates of what each step allocates (bytes per vertex / unknown of their arrays
+  // and temporaries), checked against the budget before the step; they add up.
+  const std::uint64_t net_bytes = network_bytes(surface.mesh);
+  detail::check_budget(options.max_bytes, 0, net_bytes, "parameterize: the 4*-network",
+                       "ParamOptions::max_bytes");
+  const auto& loop = topo.boundary_loops.front();
+  // Held until the solver's setup is done (SolveControl::after_setup).
+  std::optional<FourStarNetwork> net_held(
+      checked_network(surface, loop, options.progress_hook));
+  return solve_on_network(surface, *net_held, &net_held, loop, options, net_bytes);
+}
+
+// ---- PreparedSurface -------------------------------------------------------------------
+
+namespace {
+
+template <class V>
+std::uint64_t vector_bytes(const V& v) {
+  return std::uint64_t{v.capacity()} * sizeof(typename V::value_type);
+}
+
+}  // namespace
+
+struct PreparedSurface::State {
+  IsoSurface surface;
+  std::vector<std::uint32_t> loop;
+  FourStarNetwork network;
+  std::uint64_t bytes = 0;
+};
+
+PreparedSurface::PreparedSurface(IsoSurface surface, const ParamOptions& options) {
+  check_input(surface, options);
+  const std::uint64_t topo_bytes = topology_bytes(surface.mesh);
+  detail::check_budget(options.max_bytes, 0, topo_bytes, "prepare surface: topology",
+                       "ParamOptions::max_bytes");
+  const Topology topo = analyze_topology(surface.mesh, options.progress_hook);
+  ParamOptions rest = options;  // the topology is held while the network is built
+  rest.max_bytes = detail::budget_left(options.max_bytes, topo_bytes);
+  *this = PreparedSurface(std::move(surface), rest, topo);
+}
+
+PreparedSurface::PreparedSurface(IsoSurface surface, const ParamOptions& options,
+                                 const Topology& topo) {
+  check_input(surface, options);
+  require_disk(surface, topo);
+  Progress mon(options.progress_hook);
+  mon.report("network", 0.0);
+  detail::check_budget(options.max_bytes, 0, network_bytes(surface.mesh),
+                       "prepare surface: the 4*-network", "ParamOptions::max_bytes");
+  auto st = std::make_shared<State>();
+  st->loop = topo.boundary_loops.front();
+  st->network = checked_network(surface, st->loop, options.progress_hook);
+  st->surface = std::move(surface);
+  st->bytes = vector_bytes(st->surface.mesh.positions) +
+              vector_bytes(st->surface.mesh.triangles) + vector_bytes(st->surface.tags) +
+              vector_bytes(st->loop) + vector_bytes(st->network.line_offsets) +
+              vector_bytes(st->network.line_vertices) + vector_bytes(st->network.line_family) +
+              vector_bytes(st->network.line_plane) + vector_bytes(st->network.line_closed) +
+              vector_bytes(st->network.line_colour) + vector_bytes(st->network.neighbour) +
+              vector_bytes(st->network.line_of) + vector_bytes(st->network.pos_in_line) +
+              vector_bytes(st->network.on_boundary);
+  state_ = std::move(st);
+}
+
+Parameterization PreparedSurface::parameterize(const ParamOptions& options) const {
+  options.validate();
+  return solve_on_network(state_->surface, state_->network, nullptr, state_->loop, options, 0);
+}
+
+const IsoSurface& PreparedSurface::surface() const { return state_->surface; }
+const std::vector<std::uint32_t>& PreparedSurface::boundary_loop() const { return state_->loop; }
+const FourStarNetwork& PreparedSurface::network() const { return state_->network; }
+std::uint64_t PreparedSurface::bytes() const { return state_->bytes; }
 
 }  // namespace isoparam

@@ -108,7 +108,10 @@ struct AlphaObjectiveOptions {
 /// given grid and distance options; for the others, quality(). An evaluation throws
 /// AlphaEvaluationFailed when the solve does not converge (with require_converged), when no
 /// grid cell lies inside the domain, or when the criterion is NaN. `surface` is copied once
-/// (shared by copies of the returned function). Throws InvalidInput for invalid options.
+/// and prepared once (PreparedSurface: its disk check and 4*-network, shared by copies of
+/// the returned function), so each evaluation costs the boundary map, system (6), the solve
+/// and the criterion. Throws InvalidInput for invalid options or a broken network, and
+/// TopologyError for a surface that is not a disk (every alpha would fail).
 AlphaObjective make_alpha_objective(const IsoSurface& surface,
                                     const AlphaObjectiveOptions& options = {});
 

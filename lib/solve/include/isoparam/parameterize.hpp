@@ -8,6 +8,7 @@
 #include <functional>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -132,5 +133,45 @@ Parameterization parameterize(const IsoSurface& surface, const ParamOptions& = {
 /// triangle counts are checked: InvalidInput otherwise).
 Parameterization parameterize(const IsoSurface& surface, const ParamOptions& options,
                               const Topology& topology);
+
+struct FourStarNetwork;  // network.hpp
+
+/// A disk made ready to be parameterized many times: with several alphas, boundary shapes or
+/// solvers (the alpha search, a server answering several requests on one surface). The
+/// constructor does, once, what parameterize() does before the boundary map: it checks that
+/// the surface is a disk (TopologyError as parameterize()), builds its 4*-network and checks
+/// it (InvalidInput). Each parameterize(options) then maps the boundary, assembles system (6)
+/// for that alpha and solves it: the same uv, bit for bit, as
+/// isoparam::parameterize(surface(), options), without the topology pass and the network
+/// (about a fifth of a 1e6-vertex call outside the solve).
+///
+/// It holds the surface (moved in) and the network (bytes()); copies share them (a copy is
+/// cheap), and parameterize() is const and may run on several threads at once. The budget
+/// options.max_bytes of the constructor bounds the topology and the network, that of
+/// parameterize() what the call allocates besides (system (6), the solver, uv); the
+/// progress hooks report "topology" and "network" from the constructor, the rest from
+/// parameterize().
+class PreparedSurface {
+ public:
+  explicit PreparedSurface(IsoSurface surface, const ParamOptions& options = {});
+  /// With the surface's topology known (analyze_topology(surface.mesh)), as flatten() has it.
+  PreparedSurface(IsoSurface surface, const ParamOptions& options, const Topology& topology);
+
+  /// Boundary map, system (6) and solve for `options` (its alpha, boundary, square_corners,
+  /// solver, tolerance, caps, hooks, max_bytes). Throws as isoparam::parameterize() does
+  /// for bad options and Cancelled.
+  Parameterization parameterize(const ParamOptions& options) const;
+
+  const IsoSurface& surface() const;
+  /// The disk's boundary loop, as Topology::boundary_loops.front().
+  const std::vector<std::uint32_t>& boundary_loop() const;
+  const FourStarNetwork& network() const;
+  /// What it holds: the surface, the loop and the network's arrays.
+  std::uint64_t bytes() const;
+
+ private:
+  struct State;
+  std::shared_ptr<const State> state_;
+};
 
 }  // namespace isoparam
