@@ -25,10 +25,14 @@ struct Amg::Level {
   const SparseRowMatrix* op = nullptr;  // the operator: &own, or level 0's the caller's
   const SparseRowMatrix& a() const { return *op; }
   SparseRowMatrix p;  // prolongation to this level from the next (rows: this level)
-  // The restriction P^T: its pattern only once the Galerkin product has read its values
-  // (restrict_pairs reads each from p; 8 B per entry of P less: 20 B per unknown on the
-  // finest level of the 1e6 relief, whose P has 2.5 entries per row).
+  // The restriction P^T: its pattern only once the Galerkin product has read its values,
+  // and r_at[q], where entry q's value sits in p's arrays (restrict_pairs reads it there):
+  // 4 B per entry of P less than the values (10 B per unknown on the finest level of the
+  // 1e6 relief, whose P has 2.5 entries per row). Finding each value in p's row at every
+  // restriction instead (no r_at) saved 10 B more but made the solve 30-45 % slower
+  // (multigrid_bench example1_240/multigrid/1/, 1 thread: 0.30-0.41 s -> 0.45-0.59 s).
   SparseRowMatrix r;
+  LargeVector<int> r_at;
   std::unique_ptr<PairSmoother> own_smoother;
   const PairSmoother* smoother = nullptr;
   // Workspace, sized but not written by the setup: every cycle writes each before it reads
@@ -42,6 +46,28 @@ struct Amg::Coarse {
   Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
   mutable Eigen::MatrixX2d rhs, sol;
 };
+
+namespace {
+// For each entry q of r = transpose(p) (row j, column i), the position of P_ij in p's
+// arrays (p's rows are sorted and hold a few entries), rows in parallel.
+LargeVector<int> value_positions(const SparseRowMatrix& r, const SparseRowMatrix& p,
+                                 const WorkHook& on_work) {
+  LargeVector<int> at(static_cast<std::size_t>(r.nonZeros()));
+  const int* rptr = r.outerIndexPtr();
+  const int* rcol = r.innerIndexPtr();
+  const int* pptr = p.outerIndexPtr();
+  const int* pcol = p.innerIndexPtr();
+  parallel_rows(r.rows(), on_work, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t j = r0; j < r1; ++j)
+      for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
+        int e = pptr[rcol[q]];
+        while (pcol[e] != j) ++e;  // present: r is p's pattern transposed
+        at[static_cast<std::size_t>(q)] = e;
+      }
+  });
+  return at;
+}
+}  // namespace
 
 Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
          const std::function<std::shared_ptr<const PairSmoother>()>& make_fine_smoother)
@@ -99,6 +125,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     SparseRowMatrix r = transpose(p, opt.on_work);
     tick(2);
     next_op = galerkin(r, A, p, opt.on_work);
+    lev.r_at = value_positions(r, p, opt.on_work);
     tick(3);
     r.drop_values();
     lev.p = std::move(p);
@@ -145,7 +172,7 @@ std::uint64_t Amg::bytes() const {
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const Level& lev = *levels_[l];
     if (l > 0) b += mat(lev.own);  // level 0's matrix is the caller's
-    b += mat(lev.p) + mat(lev.r);
+    b += mat(lev.p) + mat(lev.r) + lev.r_at.size() * sizeof(int);
     b += (lev.res.size() + lev.bc.size() + lev.xc.size() + lev.k_c1.size() + lev.k_v1.size() +
           lev.k_c2.size() + lev.k_v2.size() + lev.k_r1.size()) *
          sizeof(double);
@@ -169,23 +196,21 @@ void Amg::apply(const double* b, double* x) const { cycle(0, b, x); }
 
 namespace {
 // y = P^T x over the rows of r, the pattern of P^T (transpose(p): row j lists the rows i of
-// P with an entry in column j, in increasing i), each value P_ij found in P's row i (a few
-// sorted entries): the products and sums of an SpMV with the stored transpose, in the same
-// order, so the same bits, without its values.
-void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const double* x, double* y) {
+// P with an entry in column j, in increasing i), each value P_ij read from p's values at
+// at[q]: the products and sums of an SpMV with the stored transpose, in the same order, so
+// the same bits, without its values.
+void restrict_pairs(const SparseRowMatrix& r, const LargeVector<int>& at, const SparseRowMatrix& p,
+                    const double* x, double* y) {
   const int* rptr = r.outerIndexPtr();
   const int* rcol = r.innerIndexPtr();
-  const int* pptr = p.outerIndexPtr();
-  const int* pcol = p.innerIndexPtr();
+  const int* pos = at.data();
   const double* pval = p.valuePtr();
   parallel_rows(r.rows(), [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t j = r0; j < r1; ++j) {
       double su = 0.0, sv = 0.0;
       for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
         const int i = rcol[q];
-        int e = pptr[i];
-        while (pcol[e] != j) ++e;  // present: r is p's pattern transposed
-        const double w = pval[e];
+        const double w = pval[pos[q]];
         su += w * x[2 * i];
         sv += w * x[2 * i + 1];
       }
@@ -223,7 +248,7 @@ void Amg::nested_start(const double* b, double* x) const {
   // Right sides: level l + 1's is levels_[l]->bc.
   const double* bl = b;
   for (std::size_t l = 0; l + 1 < nl; ++l) {
-    restrict_pairs(levels_[l]->r, levels_[l]->p, bl, levels_[l]->bc.data());
+    restrict_pairs(levels_[l]->r, levels_[l]->r_at, levels_[l]->p, bl, levels_[l]->bc.data());
     bl = levels_[l]->bc.data();
   }
   coarse_solve(nl - 1, levels_[nl - 2]->bc.data(), levels_[nl - 2]->xc.data());
@@ -334,10 +359,10 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     }
     work();
     residual_pairs(lev.a(), b, x, lev.res.data());
-    restrict_pairs(lev.r, lev.p, lev.res.data(), lev.bc.data());
+    restrict_pairs(lev.r, lev.r_at, lev.p, lev.res.data(), lev.bc.data());
   } else {
     // From x = 0 the residual is b: restrict it directly, and the prolongation sets x.
-    restrict_pairs(lev.r, lev.p, b, lev.bc.data());
+    restrict_pairs(lev.r, lev.r_at, lev.p, b, lev.bc.data());
   }
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
   work();
