@@ -46,7 +46,7 @@ struct Prepared {
 
 bool share_plane(const isoparam::VertexTag& a, const isoparam::VertexTag& b) {
   if (!a.on_edge() || !b.on_edge()) return false;
-  const std::int32_t ia[3] = {a.i, a.j, a.k}, ib[3] = {b.i, b.j, b.k};
+  const std::int32_t ia[3] = {a.i(), a.j(), a.k()}, ib[3] = {b.i(), b.j(), b.k()};
   for (int p = 0; p < 3; ++p)
     if (p != a.axis() && p != b.axis() && ia[p] == ib[p]) return true;
   return false;
@@ -66,7 +66,7 @@ const Prepared& prepared(const std::string& file, double iso) {
     const auto& t = s.tags[q];
     if (!t.on_edge()) continue;
     index[q] = static_cast<std::uint32_t>(p.point.size());
-    p.point.push_back({t.i, t.j, t.k});
+    p.point.push_back({t.i(), t.j(), t.k()});
   }
   for (const auto& tri : s.mesh.triangles)
     for (int e = 0; e < 3; ++e) {

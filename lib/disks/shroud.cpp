@@ -151,7 +151,7 @@ ShroudReport smooth_shroud(IsoSurface& surface, const ShroudOptions& options) {
       continue;
     }
     ++rep.edge_vertices;
-    const Vec3 a = lat.world(t.i, t.j, t.k);
+    const Vec3 a = lat.world(t.i(), t.j(), t.k());
     const auto ax = static_cast<std::size_t>(t.axis());
     for (std::size_t f = 0; f < 3; ++f) {
       const double h = lat.spacing[f];
@@ -163,8 +163,8 @@ ShroudReport smooth_shroud(IsoSurface& surface, const ShroudOptions& options) {
                            format_double(mesh.positions[v][0]) + ", " +
                            format_double(mesh.positions[v][1]) + ", " +
                            format_double(mesh.positions[v][2]) + ") is not on its lattice edge (" +
-                           std::to_string(t.i) + "," + std::to_string(t.j) + "," +
-                           std::to_string(t.k) + ", axis " + std::to_string(t.axis()) +
+                           std::to_string(t.i()) + "," + std::to_string(t.j()) + "," +
+                           std::to_string(t.k()) + ", axis " + std::to_string(t.axis()) +
                            "); the surface must come from marching cubes with its tags");
     }
     ec.lo[v] = lat.origin[ax] +

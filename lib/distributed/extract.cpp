@@ -113,7 +113,7 @@ SlabPartition partition_slabs(MPI_Comm comm, const ScalarField& field, double ta
 namespace {
 
 using Key = std::tuple<std::int32_t, std::int32_t, std::int32_t, int>;  // k, j, i, kind
-Key key_of(const VertexTag& t) { return {t.k, t.j, t.i, static_cast<int>(t.kind)}; }
+Key key_of(const VertexTag& t) { return {t.k(), t.j(), t.i(), static_cast<int>(t.kind())}; }
 
 // The one-process order: brick (of the point owning the edge, or of the cell), then edge
 // vertices by (z, y, x, axis), then cell vertices by cell (marching_cubes.cpp).
@@ -131,8 +131,8 @@ struct GlobalOrder {
     return id[0] + nb[0] * (id[1] + nb[1] * id[2]);
   }
   auto vertex_key(const VertexTag& t) const {
-    return std::make_tuple(brick_of(t.i, t.j, t.k), t.kind == VertexKind::Cell, t.k, t.j, t.i,
-                           static_cast<int>(t.kind));
+    return std::make_tuple(brick_of(t.i(), t.j(), t.k()), t.kind() == VertexKind::Cell, t.k(), t.j(), t.i(),
+                           static_cast<int>(t.kind()));
   }
 };
 
@@ -209,7 +209,7 @@ DistributedSurface extract_distributed(MPI_Comm comm, const ScalarField& field, 
   const std::size_t nl = loc.tags.size();
   std::vector<std::uint32_t> owned, ghosts;
   for (std::uint32_t v = 0; v < nl; ++v) {
-    const std::int64_t k = loc.tags[v].k;
+    const std::int64_t k = loc.tags[v].k();
     (k >= z0 && k < z1 ? owned : ghosts).push_back(v);
   }
   std::sort(owned.begin(), owned.end(), [&](std::uint32_t a, std::uint32_t b) {
@@ -242,9 +242,9 @@ DistributedSurface extract_distributed(MPI_Comm comm, const ScalarField& field, 
     std::int64_t c[3] = {INT64_MAX, INT64_MAX, INT64_MAX};
     for (std::uint32_t v : tr) {
       const VertexTag& g = loc.tags[v];
-      c[0] = std::min<std::int64_t>(c[0], g.i);
-      c[1] = std::min<std::int64_t>(c[1], g.j);
-      c[2] = std::min<std::int64_t>(c[2], g.k);
+      c[0] = std::min<std::int64_t>(c[0], g.i());
+      c[1] = std::min<std::int64_t>(c[1], g.j());
+      c[2] = std::min<std::int64_t>(c[2], g.k());
     }
     const TriKey key{order.brick_of(c[0], c[1], c[2]), c[2], c[1], c[0], t};
     (c[2] >= z0 ? own_tris : ghost_tris).push_back(key);
@@ -283,7 +283,7 @@ DistributedSurface extract_distributed(MPI_Comm comm, const ScalarField& field, 
   d.ghost_owner.resize(ghosts.size());
   for (std::uint32_t g = 0; g < ghosts.size(); ++g) {
     const std::uint32_t v = d.owned_vertices + g;
-    const int o = part.owner(d.local.tags[v].k);
+    const int o = part.owner(d.local.tags[v].k());
     d.ghost_owner[g] = o;
     d.asked[static_cast<std::size_t>(o)].push_back(v);
   }
@@ -337,9 +337,9 @@ DistributedSurface extract_distributed(MPI_Comm comm, const ScalarField& field, 
       throw std::logic_error(
           "distributed extraction: rank " + std::to_string(rank) + " was asked for " +
           std::to_string(missing) + " vertices it does not have (the first at " +
-          std::to_string(first_missing.i) + "," + std::to_string(first_missing.j) + "," +
-          std::to_string(first_missing.k) + " kind " +
-          std::to_string(static_cast<int>(first_missing.kind)) +
+          std::to_string(first_missing.i()) + "," + std::to_string(first_missing.j()) + "," +
+          std::to_string(first_missing.k()) + " kind " +
+          std::to_string(static_cast<int>(first_missing.kind())) +
           "): the field gave different values to different ranks");
   });
   d.exchange(comm, d.global_id);

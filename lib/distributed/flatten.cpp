@@ -130,8 +130,8 @@ std::vector<std::uint64_t> keep_vertices(MPI_Comm comm, DistributedSurface& ds,
 
 std::string vertex_text(const VertexTag& t) {
   static const char* kinds[] = {"x-edge", "y-edge", "z-edge", "cell"};
-  return std::string(kinds[static_cast<int>(t.kind) & 3]) + " at " + std::to_string(t.i) + "," +
-         std::to_string(t.j) + "," + std::to_string(t.k);
+  return std::string(kinds[static_cast<int>(t.kind()) & 3]) + " at " + std::to_string(t.i()) + "," +
+         std::to_string(t.j()) + "," + std::to_string(t.k());
 }
 
 // Sums over ranks of int64 counters.

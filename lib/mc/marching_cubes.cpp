@@ -307,8 +307,7 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
               double p[3] = {double(o[0] + x), double(o[1] + y), double(o[2] + z)};
               p[a] += edge_t(c, v, x, y, z, a);
               pos[id] = c.lat.world(p[0], p[1], p[2]);
-              tags[id] = VertexTag{static_cast<std::int32_t>(o[0] + x), static_cast<std::int32_t>(o[1] + y),
-                                   static_cast<std::int32_t>(o[2] + z), static_cast<VertexKind>(a)};
+              tags[id] = VertexTag{o[0] + x, o[1] + y, o[2] + z, static_cast<VertexKind>(a)};
               ++id;
             }
           }
@@ -363,8 +362,7 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
         }
       const std::uint64_t id = next_cell_vertex++;
       pos[id] = {sum[0] / cnt, sum[1] / cnt, sum[2] / cnt};
-      tags[id] = VertexTag{static_cast<std::int32_t>(o[0] + x), static_cast<std::int32_t>(o[1] + y),
-                           static_cast<std::int32_t>(o[2] + z), VertexKind::Cell};
+      tags[id] = VertexTag{o[0] + x, o[1] + y, o[2] + z, VertexKind::Cell};
       ids[12 + m] = static_cast<std::uint32_t>(id);
     }
     for (int t = 0; t < cs.num_triangles; ++t)
@@ -434,6 +432,16 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   const Lattice& lat = field.lattice();
   if (!std::isfinite(tau)) throw InvalidInput("marching cubes: isovalue is not finite");
   const Box region = detail::resolve_region(field, opt);
+  // A VertexTag holds lattice indices 0..kMaxTagIndex (20 bits per axis, mesh.hpp); the
+  // tags of this region reach index region.hi - 1.
+  for (int a = 0; a < 3; ++a)
+    if (region.hi[a] - 1 > kMaxTagIndex)
+      throw InvalidInput(field.describe() + ": the extraction's region " + region.to_string() +
+                         " reaches lattice index " + std::to_string(region.hi[a] - 1) +
+                         " along axis " + std::to_string(a) + ", but vertex tags hold indices 0.." +
+                         std::to_string(kMaxTagIndex) + " (20 bits per axis): extract a region " +
+                         "(McOptions::region, --crop) below " + std::to_string(kMaxTagIndex + 1) +
+                         " along each axis");
   const BrickLayout layout(region, opt.brick);
   if (summary && !(summary->lattice() == lat && summary->region() == region &&
                    summary->brick() == opt.brick))

@@ -50,10 +50,10 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
       s += 24;
       if (tags) {
         const VertexTag& t = opt.tags[v];
-        F::store_le(s, t.i);
-        F::store_le(s + 4, t.j);
-        F::store_le(s + 8, t.k);
-        s[12] = static_cast<char>(t.kind);
+        F::store_le(s, t.i());
+        F::store_le(s + 4, t.j());
+        F::store_le(s + 8, t.k());
+        s[12] = static_cast<char>(t.kind());
         s += 13;
       }
       if (uv) {
@@ -83,7 +83,7 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
       s = std::to_chars(s, e, p[2]).ptr;
       if (tags) {
         const VertexTag& t = opt.tags[v];
-        for (const std::int32_t x : {t.i, t.j, t.k, static_cast<std::int32_t>(t.kind)}) {
+        for (const std::int32_t x : {t.i(), t.j(), t.k(), static_cast<std::int32_t>(t.kind())}) {
           *s++ = ' ';
           s = std::to_chars(s, e, x).ptr;
         }
@@ -516,7 +516,9 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
       if (uv) out.uv.reserve(n);
       if (tags) out.tags.reserve(n);
       // One property value of vertex v, by role.
-      auto apply = [&](Role r, double x, Vec3& pos, Vec2& tex, VertexTag& t, std::size_t v) {
+      // The tag is gathered as i, j, k, kind and made a VertexTag once its values are checked.
+      using TagValues = std::array<std::int64_t, 4>;
+      auto apply = [&](Role r, double x, Vec3& pos, Vec2& tex, TagValues& t, std::size_t v) {
         switch (r) {
           case Role::X:
             pos[0] = x;
@@ -542,14 +544,16 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
               in.fail("vertex " + std::to_string(v) + ": tag value is not an integer");
             if (r == Role::Kind) {
               if (x < 0 || x > 3)
-                in.fail("vertex " + std::to_string(v) + ": kind " + std::to_string(x) +
+                in.fail("vertex " + std::to_string(v) + ": kind " + format_double(x) +
                         " is not 0..3");
-              t.kind = static_cast<VertexKind>(static_cast<int>(x));
+              t[3] = static_cast<std::int64_t>(x);
             } else {
-              if (!(x >= std::numeric_limits<std::int32_t>::min() &&
-                    x <= std::numeric_limits<std::int32_t>::max()))
-                in.fail("vertex " + std::to_string(v) + ": lattice index out of the int32 range");
-              (r == Role::I ? t.i : r == Role::J ? t.j : t.k) = static_cast<std::int32_t>(x);
+              // A VertexTag holds lattice indices 0..kMaxTagIndex (20 bits per axis).
+              if (!(x >= 0 && x <= static_cast<double>(kMaxTagIndex)))
+                in.fail("vertex " + std::to_string(v) + ": lattice index " + format_double(x) +
+                        " is outside 0.." + std::to_string(kMaxTagIndex) +
+                        ", the range a vertex tag holds");
+              t[r == Role::I ? 0 : r == Role::J ? 1 : 2] = static_cast<std::int64_t>(x);
             }
             break;
           }
@@ -557,7 +561,7 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
             break;
         }
       };
-      auto finish_vertex = [&](const Vec3& pos, const Vec2& tex, const VertexTag& t,
+      auto finish_vertex = [&](const Vec3& pos, const Vec2& tex, const TagValues& t,
                                std::size_t v) {
         if (!std::isfinite(pos[0]) || !std::isfinite(pos[1]) || !std::isfinite(pos[2]))
           in.fail("vertex " + std::to_string(v) + " has a non-finite coordinate");
@@ -565,7 +569,7 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
           in.fail("vertex " + std::to_string(v) + " has a non-finite u or v");
         out.mesh.positions.push_back(pos);
         if (uv) out.uv.push_back(tex);
-        if (tags) out.tags.push_back(t);
+        if (tags) out.tags.push_back(VertexTag{t[0], t[1], t[2], static_cast<VertexKind>(t[3])});
       };
       bool done = false;
       if constexpr (In::kBinary) {
@@ -587,7 +591,7 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
             in.item = v;
             Vec3 pos{0.0, 0.0, 0.0};
             Vec2 tex{0.0, 0.0};
-            VertexTag t{};
+            TagValues t{};
             for (std::size_t q = 0; q < el.props.size(); ++q)
               if (el.props[q].role != Role::None)
                 apply(el.props[q].role, load_native(r + off[q], el.props[q].type), pos, tex, t, v);
@@ -601,7 +605,7 @@ void read_body(In& in, Header& h, MeshWithUv& out, const std::string& path) {
         in.item = v;
         Vec3 pos{0.0, 0.0, 0.0};
         Vec2 tex{0.0, 0.0};
-        VertexTag t{};
+        TagValues t{};
         for (const Property& p : el.props) {
           if (p.list) {
             const std::int64_t c = in.integer(p.count_type);

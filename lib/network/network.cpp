@@ -41,8 +41,8 @@ const char* kind_name(VertexKind k) {
 
 std::string describe_vertex(std::uint32_t v, const VertexTag& t) {
   std::ostringstream s;
-  s << "vertex " << v << " (" << kind_name(t.kind) << " at " << t.i << "," << t.j << ","
-    << t.k << ")";
+  s << "vertex " << v << " (" << kind_name(t.kind()) << " at " << t.i() << "," << t.j() << ","
+    << t.k() << ")";
   return s.str();
 }
 
@@ -52,7 +52,7 @@ const char* family_name(int f) { return f == 0 ? "x" : f == 1 ? "y" : "z"; }
 inline int slot_of(int axis, int family) { return family > axis ? family - 1 : family; }
 
 inline std::int32_t tag_index(const VertexTag& t, int family) {
-  return family == 0 ? t.i : family == 1 ? t.j : t.k;
+  return family == 0 ? t.i() : family == 1 ? t.j() : t.k();
 }
 
 /// Number of common planes of two edge vertices; the first one's family in `family`.
@@ -76,14 +76,14 @@ inline std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
 }  // namespace
 
 std::array<LatticePlane, 2> vertex_planes(const VertexTag& t) {
-  switch (t.kind) {
-    case VertexKind::XEdge: return {LatticePlane{1, t.j}, LatticePlane{2, t.k}};
-    case VertexKind::YEdge: return {LatticePlane{0, t.i}, LatticePlane{2, t.k}};
-    case VertexKind::ZEdge: return {LatticePlane{0, t.i}, LatticePlane{1, t.j}};
+  switch (t.kind()) {
+    case VertexKind::XEdge: return {LatticePlane{1, t.j()}, LatticePlane{2, t.k()}};
+    case VertexKind::YEdge: return {LatticePlane{0, t.i()}, LatticePlane{2, t.k()}};
+    case VertexKind::ZEdge: return {LatticePlane{0, t.i()}, LatticePlane{1, t.j()}};
     case VertexKind::Cell: break;
   }
-  throw InvalidInput("vertex_planes: a cell vertex (cell " + std::to_string(t.i) + "," +
-                     std::to_string(t.j) + "," + std::to_string(t.k) +
+  throw InvalidInput("vertex_planes: a cell vertex (cell " + std::to_string(t.i()) + "," +
+                     std::to_string(t.j()) + "," + std::to_string(t.k()) +
                      ") lies on no lattice plane");
 }
 
@@ -427,7 +427,7 @@ void check_vertices_and_lines(const FourStarNetwork& net, const IsoSurface& surf
     ++r.edge_vertices;
     // Position: on the two planes of its tag and strictly inside its lattice edge.
     const Vec3& p = mesh.positions[v];
-    const Index3 ijk{t.i, t.j, t.k};
+    const Index3 ijk{t.i(), t.j(), t.k()};
     const int axis = t.axis();
     bool on = true;
     for (int f = 0; f < 3; ++f) {

@@ -30,8 +30,8 @@ std::string vertex_text(const IsoSurface& s, std::uint32_t v) {
   const Vec3& p = s.mesh.positions[v];
   std::ostringstream o;
   static const char* kinds[] = {"x-edge", "y-edge", "z-edge", "cell"};
-  o << "vertex " << v << " (" << kinds[static_cast<int>(t.kind) & 3] << " at " << t.i << ","
-    << t.j << "," << t.k << ", position " << p[0] << "," << p[1] << "," << p[2] << ")";
+  o << "vertex " << v << " (" << kinds[static_cast<int>(t.kind()) & 3] << " at " << t.i() << ","
+    << t.j() << "," << t.k() << ", position " << p[0] << "," << p[1] << "," << p[2] << ")";
   return o.str();
 }
 

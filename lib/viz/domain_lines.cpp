@@ -32,18 +32,18 @@ inline std::int32_t key_index(std::uint64_t key) {
 
 // The two planes of an edge vertex (none for a cell vertex).
 inline int planes_of(const VertexTag& t, std::uint64_t out[2]) {
-  switch (t.kind) {
+  switch (t.kind()) {
     case VertexKind::XEdge:
-      out[0] = plane_key(1, t.j);
-      out[1] = plane_key(2, t.k);
+      out[0] = plane_key(1, t.j());
+      out[1] = plane_key(2, t.k());
       return 2;
     case VertexKind::YEdge:
-      out[0] = plane_key(0, t.i);
-      out[1] = plane_key(2, t.k);
+      out[0] = plane_key(0, t.i());
+      out[1] = plane_key(2, t.k());
       return 2;
     case VertexKind::ZEdge:
-      out[0] = plane_key(0, t.i);
-      out[1] = plane_key(1, t.j);
+      out[0] = plane_key(0, t.i());
+      out[1] = plane_key(1, t.j());
       return 2;
     case VertexKind::Cell:
       return 0;

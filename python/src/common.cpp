@@ -16,9 +16,6 @@
 
 namespace isoparam::python {
 
-static_assert(sizeof(VertexTag) == 16 && offsetof(VertexTag, kind) == 12,
-              "tags are viewed as (V, 4) int32");
-static_assert(std::endian::native == std::endian::little, "tags are viewed as little-endian int32");
 
 py::array positions_array(std::shared_ptr<const void> owner, const MeshArray<Vec3>& p) {
   return shared_array<double>(std::move(owner), p.empty() ? nullptr : p.data()->data(),
@@ -41,17 +38,16 @@ py::array index_array(std::shared_ptr<const void> owner, const std::vector<std::
                                      {static_cast<py::ssize_t>(v.size())});
 }
 
-void make_tags_viewable(MeshArray<VertexTag>& tags) {
-  for (VertexTag& t : tags) {
-    auto* bytes = reinterpret_cast<unsigned char*>(&t);
-    std::memset(bytes + offsetof(VertexTag, kind) + 1, 0, 3);
+py::array tags_array(const MeshArray<VertexTag>& tags) {
+  std::vector<std::int32_t> out(4 * tags.size());
+  for (std::size_t v = 0; v < tags.size(); ++v) {
+    const VertexTag& t = tags[v];
+    out[4 * v] = t.i();
+    out[4 * v + 1] = t.j();
+    out[4 * v + 2] = t.k();
+    out[4 * v + 3] = static_cast<std::int32_t>(t.kind());
   }
-}
-
-py::array tags_array(std::shared_ptr<const void> owner, const MeshArray<VertexTag>& tags) {
-  const auto* data = reinterpret_cast<const std::int32_t*>(tags.data());
-  return shared_array<std::int32_t>(std::move(owner), data,
-                                    {static_cast<py::ssize_t>(tags.size()), 4});
+  return owned_array(std::move(out), {static_cast<py::ssize_t>(tags.size()), 4});
 }
 
 py::object json_dict(const std::string& text) {

@@ -48,16 +48,14 @@ py::array owned_array(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
   return shared_array<T>(std::shared_ptr<const void>(holder, data), data, std::move(shape));
 }
 
-/// Positions (V, 3) float64, triangles (T, 3) uint32, tags (V, 4) int32 (i, j, k, kind) and a
-/// loop (B,) uint32 over buffers owned by `owner`. Tags are viewed in place: VertexTag is
-/// three int32 and a uint8 kind, whose padding bytes make_tags_viewable() zeroes once, so
-/// the 16 bytes read as four little-endian int32 without changing any tag's value.
+/// Positions (V, 3) float64, triangles (T, 3) uint32 and a loop (B,) uint32 over buffers
+/// owned by `owner`. Tags (V, 4) int32 (i, j, k, kind) are a decoded copy (read-only, made
+/// per call): a VertexTag is one 64-bit word (20 bits per index), not four int32.
 py::array positions_array(std::shared_ptr<const void> owner, const MeshArray<Vec3>& p);
 py::array triangles_array(std::shared_ptr<const void> owner, const MeshArray<Triangle>& t);
-py::array tags_array(std::shared_ptr<const void> owner, const MeshArray<VertexTag>& tags);
+py::array tags_array(const MeshArray<VertexTag>& tags);
 py::array uv_array(std::shared_ptr<const void> owner, const std::vector<std::array<double, 2>>& uv);
 py::array index_array(std::shared_ptr<const void> owner, const std::vector<std::uint32_t>& v);
-void make_tags_viewable(MeshArray<VertexTag>& tags);
 
 /// json.loads(text): the reports as dicts with the CLI's JSON keys.
 py::object json_dict(const std::string& text);

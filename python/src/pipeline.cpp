@@ -62,7 +62,6 @@ py::dict topology_dict(const Topology& t) {
 }
 
 PySurface wrap_surface(IsoSurface&& s) {
-  make_tags_viewable(s.tags);
   return PySurface{std::make_shared<IsoSurface>(std::move(s))};
 }
 
@@ -99,9 +98,9 @@ void mesh_properties(Cls& c, Get get) {
           "tags",
           [get](const typename Cls::type& o) {
             auto [mesh, tags, owner] = get(o);
-            return tags_array(owner, *tags);
+            return tags_array(*tags);
           },
-          "Lattice tags (i, j, k, kind), (V, 4) int32: kind 0/1/2 a vertex on the x/y/z-edge from "
+          "Lattice tags (i, j, k, kind), (V, 4) int32 (a read-only copy, decoded per call): kind 0/1/2 a vertex on the x/y/z-edge from "
           "lattice point (i, j, k), 3 a vertex inside cell (i, j, k).");
 }
 
@@ -204,7 +203,6 @@ void bind_pipeline(py::module_& m) {
     call.wire_call(o);  // FlattenOptions::progress: every stage reports to it
     return call.run([&] {
       auto r = std::make_shared<FlattenResult>(flatten(field, o));
-      make_tags_viewable(r->surface.tags);
       return PyFlattenResult{std::move(r)};
     });
   });
@@ -298,8 +296,6 @@ void bind_pipeline(py::module_& m) {
           call.wire_call(o);  // DisksOptions::progress: the chain and its stages
           return call.run([&] {
             auto r = std::make_shared<DisksResult>(flatten_disks(field, iso, o));
-            for (Chart& c : r->charts) make_tags_viewable(c.surface.tags);
-            make_tags_viewable(r->packed.tags);
             return PyDisksResult{std::move(r)};
           });
         });

@@ -85,11 +85,15 @@ def test_read_volume_array_shares_the_library_buffer(scratch):
 
 def test_result_arrays_share_the_result_buffers():
     r = isoparam.flatten(isoparam.synthetic.example1())
-    for name in ("positions", "triangles", "uv", "tags", "boundary"):
+    for name in ("positions", "triangles", "uv", "boundary"):
         p, q = getattr(r, name), getattr(r, name)
         assert p.__array_interface__["data"][0] == q.__array_interface__["data"][0], name
         assert not p.flags.owndata and not p.flags.writeable, name
         assert type(p.base).__name__ == "PyCapsule", name
+    # Tags are a decoded copy per access (a tag is one 64-bit word in C++), read-only too.
+    p, q = r.tags, r.tags
+    assert p.__array_interface__["data"][0] != q.__array_interface__["data"][0]
+    assert not p.flags.writeable and np.array_equal(p, q)
     assert r.positions.dtype == np.float64 and r.positions.shape[1] == 3
     assert r.triangles.dtype == np.uint32 and r.triangles.shape[1] == 3
     assert r.uv.dtype == np.float64 and r.uv.shape[1] == 2

@@ -300,7 +300,7 @@ TEST_F(CliTest, ExtractPlyCarriesWorldPositionsAndEdgeTags) {
   for (std::size_t v = 0; v < m.tags.size(); ++v) {
     const VertexTag& tag = m.tags[v];
     if (!tag.on_edge()) continue;
-    const Vec3 lo = lat.world(tag.i, tag.j, tag.k);
+    const Vec3 lo = lat.world(tag.i(), tag.j(), tag.k());
     for (int a = 0; a < 3; ++a) {
       const double p = m.mesh.positions[v][static_cast<std::size_t>(a)];
       const double l = lo[static_cast<std::size_t>(a)];

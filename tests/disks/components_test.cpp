@@ -61,7 +61,7 @@ TEST(Components, SeedInsideNearestAndRank) {
   // Tags go with the selected sub-mesh.
   const IsoSurface sub = select_component(s, t, small);
   ASSERT_EQ(sub.tags.size(), sub.mesh.num_vertices());
-  for (const VertexTag& tag : sub.tags) EXPECT_GE(tag.i, 24);
+  for (const VertexTag& tag : sub.tags) EXPECT_GE(tag.i(), 24);
 }
 
 TEST(Components, ParseForms) {

@@ -20,7 +20,7 @@ std::size_t vertices_on_plane(const IsoSurface& s, const LatticePlane& p) {
   std::size_t n = 0;
   for (const VertexTag& t : s.tags) {
     if (!t.on_edge() || t.axis() == p.family) continue;
-    const std::int32_t c = p.family == 0 ? t.i : p.family == 1 ? t.j : t.k;
+    const std::int32_t c = p.family == 0 ? t.i() : p.family == 1 ? t.j() : t.k();
     n += c == p.index ? 1 : 0;
   }
   return n;

@@ -37,7 +37,7 @@ void check_smoothing(const IsoSurface& before, ShroudEnergy energy, const std::s
   for (std::size_t v = 0; v < s.mesh.num_vertices(); ++v) {
     const VertexTag& t = s.tags[v];
     if (!t.on_edge()) continue;
-    const Vec3 a = s.lattice.world(t.i, t.j, t.k);
+    const Vec3 a = s.lattice.world(t.i(), t.j(), t.k());
     for (int f = 0; f < 3; ++f) {
       const auto uf = static_cast<std::size_t>(f);
       if (f == t.axis()) {

@@ -46,7 +46,7 @@ void expect_same_as_one_process(const ScalarField& field, double tau, const McOp
   EXPECT_EQ(bad_t, 0u) << "triangles not in the one-process order";
   // As sets of keys: triangles as key triples (rotated to their smallest key).
   using K = std::tuple<int, int, int, int>;
-  auto key = [](const VertexTag& t) { return K{t.i, t.j, t.k, static_cast<int>(t.kind)}; };
+  auto key = [](const VertexTag& t) { return K{t.i(), t.j(), t.k(), static_cast<int>(t.kind())}; };
   auto tri_set = [&](const IsoSurface& s) {
     std::set<std::array<K, 3>> out;
     for (const Triangle& t : s.mesh.triangles) {

@@ -123,7 +123,7 @@ TEST(MarchingCubes, VerticesLieStrictlyInsideTheirEdges) {
   for (std::size_t v = 0; v < s.mesh.num_vertices(); ++v) {
     const VertexTag& t = s.tags[v];
     if (!t.on_edge()) continue;
-    const Index3 idx{t.i, t.j, t.k};
+    const Index3 idx{t.i(), t.j(), t.k()};
     for (int a = 0; a < 3; ++a) {
       const double g = (s.mesh.positions[v][a] - l.origin[a]) / l.spacing[a];
       if (a == t.axis()) {
@@ -173,7 +173,7 @@ TEST(MarchingCubes, TiesCountAsOutside) {
   EXPECT_EQ(network_valence_violations(s), 0);
   for (std::size_t q = 0; q < s.mesh.num_vertices(); ++q) {
     if (!s.tags[q].on_edge()) continue;
-    const double tt = s.mesh.positions[q][s.tags[q].axis()] - (s.tags[q].axis() == 0 ? s.tags[q].i : s.tags[q].axis() == 1 ? s.tags[q].j : s.tags[q].k);
+    const double tt = s.mesh.positions[q][s.tags[q].axis()] - (s.tags[q].axis() == 0 ? s.tags[q].i() : s.tags[q].axis() == 1 ? s.tags[q].j() : s.tags[q].k());
     ASSERT_GE(tt, 1e-3 - 1e-12);
     ASSERT_LE(tt, 1 - 1e-3 + 1e-12);
   }
@@ -288,6 +288,43 @@ TEST(MarchingCubes, RejectsBadInput) {
   EXPECT_THROW(extract_isosurface(ok, 0.0, cancel), Cancelled);
   // An isovalue outside the range gives an empty surface, not an error, at this stage.
   EXPECT_EQ(extract_isosurface(ok, 100.0).mesh.num_triangles(), 0u);
+}
+
+TEST(MarchingCubes, RefusesALatticeItsTagsCannotHold) {
+  // A VertexTag holds indices 0..kMaxTagIndex (20 bits): a lattice of kMaxTagIndex + 2 points
+  // along an axis is refused before anything is read, naming the limit and the way out.
+  for (int axis : {0, 2}) {
+    Lattice l;
+    l.dims = {4, 4, 4};
+    l.dims[axis] = kMaxTagIndex + 2;
+    ProceduralField f(l, [](double, double j, double) { return j - 1.5; }, "long field", std::nullopt, 1.0);
+    try {
+      extract_isosurface(f, 0.0);
+      ADD_FAILURE() << "axis " << axis << ": not refused";
+    } catch (const InvalidInput& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("reaches lattice index 1048576 along axis " + std::to_string(axis)), std::string::npos) << m;
+      EXPECT_NE(m.find("vertex tags hold indices 0..1048575"), std::string::npos) << m;
+      EXPECT_NE(m.find("McOptions::region"), std::string::npos) << m;
+    }
+    // The region up to the last index a tag holds is extracted, its tags up to kMaxTagIndex.
+    McOptions o;
+    o.region = l.box();
+    o.region.lo[axis] = kMaxTagIndex - 3;
+    o.region.hi[axis] = kMaxTagIndex + 1;
+    const auto s = extract_isosurface(f, 0.0, o);
+    ASSERT_GT(s.mesh.num_vertices(), 0u);
+    std::int32_t top = 0;
+    for (std::size_t v = 0; v < s.tags.size(); ++v) {
+      const VertexTag& t = s.tags[v];
+      ASSERT_EQ(t.kind(), VertexKind::YEdge);
+      const std::int32_t idx[3] = {t.i(), t.j(), t.k()};
+      top = std::max(top, idx[axis]);
+      EXPECT_EQ(s.mesh.positions[v][axis], static_cast<double>(idx[axis]));
+      EXPECT_EQ(t.j(), 1);
+    }
+    EXPECT_EQ(top, kMaxTagIndex);
+  }
 }
 
 }  // namespace

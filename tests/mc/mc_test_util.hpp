@@ -22,7 +22,7 @@ struct MeshChecks {
 inline std::vector<std::array<std::int64_t, 2>> planes_of(const VertexTag& t) {
   std::vector<std::array<std::int64_t, 2>> p;
   if (!t.on_edge()) return p;
-  const std::int64_t idx[3] = {t.i, t.j, t.k};
+  const std::int64_t idx[3] = {t.i(), t.j(), t.k()};
   for (int a = 0; a < 3; ++a)
     if (a != t.axis()) p.push_back({a, idx[a]});
   return p;

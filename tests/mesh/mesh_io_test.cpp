@@ -54,10 +54,11 @@ std::vector<Vec2> tricky_uv() {
 }
 
 MeshArray<VertexTag> tags4() {
+  // The ends of the range a tag holds (0 and kMaxTagIndex on each axis) and every kind.
   return {{1, 2, 3, VertexKind::XEdge},
-          {-4, 5, 2147483647, VertexKind::YEdge},
-          {7, -2147483647 - 1, 9, VertexKind::ZEdge},
-          {10, 11, 12, VertexKind::Cell}};
+          {0, 5, kMaxTagIndex, VertexKind::YEdge},
+          {7, kMaxTagIndex, 0, VertexKind::ZEdge},
+          {kMaxTagIndex, 11, 12, VertexKind::Cell}};
 }
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -301,6 +302,20 @@ TEST(MeshIo, RejectsMalformedPly) {
   bad(head + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", ":13: face 0 has 2 vertices");
   bad(head + "0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n", "vertex 1 has a non-finite coordinate");
   bad(head + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "the file ends inside element 'face'");
+  // Vertex tags hold lattice indices 0..kMaxTagIndex (20 bits per axis); kind 0..3.
+  const std::string tagged =
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty double y\n"
+      "property double z\nproperty int i\nproperty int j\nproperty int k\nproperty uchar kind\n"
+      "end_header\n";
+  bad(tagged + "0 0 0 1 -1 2 0\n", "vertex 0: lattice index -1");
+  bad(tagged + "0 0 0 1048576 0 2 0\n", "is outside 0..1048575, the range a vertex tag holds");
+  bad(tagged + "0 0 0 1 2 3 4\n", "vertex 0: kind 4");
+  {
+    spit(p, tagged + "0 0 0 1048575 0 7 3\n");
+    const MeshWithUv r = read_mesh(p);
+    ASSERT_EQ(r.tags.size(), 1u);
+    EXPECT_EQ(r.tags[0], (VertexTag{kMaxTagIndex, 0, 7, VertexKind::Cell}));
+  }
   // Binary, truncated in the middle of the vertices.
   std::string bin =
       "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\n"
@@ -415,8 +430,8 @@ TEST(MeshIo, BinaryPlyIsTheSerialEncodingForAnyThreads) {
   for (std::uint32_t i = 0; i < n; ++i) {
     m.positions.push_back({std::sin(i * 0.37), i / 3.0, -i * 1e-7});
     uv.push_back({i / double(n), std::cos(i * 0.1)});
-    tags.push_back(VertexTag{static_cast<std::int32_t>(i), -static_cast<std::int32_t>(i % 7), 3,
-                             static_cast<VertexKind>(i % 4)});
+    tags.push_back(VertexTag{static_cast<std::int32_t>(i), (std::int64_t{i} * 7919) % (kMaxTagIndex + 1),
+                             kMaxTagIndex - i % 5, static_cast<VertexKind>(i % 4)});
   }
   for (std::uint32_t i = 0; i + 2 < n; ++i) m.triangles.push_back({i, i + 1, i + 2});
   MeshWriteOptions o;
@@ -436,10 +451,10 @@ TEST(MeshIo, BinaryPlyIsTheSerialEncodingForAnyThreads) {
   };
   for (std::uint32_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) put(m.positions[i][a]);
-    put(tags[i].i);
-    put(tags[i].j);
-    put(tags[i].k);
-    body.push_back(static_cast<char>(tags[i].kind));
+    put(tags[i].i());
+    put(tags[i].j());
+    put(tags[i].k());
+    body.push_back(static_cast<char>(tags[i].kind()));
     put(uv[i][0]);
     put(uv[i][1]);
   }

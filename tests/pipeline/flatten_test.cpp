@@ -198,7 +198,7 @@ TEST(Flatten, CropCutsTheSphereToADiskInWorldCoordinates) {
   }
   EXPECT_LE(zmax, 11.0);
   EXPECT_LT(zmin, 4.0);  // the sphere's bottom, in the full volume's coordinates
-  for (const VertexTag& t : r.surface.tags) EXPECT_LE(t.k, 11);
+  for (const VertexTag& t : r.surface.tags) EXPECT_LE(t.k(), 11);
   const auto j = nlohmann::json::parse(r.report_json());
   EXPECT_EQ(j["input"]["crop"].get<std::string>(), o.crop.to_string());
 }
@@ -278,7 +278,7 @@ TEST(Flatten, DiskCutFromARealVolumeHasNoFlips) {
   // below round-off (area_log max about 57), and are counted as degenerate, not flipped.
   EXPECT_LT(r.quality.degenerate, r.quality.triangles / 100);
   EXPECT_EQ(r.quality.degenerate_3d, 0u);
-  for (const VertexTag& t : r.surface.tags) EXPECT_GE(t.k, 140);
+  for (const VertexTag& t : r.surface.tags) EXPECT_GE(t.k(), 140);
   // World coordinates of the full volume: z = origin + spacing * k with k >= 140.
   const Lattice& lat = v.lattice();
   for (const Vec3& p : r.surface.mesh.positions)

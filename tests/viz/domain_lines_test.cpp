@@ -20,13 +20,13 @@ namespace {
 using PlaneId = std::pair<int, std::int64_t>;  // (family, index)
 
 std::vector<PlaneId> planes(const VertexTag& t) {
-  switch (t.kind) {
+  switch (t.kind()) {
     case VertexKind::XEdge:
-      return {{1, t.j}, {2, t.k}};
+      return {{1, t.j()}, {2, t.k()}};
     case VertexKind::YEdge:
-      return {{0, t.i}, {2, t.k}};
+      return {{0, t.i()}, {2, t.k()}};
     case VertexKind::ZEdge:
-      return {{0, t.i}, {1, t.j}};
+      return {{0, t.i()}, {1, t.j()}};
     default:
       return {};
   }

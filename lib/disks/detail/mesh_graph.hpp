@@ -64,7 +64,7 @@ struct UnionFind {
 };
 
 inline std::int32_t tag_coord(const VertexTag& t, int f) {
-  return f == 0 ? t.i : f == 1 ? t.j : t.k;
+  return f == 0 ? t.i() : f == 1 ? t.j() : t.k();
 }
 
 /// True if the two vertices are edge vertices on a common lattice plane (a network edge).
