@@ -188,8 +188,9 @@ std::uint16_t resolve_case(const Context& c, const BrickValues<T>& v, const Inde
                            std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs,
                            std::uint64_t* count) {
   const unsigned amb = c.table.ambiguous_faces(signs);
+  if (!amb) return c.table.plain_id(signs);
   unsigned decisions = 0;
-  if (amb) {
+  {
     double d[8];
     for (int q = 0; q < 8; ++q)
       d[q] = static_cast<double>(
@@ -241,10 +242,13 @@ void count_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, co
   if (n == 0) std::vector<std::uint32_t>().swap(plan.row_start);
   for_each_active_cell(r, cells.size(0), cells.size(1), cells.size(2),
                        [&](std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs) {
-                         const McCase& cs =
-                             c.table.by_id(resolve_case(c, v, cells.lo, x, y, z, signs, &plan.ambiguous));
-                         plan.triangles += cs.num_triangles;
-                         plan.cell_vertices += cs.num_cell_vertices;
+                         // The compact counts (2 bytes per case), not the 98-byte case:
+                         // brain mask, one thread, perf: count_brick 19.5% of the profile,
+                         // 6.6 of it the add after the case's load.
+                         const unsigned tc =
+                             c.table.counts(resolve_case(c, v, cells.lo, x, y, z, signs, &plan.ambiguous));
+                         plan.triangles += tc & 0xffu;
+                         plan.cell_vertices += tc >> 8;
                          ++plan.active;
                        });
 }

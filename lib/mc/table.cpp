@@ -205,7 +205,10 @@ McTable::McTable() : index_(256 * 64, 0) {
       if (fresh) cases_.push_back(c);
       index_[s * 64 + d] = it->second;
     }
+    plain_id_[s] = index_[s * 64];
   }
+  for (const McCase& c : cases_)
+    counts_.push_back(static_cast<std::uint16_t>(c.num_triangles | (c.num_cell_vertices << 8)));
 }
 
 const McTable& McTable::get() {

@@ -54,6 +54,12 @@ class McTable {
     return index_[signs * 64u + (decisions & ambiguous_mask_[signs])];
   }
   const McCase& by_id(std::uint16_t id) const { return cases_[id]; }
+  /// case_id(signs, 0): the case of a sign pattern without ambiguous faces, from 512 bytes
+  /// (index_ holds it at a stride of 128 bytes, one cache line per pattern).
+  std::uint16_t plain_id(unsigned signs) const { return plain_id_[signs]; }
+  /// by_id(id)'s num_triangles | num_cell_vertices << 8, 2 bytes per case: the count pass
+  /// reads these rather than the 98-byte cases.
+  std::uint16_t counts(std::uint16_t id) const { return counts_[id]; }
   /// Faces (bits) that are ambiguous under `signs`.
   unsigned ambiguous_faces(unsigned signs) const { return ambiguous_mask_[signs]; }
   std::size_t unique_cases() const { return cases_.size(); }
@@ -67,6 +73,8 @@ class McTable {
   std::vector<McCase> cases_;
   std::vector<std::uint16_t> index_;  // 256 * 64
   std::array<unsigned, 256> ambiguous_mask_{};
+  std::array<std::uint16_t, 256> plain_id_{};
+  std::vector<std::uint16_t> counts_;
   std::size_t entries_with_cell_vertices_ = 0;
 };
 
