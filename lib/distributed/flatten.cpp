@@ -20,7 +20,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <span>
 #include <sstream>
+
+#include <sys/resource.h>
 
 #include "collective.hpp"
 #include "isoparam/detail/json_text.hpp"
@@ -29,6 +32,7 @@
 #include "isoparam/error.hpp"
 #include "isoparam/format.hpp"
 #include "isoparam/network.hpp"
+#include "isoparam/quality.hpp"
 #include "isoparam/system.hpp"
 
 namespace isoparam {
@@ -153,7 +157,7 @@ void check_hypre(HYPRE_Int err, const char* what) {
 
 FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
                                   const FlattenOptions& options, std::vector<RankReport>* ranks,
-                                  int root) {
+                                  int root, DistributedMesh* local) {
   const int rank = comm_rank(comm), nranks = comm_size(comm);
   const Clock::time_point t_start = Clock::now();
   RankReport me;
@@ -759,19 +763,93 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
                       std::to_string(its[1]) + " for v";
   me.solve = seconds_since(t0);
 
-  // Gather the result on the root.
-  t0 = Clock::now();
+  // Only the owned triangles from here on (the ghost cell layer served the topology and
+  // the rows). The quality, the area and the box: sums and extremes over the ranks.
+  ds.local.mesh.triangles.resize(ds.owned_triangles);
   FlattenResult res;
   res.solve = rep;
-  std::vector<Vec2> own_uv(uv.begin(), uv.begin() + ds.owned_vertices);
-  IsoSurface all = gather_surface(comm, ds, root);
-  std::vector<Vec2> all_uv = detail::gather_all(comm, own_uv, root, &ds.bytes_sent);
-  me.gather = seconds_since(t0);
+  collectively(comm, [&] {
+    const QualityReduce reduce = [comm](std::span<std::uint64_t> c, std::span<double> add,
+                                        std::span<double> maxima) {
+      if (!c.empty())
+        MPI_Allreduce(MPI_IN_PLACE, c.data(), static_cast<int>(c.size()), MPI_UINT64_T, MPI_SUM,
+                      comm);
+      if (!add.empty())
+        MPI_Allreduce(MPI_IN_PLACE, add.data(), static_cast<int>(add.size()), MPI_DOUBLE,
+                      MPI_SUM, comm);
+      if (!maxima.empty())
+        MPI_Allreduce(MPI_IN_PLACE, maxima.data(), static_cast<int>(maxima.size()), MPI_DOUBLE,
+                      MPI_MAX, comm);
+    };
+    t0 = Clock::now();
+    res.quality = quality(ds.local.mesh, uv, options.quality, reduce);
+    res.timings.quality = seconds_since(t0);
+  });
+  double area = 0.0;
+  std::array<double, 6> box{};  // min x, y, z and -max x, y, z (one MPI_MIN)
+  box.fill(std::numeric_limits<double>::infinity());
+  {
+    const auto& P = ds.local.mesh.positions;
+    for (std::uint32_t v = 0; v < ds.owned_vertices; ++v)
+      for (int a = 0; a < 3; ++a) {
+        box[a] = std::min(box[a], P[v][a]);
+        box[3 + a] = std::min(box[3 + a], -P[v][a]);
+      }
+    for (const Triangle& t : ds.local.mesh.triangles) {
+      const Vec3 &a = P[t[0]], &b = P[t[1]], &c = P[t[2]];
+      const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      area += 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                               u[0] * w[1] - u[1] * w[0]);
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &area, 1, MPI_DOUBLE, MPI_SUM, comm);
+  MPI_Allreduce(MPI_IN_PLACE, box.data(), 6, MPI_DOUBLE, MPI_MIN, comm);
+  std::uint64_t cell_vertices = 0;
+  for (std::uint32_t v = 0; v < ds.owned_vertices; ++v) cell_vertices += tags[v].on_edge() ? 0 : 1;
+  MPI_Allreduce(MPI_IN_PLACE, &cell_vertices, 1, MPI_UINT64_T, MPI_SUM, comm);
+
+  // The result: gathered on the root, or each rank's part where it is.
+  t0 = Clock::now();
+  IsoSurface all;
+  std::vector<Vec2> all_uv;
   me.owned_vertices = ds.owned_vertices;
   me.ghost_vertices = nl - ds.owned_vertices;
   me.unknowns = nrows;
+  if (local) {
+    DistributedMesh& part = *local;
+    part.vertex_offset = ds.vertex_offset;
+    part.triangle_offset = ds.triangle_offset;
+    part.global_vertices = ds.global_vertices;
+    part.global_triangles = ds.global_triangles;
+    part.global_cell_vertices = cell_vertices;
+    part.triangles.resize(ds.owned_triangles);  // every element written below
+    const auto& T = ds.local.mesh.triangles;
+    for (std::uint32_t t = 0; t < ds.owned_triangles; ++t)
+      for (int c = 0; c < 3; ++c) part.triangles[t][c] = static_cast<std::uint32_t>(gid[T[t][c]]);
+    ds.local.mesh.positions.resize(ds.owned_vertices);
+    ds.local.tags.resize(ds.owned_vertices);
+    part.positions = std::move(ds.local.mesh.positions);
+    part.tags = std::move(ds.local.tags);
+    uv.resize(ds.owned_vertices);
+    part.uv = std::move(uv);
+    if (rank == root) {
+      all.lattice = ds.local.lattice;
+      all.iso = ds.local.iso;
+      all.stats = ds.stats;
+    }
+  } else {
+    std::vector<Vec2> own_uv(uv.begin(), uv.begin() + ds.owned_vertices);
+    all = gather_surface(comm, ds, root);
+    all_uv = detail::gather_all(comm, own_uv, root, &ds.bytes_sent);
+  }
+  me.gather = seconds_since(t0);
   me.bytes_sent = ds.bytes_sent;
   me.total = seconds_since(t_start);
+  {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    me.peak_resident_bytes = static_cast<std::uint64_t>(u.ru_maxrss) * 1024;  // Linux: KiB
+  }
   std::vector<RankReport> reports = detail::gather_all(comm, std::vector<RankReport>{me}, root);
   if (rank != root) return res;
   if (ranks) *ranks = reports;
@@ -795,30 +873,34 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   topo.boundary_edges = static_cast<std::uint32_t>(sums[3]);
   topo.euler = euler;
   ComponentInfo& ci = infos.at(static_cast<std::size_t>(wanted));
-  const auto& P = res.surface.mesh.positions;
-  if (!P.empty()) ci.bbox_min = ci.bbox_max = P[0];
-  for (const Vec3& p : P)
-    for (int a = 0; a < 3; ++a) {
-      ci.bbox_min[a] = std::min(ci.bbox_min[a], p[a]);
-      ci.bbox_max[a] = std::max(ci.bbox_max[a], p[a]);
-    }
-  for (const Triangle& t : res.surface.mesh.triangles) {
-    const Vec3 &a = P[t[0]], &b = P[t[1]], &c = P[t[2]];
-    const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    ci.area += 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
-                                u[0] * w[1] - u[1] * w[0]);
-  }
+  ci.bbox_min = {box[0], box[1], box[2]};
+  ci.bbox_max = {-box[3], -box[4], -box[5]};
+  ci.area = area;
   topo.components = std::move(infos);
   if (components == 1) topo.component_of_vertex.assign(topo.vertices, 0);
   topo.boundary_loops = std::move(loops_all);
-  t0 = Clock::now();
-  res.quality = quality(res.surface.mesh, res.uv, options.quality);
-  res.timings.quality = seconds_since(t0);
   res.timings.extract = me.extract;
   res.timings.topology = me.topology;
   res.timings.parameterize = me.boundary + me.assemble + me.solve;
   res.timings.total = seconds_since(t_start);
   return res;
+}
+
+std::string distributed_report_json(const FlattenResult& res,
+                                    const std::vector<RankReport>& ranks,
+                                    const DistributedMesh* local) {
+  auto j = nlohmann::ordered_json::parse(res.report_json());
+  j["extraction"]["ambiguous_faces"] = nullptr;  // not counted across ranks
+  if (local) {
+    auto& m = j["mesh"];
+    m["vertices"] = local->global_vertices;
+    m["triangles"] = local->global_triangles;
+    m["edge_vertices"] = local->global_vertices - local->global_cell_vertices;
+    m["cell_vertices"] = local->global_cell_vertices;
+  }
+  j["distributed"] = {{"ranks", ranks.size()},
+                      {"per_rank", nlohmann::ordered_json::parse(ranks_json(ranks))}};
+  return detail::dump_json(j);
 }
 
 std::string ranks_json(const std::vector<RankReport>& ranks) {
@@ -830,6 +912,7 @@ std::string ranks_json(const std::vector<RankReport>& ranks) {
                  {"ghost_vertices", m.ghost_vertices},
                  {"unknowns", m.unknowns},
                  {"bytes_sent", m.bytes_sent},
+                 {"peak_resident_bytes", m.peak_resident_bytes},
                  {"seconds",
                   {{"extract", m.extract},
                    {"topology", m.topology},

@@ -10,66 +10,68 @@
 
 namespace isoparam {
 
-namespace {
-
-void write_ply_header(detail::MeshOutputFile& out, const TriMesh& mesh, const MeshWriteOptions& opt) {
-  out.write("ply\n");
-  out.write(opt.binary ? "format binary_little_endian 1.0\n" : "format ascii 1.0\n");
-  out.write("comment written by isoparam\n");
-  out.write("element vertex ");
-  out.write_uint(mesh.num_vertices());
-  out.write("\nproperty double x\nproperty double y\nproperty double z\n");
-  if (!opt.tags.empty())
-    out.write("property int i\nproperty int j\nproperty int k\nproperty uchar kind\n");
-  if (!opt.uv.empty()) out.write("property double u\nproperty double v\n");
-  out.write("element face ");
-  out.write_uint(mesh.num_triangles());
-  out.write("\nproperty list uchar uint vertex_indices\nend_header\n");
+std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, bool tags, bool uv,
+                       bool binary) {
+  std::string h = "ply\n";
+  h += binary ? "format binary_little_endian 1.0\n" : "format ascii 1.0\n";
+  h += "comment written by isoparam\nelement vertex " + std::to_string(vertices);
+  h += "\nproperty double x\nproperty double y\nproperty double z\n";
+  if (tags) h += "property int i\nproperty int j\nproperty int k\nproperty uchar kind\n";
+  if (uv) h += "property double u\nproperty double v\n";
+  h += "element face " + std::to_string(triangles);
+  h += "\nproperty list uchar uint vertex_indices\nend_header\n";
+  return h;
 }
 
-}  // namespace
+char* store_ply_vertex(char* s, const Vec3& p, const VertexTag* tag, const Vec2* uv) {
+  using F = detail::MeshOutputFile;
+  F::store_le(s, p[0]);
+  F::store_le(s + 8, p[1]);
+  F::store_le(s + 16, p[2]);
+  s += 24;
+  if (tag) {
+    F::store_le(s, tag->i());
+    F::store_le(s + 4, tag->j());
+    F::store_le(s + 8, tag->k());
+    s[12] = static_cast<char>(tag->kind());
+    s += 13;
+  }
+  if (uv) {
+    F::store_le(s, (*uv)[0]);
+    F::store_le(s + 8, (*uv)[1]);
+    s += 16;
+  }
+  return s;
+}
+
+char* store_ply_triangle(char* s, const Triangle& tri) {
+  using F = detail::MeshOutputFile;
+  s[0] = 3;
+  F::store_le(s + 1, tri[0]);
+  F::store_le(s + 5, tri[1]);
+  F::store_le(s + 9, tri[2]);
+  return s + 13;
+}
 
 void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& opt) {
   detail::validate_for_write(mesh, opt, path);
   detail::MeshOutputFile out(
       path, detail::MeshOutputFile::kDefaultCapacity, opt.progress_hook,
       (opt.binary ? 40 : 96) * mesh.num_vertices() + 40 * mesh.num_triangles());
-  write_ply_header(out, mesh, opt);
+  out.write(ply_header(mesh.num_vertices(), mesh.num_triangles(), !opt.tags.empty(),
+                       !opt.uv.empty(), opt.binary));
   const std::size_t nv = mesh.num_vertices();
   const bool tags = !opt.tags.empty(), uv = !opt.uv.empty();
-  using F = detail::MeshOutputFile;
   if (opt.binary) {
     // Fixed-size records, formatted in parallel chunks and written in order (write_items):
     // the bytes of the serial loop, for any thread count.
-    const std::size_t rec = 24 + (tags ? 13 : 0) + (uv ? 16 : 0);
+    const std::size_t rec = ply_vertex_record_bytes(tags, uv);
     out.write_items(nv, rec, [&](std::size_t v, char* s) {
-      const Vec3& p = mesh.positions[v];
-      F::store_le(s, p[0]);
-      F::store_le(s + 8, p[1]);
-      F::store_le(s + 16, p[2]);
-      s += 24;
-      if (tags) {
-        const VertexTag& t = opt.tags[v];
-        F::store_le(s, t.i());
-        F::store_le(s + 4, t.j());
-        F::store_le(s + 8, t.k());
-        s[12] = static_cast<char>(t.kind());
-        s += 13;
-      }
-      if (uv) {
-        F::store_le(s, opt.uv[v][0]);
-        F::store_le(s + 8, opt.uv[v][1]);
-        s += 16;
-      }
-      return s;
+      return store_ply_vertex(s, mesh.positions[v], tags ? &opt.tags[v] : nullptr,
+                              uv ? &opt.uv[v] : nullptr);
     });
-    out.write_items(mesh.num_triangles(), 13, [&](std::size_t f, char* s) {
-      const Triangle& tri = mesh.triangles[f];
-      s[0] = 3;
-      F::store_le(s + 1, tri[0]);
-      F::store_le(s + 5, tri[1]);
-      F::store_le(s + 9, tri[2]);
-      return s + 13;
+    out.write_items(mesh.num_triangles(), kPlyTriangleRecordBytes, [&](std::size_t f, char* s) {
+      return store_ply_triangle(s, mesh.triangles[f]);
     });
   } else {
     constexpr std::size_t kLine = 5 * 32 + 4 * 12 + 8;

@@ -18,6 +18,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "isoparam/error.hpp"
@@ -277,8 +278,10 @@ void fill_histogram(Histogram& h, double lo, double hi, std::span<const std::uin
   h.above = counts[bins + 1];
 }
 
+// reduce: null for a whole mesh; else the sums over the parts (quality.hpp).
 template <bool Full>
-QualityReport evaluate(const TriMesh& mesh, std::span<const Vec2> uv, const QualityOptions& opt) {
+QualityReport evaluate(const TriMesh& mesh, std::span<const Vec2> uv, const QualityOptions& opt,
+                       const QualityReduce* reduce = nullptr) {
   opt.validate();
   Progress mon(opt.progress_hook);
   mon.report("quality", 0.0);
@@ -286,7 +289,23 @@ QualityReport evaluate(const TriMesh& mesh, std::span<const Vec2> uv, const Qual
   const std::size_t n = mesh.triangles.size();
   QualityReport rep;
   rep.triangles = n;
-  pass1(mesh);
+  if (!reduce) {
+    pass1(mesh);
+  } else {  // every part learns whether any part's triangles are invalid, before the sums
+    std::optional<InvalidInput> mine;
+    try {
+      pass1(mesh);
+    } catch (const InvalidInput& e) {
+      mine = e;
+    }
+    std::uint64_t c[2] = {mine ? 1u : 0u, n};
+    (*reduce)(c, {}, {});
+    if (mine) throw *mine;
+    if (c[0])
+      throw InvalidInput("quality: a triangle of another part of the mesh has a vertex index "
+                         "out of range or a non-finite vertex position");
+    rep.triangles = c[1];
+  }
   const Thresholds th{opt.degenerate_relative_area};
 
   // Pass 2.
@@ -345,10 +364,26 @@ QualityReport evaluate(const TriMesh& mesh, std::span<const Vec2> uv, const Qual
     rep.degenerate_triangles.insert(rep.degenerate_triangles.end(), p.degenerate.begin(),
                                     p.degenerate.end());
   }
+  std::uint64_t degenerate = rep.degenerate_triangles.size();
+  if (reduce) {
+    std::vector<std::uint64_t> c = {t2.valid, t2.pos,       t2.neg,    t2.deg_uv,
+                                    t2.deg_3d, t2.nonfinite, degenerate};
+    c.insert(c.end(), t2.hist.begin(), t2.hist.end());
+    double sums[7] = {t2.signed_uv,    t2.s_uv,        t2.s_a3,        t2.conformal_sum,
+                      t2.conformal_area, t2.angle_err_sum, t2.stretch_area};
+    double maxima[3] = {t2.conformal_max, t2.angle_err_max, t2.gamma_max};
+    (*reduce)(c, sums, maxima);
+    t2.valid = c[0], t2.pos = c[1], t2.neg = c[2], t2.deg_uv = c[3], t2.deg_3d = c[4];
+    t2.nonfinite = c[5], degenerate = c[6];
+    std::copy(c.begin() + 7, c.end(), t2.hist.begin());
+    t2.signed_uv = sums[0], t2.s_uv = sums[1], t2.s_a3 = sums[2], t2.conformal_sum = sums[3];
+    t2.conformal_area = sums[4], t2.angle_err_sum = sums[5], t2.stretch_area = sums[6];
+    t2.conformal_max = maxima[0], t2.angle_err_max = maxima[1], t2.gamma_max = maxima[2];
+  }
   rep.valid = t2.valid;
   rep.orientation = majority(t2.pos, t2.neg, t2.signed_uv);
   rep.flipped = rep.orientation > 0 ? t2.neg : t2.pos;
-  rep.degenerate = rep.degenerate_triangles.size();
+  rep.degenerate = degenerate;
   rep.degenerate_uv = t2.deg_uv;
   rep.degenerate_3d = t2.deg_3d;
   rep.nonfinite = t2.nonfinite;
@@ -381,6 +416,11 @@ QualityReport evaluate(const TriMesh& mesh, std::span<const Vec2> uv, const Qual
       t3.sq_area += p.sq_area;
       for (std::size_t b = 0; b < p.hist.size(); ++b) t3.hist[b] += p.hist[b];
       rep.flipped_triangles.insert(rep.flipped_triangles.end(), p.flipped.begin(), p.flipped.end());
+    }
+    if (reduce) {  // need3 is the same on every part (whole counts)
+      double sums[2] = {t3.abs_sum, t3.sq_area}, maxima[1] = {t3.abs_max};
+      (*reduce)(t3.hist, sums, maxima);
+      t3.abs_sum = sums[0], t3.sq_area = sums[1], t3.abs_max = maxima[0];
     }
   }
 
@@ -431,6 +471,12 @@ nlohmann::ordered_json histogram_json(const Histogram& h) {
 QualityReport quality(const TriMesh& mesh, std::span<const Vec2> uv,
                       const QualityOptions& options) {
   return evaluate<true>(mesh, uv, options);
+}
+
+QualityReport quality(const TriMesh& mesh, std::span<const Vec2> uv,
+                      const QualityOptions& options, const QualityReduce& reduce) {
+  if (!reduce) throw InvalidInput("quality: the reduction over the mesh's parts is empty");
+  return evaluate<true>(mesh, uv, options, &reduce);
 }
 
 OrientationReport classify_orientation(const TriMesh& mesh, std::span<const Vec2> uv,

@@ -44,6 +44,15 @@ if(TARGET isoparam_cli)
   set_tests_properties(distributed.cli_refuses_solver PROPERTIES
     ENVIRONMENT "${_mpi_env}" TIMEOUT 120 LABELS distributed PROCESSORS 2
     PASS_REGULAR_EXPRESSION "--solver is not supported distributed \\(the solve is hypre")
+  # The PLY written in place by every rank: a folder that is not there is one IoError, said
+  # once (rank 0), naming the output.
+  add_test(NAME distributed.cli_write_error_names_the_output
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
+            $<TARGET_FILE:isoparam_cli> flatten synthetic:example1 --brick 4
+            -o ${CMAKE_BINARY_DIR}/tests/tmp/no_such_folder/mpi_out.ply ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(distributed.cli_write_error_names_the_output PROPERTIES
+    ENVIRONMENT "${_mpi_env}" TIMEOUT 120 LABELS distributed PROCESSORS 2
+    PASS_REGULAR_EXPRESSION "isoparam: error: cannot create '[^']*no_such_folder/mpi_out.ply': No such file or directory; check that its folder exists")
   # --component reaches the distributed flatten (the library's message, in the CLI's terms).
   add_test(NAME distributed.cli_component_is_checked
     COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}

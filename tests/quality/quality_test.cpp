@@ -5,10 +5,15 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <barrier>
 #include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <span>
+#include <thread>
+#include <vector>
 
 #include "isoparam/error.hpp"
 
@@ -319,6 +324,77 @@ TEST(Quality, SameBitsForAnyThreadCount) {
     EXPECT_EQ(a.flipped_triangles, x->flipped_triangles);
   }
   EXPECT_GT(a.conformal_max, 1.01);  // a real map, not the identity
+}
+
+// quality() with a reduction: the parts of a mesh (three unequal runs of its triangles,
+// each on its own thread standing in for a process; the reduction sums the parts in part
+// order between two barriers) get the whole mesh's report: the same counts, histograms and
+// orientation, sums equal up to rounding, and each part's own flipped triangles.
+TEST(Quality, PartsWithAReductionGiveTheWholeReport) {
+  const Grid g = make_grid(60, 0.3);  // 7200 triangles
+  std::vector<Vec2> uv = g.plane_uv;
+  for (auto& p : uv) p = {p[0] + 0.2 * std::sin(p[1] * 0.3), p[1] + 0.1 * p[0] * p[0] / 60.0};
+  uv[20 * 61 + 20] = {22.5, 20.4};  // some flipped triangles
+  const QualityReport whole = quality(g.mesh, uv);
+  ASSERT_GT(whole.flipped, 0u);
+  constexpr int kParts = 3;
+  const std::size_t cut[kParts + 1] = {0, 1000, 4100, g.mesh.triangles.size()};
+  std::vector<TriMesh> parts(kParts);
+  for (int k = 0; k < kParts; ++k) {
+    parts[k].positions = g.mesh.positions;
+    parts[k].triangles.assign(g.mesh.triangles.begin() + static_cast<std::ptrdiff_t>(cut[k]),
+                              g.mesh.triangles.begin() + static_cast<std::ptrdiff_t>(cut[k + 1]));
+  }
+  std::barrier<> sync(kParts);
+  std::vector<std::uint64_t> counts[kParts];
+  std::vector<double> sums[kParts], maxima[kParts];
+  auto reduce_for = [&](int k) -> QualityReduce {
+    return [&, k](std::span<std::uint64_t> c, std::span<double> s, std::span<double> m) {
+      counts[k].assign(c.begin(), c.end());
+      sums[k].assign(s.begin(), s.end());
+      maxima[k].assign(m.begin(), m.end());
+      sync.arrive_and_wait();
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        c[i] = 0;
+        for (int q = 0; q < kParts; ++q) c[i] += counts[q][i];
+      }
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        s[i] = 0.0;
+        for (int q = 0; q < kParts; ++q) s[i] += sums[q][i];
+      }
+      for (std::size_t i = 0; i < m.size(); ++i)
+        for (int q = 0; q < kParts; ++q) m[i] = std::max(m[i], maxima[q][i]);
+      sync.arrive_and_wait();  // every part has read the others' before the next call
+    };
+  };
+  QualityReport r[kParts];
+  {
+    std::vector<std::jthread> threads;
+    for (int k = 0; k < kParts; ++k)
+      threads.emplace_back([&, k] { r[k] = quality(parts[k], uv, {}, reduce_for(k)); });
+  }
+  std::vector<std::uint32_t> flipped;
+  for (int k = 0; k < kParts; ++k) {
+    EXPECT_EQ(r[k].triangles, whole.triangles);
+    EXPECT_EQ(r[k].valid, whole.valid);
+    EXPECT_EQ(r[k].orientation, whole.orientation);
+    EXPECT_EQ(r[k].flipped, whole.flipped);
+    EXPECT_EQ(r[k].degenerate, whole.degenerate);
+    EXPECT_EQ(r[k].angle_histogram.counts, whole.angle_histogram.counts);
+    EXPECT_EQ(r[k].area_histogram.counts, whole.area_histogram.counts);
+    EXPECT_EQ(r[k].conformal_max, whole.conformal_max);
+    for (auto [p, q] : {std::pair{r[k].area_3d, whole.area_3d},
+                        {r[k].area_uv, whole.area_uv},
+                        {r[k].conformal_mean, whole.conformal_mean},
+                        {r[k].area_log_rms, whole.area_log_rms},
+                        {r[k].area_log_max, whole.area_log_max},  // against the whole's totals
+                        {r[k].stretch_l2, whole.stretch_l2}})
+      EXPECT_NEAR(p, q, 1e-12 * std::abs(q));
+    EXPECT_EQ(to_json(r[k]), to_json(r[0]));  // every part the same report
+    for (std::uint32_t t : r[k].flipped_triangles)
+      flipped.push_back(t + static_cast<std::uint32_t>(cut[k]));
+  }
+  EXPECT_EQ(flipped, whole.flipped_triangles);
 }
 
 TEST(Quality, JsonHasTheKeysAndRoundTrips) {

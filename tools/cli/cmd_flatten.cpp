@@ -191,9 +191,16 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
     check_extension(grid_path, {".obj", ".ply"}, "flatten: --resample-out");
   }
 
+  // Under mpirun a binary PLY without pictures or resampling is written by every rank at
+  // its offsets (write_ply_distributed); the other outputs need the whole surface on rank 0.
+  const bool in_place =
+      distributed && ext == ".ply" && a.svg.empty() && a.png.empty() && a.pdf.empty() && !grid_size;
+  std::uint64_t out_vertices = 0;
 #ifdef ISOPARAM_MPI
   std::vector<RankReport> rank_reports;
+  DistributedMesh part;
   FlattenResult res;
+  Stopwatch t_write;
   if (distributed) {
     // --max-bytes only chooses to stream the volume (each rank reads its slab from the
     // file); the stages' budgets and the progress hooks are one process's.
@@ -201,21 +208,34 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
     opt.progress = {};
     opt.mc.progress_hook = {};
     opt.param.progress_hook = {};
-    res = flatten_distributed(MPI_COMM_WORLD, *in.field, opt, &rank_reports);
+    res = flatten_distributed(MPI_COMM_WORLD, *in.field, opt, &rank_reports, 0,
+                              in_place ? &part : nullptr);
+    t_write = Stopwatch();
+    if (in_place) {
+      write_ply_distributed(MPI_COMM_WORLD, part, output);
+      out_vertices = part.global_vertices;
+      part.positions = {};  // the counts stay, for the report
+      part.tags = {};
+      part.uv = {};
+      part.triangles = {};
+    }
     if (mpi_rank() != 0) return res.solve.converged ? kExitOk : kExitFailure;
   } else {
     res = flatten(*in.field, opt);
   }
 #else
   const FlattenResult res = flatten(*in.field, opt);
+  const Stopwatch t_write;
 #endif
 
-  const Stopwatch t_write;
-  MeshWriteOptions w;
-  w.progress_hook = opt.progress;
-  w.uv = res.uv;
-  if (ext == ".ply") w.tags = res.surface.tags;
-  write_mesh(res.surface.mesh, output, w);
+  if (!in_place) {
+    MeshWriteOptions w;
+    w.progress_hook = opt.progress;
+    w.uv = res.uv;
+    if (ext == ".ply") w.tags = res.surface.tags;
+    write_mesh(res.surface.mesh, output, w);
+    out_vertices = res.surface.mesh.num_vertices();
+  }
 #if ISOPARAM_WITH_VIZ
   if (!a.svg.empty() || !a.png.empty() || !a.pdf.empty()) {
     const DomainLines lines = domain_lines(res.surface.mesh, res.surface.tags);
@@ -226,13 +246,7 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
 #endif
   std::string report = res.report_json();
 #ifdef ISOPARAM_MPI
-  if (distributed) {
-    auto j = nlohmann::ordered_json::parse(report);
-    j["extraction"]["ambiguous_faces"] = nullptr;  // not counted across ranks
-    j["distributed"] = {{"ranks", mpi_ranks()},
-                        {"per_rank", nlohmann::ordered_json::parse(ranks_json(rank_reports))}};
-    report = j.dump(2);
-  }
+  if (distributed) report = distributed_report_json(res, rank_reports, in_place ? &part : nullptr);
 #endif
   std::string resample_line;
   if (grid_size) {
@@ -278,7 +292,7 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
     << num(iso) << (a.iso ? "" : " (documented isovalue)") << "\n";
   o << "  surface   " << res.topology.vertices << " vertices, " << res.topology.triangles
     << " triangles, " << res.topology.components.size() << " component(s); flattened component "
-    << res.component << ": " << res.surface.mesh.num_vertices() << " vertices, "
+    << res.component << ": " << out_vertices << " vertices, "
     << res.boundary.size() << " on its boundary, " << res.unknowns << " unknowns\n";
   o << "  map       alpha " << num(a.alpha) << ", boundary " << a.boundary << ", solver "
     << s.solver << ": " << s.iterations << " iterations, relative residual "

@@ -96,7 +96,45 @@ struct RankReport {
   double total = 0;
   std::uint64_t owned_vertices = 0, ghost_vertices = 0, unknowns = 0;
   std::uint64_t bytes_sent = 0;  ///< ghost exchanges, the boundary's gather, the output's
+  /// The rank's peak resident memory (getrusage's maximum) at the end of the flatten.
+  std::uint64_t peak_resident_bytes = 0;
 };
+
+/// One rank's part of a distributed flatten's surface, kept where it was made instead of
+/// gathered: the rank's owned vertices (global ids vertex_offset, vertex_offset + 1, ...)
+/// with their tags and uv, and its owned triangles (global vertex ids; global ids
+/// triangle_offset, ...), in the one-process order. The parts of ranks 0, 1, ... one after
+/// the other are the gathered surface.
+struct DistributedMesh {
+  std::uint64_t vertex_offset = 0, triangle_offset = 0;
+  std::uint64_t global_vertices = 0, global_triangles = 0;
+  std::uint64_t global_cell_vertices = 0;  ///< vertices inside cells, all ranks
+  MeshArray<Vec3> positions;
+  MeshArray<VertexTag> tags;
+  std::vector<Vec2> uv;
+  MeshArray<Triangle> triangles;
+};
+
+/// What write_ply_distributed writes.
+struct DistributedWriteOptions {
+  bool tags = true;  ///< the i, j, k, kind properties
+  bool uv = true;    ///< the u, v properties
+  /// Bytes a rank encodes and writes at a time (every rank writes in the same number of
+  /// collective rounds); at least one record.
+  std::size_t buffer_bytes = std::size_t{16} << 20;
+};
+
+/// Writes the ranks' parts as one binary PLY, the bytes write_ply writes for the gathered
+/// mesh (collective): rank `root` writes the header from the global counts, every rank its
+/// vertex and triangle records at their offsets with MPI-IO (MPI_File_write_at_all), so no
+/// rank holds more than its part and one buffer. Whole or not at all: the file is a
+/// temporary beside `path` (made by `root`), renamed over `path` by `root` only when every
+/// rank wrote its part; any rank's failure throws IoError on every rank (the lowest failing
+/// rank's message), removes the temporary and leaves an older file at `path` as it was.
+/// Throws InvalidInput (before creating anything) for parts whose arrays disagree, a
+/// non-finite position or uv, or more vertices than PLY's uint indices hold.
+void write_ply_distributed(MPI_Comm comm, const DistributedMesh& part, const std::string& path,
+                           const DistributedWriteOptions& options = {}, int root = 0);
 
 /// flatten() over the ranks of `comm` (collective). Supported: FlattenOptions::iso, crop,
 /// mc.edge_clamp and mc.brick, param.alpha, boundary, square_corners, tolerance and
@@ -107,11 +145,25 @@ struct RankReport {
 /// result (the component's surface, uv and boundary; the whole extraction's topology, as
 /// flatten() gives it, without component_of_vertex when there are several components;
 /// solve, quality, timings: its own), the others only the solve report; `ranks` (if given) gets every rank's RankReport on root.
+/// The quality, and the chosen component's area and box, are sums and extremes over the
+/// ranks' triangles (quality() with a QualityReduce), on every rank.
+/// With `local` given nothing is gathered: every rank gets its part of the surface there
+/// (for write_ply_distributed), and root's result has no surface arrays, uv or picture of
+/// it (surface.stats, lattice and iso, the boundary loop's ids and the rest as above).
 FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
                                   const FlattenOptions& options,
-                                  std::vector<RankReport>* ranks = nullptr, int root = 0);
+                                  std::vector<RankReport>* ranks = nullptr, int root = 0,
+                                  DistributedMesh* local = nullptr);
 
 /// The ranks' reports as JSON (an array of objects with the fields above).
 std::string ranks_json(const std::vector<RankReport>& ranks);
+
+/// The report of a distributed flatten (on root): FlattenResult::report_json() with
+/// extraction.ambiguous_faces null (not counted across ranks), a key `distributed {ranks,
+/// per_rank: ranks_json}`, and, when the surface stayed on the ranks (`local` given to
+/// flatten_distributed: pass it here too), the `mesh` counts from the global ones.
+std::string distributed_report_json(const FlattenResult& result,
+                                    const std::vector<RankReport>& ranks,
+                                    const DistributedMesh* local = nullptr);
 
 }  // namespace isoparam

@@ -10,6 +10,8 @@
 // OBJ as written: "v x y z" lines, then one "vt u v" per vertex when uv is given, then
 // "f a/a b/b c/c" (with uv) or "f a b c", 1-based.
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -39,6 +41,22 @@ struct MeshWriteOptions {
 void write_mesh(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& = {});
 void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& = {});
 void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOptions& = {});
+
+/// The binary PLY of write_ply in pieces, for writers that place the parts of one mesh at
+/// their offsets in the file (the distributed writer): write_ply writes exactly the header
+/// for the whole mesh's counts, then one vertex record per vertex, then one triangle record
+/// per triangle (fixed sizes, little endian).
+std::string ply_header(std::uint64_t vertices, std::uint64_t triangles, bool tags, bool uv,
+                       bool binary = true);
+constexpr std::size_t ply_vertex_record_bytes(bool tags, bool uv) {
+  return 24 + (tags ? 13 : 0) + (uv ? 16 : 0);
+}
+constexpr std::size_t kPlyTriangleRecordBytes = 13;
+/// Stores one binary vertex record (x, y, z [, i, j, k, kind] [, u, v]) at s; returns its
+/// end. tag and uv: null when the file has no such properties.
+char* store_ply_vertex(char* s, const Vec3& position, const VertexTag* tag, const Vec2* uv);
+/// Stores one binary triangle record (3, a, b, c) at s; returns its end.
+char* store_ply_triangle(char* s, const Triangle& triangle);
 
 /// What read_mesh returns.
 struct MeshWithUv {

@@ -29,6 +29,7 @@
 // Computed in parallel over fixed blocks of triangles whose partial sums are added in block
 // order: the report is bit-identical for any number of threads.
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -96,6 +97,22 @@ struct QualityReport {
 /// triangle has a vertex index out of range.
 QualityReport quality(const TriMesh& mesh, std::span<const Vec2> uv,
                       const QualityOptions& options = {});
+
+/// Sums and maxima over the parts of a mesh held by different processes (the distributed
+/// flatten's ranks, lib/distributed): adds `counts` and `sums` and takes the elementwise
+/// maxima of `maxima` over all parts, in place, on every part. quality() calls it the same
+/// number of times with the same sizes on every part.
+using QualityReduce = std::function<void(std::span<std::uint64_t> counts,
+                                         std::span<double> sums, std::span<double> maxima)>;
+
+/// quality() of a mesh split into parts: each part passes its own triangles (with the
+/// vertices they use, and their uv) and the same `reduce`, and every part gets the whole
+/// mesh's report (the orientation by the whole majority, the area distortion against the
+/// whole totals), its sums added part by part in the reduction's order (so equal to the
+/// one-piece report up to rounding); flipped_triangles and degenerate_triangles are this
+/// part's triangle indices. An invalid triangle on any part throws InvalidInput on all.
+QualityReport quality(const TriMesh& mesh, std::span<const Vec2> uv,
+                      const QualityOptions& options, const QualityReduce& reduce);
 
 /// The orientation, flipped and degenerate triangles alone (as in quality(), cheaper).
 struct OrientationReport {
