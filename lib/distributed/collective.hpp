@@ -11,9 +11,12 @@
 #include <exception>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "isoparam/error.hpp"
+#include "isoparam/progress.hpp"
 
 namespace isoparam::detail {
 
@@ -64,6 +67,50 @@ void collectively(MPI_Comm comm, F&& f) {
   MPI_Bcast(msg.data(), len, MPI_CHAR, first, comm);
   throw_kind(static_cast<ErrorKind>(k), msg);
 }
+
+/// The caller's progress hook (progress.hpp) on every rank, agreed: stop_agreed() polls
+/// this rank's hook and learns, in one allreduce, whether any rank's hook has asked to stop
+/// (returned false or threw), so every rank stops at the same point and none is left in a
+/// collective. Without a hook nothing is polled or exchanged: the hook is given on every
+/// rank or on none (the options are the same on all).
+class CollectiveCancel {
+ public:
+  CollectiveCancel(MPI_Comm comm, ProgressHook hook) : comm_(comm), hook_(std::move(hook)) {}
+  bool active() const { return static_cast<bool>(hook_); }
+  /// Collective (when active): whether any rank's hook has asked to stop, by now.
+  bool stop_agreed(std::string_view stage, double fraction) {
+    if (!hook_) return false;
+    if (!asked_) {
+      try {
+        asked_ = !hook_(stage, fraction);
+      } catch (...) {
+        asked_ = true;
+      }
+    }
+    int rank = 0;
+    MPI_Comm_rank(comm_, &rank);
+    int mine = asked_ ? rank : INT_MAX, first = INT_MAX;
+    MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm_);
+    if (first == INT_MAX) return false;
+    first_ = first;
+    return true;
+  }
+  /// Collective (when active): throws Cancelled on every rank if stop_agreed().
+  void check(std::string_view stage, double fraction) {
+    if (stop_agreed(stage, fraction)) throw_cancelled(stage);
+  }
+  [[noreturn]] void throw_cancelled(std::string_view stage) const {
+    throw Cancelled("cancelled during " + std::string(stage) + " (rank " +
+                    std::to_string(first_) + "'s progress hook asked to stop; every rank " +
+                    "stopped there)");
+  }
+
+ private:
+  MPI_Comm comm_;
+  ProgressHook hook_;
+  bool asked_ = false;
+  int first_ = -1;
+};
 
 inline int comm_rank(MPI_Comm comm) {
   int r = 0;

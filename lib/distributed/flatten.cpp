@@ -153,6 +153,29 @@ void check_hypre(HYPRE_Int err, const char* what) {
   HYPRE_ClearAllErrors();
 }
 
+// GMRES's preconditioner when the caller gave a hook: BoomerAMG, unless the ranks agree
+// (one allreduce per call, next to GMRES's own reductions) that a hook asked to stop;
+// from then on it returns zero, so the rest of the GMRES cycle is matrix products only.
+struct AmgHook {
+  HYPRE_Solver amg;
+  detail::CollectiveCancel* cancel;
+  bool stopped = false;
+  double fraction = 0.0;
+};
+
+HYPRE_Int amg_or_stop(HYPRE_Solver s, HYPRE_ParCSRMatrix A, HYPRE_ParVector b,
+                      HYPRE_ParVector x) {
+  AmgHook& h = *reinterpret_cast<AmgHook*>(s);
+  if (!h.stopped) h.stopped = h.cancel->stop_agreed("solve", h.fraction);
+  if (h.stopped) return HYPRE_ParVectorSetConstantValues(x, 0.0);
+  return HYPRE_BoomerAMGSolve(h.amg, A, b, x);
+}
+
+HYPRE_Int amg_setup(HYPRE_Solver s, HYPRE_ParCSRMatrix A, HYPRE_ParVector b,
+                    HYPRE_ParVector x) {
+  return HYPRE_BoomerAMGSetup(reinterpret_cast<AmgHook*>(s)->amg, A, b, x);
+}
+
 }  // namespace
 
 FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
@@ -175,12 +198,18 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     if (po.solver != SolverKind::Auto)
       throw InvalidInput("flatten (distributed): the solve is hypre's BoomerAMG inside GMRES; "
                          "leave ParamOptions::solver at auto (got " + to_string(po.solver) + ")");
-    if (options.progress || options.mc.progress || options.mc.progress_hook || po.progress ||
-        po.progress_hook || options.quality.progress_hook)
-      throw InvalidInput(std::string("flatten (distributed): progress hooks ") + no +
-                         "; leave them unset");
+    if (options.mc.progress || options.mc.progress_hook || po.progress || po.progress_hook ||
+        options.quality.progress_hook)
+      throw InvalidInput(std::string("flatten (distributed): the stages' progress hooks ") + no +
+                         "; set FlattenOptions::progress, which every rank polls at the same "
+                         "points");
     region = crop_region(options.crop, field.lattice(), "flatten", field.describe());
   });
+
+  // Cancellation: every rank polls the hook at the same points (between the phases, and
+  // at every GMRES iteration through the preconditioner) and they agree.
+  detail::CollectiveCancel cancel(comm, options.progress);
+  cancel.check("extract", 0.0);
 
   // Extract.
   Clock::time_point t0 = Clock::now();
@@ -188,6 +217,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   mc.region = region;
   DistributedSurface ds = extract_distributed(comm, field, options.iso, mc);
   me.extract = seconds_since(t0);
+  cancel.check("extract", 1.0);
   if (ds.global_triangles == 0)
     throw InvalidInput("flatten: the surface at iso " + format_double(options.iso) +
                        " is empty: no lattice edge of " + field.describe() +
@@ -474,6 +504,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     if (rank == root) loop_ids = summed;
   }
   me.topology = seconds_since(t0);
+  cancel.check("topology", 1.0);
 
   // The boundary map on the root, broadcast.
   t0 = Clock::now();
@@ -506,6 +537,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   centre[0] /= static_cast<double>(loop_uv.size());
   centre[1] /= static_cast<double>(loop_uv.size());
   me.boundary = seconds_since(t0);
+  cancel.check("boundary", 1.0);
 
   // The network and the rows of (6) this rank owns.
   t0 = Clock::now();
@@ -606,6 +638,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     throw InvalidInput(m.str());
   }
   me.assemble = seconds_since(t0);
+  cancel.check("assemble", 1.0);
 
   // Solve with hypre.
   t0 = Clock::now();
@@ -678,15 +711,42 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     HYPRE_ParCSRGMRESSetMaxIter(gmres, max_it);
     HYPRE_ParCSRGMRESSetPrintLevel(gmres, 0);
     HYPRE_ParCSRGMRESSetLogging(gmres, 1);
-    HYPRE_ParCSRGMRESSetPrecond(gmres, HYPRE_BoomerAMGSolve, HYPRE_BoomerAMGSetup, amg);
+    // With a hook, BoomerAMG is called through amg_or_stop (every rank agrees at every
+    // preconditioner call whether to stop) and GMRES runs in calls of one restart cycle
+    // (30 iterations, from the last x: the restart GMRES(30) makes anyway), so a stop ends
+    // the solve within one cycle of cheap iterations.
+    AmgHook hook{.amg = amg, .cancel = &cancel};
+    if (cancel.active())
+      HYPRE_ParCSRGMRESSetPrecond(gmres, amg_or_stop, amg_setup,
+                                  reinterpret_cast<HYPRE_Solver>(&hook));
+    else
+      HYPRE_ParCSRGMRESSetPrecond(gmres, HYPRE_BoomerAMGSolve, HYPRE_BoomerAMGSetup, amg);
     const Clock::time_point ts = Clock::now();
     check_hypre(HYPRE_ParCSRGMRESSetup(gmres, pa, pb[0], px[0]), "GMRES setup");
     setup_seconds = seconds_since(ts);
-    for (int c = 0; c < 2; ++c) {
-      check_hypre(HYPRE_ParCSRGMRESSolve(gmres, pa, pb[c], px[c]), "GMRES solve");
-      HYPRE_Int n_it = 0;
-      HYPRE_ParCSRGMRESGetNumIterations(gmres, &n_it);
-      its[c] = static_cast<int>(n_it);
+    hook.stopped = cancel.stop_agreed("solver_setup", 1.0);
+    const int cycle = cancel.active() ? 30 : max_it;
+    for (int c = 0; c < 2 && !hook.stopped; ++c) {
+      hook.fraction = 0.5 * c;
+      int done = 0;
+      for (;;) {
+        const int run = std::min(cycle, max_it - done);
+        HYPRE_ParCSRGMRESSetMaxIter(gmres, run);
+        const HYPRE_Int err = HYPRE_ParCSRGMRESSolve(gmres, pa, pb[c], px[c]);
+        if (hook.stopped) {  // the stopped cycle's x is not used
+          HYPRE_ClearAllErrors();
+          break;
+        }
+        check_hypre(err, "GMRES solve");
+        HYPRE_Int n_it = 0;
+        HYPRE_Real rel = 0.0;
+        HYPRE_ParCSRGMRESGetNumIterations(gmres, &n_it);
+        HYPRE_ParCSRGMRESGetFinalRelativeResidualNorm(gmres, &rel);
+        done += static_cast<int>(n_it);
+        if (n_it < run || rel <= po.tolerance || done >= max_it) break;
+      }
+      its[c] = done;
+      if (hook.stopped) break;
       std::vector<HYPRE_Real> val(rows.size());
       if (!rows.empty())
         HYPRE_IJVectorGetValues(xv[c], static_cast<HYPRE_Int>(rows.size()), row_ids.data(), val.data());
@@ -699,7 +759,9 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
       HYPRE_IJVectorDestroy(xv[c]);
     }
     HYPRE_IJMatrixDestroy(A);
+    if (hook.stopped) cancel.throw_cancelled("solve");
   }
+  cancel.check("quality", 0.0);
 
   // uv of every local vertex: unknowns, the loop, the ghosts from their owners; then the
   // residual of (6) over all rows, and the cell vertices as means of their neighbours.

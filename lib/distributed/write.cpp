@@ -38,6 +38,8 @@ void write_ply_distributed(MPI_Comm comm, const DistributedMesh& part, const std
   const int rank = comm_rank(comm);
   const std::size_t nv = part.positions.size(), nt = part.triangles.size();
   const std::size_t vrec = ply_vertex_record_bytes(opt.tags, opt.uv);
+  detail::CollectiveCancel cancel(comm, opt.progress_hook);
+  cancel.check("write", 0.0);
   std::optional<AtomicFile> file;  // on the root: the temporary, removed unless committed
   std::vector<char> temp_name;
   collectively(comm, [&] {
@@ -139,6 +141,7 @@ void write_ply_distributed(MPI_Comm comm, const DistributedMesh& part, const std
                     failure + "; check the free space (the file under that name was left as "
                     "it was)");
   });
+  cancel.check("write", 1.0);
   collectively(comm, [&] {
     if (rank != root) return;
     // Every byte is there: the size the counts give (a second check of the writes).

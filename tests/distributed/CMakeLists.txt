@@ -3,6 +3,7 @@
 # machine has fewer cores). Open MPI refuses root without the two ALLOW variables and, in
 # containers, needs the shared-memory transport without its single-copy mechanism.
 file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(FILTER _srcs EXCLUDE REGEX "mpirun_signal_test\\.cpp$")  # its own program, below
 add_executable(distributed_tests ${_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_main.cpp)
 target_link_libraries(distributed_tests PRIVATE isoparam::isoparam isoparam_testing
   GTest::gtest GTest::gmock isoparam_warnings MPI::MPI_CXX nlohmann_json::nlohmann_json TBB::tbb)
@@ -53,6 +54,17 @@ if(TARGET isoparam_cli)
   set_tests_properties(distributed.cli_write_error_names_the_output PROPERTIES
     ENVIRONMENT "${_mpi_env}" TIMEOUT 120 LABELS distributed PROCESSORS 2
     PASS_REGULAR_EXPRESSION "isoparam: error: cannot create '[^']*no_such_folder/mpi_out.ply': No such file or directory; check that its folder exists")
+  # SIGINT / SIGTERM to mpirun, or SIGTERM to one rank, stop every rank (a program without
+  # MPI that runs mpiexec and signals it).
+  add_executable(mpirun_signal_tests ${CMAKE_CURRENT_SOURCE_DIR}/mpirun_signal_test.cpp)
+  target_link_libraries(mpirun_signal_tests PRIVATE isoparam_testing GTest::gtest_main
+    isoparam_warnings)
+  target_compile_definitions(mpirun_signal_tests PRIVATE
+    ISOPARAM_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  add_dependencies(mpirun_signal_tests isoparam_cli)
+  add_test(NAME distributed.cli_signals_stop_every_rank COMMAND mpirun_signal_tests)
+  set_tests_properties(distributed.cli_signals_stop_every_rank PROPERTIES
+    ENVIRONMENT "${_mpi_env}" TIMEOUT 300 LABELS distributed PROCESSORS 2)
   # --component reaches the distributed flatten (the library's message, in the CLI's terms).
   add_test(NAME distributed.cli_component_is_checked
     COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}

@@ -21,6 +21,6 @@ if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCH
 start=$(date +%s)
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DISOPARAM_WERROR=ON \
   -DISOPARAM_MPI=ON -DISOPARAM_BUILD_BENCH=OFF -DISOPARAM_BUILD_PYTHON=OFF "${launcher[@]}"
-cmake --build "$dir" -j"$jobs" --target isoparam_cli distributed_tests
+cmake --build "$dir" -j"$jobs" --target isoparam_cli distributed_tests mpirun_signal_tests
 ctest --test-dir "$dir" -j"$jobs" --output-on-failure -L distributed
 echo "mpi: configure, build and the distributed tests took $(( $(date +%s) - start )) s"

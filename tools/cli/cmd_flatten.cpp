@@ -203,16 +203,25 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
   Stopwatch t_write;
   if (distributed) {
     // --max-bytes only chooses to stream the volume (each rank reads its slab from the
-    // file); the stages' budgets and the progress hooks are one process's.
+    // file); the stages' budgets are one process's. The signal hook is polled by every
+    // rank at the same points (FlattenOptions::progress), the stages' own hooks are not.
     opt.max_bytes = 0;
-    opt.progress = {};
     opt.mc.progress_hook = {};
     opt.param.progress_hook = {};
-    res = flatten_distributed(MPI_COMM_WORLD, *in.field, opt, &rank_reports, 0,
-                              in_place ? &part : nullptr);
-    t_write = Stopwatch();
+    try {
+      res = flatten_distributed(MPI_COMM_WORLD, *in.field, opt, &rank_reports, 0,
+                                in_place ? &part : nullptr);
+      t_write = Stopwatch();
+      if (in_place) {
+        DistributedWriteOptions wo;
+        wo.progress_hook = opt.progress;
+        write_ply_distributed(MPI_COMM_WORLD, part, output, wo);
+      }
+    } catch (const Cancelled&) {
+      adopt_job_signal();  // every rank exits with the signal some rank received
+      throw;
+    }
     if (in_place) {
-      write_ply_distributed(MPI_COMM_WORLD, part, output);
       out_vertices = part.global_vertices;
       part.positions = {};  // the counts stay, for the report
       part.tags = {};

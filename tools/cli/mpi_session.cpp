@@ -1,5 +1,7 @@
 #include "mpi_session.hpp"
 
+#include "signals.hpp"
+
 #include <cstdlib>
 #include <initializer_list>
 
@@ -39,6 +41,15 @@ MpiSession::MpiSession(int& argc, char**& argv) {
 MpiSession::~MpiSession() {
 #ifdef ISOPARAM_MPI
   if (g_started) MPI_Finalize();
+#endif
+}
+
+void adopt_job_signal() {
+#ifdef ISOPARAM_MPI
+  if (!g_started) return;
+  int mine = received_signal(), job = 0;
+  MPI_Allreduce(&mine, &job, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  if (job != 0) note_signal(job);
 #endif
 }
 

@@ -20,5 +20,9 @@ int mpi_ranks();
 int mpi_rank();
 /// Whether MPI was started (an MPI build launched by mpirun, with any number of ranks).
 bool mpi_started();
+/// Collective over MPI_COMM_WORLD, when every rank stops with Cancelled: the signal some
+/// rank received (the largest number) becomes this rank's received_signal() too, so every
+/// rank exits with the interrupted status even where the signal itself did not arrive.
+void adopt_job_signal();
 
 }  // namespace isoparam::cli

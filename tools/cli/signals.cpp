@@ -30,6 +30,11 @@ void install_signal_handlers() {
 
 int received_signal() { return g_signal.load(); }
 
+void note_signal(int sig) {
+  int none = 0;
+  g_signal.compare_exchange_strong(none, sig);
+}
+
 ProgressHook cancel_on_signal() {
   return [](std::string_view, double) { return g_signal.load(std::memory_order_relaxed) == 0; };
 }

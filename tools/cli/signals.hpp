@@ -13,6 +13,8 @@ namespace isoparam::cli {
 void install_signal_handlers();
 /// The signal received (SIGINT, SIGTERM), or 0.
 int received_signal();
+/// Records `sig` as received unless one was (another rank's signal, under mpirun).
+void note_signal(int sig);
 /// A progress hook that asks to stop once a signal was received.
 ProgressHook cancel_on_signal();
 /// "SIGINT", "SIGTERM".

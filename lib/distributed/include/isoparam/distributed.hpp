@@ -122,6 +122,10 @@ struct DistributedWriteOptions {
   /// Bytes a rank encodes and writes at a time (every rank writes in the same number of
   /// collective rounds); at least one record.
   std::size_t buffer_bytes = std::size_t{16} << 20;
+  /// Polled on every rank (stage "write") before the temporary is made and before it is
+  /// renamed, the ranks agreeing: a stop asked on any rank throws Cancelled on all, the
+  /// temporary removed and an older file left as it was. Given on every rank or on none.
+  ProgressHook progress_hook{};
 };
 
 /// Writes the ranks' parts as one binary PLY, the bytes write_ply writes for the gathered
