@@ -265,10 +265,30 @@ struct KrylovWorkspace {
   RawPairs r, rhat, p, v, y, t;  // s shares r, z = M s shares y; rhat after a restart
 };
 
+/// A right side formed where it is read: value k (pair k / 2, column k % 2) is
+/// v[k] * (f1[k / 2] * f2[k / 2]) (f2 null: v[k] * f1[k / 2]), the bits of an array that held
+/// those products (a row-scaled system's S b), without the array: 16 B per unknown.
+struct ScaledPairs {
+  const double* v;
+  const double* f1;
+  const double* f2;  // may be null
+  double operator[](std::int64_t k) const {
+    const std::int64_t i = k >> 1;
+    const double s = f2 ? f1[i] * f2[i] : f1[i];
+    return v[k] * s;
+  }
+};
+
 /// `measure` (may be null: 1): per-unknown weights of the stopping measure,
 /// ||W (B - AX)||_F / ||W B||_F; a row-scaled system passes the inverse scale, so it stops
 /// on the unscaled system's relative residual.
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                            std::int64_t max_iterations, double max_seconds, const Amg* precond,
+                            const std::function<bool(std::int64_t, double)>& progress = {},
+                            const double* measure = nullptr, KrylovWorkspace* workspace = nullptr);
+/// The same on a right side formed where it is read (the same iterates as on the array of
+/// its values).
+KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const ScaledPairs& b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
                             const std::function<bool(std::int64_t, double)>& progress = {},
                             const double* measure = nullptr, KrylovWorkspace* workspace = nullptr);

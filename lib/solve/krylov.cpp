@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <type_traits>
 
 #include "amg.hpp"
 #include "amg_kernels.hpp"
@@ -20,9 +21,50 @@ using namespace amg_kernels;
 // Shared by the Krylov methods and the stationary iteration.
 namespace {
 
+// ||W b||^2 of both columns: norms2_pairs's sums, of an array or of a ScaledPairs (the
+// same products, so the same bits as on the array of its values).
+template <class B>
+std::array<double, 2> norms2_of(const B& b, std::int64_t n, const double* w) {
+  if constexpr (std::is_pointer_v<B>) {
+    return norms2_pairs(b, n, w);
+  } else {
+    return block_sums(n, [&](std::int64_t i) {
+      const double u = w ? w[i] * b[2 * i] : b[2 * i];
+      const double v = w ? w[i] * b[2 * i + 1] : b[2 * i + 1];
+      return std::array<double, 2>{u * u, v * v};
+    });
+  }
+}
+
+// r = b - A x: residual_pairs, of an array or of a ScaledPairs.
+template <class B>
+void residual_of(const SparseRowMatrix& a, const B& b, const double* x, double* r) {
+  if constexpr (std::is_pointer_v<B>) {
+    residual_pairs(a, b, x, r);
+  } else {
+    const int* ptr = a.outerIndexPtr();
+    const int* col = a.innerIndexPtr();
+    with_values(a, [&](const auto& val) {
+      parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
+        for (std::int64_t i = r0; i < r1; ++i) {
+          double su = b[2 * i], sv = b[2 * i + 1];
+          for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+            const double w = val(i, q);
+            su -= w * x[2 * col[q]];
+            sv -= w * x[2 * col[q] + 1];
+          }
+          r[2 * i] = su;
+          r[2 * i + 1] = sv;
+        }
+      });
+    });
+  }
+}
+
 // ||W b||_F; for a zero right side x = 0 is the solution and rep says converged.
-double rhs_norm(const double* b, double* x, std::int64_t n, const double* measure, KrylovReport& rep) {
-  const auto bn = norms2_pairs(b, n, measure);
+template <class B>
+double rhs_norm(const B& b, double* x, std::int64_t n, const double* measure, KrylovReport& rep) {
+  const auto bn = norms2_of(b, n, measure);
   const double bnorm = std::sqrt(bn[0] + bn[1]);
   if (bnorm == 0.0) {
     std::fill(x, x + 2 * n, 0.0);
@@ -51,10 +93,13 @@ bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_itera
 
 }  // namespace
 
-KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
-                            std::int64_t max_iterations, double max_seconds, const Amg* precond,
-                            const std::function<bool(std::int64_t, double)>& progress,
-                            const double* measure, KrylovWorkspace* workspace) {
+namespace {
+// BiCGSTAB on b, an array or a ScaledPairs (bicgstab_pairs's two forms).
+template <class B>
+KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
+                         std::int64_t max_iterations, double max_seconds, const Amg* precond,
+                         const std::function<bool(std::int64_t, double)>& progress,
+                         const double* measure, KrylovWorkspace* workspace) {
   const auto t0 = Clock::now();
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
@@ -97,11 +142,19 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;
   work();
-  residual_pairs(a, b, x, r.data());
+  residual_of(a, b, x, r.data());
   // The shadow residual: b itself, not r0 = b - A x0 (any vector not orthogonal to r0 will
   // do; from x0 = 0 they are the same bits), so it has no vector of its own (16 B per
-  // unknown) until a restart makes it the residual of then.
-  const double* rh = b;
+  // unknown) until a restart makes it the residual of then (rh: null while it is b).
+  const double* rh = nullptr;
+  if constexpr (std::is_pointer_v<B>) rh = b;
+  auto shadow = [&](std::int64_t k) { return rh ? rh[k] : b[k]; };
+  auto shadow_dots = [&](const RawPairs& q) {
+    const double* qp = q.data();
+    return block_sums(n, [&](std::int64_t i) {
+      return std::array<double, 2>{shadow(2 * i) * qp[2 * i], shadow(2 * i + 1) * qp[2 * i + 1]};
+    });
+  };
   auto set_shadow = [&] {
     if (ws.rhat.size() != sz) ws.rhat.resize(sz);
     copy(r, ws.rhat);
@@ -123,7 +176,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
   };
   work();
   // rhat . r for the next iteration, computed with the update of r (fused_block_sums).
-  std::array<double, 2> rho_next = dots_pairs(rh, r.data(), n);
+  std::array<double, 2> rho_next = shadow_dots(r);
   rep.status = "max_iterations";
   while (rel > tol) {
     if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
@@ -145,7 +198,7 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
       rho = {1.0, 1.0};
       alpha = {1.0, 1.0};
       omega = {1.0, 1.0};
-      rho_next = dots_pairs(rh, r.data(), n);
+      rho_next = shadow_dots(r);
       if (rho_next[0] + rho_next[1] == 0.0) {
         rep.status = "breakdown";
         break;
@@ -170,7 +223,9 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
     double* vp = v.data();
     const auto rv = fused_block_sums<2>(
         n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, y.data(), vp, i0, i1); },
-        [&](std::int64_t i) { return std::array<double, 2>{rh[2 * i] * vp[2 * i], rh[2 * i + 1] * vp[2 * i + 1]}; });
+        [&](std::int64_t i) {
+          return std::array<double, 2>{shadow(2 * i) * vp[2 * i], shadow(2 * i + 1) * vp[2 * i + 1]};
+        });
     for (int c = 0; c < 2; ++c) alpha[c] = rv[c] != 0.0 ? rho[c] / rv[c] : 0.0;
     work();
     double* sp = r.data();  // s, in place of r
@@ -211,7 +266,8 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
         [&](std::int64_t i) {
           const double w = measure ? measure[i] : 1.0;
           const double u = w * rp[2 * i], vv = w * rp[2 * i + 1];
-          return std::array<double, 4>{u * u, vv * vv, rh[2 * i] * rp[2 * i], rh[2 * i + 1] * rp[2 * i + 1]};
+          return std::array<double, 4>{u * u, vv * vv, shadow(2 * i) * rp[2 * i],
+                                       shadow(2 * i + 1) * rp[2 * i + 1]};
         });
     rho_next = {upd[2], upd[3]};
     ++rep.iterations;
@@ -219,11 +275,28 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x
     rep.history.push_back(rel);
   }
   // Report the true residual, not the recurrence's.
-  residual_pairs(a, b, x, r.data());
+  residual_of(a, b, x, r.data());
   rep.relative_residual = relres(r);
   rep.converged = rep.relative_residual <= tol;
   if (rep.converged) rep.status = "converged";
   return rep;
+}
+}  // namespace
+
+KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                            std::int64_t max_iterations, double max_seconds, const Amg* precond,
+                            const std::function<bool(std::int64_t, double)>& progress,
+                            const double* measure, KrylovWorkspace* workspace) {
+  return bicgstab_on(a, b, x, tol, max_iterations, max_seconds, precond, progress, measure,
+                     workspace);
+}
+
+KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const ScaledPairs& b, double* x, double tol,
+                            std::int64_t max_iterations, double max_seconds, const Amg* precond,
+                            const std::function<bool(std::int64_t, double)>& progress,
+                            const double* measure, KrylovWorkspace* workspace) {
+  return bicgstab_on(a, b, x, tol, max_iterations, max_seconds, precond, progress, measure,
+                     workspace);
 }
 
 KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,

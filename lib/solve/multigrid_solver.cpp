@@ -83,7 +83,13 @@ struct MultigridSolver::Impl {
   const double* f1 = nullptr;     // symmetric_scale (or ones)
   std::vector<double> balance;    // f2: the column balance's row factors (empty: off)
   std::vector<double> inv_scale;  // 1 / (f1 f2): the stopping measure's weights
-  detail::RawPairs b;             // the right side as pairs (written by solve())
+  // The right side as pairs, S b (written by solve()), for the K-cycle's GCR and the nested
+  // start only: BiCGSTAB reads (6)'s rhs times the rows' scale where it reads b
+  // (detail::ScaledPairs, the same bits; 16 B per unknown).
+  detail::RawPairs b;
+  bool holds_b() const {
+    return options.cycle == MultigridOptions::Cycle::K || options.nested;
+  }
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
   detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
   std::unique_ptr<detail::Amg> amg;
@@ -205,7 +211,7 @@ struct MultigridSolver::Impl {
     mark = seconds_since(t0);
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.
-    b.resize(2 * n);
+    if (holds_b()) b.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
       // (Not rhat: the shadow residual is b, a vector of its own only after a restart.)
       for (auto* v : {&krylov.r, &krylov.p, &krylov.v, &krylov.y, &krylov.t}) v->resize(2 * n);
@@ -262,7 +268,7 @@ double MultigridSolver::bytes_per_unknown() const {
   // GCR's kept directions; plus b as pairs.
   const double krylov_vectors =
       (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 5.0) +
-      1.0;
+      (impl_->holds_b() ? 1.0 : 0.0);
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
 }
@@ -300,32 +306,42 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   // (no copy of x in and out: 16 B per unknown).
   static_assert(sizeof(Vec2) == 2 * sizeof(double) && alignof(Vec2) == alignof(double));
   double* xp = reinterpret_cast<double*>(x.data());
-  // The right side as pairs, rows in parallel (each writes its own; the flag only ever
-  // goes from true to false).
-  std::atomic<bool> zero_start{true};
   const Impl& im = *impl_;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
-    bool zero = true;
-    for (std::size_t i = range.begin(); i < range.end(); ++i) {
-      const double s = im.scale(i);
-      b[2 * i] = sys.rhs[i][0] * s;
-      b[2 * i + 1] = sys.rhs[i][1] * s;
-      zero &= x[i][0] == 0.0 && x[i][1] == 0.0;
-    }
-    if (!zero) zero_start.store(false, std::memory_order_relaxed);
-  });
+  // The right side, S b: as pairs, rows in parallel, where the K-cycle or the nested start
+  // needs an array (the nested start also needs to know that x is zero: the flag only ever
+  // goes from true to false); BiCGSTAB otherwise forms it where it reads it.
+  std::atomic<bool> zero_start{true};
+  if (im.holds_b()) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+      bool zero = true;
+      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+        const double s = im.scale(i);
+        b[2 * i] = sys.rhs[i][0] * s;
+        b[2 * i + 1] = sys.rhs[i][1] * s;
+        zero &= x[i][0] == 0.0 && x[i][1] == 0.0;
+      }
+      if (!zero) zero_start.store(false, std::memory_order_relaxed);
+    });
+  }
   impl_->amg->work();
-  if (zero_start.load() && impl_->options.nested) impl_->amg->nested_start(b.data(), xp);
-  const detail::KrylovReport k =
-      impl_->options.cycle == MultigridOptions::Cycle::K
-          ? detail::gcr_pairs(impl_->a, b.data(), xp, control.tolerance,
-                              control.max_iterations, control.max_seconds, *impl_->amg,
-                              detail::kGcrKeep, control.progress, impl_->inv_scale.data(),
-                              &impl_->gcr)
-          : detail::bicgstab_pairs(impl_->a, b.data(), xp, control.tolerance,
-                                   control.max_iterations, control.max_seconds,
-                                   impl_->amg.get(), control.progress, impl_->inv_scale.data(),
-                                   &impl_->krylov);
+  if (im.holds_b() && zero_start.load() && im.options.nested)
+    impl_->amg->nested_start(b.data(), xp);
+  // rhs's values as pairs (Vec2 is two doubles), times the rows' scale f1 f2 where read.
+  const detail::ScaledPairs scaled_rhs{reinterpret_cast<const double*>(sys.rhs.data()), im.f1,
+                                       im.balance.empty() ? nullptr : im.balance.data()};
+  detail::KrylovReport k;
+  if (im.options.cycle == MultigridOptions::Cycle::K)
+    k = detail::gcr_pairs(impl_->a, b.data(), xp, control.tolerance, control.max_iterations,
+                          control.max_seconds, *impl_->amg, detail::kGcrKeep, control.progress,
+                          impl_->inv_scale.data(), &impl_->gcr);
+  else if (im.holds_b())
+    k = detail::bicgstab_pairs(impl_->a, b.data(), xp, control.tolerance,
+                               control.max_iterations, control.max_seconds, impl_->amg.get(),
+                               control.progress, impl_->inv_scale.data(), &impl_->krylov);
+  else
+    k = detail::bicgstab_pairs(impl_->a, scaled_rhs, xp, control.tolerance,
+                               control.max_iterations, control.max_seconds, impl_->amg.get(),
+                               control.progress, impl_->inv_scale.data(), &impl_->krylov);
   rep.iterations = k.iterations;
   rep.residual_history = k.history;
   rep.relative_residual = relative_residual(sys, x);  // the common measure of every solver

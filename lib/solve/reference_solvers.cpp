@@ -413,12 +413,13 @@ std::uint64_t estimate_solver_bytes(const ConvexSystem& system, SolverKind kind)
   switch (kind) {
     case SolverKind::Multigrid:
     case SolverKind::Auto:
-      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 289 B per
+      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 273 B per
       // unknown counted at 1.1e5 (MultigridSolver::bytes_per_unknown(), Example 1; the
       // restrictions hold their pattern and where P holds each value, the sweeps' factors
-      // are single precision), with a margin of 10 %. The setup's own peak (the Galerkin products at their exact
-      // size) stays under the solve's (docs/benchmarks.md).
-      per_unknown = 318.0;
+      // are single precision, BiCGSTAB forms S b where it reads it), with a margin of 10 %.
+      // The setup's own peak (the Galerkin products at their exact size, after the sweeps'
+      // inputs are freed) stays under the solve's (docs/benchmarks.md).
+      per_unknown = 300.0;
       break;
     case SolverKind::Sweep:
       per_unknown = 160.0;

@@ -48,6 +48,41 @@ TEST(Amg, MatchesTheDirectSolveForSeveralAlphas) {
   }
 }
 
+// BiCGSTAB on a right side formed where it is read (ScaledPairs: v times one or two row
+// factors) follows the same iterates, bit for bit, as on the array of those products, with
+// and without a measure's weights and with a preconditioner.
+TEST(Amg, BicgstabOnAScaledRightSideIsTheSameBits) {
+  const auto s = testing::grid_system(60, 0.5, 3);
+  const std::size_t n = s.b.size() / 2;
+  std::vector<double> f1(n), f2(n), v(s.b.size()), w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    f1[i] = 1.0 + 0.5 * std::sin(0.3 * static_cast<double>(i));
+    f2[i] = 0.75 + 0.25 * std::cos(0.7 * static_cast<double>(i));
+    w[i] = 1.0 / (f1[i] * f2[i]);
+    v[2 * i] = s.b[2 * i] / f1[i];
+    v[2 * i + 1] = s.b[2 * i + 1] / f1[i];
+  }
+  AmgOptions o;
+  o.coarse_size = 200;
+  Amg amg(s.a, o, nullptr);
+  for (const bool two : {false, true})
+    for (const double* measure : {static_cast<const double*>(nullptr), static_cast<const double*>(w.data())}) {
+      SCOPED_TRACE(std::to_string(two) + (measure ? " measure" : ""));
+      const ScaledPairs sb{v.data(), f1.data(), two ? f2.data() : nullptr};
+      std::vector<double> b(s.b.size());
+      for (std::size_t k = 0; k < b.size(); ++k)
+        b[k] = v[k] * (two ? f1[k / 2] * f2[k / 2] : f1[k / 2]);
+      std::vector<double> x1(b.size(), 0.0), x2(b.size(), 0.0);
+      const auto r1 = bicgstab_pairs(s.a, b.data(), x1.data(), 1e-12, 200, 60, &amg, {}, measure);
+      const auto r2 = bicgstab_pairs(s.a, sb, x2.data(), 1e-12, 200, 60, &amg, {}, measure);
+      EXPECT_TRUE(r1.converged);
+      EXPECT_GE(r1.iterations, 3);
+      EXPECT_EQ(r1.iterations, r2.iterations);
+      EXPECT_TRUE(r1.history == r2.history);
+      EXPECT_TRUE(x1 == x2);
+    }
+}
+
 TEST(Amg, IterationsStayFlatAsTheProblemGrows) {
   std::vector<std::int64_t> its;
   for (int m : {34, 102, 318}) {
