@@ -33,6 +33,11 @@ struct Amg::Level {
   // (multigrid_bench example1_240/multigrid/1/, 1 thread: 0.30-0.41 s -> 0.45-0.59 s).
   SparseRowMatrix r;
   LargeVector<int> r_at;
+  // P's values in single precision once the Galerkin product has read them in double (p then
+  // keeps its pattern only): the cycle's transfers are then a fixed linear map a rounding
+  // away from the Galerkin one, which a preconditioner may be (4 B per entry of P less: 10 B
+  // per unknown on the finest level of the 1e6 relief).
+  std::vector<float, LargeAllocator<float, true>> pval;
   std::unique_ptr<PairSmoother> own_smoother;
   const PairSmoother* smoother = nullptr;
   // Workspace, sized but not written by the setup: every cycle writes each before it reads
@@ -128,6 +133,16 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     lev.r_at = value_positions(r, p, opt.on_work);
     tick(3);
     r.drop_values();
+    lev.pval.resize(static_cast<std::size_t>(p.nonZeros()));
+    {
+      const double* pv = p.valuePtr();
+      const int* pp = p.outerIndexPtr();
+      float* out = lev.pval.data();
+      parallel_rows(p.rows(), [&](std::int64_t r0, std::int64_t r1) {
+        for (int q = pp[r0]; q < pp[r1]; ++q) out[q] = static_cast<float>(pv[q]);
+      });
+    }
+    p.drop_values();
     lev.p = std::move(p);
     lev.r = std::move(r);
     // The residual after pre-smoothing; the finest level without pre-smoothing restricts b
@@ -172,7 +187,7 @@ std::uint64_t Amg::bytes() const {
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const Level& lev = *levels_[l];
     if (l > 0) b += mat(lev.own);  // level 0's matrix is the caller's
-    b += mat(lev.p) + mat(lev.r) + lev.r_at.size() * sizeof(int);
+    b += mat(lev.p) + mat(lev.r) + lev.r_at.size() * sizeof(int) + lev.pval.size() * sizeof(float);
     b += (lev.res.size() + lev.bc.size() + lev.xc.size() + lev.k_c1.size() + lev.k_v1.size() +
           lev.k_c2.size() + lev.k_v2.size() + lev.k_r1.size()) *
          sizeof(double);
@@ -196,15 +211,14 @@ void Amg::apply(const double* b, double* x) const { cycle(0, b, x); }
 
 namespace {
 // y = P^T x over the rows of r, the pattern of P^T (transpose(p): row j lists the rows i of
-// P with an entry in column j, in increasing i), each value P_ij read from p's values at
-// at[q]: the products and sums of an SpMV with the stored transpose, in the same order, so
-// the same bits, without its values.
-void restrict_pairs(const SparseRowMatrix& r, const LargeVector<int>& at, const SparseRowMatrix& p,
+// P with an entry in column j, in increasing i), each value P_ij read from P's
+// single-precision values pval at at[q]: an SpMV with the transpose of the P the cycle
+// prolongs with, in the order of the stored transpose's rows, without storing it.
+void restrict_pairs(const SparseRowMatrix& r, const LargeVector<int>& at, const float* pval,
                     const double* x, double* y) {
   const int* rptr = r.outerIndexPtr();
   const int* rcol = r.innerIndexPtr();
   const int* pos = at.data();
-  const double* pval = p.valuePtr();
   parallel_rows(r.rows(), [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t j = r0; j < r1; ++j) {
       double su = 0.0, sv = 0.0;
@@ -221,16 +235,16 @@ void restrict_pairs(const SparseRowMatrix& r, const LargeVector<int>& at, const 
 }
 
 // x += P xc (P: a level's prolongation), rows in parallel.
-void prolong_add(const SparseRowMatrix& p, const double* xc, double* x, bool add) {
+void prolong_add(const SparseRowMatrix& p, const float* val, const double* xc, double* x, bool add) {
   const int* ptr = p.outerIndexPtr();
   const int* col = p.innerIndexPtr();
-  const double* val = p.valuePtr();
   parallel_rows(p.rows(), [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i) {
       double su = 0.0, sv = 0.0;
       for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-        su += val[q] * xc[2 * col[q]];
-        sv += val[q] * xc[2 * col[q] + 1];
+        const double w = val[q];
+        su += w * xc[2 * col[q]];
+        sv += w * xc[2 * col[q] + 1];
       }
       x[2 * i] = add ? x[2 * i] + su : su;
       x[2 * i + 1] = add ? x[2 * i + 1] + sv : sv;
@@ -248,7 +262,8 @@ void Amg::nested_start(const double* b, double* x) const {
   // Right sides: level l + 1's is levels_[l]->bc.
   const double* bl = b;
   for (std::size_t l = 0; l + 1 < nl; ++l) {
-    restrict_pairs(levels_[l]->r, levels_[l]->r_at, levels_[l]->p, bl, levels_[l]->bc.data());
+    restrict_pairs(levels_[l]->r, levels_[l]->r_at, levels_[l]->pval.data(), bl,
+                   levels_[l]->bc.data());
     bl = levels_[l]->bc.data();
   }
   coarse_solve(nl - 1, levels_[nl - 2]->bc.data(), levels_[nl - 2]->xc.data());
@@ -257,13 +272,13 @@ void Amg::nested_start(const double* b, double* x) const {
     const Level& lev = *levels_[l];
     double* xl = levels_[l - 1]->xc.data();
     const double* b_l = levels_[l - 1]->bc.data();
-    prolong_add(lev.p, lev.xc.data(), xl, false);
+    prolong_add(lev.p, lev.pval.data(), lev.xc.data(), xl, false);
     residual_pairs(lev.a(), b_l, xl, lev.k_r1.data());
     cycle(l, lev.k_r1.data(), lev.k_c1.data());
     const std::int64_t n2 = 2 * lev.a().rows();
     for (std::int64_t i = 0; i < n2; ++i) xl[i] += lev.k_c1[static_cast<std::size_t>(i)];
   }
-  prolong_add(levels_[0]->p, levels_[0]->xc.data(), x, false);
+  prolong_add(levels_[0]->p, levels_[0]->pval.data(), levels_[0]->xc.data(), x, false);
 }
 
 void Amg::coarse_solve(std::size_t l, const double* b, double* x) const {
@@ -359,14 +374,14 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
     }
     work();
     residual_pairs(lev.a(), b, x, lev.res.data());
-    restrict_pairs(lev.r, lev.r_at, lev.p, lev.res.data(), lev.bc.data());
+    restrict_pairs(lev.r, lev.r_at, lev.pval.data(), lev.res.data(), lev.bc.data());
   } else {
     // From x = 0 the residual is b: restrict it directly, and the prolongation sets x.
-    restrict_pairs(lev.r, lev.r_at, lev.p, b, lev.bc.data());
+    restrict_pairs(lev.r, lev.r_at, lev.pval.data(), b, lev.bc.data());
   }
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
   work();
-  prolong_add(lev.p, lev.xc.data(), x, npre > 0);
+  prolong_add(lev.p, lev.pval.data(), lev.xc.data(), x, npre > 0);
   for (int s = 0; s < npost; ++s) {
     work();
     lev.smoother->post(b, x);
