@@ -146,12 +146,39 @@ std::array<std::int64_t, N> sum_all(MPI_Comm comm, const std::array<std::int64_t
   return out;
 }
 
-void check_hypre(HYPRE_Int err, const char* what) {
-  if (err && !HYPRE_CheckError(err, HYPRE_ERROR_CONV))
-    throw std::runtime_error(std::string("flatten (distributed): hypre failed in ") + what +
-                             " (error " + std::to_string(err) + ")");
+// Collective: every rank calls it at the same point with its own hypre status, and all
+// throw if one failed (a throw on that rank alone would leave the others waiting in hypre's
+// next collective).
+void check_hypre(MPI_Comm comm, HYPRE_Int err, const char* what) {
+  const bool failed = err && !HYPRE_CheckError(err, HYPRE_ERROR_CONV);
   HYPRE_ClearAllErrors();
+  detail::collectively(comm, [&] {
+    if (failed)
+      throw std::runtime_error(std::string("flatten (distributed): hypre failed in ") + what +
+                               " on rank " + std::to_string(detail::comm_rank(comm)) +
+                               " (error " + std::to_string(err) + ")");
+  });
 }
+
+// hypre's objects of one solve, destroyed on every path out (an error agreed by
+// check_hypre throws on every rank, so every rank destroys them).
+struct HypreObjects {
+  HYPRE_IJMatrix A = nullptr;
+  HYPRE_IJVector b[2] = {nullptr, nullptr}, xv[2] = {nullptr, nullptr};
+  HYPRE_Solver amg = nullptr, gmres = nullptr;
+  HypreObjects() = default;
+  HypreObjects(const HypreObjects&) = delete;
+  HypreObjects& operator=(const HypreObjects&) = delete;
+  ~HypreObjects() {
+    if (gmres) HYPRE_ParCSRGMRESDestroy(gmres);
+    if (amg) HYPRE_BoomerAMGDestroy(amg);
+    for (int c = 0; c < 2; ++c) {
+      if (b[c]) HYPRE_IJVectorDestroy(b[c]);
+      if (xv[c]) HYPRE_IJVectorDestroy(xv[c]);
+    }
+    if (A) HYPRE_IJMatrixDestroy(A);
+  }
+};
 
 // GMRES's preconditioner when the caller gave a hook: BoomerAMG, unless the ranks agree
 // (one allreduce per call, next to GMRES's own reductions) that a hook asked to stop;
@@ -651,8 +678,9 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   if (total_rows > 0) {
     const auto lo = static_cast<HYPRE_BigInt>(row0);
     const auto hi = static_cast<HYPRE_BigInt>(row0 + nrows) - 1;  // lo - 1 when none
-    HYPRE_IJMatrix A;
-    check_hypre(HYPRE_IJMatrixCreate(comm, lo, hi, lo, hi, &A), "IJMatrixCreate");
+    HypreObjects h;
+    HYPRE_IJMatrix& A = h.A;
+    check_hypre(comm, HYPRE_IJMatrixCreate(comm, lo, hi, lo, hi, &A), "IJMatrixCreate");
     HYPRE_IJMatrixSetObjectType(A, HYPRE_PARCSR);
     std::vector<HYPRE_Int> sizes(rows.size());
     std::vector<HYPRE_BigInt> row_ids(rows.size()), cols;
@@ -670,7 +698,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     if (!rows.empty())
       HYPRE_IJMatrixSetValues(A, static_cast<HYPRE_Int>(rows.size()), sizes.data(), row_ids.data(),
                               cols.data(), vals.data());
-    check_hypre(HYPRE_IJMatrixAssemble(A), "IJMatrixAssemble");
+    check_hypre(comm, HYPRE_IJMatrixAssemble(A), "IJMatrixAssemble");
     HYPRE_ParCSRMatrix pa;
     HYPRE_IJMatrixGetObject(A, reinterpret_cast<void**>(&pa));
     auto make_vec = [&](int c, bool initial) {
@@ -686,14 +714,19 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
       HYPRE_IJVectorAssemble(vec);
       return vec;
     };
-    HYPRE_IJVector b[2] = {make_vec(0, false), make_vec(1, false)};
-    HYPRE_IJVector xv[2] = {make_vec(0, true), make_vec(1, true)};
+    HYPRE_IJVector(&b)[2] = h.b;
+    HYPRE_IJVector(&xv)[2] = h.xv;
+    for (int c = 0; c < 2; ++c) {
+      b[c] = make_vec(c, false);
+      xv[c] = make_vec(c, true);
+    }
     HYPRE_ParVector pb[2], px[2];
     for (int c = 0; c < 2; ++c) {
       HYPRE_IJVectorGetObject(b[c], reinterpret_cast<void**>(&pb[c]));
       HYPRE_IJVectorGetObject(xv[c], reinterpret_cast<void**>(&px[c]));
     }
-    HYPRE_Solver amg, gmres;
+    HYPRE_Solver& amg = h.amg;
+    HYPRE_Solver& gmres = h.gmres;
     HYPRE_BoomerAMGCreate(&amg);
     HYPRE_BoomerAMGSetCoarsenType(amg, 10);  // HMIS
     HYPRE_BoomerAMGSetInterpType(amg, 6);    // extended+i
@@ -722,7 +755,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
     else
       HYPRE_ParCSRGMRESSetPrecond(gmres, HYPRE_BoomerAMGSolve, HYPRE_BoomerAMGSetup, amg);
     const Clock::time_point ts = Clock::now();
-    check_hypre(HYPRE_ParCSRGMRESSetup(gmres, pa, pb[0], px[0]), "GMRES setup");
+    check_hypre(comm, HYPRE_ParCSRGMRESSetup(gmres, pa, pb[0], px[0]), "GMRES setup");
     setup_seconds = seconds_since(ts);
     hook.stopped = cancel.stop_agreed("solver_setup", 1.0);
     const int cycle = cancel.active() ? 30 : max_it;
@@ -737,7 +770,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
           HYPRE_ClearAllErrors();
           break;
         }
-        check_hypre(err, "GMRES solve");
+        check_hypre(comm, err, "GMRES solve");
         HYPRE_Int n_it = 0;
         HYPRE_Real rel = 0.0;
         HYPRE_ParCSRGMRESGetNumIterations(gmres, &n_it);
@@ -752,14 +785,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
         HYPRE_IJVectorGetValues(xv[c], static_cast<HYPRE_Int>(rows.size()), row_ids.data(), val.data());
       for (std::size_t r = 0; r < rows.size(); ++r) x[r][static_cast<std::size_t>(c)] = val[r];
     }
-    HYPRE_ParCSRGMRESDestroy(gmres);
-    HYPRE_BoomerAMGDestroy(amg);
-    for (int c = 0; c < 2; ++c) {
-      HYPRE_IJVectorDestroy(b[c]);
-      HYPRE_IJVectorDestroy(xv[c]);
-    }
-    HYPRE_IJMatrixDestroy(A);
-    if (hook.stopped) cancel.throw_cancelled("solve");
+    if (hook.stopped) cancel.throw_cancelled("solve");  // h destroys hypre's objects
   }
   cancel.check("quality", 0.0);
 
