@@ -78,22 +78,7 @@ void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y) {
 }
 
 void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, double* r) {
-  const int* ptr = a.outerIndexPtr();
-  const int* col = a.innerIndexPtr();
-  with_values(a, [&](const auto& val) {
-    parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
-      for (std::int64_t i = r0; i < r1; ++i) {
-        double su = b[2 * i], sv = b[2 * i + 1];
-        for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-          const double w = val(i, q);
-          su -= w * x[2 * col[q]];
-          sv -= w * x[2 * col[q] + 1];
-        }
-        r[2 * i] = su;
-        r[2 * i + 1] = sv;
-      }
-    });
-  });
+  residual_rows(a, b, x, r);
 }
 
 std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* w) {

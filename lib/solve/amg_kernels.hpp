@@ -87,6 +87,28 @@ inline void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std:
   with_values(a, [&](const auto& val) { spmv_rows(a, val, x, y, r0, r1); });
 }
 
+// r = b - A x, rows in parallel; b is a pointer to pairs or anything read as b[2 i + c]
+// (krylov.cpp's ScaledPairs: (6)'s rhs times the rows' factors, formed where it is read).
+template <class B>
+void residual_rows(const SparseRowMatrix& a, const B& b, const double* x, double* r) {
+  const int* ptr = a.outerIndexPtr();
+  const int* col = a.innerIndexPtr();
+  with_values(a, [&](const auto& val) {
+    parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = r0; i < r1; ++i) {
+        double su = b[2 * i], sv = b[2 * i + 1];
+        for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+          const double w = val(i, q);
+          su -= w * x[2 * col[q]];
+          sv -= w * x[2 * col[q] + 1];
+        }
+        r[2 * i] = su;
+        r[2 * i + 1] = sv;
+      }
+    });
+  });
+}
+
 // a_ij by binary search in row i (columns sorted); 0 where the pattern has no entry.
 template <class V>
 double entry(const SparseRowMatrix& a, const V& val, std::int64_t i, std::int64_t j) {

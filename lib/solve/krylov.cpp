@@ -36,28 +36,13 @@ std::array<double, 2> norms2_of(const B& b, std::int64_t n, const double* w) {
   }
 }
 
-// r = b - A x: residual_pairs, of an array or of a ScaledPairs.
+// r = b - A x: residual_pairs, of an array or of a ScaledPairs (the same loop).
 template <class B>
 void residual_of(const SparseRowMatrix& a, const B& b, const double* x, double* r) {
   if constexpr (std::is_pointer_v<B>) {
     residual_pairs(a, b, x, r);
   } else {
-    const int* ptr = a.outerIndexPtr();
-    const int* col = a.innerIndexPtr();
-    with_values(a, [&](const auto& val) {
-      parallel_rows(a.rows(), [&](std::int64_t r0, std::int64_t r1) {
-        for (std::int64_t i = r0; i < r1; ++i) {
-          double su = b[2 * i], sv = b[2 * i + 1];
-          for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-            const double w = val(i, q);
-            su -= w * x[2 * col[q]];
-            sv -= w * x[2 * col[q] + 1];
-          }
-          r[2 * i] = su;
-          r[2 * i + 1] = sv;
-        }
-      });
-    });
+    residual_rows(a, b, x, r);
   }
 }
 
