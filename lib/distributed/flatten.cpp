@@ -11,9 +11,6 @@
 //     4, one level of aggressive coarsening) preconditioning GMRES(30); one setup, u and v
 //     solved one after the other;
 //   uv of the ghosts from their owners, cell vertices as means, gathered to the root.
-#include <HYPRE.h>
-#include <HYPRE_krylov.h>
-#include <HYPRE_parcsr_ls.h>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +23,7 @@
 #include <sys/resource.h>
 
 #include "collective.hpp"
+#include "hypre_solve.hpp"
 #include "isoparam/detail/json_text.hpp"
 #include "isoparam/detail/timing.hpp"
 #include "isoparam/distributed.hpp"
@@ -41,6 +39,9 @@ using detail::collectively;
 using detail::comm_rank;
 using detail::comm_size;
 using detail::seconds_since;
+using detail::solve_with_hypre;
+using detail::HypreSolve;
+using detail::check_hypre_rows;
 using Clock = detail::Clock;
 
 namespace {
@@ -144,63 +145,6 @@ std::array<std::int64_t, N> sum_all(MPI_Comm comm, const std::array<std::int64_t
   std::array<std::int64_t, N> out{};
   MPI_Allreduce(mine.data(), out.data(), static_cast<int>(N), MPI_INT64_T, MPI_SUM, comm);
   return out;
-}
-
-// Collective: every rank calls it at the same point with its own hypre status, and all
-// throw if one failed (a throw on that rank alone would leave the others waiting in hypre's
-// next collective).
-void check_hypre(MPI_Comm comm, HYPRE_Int err, const char* what) {
-  const bool failed = err && !HYPRE_CheckError(err, HYPRE_ERROR_CONV);
-  HYPRE_ClearAllErrors();
-  detail::collectively(comm, [&] {
-    if (failed)
-      throw std::runtime_error(std::string("flatten (distributed): hypre failed in ") + what +
-                               " on rank " + std::to_string(detail::comm_rank(comm)) +
-                               " (error " + std::to_string(err) + ")");
-  });
-}
-
-// hypre's objects of one solve, destroyed on every path out (an error agreed by
-// check_hypre throws on every rank, so every rank destroys them).
-struct HypreObjects {
-  HYPRE_IJMatrix A = nullptr;
-  HYPRE_IJVector b[2] = {nullptr, nullptr}, xv[2] = {nullptr, nullptr};
-  HYPRE_Solver amg = nullptr, gmres = nullptr;
-  HypreObjects() = default;
-  HypreObjects(const HypreObjects&) = delete;
-  HypreObjects& operator=(const HypreObjects&) = delete;
-  ~HypreObjects() {
-    if (gmres) HYPRE_ParCSRGMRESDestroy(gmres);
-    if (amg) HYPRE_BoomerAMGDestroy(amg);
-    for (int c = 0; c < 2; ++c) {
-      if (b[c]) HYPRE_IJVectorDestroy(b[c]);
-      if (xv[c]) HYPRE_IJVectorDestroy(xv[c]);
-    }
-    if (A) HYPRE_IJMatrixDestroy(A);
-  }
-};
-
-// GMRES's preconditioner when the caller gave a hook: BoomerAMG, unless the ranks agree
-// (one allreduce per call, next to GMRES's own reductions) that a hook asked to stop;
-// from then on it returns zero, so the rest of the GMRES cycle is matrix products only.
-struct AmgHook {
-  HYPRE_Solver amg;
-  detail::CollectiveCancel* cancel;
-  bool stopped = false;
-  double fraction = 0.0;
-};
-
-HYPRE_Int amg_or_stop(HYPRE_Solver s, HYPRE_ParCSRMatrix A, HYPRE_ParVector b,
-                      HYPRE_ParVector x) {
-  AmgHook& h = *reinterpret_cast<AmgHook*>(s);
-  if (!h.stopped) h.stopped = h.cancel->stop_agreed("solve", h.fraction);
-  if (h.stopped) return HYPRE_ParVectorSetConstantValues(x, 0.0);
-  return HYPRE_BoomerAMGSolve(h.amg, A, b, x);
-}
-
-HYPRE_Int amg_setup(HYPRE_Solver s, HYPRE_ParCSRMatrix A, HYPRE_ParVector b,
-                    HYPRE_ParVector x) {
-  return HYPRE_BoomerAMGSetup(reinterpret_cast<AmgHook*>(s)->amg, A, b, x);
 }
 
 }  // namespace
@@ -590,10 +534,7 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   MPI_Exscan(&nrows, &row0, 1, MPI_UINT64_T, MPI_SUM, comm);
   if (rank == 0) row0 = 0;
   MPI_Allreduce(&nrows, &total_rows, 1, MPI_UINT64_T, MPI_SUM, comm);
-  if (total_rows > static_cast<std::uint64_t>(std::numeric_limits<HYPRE_BigInt>::max()))
-    throw ResourceError("flatten (distributed): " + std::to_string(total_rows) +
-                        " unknowns are more than this hypre's " +
-                        std::to_string(sizeof(HYPRE_BigInt) * 8) + "-bit indices allow");
+  check_hypre_rows(total_rows);
   for (std::uint32_t v : rows_v) ugid[v] += static_cast<std::int64_t>(row0);
   ds.exchange(comm, ugid);
   struct Row {
@@ -676,116 +617,13 @@ FlattenResult flatten_distributed(MPI_Comm comm, const ScalarField& field,
   int its[2] = {0, 0};
   const int max_it = static_cast<int>(std::min<std::int64_t>(po.max_iterations, 1 << 30));
   if (total_rows > 0) {
-    const auto lo = static_cast<HYPRE_BigInt>(row0);
-    const auto hi = static_cast<HYPRE_BigInt>(row0 + nrows) - 1;  // lo - 1 when none
-    HypreObjects h;
-    HYPRE_IJMatrix& A = h.A;
-    check_hypre(comm, HYPRE_IJMatrixCreate(comm, lo, hi, lo, hi, &A), "IJMatrixCreate");
-    HYPRE_IJMatrixSetObjectType(A, HYPRE_PARCSR);
-    std::vector<HYPRE_Int> sizes(rows.size());
-    std::vector<HYPRE_BigInt> row_ids(rows.size()), cols;
-    std::vector<HYPRE_Real> vals;
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      sizes[r] = rows[r].r.count;
-      row_ids[r] = lo + static_cast<HYPRE_BigInt>(r);
-      for (std::uint8_t k = 0; k < rows[r].r.count; ++k) {
-        cols.push_back(static_cast<HYPRE_BigInt>(rows[r].r.columns[k]));
-        vals.push_back(rows[r].r.values[k]);
-      }
-    }
-    HYPRE_IJMatrixSetRowSizes(A, sizes.data());
-    HYPRE_IJMatrixInitialize(A);
-    if (!rows.empty())
-      HYPRE_IJMatrixSetValues(A, static_cast<HYPRE_Int>(rows.size()), sizes.data(), row_ids.data(),
-                              cols.data(), vals.data());
-    check_hypre(comm, HYPRE_IJMatrixAssemble(A), "IJMatrixAssemble");
-    HYPRE_ParCSRMatrix pa;
-    HYPRE_IJMatrixGetObject(A, reinterpret_cast<void**>(&pa));
-    auto make_vec = [&](int c, bool initial) {
-      HYPRE_IJVector vec;
-      HYPRE_IJVectorCreate(comm, lo, hi, &vec);
-      HYPRE_IJVectorSetObjectType(vec, HYPRE_PARCSR);
-      HYPRE_IJVectorInitialize(vec);
-      std::vector<HYPRE_Real> val(rows.size());
-      for (std::size_t r = 0; r < rows.size(); ++r)
-        val[r] = initial ? x[r][static_cast<std::size_t>(c)] : rows[r].r.rhs[static_cast<std::size_t>(c)];
-      if (!rows.empty())
-        HYPRE_IJVectorSetValues(vec, static_cast<HYPRE_Int>(rows.size()), row_ids.data(), val.data());
-      HYPRE_IJVectorAssemble(vec);
-      return vec;
-    };
-    HYPRE_IJVector(&b)[2] = h.b;
-    HYPRE_IJVector(&xv)[2] = h.xv;
-    for (int c = 0; c < 2; ++c) {
-      b[c] = make_vec(c, false);
-      xv[c] = make_vec(c, true);
-    }
-    HYPRE_ParVector pb[2], px[2];
-    for (int c = 0; c < 2; ++c) {
-      HYPRE_IJVectorGetObject(b[c], reinterpret_cast<void**>(&pb[c]));
-      HYPRE_IJVectorGetObject(xv[c], reinterpret_cast<void**>(&px[c]));
-    }
-    HYPRE_Solver& amg = h.amg;
-    HYPRE_Solver& gmres = h.gmres;
-    HYPRE_BoomerAMGCreate(&amg);
-    HYPRE_BoomerAMGSetCoarsenType(amg, 10);  // HMIS
-    HYPRE_BoomerAMGSetInterpType(amg, 6);    // extended+i
-    HYPRE_BoomerAMGSetPMaxElmts(amg, 4);
-    HYPRE_BoomerAMGSetAggNumLevels(amg, 1);
-    HYPRE_BoomerAMGSetStrongThreshold(amg, 0.25);
-    HYPRE_BoomerAMGSetRelaxType(amg, 6);
-    HYPRE_BoomerAMGSetNumSweeps(amg, 1);
-    HYPRE_BoomerAMGSetMaxIter(amg, 1);
-    HYPRE_BoomerAMGSetTol(amg, 0.0);
-    HYPRE_BoomerAMGSetPrintLevel(amg, 0);
-    HYPRE_ParCSRGMRESCreate(comm, &gmres);
-    HYPRE_ParCSRGMRESSetKDim(gmres, 30);
-    HYPRE_ParCSRGMRESSetTol(gmres, po.tolerance);
-    HYPRE_ParCSRGMRESSetMaxIter(gmres, max_it);
-    HYPRE_ParCSRGMRESSetPrintLevel(gmres, 0);
-    HYPRE_ParCSRGMRESSetLogging(gmres, 1);
-    // With a hook, BoomerAMG is called through amg_or_stop (every rank agrees at every
-    // preconditioner call whether to stop) and GMRES runs in calls of one restart cycle
-    // (30 iterations, from the last x: the restart GMRES(30) makes anyway), so a stop ends
-    // the solve within one cycle of cheap iterations.
-    AmgHook hook{.amg = amg, .cancel = &cancel};
-    if (cancel.active())
-      HYPRE_ParCSRGMRESSetPrecond(gmres, amg_or_stop, amg_setup,
-                                  reinterpret_cast<HYPRE_Solver>(&hook));
-    else
-      HYPRE_ParCSRGMRESSetPrecond(gmres, HYPRE_BoomerAMGSolve, HYPRE_BoomerAMGSetup, amg);
-    const Clock::time_point ts = Clock::now();
-    check_hypre(comm, HYPRE_ParCSRGMRESSetup(gmres, pa, pb[0], px[0]), "GMRES setup");
-    setup_seconds = seconds_since(ts);
-    hook.stopped = cancel.stop_agreed("solver_setup", 1.0);
-    const int cycle = cancel.active() ? 30 : max_it;
-    for (int c = 0; c < 2 && !hook.stopped; ++c) {
-      hook.fraction = 0.5 * c;
-      int done = 0;
-      for (;;) {
-        const int run = std::min(cycle, max_it - done);
-        HYPRE_ParCSRGMRESSetMaxIter(gmres, run);
-        const HYPRE_Int err = HYPRE_ParCSRGMRESSolve(gmres, pa, pb[c], px[c]);
-        if (hook.stopped) {  // the stopped cycle's x is not used
-          HYPRE_ClearAllErrors();
-          break;
-        }
-        check_hypre(comm, err, "GMRES solve");
-        HYPRE_Int n_it = 0;
-        HYPRE_Real rel = 0.0;
-        HYPRE_ParCSRGMRESGetNumIterations(gmres, &n_it);
-        HYPRE_ParCSRGMRESGetFinalRelativeResidualNorm(gmres, &rel);
-        done += static_cast<int>(n_it);
-        if (n_it < run || rel <= po.tolerance || done >= max_it) break;
-      }
-      its[c] = done;
-      if (hook.stopped) break;
-      std::vector<HYPRE_Real> val(rows.size());
-      if (!rows.empty())
-        HYPRE_IJVectorGetValues(xv[c], static_cast<HYPRE_Int>(rows.size()), row_ids.data(), val.data());
-      for (std::size_t r = 0; r < rows.size(); ++r) x[r][static_cast<std::size_t>(c)] = val[r];
-    }
-    if (hook.stopped) cancel.throw_cancelled("solve");  // h destroys hypre's objects
+    const HypreSolve hs = solve_with_hypre(
+        comm, row0, rows.size(), [&](std::size_t r) -> const SystemRow& { return rows[r].r; },
+        po.tolerance, max_it, x, cancel);
+    setup_seconds = hs.setup_seconds;
+    its[0] = hs.iterations[0];
+    its[1] = hs.iterations[1];
+    if (hs.stopped) cancel.throw_cancelled("solve");
   }
   cancel.check("quality", 0.0);
 
