@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "isoparam/distributed.hpp"
+#include "world.hpp"
 #include "isoparam/marching_cubes.hpp"
 #include "isoparam/streamed_volume.hpp"
 #include "isoparam/volume_io.hpp"
@@ -18,11 +19,8 @@
 namespace isoparam {
 namespace {
 
-int rank_of() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
+using test::rank_of;
+using test::ranks_of;
 
 void expect_same_as_one_process(const ScalarField& field, double tau, const McOptions& opt) {
   DistributedSurface d = extract_distributed(MPI_COMM_WORLD, field, tau, opt);
@@ -83,8 +81,7 @@ TEST(DistributedExtract, Example1WithDefaultBricks) {
 TEST(DistributedExtract, StreamedFileEqualsTheInMemoryVolume) {
   // Each rank streams its slab (and its share of the brick summary) from the file.
   const Volume v = materialize(*synthetic::mold(20, 60, 80));
-  int ranks = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  const int ranks = ranks_of();
   const std::string path =
       std::string(ISOPARAM_TEST_TMP) + "/distributed_mold_" + std::to_string(ranks) + ".nrrd";
   if (rank_of() == 0) {

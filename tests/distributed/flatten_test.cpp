@@ -11,6 +11,7 @@
 #include <string>
 
 #include "isoparam/distributed.hpp"
+#include "world.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/flatten.hpp"
 #include "isoparam/synthetic.hpp"
@@ -18,16 +19,8 @@
 namespace isoparam {
 namespace {
 
-int rank_of() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-int ranks_of() {
-  int r = 0;
-  MPI_Comm_size(MPI_COMM_WORLD, &r);
-  return r;
-}
+using test::rank_of;
+using test::ranks_of;
 
 void expect_same_flatten(const ScalarField& field, const FlattenOptions& o) {
   std::vector<RankReport> reports;

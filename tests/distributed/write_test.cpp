@@ -16,6 +16,7 @@
 #include <string>
 
 #include "isoparam/distributed.hpp"
+#include "world.hpp"
 #include "isoparam/error.hpp"
 #include "isoparam/flatten.hpp"
 #include "isoparam/mesh_io.hpp"
@@ -26,16 +27,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int rank_of() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-int ranks_of() {
-  int r = 0;
-  MPI_Comm_size(MPI_COMM_WORLD, &r);
-  return r;
-}
+using test::rank_of;
+using test::ranks_of;
 
 // A folder of this rank count's own (ctest runs the rank counts side by side), made empty
 // by rank 0.
