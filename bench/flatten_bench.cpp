@@ -20,6 +20,14 @@
 //   ./build/bench/flatten_bench --benchmark_filter=1e7         # opt-in: the 1e7 cases
 //   ./build/bench/flatten_bench --benchmark_filter='relief_1e6/' # one case
 //   ./build/bench/flatten_bench --benchmark_filter='^alphas/'    # three alphas, prepared or not
+//   ./build/bench/flatten_bench --benchmark_filter='^cgal/'      # CGAL's fixed-border peer
+// CGAL (libcgal-dev, optional): cgal/<case>/<solver> parameterizes flatten()'s disk with
+// CGAL's mean-value coordinates, its border on the unit circle by arc length (CGAL 5.5's
+// Surface_mesh_parameterization; solver: its default BiCGSTAB + IncompleteLUT, or SparseLU),
+// and isoparam's parameterize() the same disk at alpha = 1 (chord length: the same border)
+// on 1 and 2 threads, in the same process. Different interior weights (mean value against
+// the 4*-network's), the same task: a convex-combination map of the disk onto the circle.
+// The 1e6 cases (a minute or more for CGAL) only when the filter names them.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 #include <tbb/task_arena.h>
@@ -39,11 +47,15 @@
 #include <vector>
 
 #include "isoparam/flatten.hpp"
+#include "isoparam/quality.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "isoparam/network.hpp"
 #include "isoparam/solver.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/system.hpp"
+#ifdef ISOPARAM_BENCH_CGAL
+#include "cgal_peer.hpp"
+#endif
 
 namespace {
 
@@ -383,6 +395,65 @@ void run_write(benchmark::State& st, const std::string& format, int threads) {
                                                      benchmark::Counter::kIsIterationInvariantRate);
 }
 
+#ifdef ISOPARAM_BENCH_CGAL
+void run_cgal(benchmark::State& st, const CaseSpec& spec, bench::CgalSolver solver) {
+  const auto field = spec.make();
+  const FlattenOptions opt = options_for(spec);
+  FlattenResult r;
+  {
+    tbb::task_arena arena(2);
+    arena.execute([&] { r = flatten(*field, opt); });  // the disk flatten() selects
+  }
+  ParamOptions p = opt.param;
+  p.alpha = 1.0;  // chord length, as CGAL's arc-length border
+  // The calling thread's CPU seconds: CGAL runs on it, and so does a one-thread arena.
+  auto thread_cpu = [] {
+    rusage u{};
+    getrusage(RUSAGE_THREAD, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  double ours[3] = {0, 0, 0}, ours_cpu = 0, cgal_cpu = 0;
+  std::uint64_t ours_flipped = 0;
+  for (int threads : {1, 2}) {
+    tbb::task_arena arena(threads);
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu();
+    Parameterization pr;
+    arena.execute([&] { pr = parameterize(r.surface, p); });
+    ours[threads] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (threads == 1) {
+      ours_cpu = thread_cpu() - c0;
+      ours_flipped = quality(r.surface.mesh, pr.uv, opt.quality).flipped;
+    }
+  }
+  bench::CgalRun c;
+  for (auto _ : st) {
+    const double c0 = thread_cpu();
+    c = bench::cgal_mean_value(r.surface.mesh, solver);
+    cgal_cpu = thread_cpu() - c0 - c.convert_seconds;  // the conversion is not counted
+    if (!c.ok) {
+      st.SkipWithError(("CGAL: " + c.status).c_str());
+      return;
+    }
+    st.SetIterationTime(c.seconds);
+  }
+  const QualityReport q = quality(r.surface.mesh, c.uv, opt.quality);
+  st.counters["vertices"] = static_cast<double>(r.surface.mesh.num_vertices());
+  st.counters["cgal_s"] = c.seconds;
+  st.counters["cgal_convert_s"] = c.convert_seconds;
+  st.counters["cgal_flipped"] = static_cast<double>(q.flipped);
+  st.counters["isoparam_1t_s"] = ours[1];
+  st.counters["isoparam_2t_s"] = ours[2];
+  st.counters["isoparam_flipped"] = static_cast<double>(ours_flipped);
+  st.counters["cgal_over_isoparam_1t"] = c.seconds / ours[1];
+  st.counters["cgal_over_isoparam_2t"] = c.seconds / ours[2];
+  st.counters["cpu_cgal_s"] = cgal_cpu;
+  st.counters["cpu_isoparam_1t_s"] = ours_cpu;
+  st.counters["cpu_cgal_over_isoparam_1t"] = cgal_cpu / ours_cpu;
+}
+#endif
+
 void print_table() {
   if (rows().empty()) return;
   std::printf(
@@ -458,6 +529,26 @@ int main(int argc, char** argv) {
         ->Iterations(1)
         ->UseManualTime();
   }
+#ifdef ISOPARAM_BENCH_CGAL
+  bool cgal_1e6 = false;
+  for (int i = 1; i < argc; ++i)
+    if (std::strncmp(argv[i], "--benchmark_filter=", 19) == 0 && std::strstr(argv[i], "cgal") &&
+        std::strstr(argv[i], "1e6"))
+      cgal_1e6 = true;
+  for (const CaseSpec& spec : all_cases()) {
+    if (spec.name.find("1e7") != std::string::npos) continue;
+    if (spec.name.find("1e6") != std::string::npos && !cgal_1e6) continue;
+    for (const auto& [label, solver] : {std::pair{"bicgstab_ilut", bench::CgalSolver::BicgstabIlut},
+                                        std::pair{"sparse_lu", bench::CgalSolver::SparseLu}})
+      benchmark::RegisterBenchmark(("cgal/" + spec.name + "/" + label).c_str(),
+                                   [spec, solver](benchmark::State& st) { run_cgal(st, spec, solver); })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1)
+          ->UseManualTime();
+  }
+#else
+  std::fprintf(stderr, "flatten_bench: built without CGAL (libcgal-dev): no cgal/ peer\n");
+#endif
   for (const char* f : {"obj", "ply_binary", "ply_ascii"})
     for (int threads : {1, 2})
       benchmark::RegisterBenchmark(("write/" + std::string(f) + "/relief_1e6/threads:" + std::to_string(threads)).c_str(),
