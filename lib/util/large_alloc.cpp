@@ -44,7 +44,13 @@ void* large_allocate(std::size_t bytes, bool huge_pages) {
     if (end > tail) ::munmap(reinterpret_cast<void*>(tail), end - tail);
     void* p = reinterpret_cast<void*>(aligned);
 #if defined(MADV_HUGEPAGE)
-    if (huge_pages) ::madvise(p, size, MADV_HUGEPAGE);  // advice only: failure leaves 4 KiB pages
+    // Advice only (failure leaves 4 KiB pages), for the whole 2 MiB pages inside `bytes`:
+    // the tail stays on small pages, resident only where written. With the tail advised too,
+    // every block's last huge page was resident whole, about 1 MiB per block unused: 30 B per
+    // vertex of flatten's peak on the 1e6 relief (463 -> 433; page faults of the call 36k ->
+    // 49k, its system time not measurably changed: docs/benchmarks.md).
+    const std::size_t whole = bytes / kLargePage * kLargePage;
+    if (huge_pages && whole > 0) ::madvise(p, whole, MADV_HUGEPAGE);
 #endif
     return p;
   }
