@@ -279,41 +279,30 @@ std::vector<float> grey_closing_at(const std::vector<float>& g, const Dims& d, c
       }
     }
   }
-  const float lowest = -std::numeric_limits<float>::infinity();
-  const float highest = std::numeric_limits<float>::infinity();
+  // The max (take_max) or min of src over the ball around lattice point p, within the box.
+  auto ball_extreme = [&](const std::vector<float>& src, std::int64_t p, bool take_max) {
+    const std::int64_t i = p % d.nx, j = (p / d.nx) % d.ny, k = p / (d.nx * d.ny);
+    float v = take_max ? -std::numeric_limits<float>::infinity()
+                       : std::numeric_limits<float>::infinity();
+    for (const auto& o : ball) {
+      const std::int64_t x = i + o[0], y = j + o[1], z = k + o[2];
+      if (!inside_box(x, y, z)) continue;
+      const float s = src[static_cast<std::size_t>(d.at(x, y, z))];
+      v = take_max ? std::max(v, s) : std::min(v, s);
+    }
+    return v;
+  };
   inner.resize(g.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, where.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& rr) {
-                      for (std::size_t n = rr.begin(); n < rr.end(); ++n) {
-                        const std::int64_t q = where[n];
-                        const std::int64_t i = q % d.nx, j = (q / d.nx) % d.ny,
-                                           k = q / (d.nx * d.ny);
-                        float v = fill ? lowest : highest;
-                        for (const auto& o : ball) {
-                          const std::int64_t x = i + o[0], y = j + o[1], z = k + o[2];
-                          if (!inside_box(x, y, z)) continue;
-                          const float s = g[static_cast<std::size_t>(d.at(x, y, z))];
-                          v = fill ? std::max(v, s) : std::min(v, s);
-                        }
-                        inner[static_cast<std::size_t>(q)] = v;
-                      }
+                      for (std::size_t n = rr.begin(); n < rr.end(); ++n)
+                        inner[static_cast<std::size_t>(where[n])] = ball_extreme(g, where[n], fill);
                     });
   std::vector<float> out(at.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, at.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& rr) {
-                      for (std::size_t n = rr.begin(); n < rr.end(); ++n) {
-                        const std::int64_t p = at[n];
-                        const std::int64_t i = p % d.nx, j = (p / d.nx) % d.ny,
-                                           k = p / (d.nx * d.ny);
-                        float v = fill ? highest : lowest;
-                        for (const auto& o : ball) {
-                          const std::int64_t x = i + o[0], y = j + o[1], z = k + o[2];
-                          if (!inside_box(x, y, z)) continue;
-                          const float s = inner[static_cast<std::size_t>(d.at(x, y, z))];
-                          v = fill ? std::min(v, s) : std::max(v, s);
-                        }
-                        out[n] = v;
-                      }
+                      for (std::size_t n = rr.begin(); n < rr.end(); ++n)
+                        out[n] = ball_extreme(inner, at[n], !fill);
                     });
   return out;
 }
