@@ -1,9 +1,10 @@
 // Assembly of system (6), its residual, and the final uv (system.hpp).
 //
-// Assembly runs in three passes so that it is parallel and its result independent of the
-// thread count: (1) per row, in parallel, the four weights and up to five (column, value)
-// entries, or an error code; (2) a serial scan that throws the first error by row order
-// and prefix-sums the row sizes; (3) a parallel fill of the CSR arrays.
+// Assembly, parallel and independent of the thread count: the unknowns numbered over fixed
+// blocks of vertices (count, scan, fill); the rows' sizes counted, scanned into the CSR
+// offsets; then the rows, in parallel over fixed blocks of rows, written in place (their
+// weights and up to five (column, value) entries), each block keeping its first error; the
+// first error by row order is thrown.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
@@ -37,15 +39,6 @@ std::string vertex_text(const IsoSurface& s, std::uint32_t v) {
 
 enum class RowError : std::uint8_t { None, MissingNeighbour, ZeroLength, NotFinite, Unmapped };
 
-struct RowScratch {
-  std::array<std::uint32_t, 5> col;
-  std::array<double, 5> val;
-  double min_weight = 1.0;
-  double max_log_ratio = 0.0;  // max over both planes of |ln d+ - ln d-|
-  std::uint8_t count = 0;
-  RowError error = RowError::None;
-  std::uint8_t error_slot = 0;  // neighbour slot (0..3) the error is about
-};
 
 }  // namespace
 
@@ -156,21 +149,51 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
     sys.vertex_boundary[v] = static_cast<std::uint32_t>(i);
   }
 
-  // Unknowns: interior edge vertices, in increasing id.
+  // Unknowns: interior edge vertices, in increasing id. Counted over fixed blocks of
+  // vertices, then numbered in parallel (the first bad vertex by id is the one reported).
+  using Range = tbb::blocked_range<std::size_t>;
+  constexpr std::size_t kBlock = 4096;
+  const std::size_t vblocks = (nv + kBlock - 1) / kBlock;
+  std::vector<std::size_t> block_unknowns(vblocks + 1, 0);
+  std::vector<std::size_t> block_unmapped(vblocks, nv);  // first unmapped boundary vertex
   sys.vertex_unknown.assign(nv, kNone);
-  for (std::uint32_t v = 0; v < nv; ++v) {
-    if (!surface.tags[v].on_edge()) continue;
-    if (net.on_boundary[v]) {
-      if (sys.vertex_boundary[v] == kNone)
-        throw InvalidInput("system (6): " + vertex_text(surface, v) +
-                           " is on the mesh boundary but not on the boundary loop given (the "
-                           "surface has more than one boundary loop?)");
-      continue;
+  tbb::parallel_for(Range(0, vblocks, 1), [&](const Range& range) {
+    for (std::size_t blk = range.begin(); blk < range.end(); ++blk) {
+      std::size_t count = 0;
+      const std::size_t v1 = std::min(nv, (blk + 1) * kBlock);
+      for (std::size_t v = blk * kBlock; v < v1; ++v) {
+        if (!surface.tags[v].on_edge()) continue;
+        if (net.on_boundary[v]) {
+          if (sys.vertex_boundary[v] == kNone && block_unmapped[blk] == nv) block_unmapped[blk] = v;
+          continue;
+        }
+        ++count;
+      }
+      block_unknowns[blk + 1] = count;
     }
-    sys.vertex_unknown[v] = static_cast<std::uint32_t>(sys.unknown_vertex.size());
-    sys.unknown_vertex.push_back(v);
+  });
+  for (std::size_t blk = 0; blk < vblocks; ++blk) {
+    if (block_unmapped[blk] != nv)
+      throw InvalidInput("system (6): " +
+                         vertex_text(surface, static_cast<std::uint32_t>(block_unmapped[blk])) +
+                         " is on the mesh boundary but not on the boundary loop given (the "
+                         "surface has more than one boundary loop?)");
+    block_unknowns[blk + 1] += block_unknowns[blk];
   }
-  const std::size_t n = sys.unknown_vertex.size();
+  const std::size_t n = block_unknowns[vblocks];
+  detail::reserve_backed(sys.unknown_vertex, n);
+  sys.unknown_vertex.resize(n);
+  tbb::parallel_for(Range(0, vblocks, 1), [&](const Range& range) {
+    for (std::size_t blk = range.begin(); blk < range.end(); ++blk) {
+      auto u = static_cast<std::uint32_t>(block_unknowns[blk]);
+      const std::size_t v1 = std::min(nv, (blk + 1) * kBlock);
+      for (std::size_t v = blk * kBlock; v < v1; ++v) {
+        if (!surface.tags[v].on_edge() || net.on_boundary[v]) continue;
+        sys.vertex_unknown[v] = u;
+        sys.unknown_vertex[u++] = static_cast<std::uint32_t>(v);
+      }
+    }
+  });
   detail::reserve_backed(sys.neighbours, n);
   detail::reserve_backed(sys.weights, n);
   detail::reserve_backed(sys.rhs, n);
@@ -180,146 +203,222 @@ ConvexSystem assemble_system(const IsoSurface& surface, const FourStarNetwork& n
   sys.rhs.assign(n, Vec2{0.0, 0.0});
   sys.symmetric_scale.assign(n, 1.0);
 
-  // Pass 1: weights and entries per row.
-  std::vector<RowScratch> rows;
-  detail::reserve_backed(rows, n);
-  rows.resize(n);
-  const double rows_total = static_cast<double>(std::max<std::size_t>(n, 1));
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-    mon.report("assemble", 0.6 * static_cast<double>(range.begin()) / rows_total);
-    for (std::size_t r = range.begin(); r < range.end(); ++r) {
-      const std::uint32_t v = sys.unknown_vertex[r];
-      RowScratch& row = rows[r];
-      const auto& nb = net.neighbour[v];
-      sys.neighbours[r] = nb;
-      std::array<Vec3, 4> q{};
-      std::array<std::uint64_t, 4> column{};
-      std::array<Vec2, 4> fixed{};
-      for (std::uint8_t s = 0; s < 4 && row.error == RowError::None; ++s) {
-        if (nb[s] == kNone) {
-          row.error = RowError::MissingNeighbour;
-          row.error_slot = s;
-          break;
-        }
-        q[s] = mesh.positions[nb[s]];
-        const std::uint32_t u = sys.vertex_unknown[nb[s]];
-        column[s] = u == kNone ? kFixedColumn : u;
-        if (u != kNone) continue;
-        const std::uint32_t bi = sys.vertex_boundary[nb[s]];
-        if (bi == kNone) {
-          // Not an unknown and not on the loop: a cell vertex, or an unmapped boundary one.
-          if (surface.tags[nb[s]].on_edge() && net.on_boundary[nb[s]]) {
-            row.error = RowError::Unmapped;
-            row.error_slot = s;
-          }
-          continue;
-        }
-        fixed[s] = sys.boundary_uv[bi];
-      }
-      if (row.error != RowError::None) continue;
-      const SystemRow sr = system_row(r, mesh.positions[v], q, column, fixed, alpha);
-      if (sr.bad_slot >= 0) {
-        row.error = sr.not_finite ? RowError::NotFinite : RowError::ZeroLength;
-        row.error_slot = static_cast<std::uint8_t>(sr.bad_slot);
-        continue;
-      }
-      sys.weights[r] = sr.weights;
-      sys.symmetric_scale[r] = sr.symmetric_scale;
-      row.min_weight = sr.min_weight;
-      row.max_log_ratio = sr.max_log_ratio;
-      row.count = sr.count;
-      for (std::uint8_t k = 0; k < sr.count; ++k) {
-        row.col[k] = static_cast<std::uint32_t>(sr.columns[k]);
-        row.val[k] = sr.values[k];
-      }
-      sys.rhs[r] = sr.rhs;
-    }
-  });
-
-  // Pass 2: first error in row order, and the row offsets.
+  // Row sizes first (the diagonal and the distinct unknown neighbours, as system_row
+  // merges them), so that the rows are then written straight into the CSR arrays. Profile
+  // (1e6 relief, one thread): the rows' scratch array this replaced (88 B per row, written,
+  // scanned serially, copied) was the largest part of the assembly's first touch of fresh
+  // pages (clear_page_erms under populate), 134 of its 526 samples.
+  const std::size_t rblocks = (n + kBlock - 1) / kBlock;
   detail::reserve_backed(sys.row_offsets, n + 1);
   sys.row_offsets.assign(n + 1, 0);
-  for (std::size_t r = 0; r < n; ++r) {
-    const RowScratch& row = rows[r];
-    if (row.error != RowError::None) {
-      const std::uint32_t v = sys.unknown_vertex[r];
-      const int s = row.error_slot;
-      const auto plane = vertex_planes(surface.tags[v])[static_cast<std::size_t>(s / 2)];
-      const char* fam = plane.family == 0 ? "x" : plane.family == 1 ? "y" : "z";
-      const std::string where = " in the plane " + std::string(fam) + " = " +
-                                std::to_string(plane.index);
-      switch (row.error) {
-        case RowError::MissingNeighbour:
-          throw InvalidInput("system (6): interior " + vertex_text(surface, v) + " has no " +
-                             (s % 2 ? "next" : "previous") + " network neighbour" + where +
-                             " (Theorem 2 violated: interior vertices need valence 4)");
-        case RowError::ZeroLength:
-          throw InvalidInput("system (6): the network edge from " + vertex_text(surface, v) +
-                             " to " + vertex_text(surface, net.neighbour[v][s]) + where +
-                             " has zero length (coincident points); the weights |a,b,c| need "
-                             "distinct points: extract with an edge clamp >= 1e-3 or merge "
-                             "the duplicate vertices");
-        case RowError::NotFinite:
-          throw InvalidInput("system (6): " + vertex_text(surface, v) + " or its neighbour " +
-                             std::to_string(net.neighbour[v][s]) + where +
-                             " has a non-finite position");
-        case RowError::Unmapped:
-          throw InvalidInput("system (6): " + vertex_text(surface, net.neighbour[v][s]) +
-                             " is on the mesh boundary but not on the boundary loop given");
-        case RowError::None: break;
+  std::vector<std::uint64_t> block_entries(rblocks + 1, 0);
+  tbb::parallel_for(Range(0, rblocks, 1), [&](const Range& range) {
+    for (std::size_t blk = range.begin(); blk < range.end(); ++blk) {
+      std::uint64_t sum = 0;
+      const std::size_t r1 = std::min(n, (blk + 1) * kBlock);
+      for (std::size_t r = blk * kBlock; r < r1; ++r) {
+        const auto& nb = net.neighbour[sys.unknown_vertex[r]];
+        std::array<std::uint32_t, 5> cols{static_cast<std::uint32_t>(r)};
+        std::uint8_t count = 1;
+        for (int s = 0; s < 4; ++s) {
+          if (nb[s] == kNone) break;  // an error row (reported below): its size is moot
+          const std::uint32_t u = sys.vertex_unknown[nb[s]];
+          if (u == kNone) continue;
+          std::uint8_t k = 0;
+          while (k < count && cols[k] != u) ++k;
+          if (k == count) cols[count++] = u;
+        }
+        sys.row_offsets[r + 1] = count;
+        sum += count;
+      }
+      block_entries[blk + 1] = sum;
+    }
+  });
+  for (std::size_t blk = 0; blk < rblocks; ++blk) block_entries[blk + 1] += block_entries[blk];
+  tbb::parallel_for(Range(0, rblocks, 1), [&](const Range& range) {
+    for (std::size_t blk = range.begin(); blk < range.end(); ++blk) {
+      std::uint64_t o = block_entries[blk];
+      const std::size_t r1 = std::min(n, (blk + 1) * kBlock);
+      for (std::size_t r = blk * kBlock; r < r1; ++r) {
+        o += sys.row_offsets[r + 1];
+        sys.row_offsets[r + 1] = o;
       }
     }
-    sys.row_offsets[r + 1] = sys.row_offsets[r] + row.count;
-  }
-  // Weights too small to carry (kMinWeight): report the first such row and the largest
-  // |alpha| this surface takes, ln(1 / kMinWeight) / max |ln(d+ / d-)| (the smallest
-  // weight being about (d_short / d_long)^|alpha|).
-  std::size_t worst = n;
-  double max_log_ratio = 0.0;
-  for (std::size_t r = 0; r < n; ++r) {
-    sys.min_weight = std::min(sys.min_weight, rows[r].min_weight);
-    max_log_ratio = std::max(max_log_ratio, rows[r].max_log_ratio);
-    if (worst == n && rows[r].min_weight < kMinWeight) worst = r;
-  }
-  if (worst < n) {
-    std::ostringstream m;
-    m << "system (6): alpha = " << alpha << " makes the weight |a,b,c| of "
-      << vertex_text(surface, sys.unknown_vertex[worst]) << " " << rows[worst].min_weight
-      << ", below " << kMinWeight << " (its network edges' lengths differ by a factor "
-      << std::exp(rows[worst].max_log_ratio) << "): (6) would be numerically singular. Use "
-      << "|alpha| <= " << std::log(1.0 / kMinWeight) / max_log_ratio << " for this surface";
-    throw InvalidInput(m.str());
-  }
-  // Pass 3: fill.
+  });
   detail::reserve_backed(sys.columns, sys.row_offsets[n]);
   detail::reserve_backed(sys.values, sys.row_offsets[n]);
   sys.columns.resize(sys.row_offsets[n]);
   sys.values.resize(sys.row_offsets[n]);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
-    mon.report("assemble", 0.6 + 0.4 * static_cast<double>(range.begin()) / rows_total);
-    for (std::size_t r = range.begin(); r < range.end(); ++r) {
-      const std::uint64_t o = sys.row_offsets[r];
-      for (std::uint8_t k = 0; k < rows[r].count; ++k) {
-        sys.columns[o + k] = rows[r].col[k];
-        sys.values[o + k] = rows[r].val[k];
+
+  // The rows, in parallel over fixed blocks; each block keeps its first error and its
+  // first too small weight (by row), and its smallest weight and largest log ratio.
+  struct BlockCheck {
+    std::size_t error_row, weak_row;
+    RowError error = RowError::None;
+    std::uint8_t error_slot = 0;
+    double weak_min_weight = 1.0, weak_log_ratio = 0.0;
+    double min_weight = 1.0, max_log_ratio = 0.0;
+  };
+  std::vector<BlockCheck> checks(rblocks, BlockCheck{n, n});
+  const double rows_total = static_cast<double>(std::max<std::size_t>(n, 1));
+  tbb::parallel_for(Range(0, rblocks, 1), [&](const Range& range) {
+    for (std::size_t blk = range.begin(); blk < range.end(); ++blk) {
+      mon.report("assemble", static_cast<double>(blk * kBlock) / rows_total);
+      BlockCheck& bc = checks[blk];
+      const std::size_t r1 = std::min(n, (blk + 1) * kBlock);
+      for (std::size_t r = blk * kBlock; r < r1; ++r) {
+        const std::uint32_t v = sys.unknown_vertex[r];
+        const auto& nb = net.neighbour[v];
+        sys.neighbours[r] = nb;
+        std::array<Vec3, 4> q{};
+        std::array<std::uint64_t, 4> column{};
+        std::array<Vec2, 4> fixed{};
+        RowError error = RowError::None;
+        std::uint8_t error_slot = 0;
+        for (std::uint8_t s = 0; s < 4 && error == RowError::None; ++s) {
+          if (nb[s] == kNone) {
+            error = RowError::MissingNeighbour;
+            error_slot = s;
+            break;
+          }
+          q[s] = mesh.positions[nb[s]];
+          const std::uint32_t u = sys.vertex_unknown[nb[s]];
+          column[s] = u == kNone ? kFixedColumn : u;
+          if (u != kNone) continue;
+          const std::uint32_t bi = sys.vertex_boundary[nb[s]];
+          if (bi == kNone) {
+            // Not an unknown and not on the loop: a cell vertex, or an unmapped boundary one.
+            if (surface.tags[nb[s]].on_edge() && net.on_boundary[nb[s]]) {
+              error = RowError::Unmapped;
+              error_slot = s;
+            }
+            continue;
+          }
+          fixed[s] = sys.boundary_uv[bi];
+        }
+        SystemRow sr;
+        if (error == RowError::None) {
+          sr = system_row(r, mesh.positions[v], q, column, fixed, alpha);
+          if (sr.bad_slot >= 0) {
+            error = sr.not_finite ? RowError::NotFinite : RowError::ZeroLength;
+            error_slot = static_cast<std::uint8_t>(sr.bad_slot);
+          }
+        }
+        if (error != RowError::None) {
+          if (bc.error == RowError::None) {
+            bc.error = error;
+            bc.error_row = r;
+            bc.error_slot = error_slot;
+          }
+          continue;
+        }
+        const std::uint64_t o = sys.row_offsets[r];
+        if (o + sr.count != sys.row_offsets[r + 1])
+          throw std::logic_error("system (6): row " + std::to_string(r) +
+                                 " has another size than counted");
+        sys.weights[r] = sr.weights;
+        sys.symmetric_scale[r] = sr.symmetric_scale;
+        bc.min_weight = std::min(bc.min_weight, sr.min_weight);
+        bc.max_log_ratio = std::max(bc.max_log_ratio, sr.max_log_ratio);
+        if (bc.weak_row == n && sr.min_weight < kMinWeight) {
+          bc.weak_row = r;
+          bc.weak_min_weight = sr.min_weight;
+          bc.weak_log_ratio = sr.max_log_ratio;
+        }
+        for (std::uint8_t k = 0; k < sr.count; ++k) {
+          sys.columns[o + k] = static_cast<std::uint32_t>(sr.columns[k]);
+          sys.values[o + k] = sr.values[k];
+        }
+        sys.rhs[r] = sr.rhs;
       }
     }
   });
+
+  // The first error in row order.
+  for (const BlockCheck& bc : checks) {
+    if (bc.error == RowError::None) continue;
+    const std::uint32_t v = sys.unknown_vertex[bc.error_row];
+    const int s = bc.error_slot;
+    const auto plane = vertex_planes(surface.tags[v])[static_cast<std::size_t>(s / 2)];
+    const char* fam = plane.family == 0 ? "x" : plane.family == 1 ? "y" : "z";
+    const std::string where = " in the plane " + std::string(fam) + " = " +
+                              std::to_string(plane.index);
+    switch (bc.error) {
+      case RowError::MissingNeighbour:
+        throw InvalidInput("system (6): interior " + vertex_text(surface, v) + " has no " +
+                           (s % 2 ? "next" : "previous") + " network neighbour" + where +
+                           " (Theorem 2 violated: interior vertices need valence 4)");
+      case RowError::ZeroLength:
+        throw InvalidInput("system (6): the network edge from " + vertex_text(surface, v) +
+                           " to " + vertex_text(surface, net.neighbour[v][s]) + where +
+                           " has zero length (coincident points); the weights |a,b,c| need "
+                           "distinct points: extract with an edge clamp >= 1e-3 or merge "
+                           "the duplicate vertices");
+      case RowError::NotFinite:
+        throw InvalidInput("system (6): " + vertex_text(surface, v) + " or its neighbour " +
+                           std::to_string(net.neighbour[v][s]) + where +
+                           " has a non-finite position");
+      case RowError::Unmapped:
+        throw InvalidInput("system (6): " + vertex_text(surface, net.neighbour[v][s]) +
+                           " is on the mesh boundary but not on the boundary loop given");
+      case RowError::None: break;
+    }
+  }
+  // Weights too small to carry (kMinWeight): report the first such row and the largest
+  // |alpha| this surface takes, ln(1 / kMinWeight) / max |ln(d+ / d-)| (the smallest
+  // weight being about (d_short / d_long)^|alpha|).
+  const BlockCheck* weak = nullptr;
+  double max_log_ratio = 0.0;
+  for (const BlockCheck& bc : checks) {
+    sys.min_weight = std::min(sys.min_weight, bc.min_weight);
+    max_log_ratio = std::max(max_log_ratio, bc.max_log_ratio);
+    if (!weak && bc.weak_row < n) weak = &bc;
+  }
+  if (weak) {
+    std::ostringstream m;
+    m << "system (6): alpha = " << alpha << " makes the weight |a,b,c| of "
+      << vertex_text(surface, sys.unknown_vertex[weak->weak_row]) << " " << weak->weak_min_weight
+      << ", below " << kMinWeight << " (its network edges' lengths differ by a factor "
+      << std::exp(weak->weak_log_ratio) << "): (6) would be numerically singular. Use "
+      << "|alpha| <= " << std::log(1.0 / kMinWeight) / max_log_ratio << " for this surface";
+    throw InvalidInput(m.str());
+  }
   double bb = 0.0;
   for (const Vec2& b : sys.rhs) bb += b[0] * b[0] + b[1] * b[1];
   sys.rhs_norm = std::sqrt(bb);
 
-  // Cell vertices: their mesh neighbours, from the triangles.
-  std::vector<std::uint64_t> pairs;
-  for (const Triangle& t : mesh.triangles)
-    for (int e = 0; e < 3; ++e) {
-      const std::uint32_t c = t[e];
-      if (surface.tags[c].on_edge()) continue;
-      for (int o = 1; o < 3; ++o) {
-        const std::uint32_t w = t[(e + o) % 3];
-        if (w != c) pairs.push_back((std::uint64_t{c} << 32) | w);
+  // Cell vertices: their mesh neighbours, from the triangles (gathered over fixed blocks of
+  // triangles in parallel; sorted, so the order of the blocks does not matter).
+  const std::size_t nt = mesh.num_triangles();
+  constexpr std::size_t kTriBlock = 1 << 15;
+  std::vector<std::vector<std::uint64_t>> block_pairs((nt + kTriBlock - 1) / kTriBlock);
+  tbb::parallel_for(Range(0, block_pairs.size(), 1), [&](const Range& range) {
+    for (std::size_t blk = range.begin(); blk < range.end(); ++blk) {
+      std::vector<std::uint64_t>& out = block_pairs[blk];
+      const std::size_t t1 = std::min(nt, (blk + 1) * kTriBlock);
+      for (std::size_t i = blk * kTriBlock; i < t1; ++i) {
+        const Triangle& t = mesh.triangles[i];
+        for (int e = 0; e < 3; ++e) {
+          const std::uint32_t c = t[e];
+          if (surface.tags[c].on_edge()) continue;
+          for (int o = 1; o < 3; ++o) {
+            const std::uint32_t w = t[(e + o) % 3];
+            if (w != c) out.push_back((std::uint64_t{c} << 32) | w);
+          }
+        }
       }
     }
+  });
+  std::vector<std::uint64_t> pairs;
+  {
+    std::size_t total = 0;
+    for (const auto& b : block_pairs) total += b.size();
+    pairs.reserve(total);
+    for (auto& b : block_pairs) {
+      pairs.insert(pairs.end(), b.begin(), b.end());
+      b = {};
+    }
+  }
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   for (std::size_t i = 0; i < pairs.size();) {
