@@ -1,12 +1,11 @@
 // The 4*-network builder and its Theorem 2 check (network.hpp).
 //
-// Build: a pass over the triangles (parallel over fixed blocks, in triangle order) emits
-// every mesh edge whose two end points are edge vertices on a common lattice plane (a key
-// per edge occurrence); the occurrences fill a two-slot adjacency per vertex and plane,
-// counting each entry (one occurrence: a boundary edge); walking it gives the lines, which
-// are then ordered by (family, plane, first vertex). Nothing depends on the number of
-// threads: the keys are in triangle order, and the walk not on the order of a slot's two
-// entries.
+// Build: a pass over the triangles (parallel over fixed blocks) puts every mesh edge whose
+// two end points are edge vertices on a common lattice plane into a two-slot adjacency per
+// vertex and plane, counting each entry (one occurrence: a boundary edge); walking it gives
+// the lines, which are then ordered by (family, plane, first vertex). Nothing depends on
+// the number of threads: a slot ends with the same neighbours and counts in any order, and
+// the walk does not depend on the order of a slot's two entries.
 #include "isoparam/network.hpp"
 
 #include <tbb/blocked_range.h>
@@ -14,11 +13,13 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <numeric>
 #include <span>
 #include <sstream>
+#include <stdexcept>
 
 #include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/error.hpp"
@@ -103,40 +104,82 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
     throw InvalidInput("build_network: more than 2^32 - 2 vertices");
   const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
 
-  // 1. Network edge occurrences, one key per (triangle, edge in a plane): counted, scanned
-  //    and filled over fixed blocks of triangles in parallel, so the keys (and the first
-  //    bad triangle reported) are those of a serial loop. Profile (1e6-vertex relief): the
-  //    serial loop was a third of the build.
+  // 1. The network's edges straight from the triangles into a two-slot adjacency per
+  //    (vertex, plane slot), counting each entry's occurrences (an edge seen once is a
+  //    boundary edge): parallel over fixed blocks of triangles, each entry claimed by a
+  //    compare-and-swap. What ends in the slots does not depend on the order of the
+  //    triangles (the set of a slot's neighbours and their counts; a slot's first entry is
+  //    filled first, so a one-neighbour slot holds it first), nor do the lines walked below
+  //    on the order of a slot's two entries (an open line leaves its end by its one
+  //    neighbour, a closed one heads to the smaller, then each step takes the entry that is
+  //    not the previous vertex). Bad input is reported as a serial loop in triangle order
+  //    would: the first bad triangle, else, where a slot would take a third neighbour, the
+  //    serial loop below is run to name the first. Profile (1e6-vertex relief, one thread):
+  //    the keys this replaced (one per edge occurrence, 32 MB, emitted by a count pass and a
+  //    fill pass over the triangles, then read by one serial loop) were half of the build.
   constexpr std::size_t kTriBlock = 1 << 14;
   const std::size_t nt = mesh.num_triangles();
   const std::size_t nblocks = (nt + kTriBlock - 1) / kTriBlock;
-  // Per triangle edge: 0 not a network edge, 1 a network edge, 2 an index out of range,
-  // 3 an edge along one lattice line.
-  auto classify = [&](const Triangle& tri, int e) -> int {
+  // Per triangle edge: 0 not a network edge, 1 a network edge (its family in `family`),
+  // 2 an index out of range, 3 an edge along one lattice line.
+  auto classify = [&](const Triangle& tri, int e, int& family) -> int {
     const std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
     if (a >= nv || b >= nv) return 2;
     if (a == b || !tags[a].on_edge() || !tags[b].on_edge()) return 0;
-    int family = 0;
     const int n = common_planes(tags[a], tags[b], family);
     return n == 0 ? 0 : n == 2 ? 3 : 1;
   };
-  std::vector<std::size_t> block_start(nblocks + 1, 0);
+  FourStarNetwork net;
+  net.num_vertices = nv;
+  // The per-vertex arrays are backed by all threads before their serial fills (the first
+  // touch of fresh small pages was most of those fills, as in the assembly of (6)).
+  std::vector<std::array<std::uint32_t, 4>> adj;
+  std::vector<std::array<std::uint8_t, 4>> seen;  // 2: the entry was seen twice or more
+  detail::reserve_backed(adj, nv);
+  detail::reserve_backed(seen, nv);
+  adj.assign(nv, {kNone, kNone, kNone, kNone});
+  seen.assign(nv, {0, 0, 0, 0});
+  // Adds w to (v, slot) from any thread; false where the slot holds two others. An entry
+  // is claimed by one compare-and-swap (its first occurrence); a later occurrence marks it
+  // seen twice by a plain store of 2 (whoever stores it, the same value), so an entry's
+  // count 0 means seen once. One locked instruction per entry, not per occurrence.
+  auto add_shared = [&](std::uint32_t v, int slot, std::uint32_t w) {
+    for (const int k : {2 * slot, 2 * slot + 1}) {
+      std::atomic_ref<std::uint32_t> entry(adj[v][static_cast<std::size_t>(k)]);
+      std::uint32_t cur = entry.load(std::memory_order_relaxed);
+      if (cur == kNone && entry.compare_exchange_strong(cur, w, std::memory_order_relaxed))
+        return true;
+      if (cur != w) continue;
+      std::atomic_ref<std::uint8_t>(seen[v][static_cast<std::size_t>(k)])
+          .store(2, std::memory_order_relaxed);
+      return true;
+    }
+    return false;
+  };
   std::vector<std::size_t> block_error(nblocks, nt);  // first bad triangle of the block
+  std::atomic<bool> overfull{false};
   tbb::parallel_for(std::size_t{0}, nblocks, [&](std::size_t blk) {
-    mon.report("network", 0.15 * static_cast<double>(blk) / static_cast<double>(nblocks));
-    std::size_t count = 0;
+    mon.report("network", 0.5 * static_cast<double>(blk) / static_cast<double>(nblocks));
     const std::size_t t1 = std::min(nt, (blk + 1) * kTriBlock);
-    for (std::size_t t = blk * kTriBlock; t < t1; ++t)
+    bool full = false;
+    for (std::size_t t = blk * kTriBlock; t < t1; ++t) {
+      const Triangle& tri = mesh.triangles[t];
       for (int e = 0; e < 3; ++e) {
-        const int c = classify(mesh.triangles[t], e);
-        if (c == 1) ++count;
+        int family = 0;
+        const int c = classify(tri, e, family);
         if (c >= 2) {
           block_error[blk] = t;
-          block_start[blk + 1] = count;
           return;
         }
+        if (c == 0 || full) continue;
+        std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
+        if (a > b) std::swap(a, b);
+        if (!add_shared(a, slot_of(tags[a].axis(), family), b) ||
+            !add_shared(b, slot_of(tags[b].axis(), family), a))
+          full = true;  // keep classifying: a bad triangle is reported first
       }
-    block_start[blk + 1] = count;
+    }
+    if (full) overfull.store(true, std::memory_order_relaxed);
   });
   for (std::size_t blk = 0; blk < nblocks; ++blk) {
     const std::size_t t = block_error[blk];
@@ -144,7 +187,8 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
     const Triangle& tri = mesh.triangles[t];
     for (int e = 0; e < 3; ++e) {
       const std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
-      const int c = classify(tri, e);
+      int family = 0;
+      const int c = classify(tri, e, family);
       if (c == 2)
         throw InvalidInput("build_network: triangle " + std::to_string(t) +
                            " refers to vertex " + std::to_string(std::max(a, b)) + " of " +
@@ -156,87 +200,72 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
                            "produces such an edge (the tags do not match the mesh?)");
     }
   }
-  for (std::size_t blk = 0; blk < nblocks; ++blk) block_start[blk + 1] += block_start[blk];
-  // Not zeroed: every key is written by the fill (first touched by the filling threads).
-  std::unique_ptr<std::uint64_t[]> key_storage(new std::uint64_t[block_start[nblocks]]);
-  const std::span<std::uint64_t> keys(key_storage.get(), block_start[nblocks]);
-  tbb::parallel_for(std::size_t{0}, nblocks, [&](std::size_t blk) {
-    mon.report("network", 0.15 + 0.15 * static_cast<double>(blk) / static_cast<double>(nblocks));
-    std::uint64_t* out = keys.data() + block_start[blk];
-    const std::size_t t1 = std::min(nt, (blk + 1) * kTriBlock);
-    for (std::size_t t = blk * kTriBlock; t < t1; ++t) {
-      const Triangle& tri = mesh.triangles[t];
-      for (int e = 0; e < 3; ++e)
-        if (classify(tri, e) == 1) *out++ = edge_key(tri[e], tri[(e + 1) % 3]);
-    }
-  });
-  mon.report("network", 0.3);
-  // 2. The occurrences, in triangle order, into a two-slot adjacency per (vertex, plane
-  //    slot), counting each entry's occurrences: an edge seen once is a boundary edge. No
-  //    sort: the lines walked below do not depend on the order of a slot's two entries
-  //    (an open line leaves its end by its one neighbour, a closed one heads to the
-  //    smaller, then each step takes the entry that is not the previous vertex). Profile
-  //    (1e6-vertex relief, one thread): sorting the 4e6 keys was a third of the build.
-  FourStarNetwork net;
-  net.num_vertices = nv;
-  // The per-vertex arrays are backed by all threads before their serial fills (the first
-  // touch of fresh small pages was most of those fills, as in the assembly of (6)).
-  std::vector<std::array<std::uint32_t, 4>> adj;
-  std::vector<std::array<std::uint8_t, 4>> seen;  // occurrences, up to 2
-  detail::reserve_backed(adj, nv);
-  detail::reserve_backed(seen, nv);
-  adj.assign(nv, {kNone, kNone, kNone, kNone});
-  seen.assign(nv, {0, 0, 0, 0});
-  net.on_boundary.assign(nv, 0);
-  auto add = [&](std::uint32_t v, int slot, std::uint32_t w, int family) {
-    auto& a = adj[v];
-    auto& c = seen[v];
-    for (const int k : {2 * slot, 2 * slot + 1})
-      if (a[k] == w) {
-        c[k] = 2;
-        return;
+  if (overfull.load()) {
+    // Some slot has three neighbours: the serial loop in triangle order names the first.
+    std::fill(adj.begin(), adj.end(), std::array<std::uint32_t, 4>{kNone, kNone, kNone, kNone});
+    auto add = [&](std::uint32_t v, int slot, std::uint32_t w, int family) {
+      auto& en = adj[v];
+      for (const int k : {2 * slot, 2 * slot + 1})
+        if (en[k] == w) return;
+      if (en[2 * slot] == kNone) {
+        en[2 * slot] = w;
+      } else if (en[2 * slot + 1] == kNone) {
+        en[2 * slot + 1] = w;
+      } else {
+        throw InvalidInput(
+            "build_network: " + describe_vertex(v, tags[v]) +
+            " has more than two network neighbours in the plane " + family_name(family) +
+            " = " + std::to_string(tag_index(tags[v], family)) + " (" +
+            std::to_string(en[2 * slot]) + ", " + std::to_string(en[2 * slot + 1]) + ", " +
+            std::to_string(w) +
+            "); the surface is not a marching cubes surface with the 4*-network "
+            "property (non-manifold, or an edge lying in a voxel face)");
       }
-    if (a[2 * slot] == kNone) {
-      a[2 * slot] = w;
-      c[2 * slot] = 1;
-    } else if (a[2 * slot + 1] == kNone) {
-      a[2 * slot + 1] = w;
-      c[2 * slot + 1] = 1;
-    } else {
-      throw InvalidInput("build_network: " + describe_vertex(v, tags[v]) +
-                         " has more than two network neighbours in the plane " +
-                         family_name(family) + " = " + std::to_string(tag_index(tags[v], family)) +
-                         " (" + std::to_string(a[2 * slot]) + ", " +
-                         std::to_string(a[2 * slot + 1]) + ", " + std::to_string(w) +
-                         "); the surface is not a marching cubes surface with the 4*-network "
-                         "property (non-manifold, or an edge lying in a voxel face)");
-    }
-  };
-  for (std::size_t i = 0; i < keys.size(); ++i) {
-    if ((i & 0xffff) == 0)
-      mon.report("network", 0.3 + 0.4 * static_cast<double>(i) / static_cast<double>(keys.size()));
-    const std::uint64_t key = keys[i];
-    const auto a = static_cast<std::uint32_t>(key >> 32);
-    const auto b = static_cast<std::uint32_t>(key & 0xffffffffu);
-    int family = 0;
-    common_planes(tags[a], tags[b], family);
-    add(a, slot_of(tags[a].axis(), family), b, family);
-    add(b, slot_of(tags[b].axis(), family), a, family);
+    };
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int e = 0; e < 3; ++e) {
+        int family = 0;
+        if (classify(mesh.triangles[t], e, family) != 1) continue;
+        std::uint32_t a = mesh.triangles[t][e], b = mesh.triangles[t][(e + 1) % 3];
+        if (a > b) std::swap(a, b);
+        add(a, slot_of(tags[a].axis(), family), b, family);
+        add(b, slot_of(tags[b].axis(), family), a, family);
+      }
+    throw std::logic_error("build_network: a slot overflowed in parallel but not in order");
   }
-  // Each distinct edge once, from its smaller end.
-  for (std::uint32_t v = 0; v < nv; ++v)
-    for (int k = 0; k < 4; ++k) {
-      const std::uint32_t w = adj[v][static_cast<std::size_t>(k)];
-      if (w == kNone || w < v) continue;
-      ++net.network_edges;
-      if (seen[v][static_cast<std::size_t>(k)] == 1) {
-        ++net.boundary_edges;
-        net.on_boundary[v] = 1;
-        net.on_boundary[w] = 1;
+  // Each distinct edge once, from its smaller end (counts summed over fixed blocks of
+  // vertices); a vertex is on the boundary where one of its edges was seen once (both
+  // ends of an edge count the same occurrences).
+  net.on_boundary.resize(nv);
+  {
+    constexpr std::size_t kVertBlock = 1 << 14;
+    const std::size_t vblocks = (std::size_t{nv} + kVertBlock - 1) / kVertBlock;
+    std::vector<std::array<std::uint64_t, 2>> edges(vblocks, {0, 0});
+    tbb::parallel_for(std::size_t{0}, vblocks, [&](std::size_t blk) {
+      const std::uint32_t v1 = static_cast<std::uint32_t>(
+          std::min<std::size_t>(nv, (blk + 1) * kVertBlock));
+      std::uint64_t all = 0, boundary = 0;
+      for (auto v = static_cast<std::uint32_t>(blk * kVertBlock); v < v1; ++v) {
+        std::uint8_t on = 0;
+        for (std::size_t k = 0; k < 4; ++k) {
+          const std::uint32_t w = adj[v][k];
+          if (w == kNone) continue;
+          const bool once = seen[v][k] == 0;
+          on |= once ? 1 : 0;
+          if (w < v) continue;
+          ++all;
+          if (once) ++boundary;
+        }
+        net.on_boundary[v] = on;
       }
+      edges[blk] = {all, boundary};
+    });
+    for (const auto& e : edges) {
+      net.network_edges += e[0];
+      net.boundary_edges += e[1];
     }
+  }
   seen = {};
-  key_storage.reset();
   mon.report("network", 0.7);
 
   // 3. Walk the lines: open ones from their ends first, then the closed ones. The three

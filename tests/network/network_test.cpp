@@ -233,14 +233,30 @@ TEST(Network, CheckReportsAndStopsWhenTheHookSaysSo) {
 }
 
 TEST(Network, SameForAnyThreadCount) {
-  const IsoSurface s = testing::example1_surface(48);
-  FourStarNetwork a, b;
+  // Large enough for many blocks of triangles (their edges claimed concurrently).
+  const IsoSurface s = testing::example1_surface(160);
+  ASSERT_GT(s.mesh.num_triangles(), std::size_t{4} << 14);
+  FourStarNetwork a;
   tbb::task_arena(1).execute([&] { a = build_network(s); });
-  tbb::task_arena(2).execute([&] { b = build_network(s); });
-  EXPECT_EQ(a.line_offsets, b.line_offsets);
-  EXPECT_EQ(a.line_vertices, b.line_vertices);
-  EXPECT_EQ(a.neighbour, b.neighbour);
-  EXPECT_EQ(a.on_boundary, b.on_boundary);
+  const NetworkReport full = validate_network(a, s);
+  EXPECT_TRUE(full.ok()) << full.summary();
+  EXPECT_EQ(a.network_edges, full.network_edges);
+  EXPECT_EQ(a.boundary_edges, full.boundary_edges);
+  for (const int threads : {2, 4}) {
+    FourStarNetwork b;
+    tbb::task_arena(threads).execute([&] { b = build_network(s); });
+    EXPECT_EQ(a.line_offsets, b.line_offsets) << threads;
+    EXPECT_EQ(a.line_vertices, b.line_vertices) << threads;
+    EXPECT_EQ(a.line_family, b.line_family) << threads;
+    EXPECT_EQ(a.line_plane, b.line_plane) << threads;
+    EXPECT_EQ(a.line_closed, b.line_closed) << threads;
+    EXPECT_EQ(a.neighbour, b.neighbour) << threads;
+    EXPECT_EQ(a.line_of, b.line_of) << threads;
+    EXPECT_EQ(a.pos_in_line, b.pos_in_line) << threads;
+    EXPECT_EQ(a.on_boundary, b.on_boundary) << threads;
+    EXPECT_EQ(a.network_edges, b.network_edges) << threads;
+    EXPECT_EQ(a.boundary_edges, b.boundary_edges) << threads;
+  }
 }
 
 struct RealCase {
