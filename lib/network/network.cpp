@@ -237,15 +237,20 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
   // vertices); a vertex is on the boundary where one of its edges was seen once (both
   // ends of an edge count the same occurrences).
   net.on_boundary.resize(nv);
+  std::array<std::uint64_t, 3> on_axis{0, 0, 0};
   {
     constexpr std::size_t kVertBlock = 1 << 14;
     const std::size_t vblocks = (std::size_t{nv} + kVertBlock - 1) / kVertBlock;
-    std::vector<std::array<std::uint64_t, 2>> edges(vblocks, {0, 0});
+    // Per block: edges, boundary edges, and edge vertices by axis (a family's lines hold
+    // at most the edge vertices off its axis: their lists are reserved to that).
+    std::vector<std::array<std::uint64_t, 5>> edges(vblocks, {0, 0, 0, 0, 0});
     tbb::parallel_for(std::size_t{0}, vblocks, [&](std::size_t blk) {
       const std::uint32_t v1 = static_cast<std::uint32_t>(
           std::min<std::size_t>(nv, (blk + 1) * kVertBlock));
       std::uint64_t all = 0, boundary = 0;
+      std::array<std::uint64_t, 3> axes{0, 0, 0};
       for (auto v = static_cast<std::uint32_t>(blk * kVertBlock); v < v1; ++v) {
+        if (tags[v].on_edge()) ++axes[static_cast<std::size_t>(tags[v].axis())];
         std::uint8_t on = 0;
         for (std::size_t k = 0; k < 4; ++k) {
           const std::uint32_t w = adj[v][k];
@@ -258,11 +263,12 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
         }
         net.on_boundary[v] = on;
       }
-      edges[blk] = {all, boundary};
+      edges[blk] = {all, boundary, axes[0], axes[1], axes[2]};
     });
     for (const auto& e : edges) {
       net.network_edges += e[0];
       net.boundary_edges += e[1];
+      for (std::size_t f = 0; f < 3; ++f) on_axis[f] += e[2 + f];
     }
   }
   seen = {};
@@ -288,6 +294,7 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
   tbb::parallel_for(0, 3, [&](int family) {
     std::vector<LineRec>& recs = family_recs[static_cast<std::size_t>(family)];
     std::vector<std::uint32_t>& verts = family_verts[static_cast<std::size_t>(family)];
+    verts.reserve(on_axis[0] + on_axis[1] + on_axis[2] - on_axis[static_cast<std::size_t>(family)]);
     auto walk = [&](std::uint32_t start, int start_slot, bool closed) {
       LineRec r{static_cast<std::uint8_t>(family), tag_index(tags[start], family),
                 static_cast<std::uint8_t>(closed), static_cast<std::uint32_t>(verts.size()), 0};
@@ -344,6 +351,19 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
     }
   }
 
+  // The adjacency's storage becomes the network's neighbours: the walked (vertex, slot)s
+  // are overwritten below with their line's previous and next vertex, the others cleared
+  // here (16 B per vertex of fresh pages and a serial fill fewer).
+  tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, nv, 1 << 14),
+                    [&](const tbb::blocked_range<std::uint32_t>& range) {
+                      for (std::uint32_t v = range.begin(); v < range.end(); ++v)
+                        for (int s = 0; s < 2; ++s)
+                          if (!visited[std::size_t{v} * 2 + s])
+                            adj[v][2 * s] = adj[v][2 * s + 1] = kNone;
+                    });
+  visited = {};
+  net.neighbour = std::move(adj);
+
   // 4. Order the lines by (family, plane, first vertex) and lay them out as CSR.
   std::vector<std::uint32_t> order(recs.size());
   std::iota(order.begin(), order.end(), 0u);
@@ -357,7 +377,6 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
   const std::size_t nl = recs.size();
   net.line_offsets.assign(nl + 1, 0);
   detail::reserve_backed(net.line_vertices, verts.size());
-  detail::reserve_backed(net.neighbour, nv);
   detail::reserve_backed(net.line_of, nv);
   detail::reserve_backed(net.pos_in_line, nv);
   net.line_vertices.resize(verts.size());
@@ -365,7 +384,6 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
   net.line_plane.resize(nl);
   net.line_closed.resize(nl);
   net.line_colour.resize(nl);
-  net.neighbour.assign(nv, {kNone, kNone, kNone, kNone});
   net.line_of.assign(nv, {kNoLine, kNoLine});
   net.pos_in_line.assign(nv, {0, 0});
   // Offsets first, then the lines in parallel: each (vertex, slot) belongs to one line.
