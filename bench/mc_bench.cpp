@@ -24,8 +24,18 @@
 //
 // VTK runs with normals, gradients, scalars and attribute interpolation off (isoparam
 // computes none of them); its output is float points and a vtkCellArray. Every extractor
-// allocates its output inside the timed region (first touch of fresh pages included) and
-// frees it outside.
+// allocates its output inside the timed region and frees it outside. Whether that memory is
+// fresh differs (2026-12-24, strace and GLIBC_TUNABLES runs, docs/mc.md): isoparam's arrays of
+// 2 MiB and more are mappings of their own, fresh every call (the kernel zeroes each page at
+// first touch); VTK's and OpenVDB's come from glibc's malloc, which after a block is freed
+// serves blocks under its dynamic mmap threshold (at most 32 MiB) from the heap it kept, so
+// on every volume but the gyroid VTK's output after the first iteration is resident memory
+// (with glibc.malloc.mmap_threshold=2097152, every such block fresh, VTK's brain mask took
+// 37-39 ms of CPU instead of 17-18). Like for like:
+//   isoparam_reuse: isoparam extracting into the previous call's surface
+//     (extract_isosurface_into, capacity reused, made once outside the timing): both reuse
+//     memory, on the volumes whose VTK output is under 32 MiB;
+//   isoparam: a fresh surface per call: both fresh on the gyroid (VTK's 6.3 GB are mappings).
 //
 // Counters: voxels/s (lattice points / time), triangles/s (OpenVDB: triangles + 2 quads),
 // bytes/vertex (output bytes over vertices: isoparam positions 24 + tags 16 per vertex and 12
@@ -448,6 +458,29 @@ void bm_isoparam_streamed(benchmark::State& state, const Case& c) {
     state.counters["vs_memory"] = (t.seconds / double(t.iterations)) / it->second;
 }
 
+// Into the same surface every call (extract_isosurface_into): its arrays keep their capacity,
+// so the output is written over resident memory; the first call, outside the timing, sizes
+// them. peak_bytes counts what a call allocates beyond the kept surface.
+void bm_isoparam_reuse(benchmark::State& state, const Case& c) {
+  if (skip_if_absent(state, c)) return;
+  const Volume& vol = volume_for(c);
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  isoparam::IsoSurface surf;
+  arena.execute([&] { isoparam::extract_isosurface_into(vol, c.iso, surf); });
+  const Timing t = run_loop(
+      state, [] {},
+      [&] {
+        arena.execute([&] { isoparam::extract_isosurface_into(vol, c.iso, surf); });
+        benchmark::DoNotOptimize(surf.mesh.positions.data());
+        benchmark::ClobberMemory();
+      });
+  const double nv = static_cast<double>(surf.mesh.num_vertices());
+  const double nt = static_cast<double>(surf.mesh.num_triangles());
+  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
+               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
+                   nt * sizeof(isoparam::Triangle));
+}
+
 // The same, with a brick summary made once outside the timing (a server's repeated calls).
 void bm_isoparam_summary(benchmark::State& state, const Case& c) {
   if (skip_if_absent(state, c)) return;
@@ -591,6 +624,7 @@ int main(int argc, char** argv) {
     impls.push_back({"vtk_flying_edges", [c](benchmark::State& s) { bm_vtk(s, c); }});
 #endif
     impls.push_back({"isoparam", [c](benchmark::State& s) { bm_isoparam(s, c); }});
+    impls.push_back({"isoparam_reuse", [c](benchmark::State& s) { bm_isoparam_reuse(s, c); }});
     impls.push_back({"isoparam_streamed", [c](benchmark::State& s) { bm_isoparam_streamed(s, c); }});
     impls.push_back({"isoparam_summary", [c](benchmark::State& s) { bm_isoparam_summary(s, c); }});
     impls.push_back({"openvdb", [c](benchmark::State& s) { bm_openvdb(s, c); }});
@@ -602,8 +636,11 @@ int main(int argc, char** argv) {
   }
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   benchmark::AddCustomContext("output_memory",
-                              "fresh per call for every extractor: figures include first "
-                              "touch of new output pages; freeing is not timed");
+                              "allocated per call by every extractor, freeing not timed: "
+                              "isoparam's arrays >= 2 MiB fresh mappings (first touch "
+                              "included); VTK's and OpenVDB's from malloc, which reuses its "
+                              "heap for blocks under its mmap threshold (<= 32 MiB); "
+                              "isoparam_reuse extracts into the last call's surface");
   benchmark::AddCustomContext("GLIBC_TUNABLES", tunables != nullptr ? tunables : "(unset)");
   benchmark::AddCustomContext("openvdb_version", openvdb::getLibraryVersionString());
 #ifdef ISOPARAM_BENCH_VTK

@@ -430,8 +430,8 @@ void for_brick_rows(const Volume& vol, const BrickLayout& L, double tau,
   });
 }
 
-IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* summary,
-                   const McOptions& opt) {
+void extract(const ScalarField& field, double tau, const BrickSummary* summary, const McOptions& opt,
+             IsoSurface& out) {
   opt.validate();
   const Lattice& lat = field.lattice();
   if (!std::isfinite(tau)) throw InvalidInput("marching cubes: isovalue is not finite");
@@ -453,7 +453,12 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
                        std::to_string(summary->brick()) + " over " + summary->region().to_string() +
                        ", not brick " + std::to_string(opt.brick) + " over " + region.to_string() +
                        " of this field; make it with the same options");
-  IsoSurface out;
+  // The arrays keep their capacity (extract_isosurface_into): cleared first, so that a
+  // resize past it allocates without copying the previous surface.
+  out.mesh.positions.clear();
+  out.mesh.triangles.clear();
+  out.tags.clear();
+  out.stats = McStats{};
   out.lattice = lat;
   out.iso = tau;
   const Context ctx{lat, layout, McTable::get(), tau, opt.edge_clamp};
@@ -557,18 +562,45 @@ IsoSurface extract(const ScalarField& field, double tau, const BrickSummary* sum
   for_bricks(has_output, fill_one);
   if (cancelled) throw Cancelled("marching cubes: cancelled by the progress callback");
   mon.done("extract");
-  return out;
+}
+
+// A failed extraction into a caller's surface leaves it empty (its capacity kept), not
+// sized over a partial fill.
+void extract_or_clear(const ScalarField& field, double tau, const BrickSummary* summary,
+                      const McOptions& opt, IsoSurface& out) {
+  try {
+    extract(field, tau, summary, opt, out);
+  } catch (...) {
+    out.mesh.positions.clear();
+    out.mesh.triangles.clear();
+    out.tags.clear();
+    out.stats = McStats{};
+    throw;
+  }
 }
 
 }  // namespace
 
 IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOptions& opt) {
-  return extract(field, tau, nullptr, opt);
+  IsoSurface out;
+  extract(field, tau, nullptr, opt, out);
+  return out;
 }
 
 IsoSurface extract_isosurface(const ScalarField& field, double tau, const BrickSummary& summary,
                               const McOptions& opt) {
-  return extract(field, tau, &summary, opt);
+  IsoSurface out;
+  extract(field, tau, &summary, opt, out);
+  return out;
+}
+
+void extract_isosurface_into(const ScalarField& field, double tau, IsoSurface& out, const McOptions& opt) {
+  extract_or_clear(field, tau, nullptr, opt, out);
+}
+
+void extract_isosurface_into(const ScalarField& field, double tau, const BrickSummary& summary,
+                             IsoSurface& out, const McOptions& opt) {
+  extract_or_clear(field, tau, &summary, opt, out);
 }
 
 }  // namespace isoparam

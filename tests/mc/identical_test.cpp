@@ -232,5 +232,58 @@ TEST(McIdentical, SummaryRejectsNonFiniteSamplesAndHonoursCancel) {
   EXPECT_THROW(BrickSummary::of(*field, o), Cancelled);
 }
 
+
+// extract_isosurface_into writes the surface into a caller's arrays, keeping their capacity:
+// the same bytes as a fresh extraction whether the new surface is smaller than the last
+// (written over the old one's data, in place), as large again, or larger (the arrays grow);
+// with a summary too; a cancelled call leaves the surface empty, its capacity kept.
+TEST(McIdentical, IntoAnExistingSurfaceReusesItsCapacity) {
+  const Volume big = materialize(*synthetic::gyroid(64, 63.0 / 8.0));  // 0.3 M triangles: mapped arrays
+  const auto small = synthetic::sphere(41, 15.3);
+  const auto bigger = synthetic::gyroid(80, 79.0 / 8.0);
+  const BrickSummary summary = BrickSummary::of(big);
+  const IsoSurface ref_big = extract_isosurface(big, 0.0);
+  const IsoSurface ref_small = extract_isosurface(*small, 0.0);
+  const IsoSurface ref_bigger = extract_isosurface(*bigger, 0.0);
+  ASSERT_LT(ref_small.mesh.num_vertices(), ref_big.mesh.num_vertices());
+  ASSERT_LT(ref_big.mesh.num_vertices(), ref_bigger.mesh.num_vertices());
+  for (int threads : {1, 2}) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      const std::string on = ", " + std::to_string(threads) + " threads";
+      IsoSurface s;
+      extract_isosurface_into(big, 0.0, s);
+      expect_same(s, ref_big, "first call" + on);
+      const Vec3* pos = s.mesh.positions.data();
+      const VertexTag* tags = s.tags.data();
+      const Triangle* tri = s.mesh.triangles.data();
+      const std::size_t cap = s.mesh.positions.capacity();
+      extract_isosurface_into(*small, 0.0, s);
+      expect_same(s, ref_small, "smaller, over the last surface" + on);
+      EXPECT_EQ(s.mesh.positions.data(), pos);
+      EXPECT_EQ(s.tags.data(), tags);
+      EXPECT_EQ(s.mesh.triangles.data(), tri);
+      EXPECT_EQ(s.mesh.positions.capacity(), cap);
+      extract_isosurface_into(big, 0.0, summary, s);
+      expect_same(s, ref_big, "as large again, with a summary" + on);
+      EXPECT_EQ(s.mesh.positions.data(), pos);
+      EXPECT_EQ(s.mesh.triangles.data(), tri);
+      extract_isosurface_into(*bigger, 0.0, s);
+      expect_same(s, ref_bigger, "larger: the arrays grow" + on);
+      EXPECT_GE(s.mesh.positions.capacity(), ref_bigger.mesh.num_vertices());
+      const std::size_t grown = s.mesh.triangles.capacity();
+      McOptions cancel;
+      cancel.progress = [](std::int64_t done, std::int64_t total) { return done < total / 2; };
+      EXPECT_THROW(extract_isosurface_into(big, 0.0, s, cancel), Cancelled);
+      EXPECT_EQ(s.mesh.num_vertices(), 0u);
+      EXPECT_EQ(s.mesh.num_triangles(), 0u);
+      EXPECT_EQ(s.tags.size(), 0u);
+      EXPECT_EQ(s.mesh.triangles.capacity(), grown);
+      extract_isosurface_into(*small, 0.0, s);
+      expect_same(s, ref_small, "after a cancelled call" + on);
+    });
+  }
+}
+
 }  // namespace
 }  // namespace isoparam

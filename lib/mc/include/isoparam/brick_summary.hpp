@@ -43,5 +43,8 @@ class BrickSummary {
 /// for this field's lattice with the same brick and region options: InvalidInput if not).
 IsoSurface extract_isosurface(const ScalarField& field, double tau, const BrickSummary& summary,
                               const McOptions& = {});
+/// The same into a caller's surface, its capacity reused (see extract_isosurface_into).
+void extract_isosurface_into(const ScalarField& field, double tau, const BrickSummary& summary,
+                             IsoSurface& out, const McOptions& = {});
 
 }  // namespace isoparam

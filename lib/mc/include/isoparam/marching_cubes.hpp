@@ -63,4 +63,13 @@ struct IsoSurface {
 /// points along an axis, a non-finite tau, or a surface with more than 2^32 - 1 vertices.
 IsoSurface extract_isosurface(const ScalarField& field, double tau, const McOptions& = {});
 
+/// The same surface (the same bytes as extract_isosurface), written into `out`, whose arrays
+/// keep their capacity: for a caller that extracts again and again (a server, many
+/// isovalues), a surface that fits is written over memory that is already there, with no
+/// new mapping and no page for the kernel to zero; a larger one grows the arrays (without
+/// copying the old surface). The capacity stays until `out` is freed or shrunk
+/// (shrink_to_fit). On an exception `out` is left empty, its capacity kept.
+void extract_isosurface_into(const ScalarField& field, double tau, IsoSurface& out,
+                             const McOptions& = {});
+
 }  // namespace isoparam
