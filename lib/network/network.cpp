@@ -451,16 +451,15 @@ namespace {
 // is called for each pair of consecutive vertices of line l.
 // With `mon`, reports ("network", 1) every 64k vertices and 16k lines (the network is
 // built; this is its check).
-template <class Note, class CheckEdge>
-void check_vertices_and_lines(const FourStarNetwork& net, const IsoSurface& surface,
-                              const std::uint8_t* boundary, NetworkReport& r, Note&& note,
-                              CheckEdge&& check_edge, Progress* mon = nullptr) {
+template <class Note>
+void check_vertices(const FourStarNetwork& net, const IsoSurface& surface,
+                    const std::uint8_t* boundary, NetworkReport& r, Note&& note, std::size_t v0,
+                    std::size_t v1, Progress* mon) {
   const TriMesh& mesh = surface.mesh;
   const auto& tags = surface.tags;
   const Lattice& lat = surface.lattice;
-  const std::size_t nv = mesh.num_vertices();
   // Per vertex: planes from positions, lines, valence.
-  for (std::uint32_t v = 0; v < nv; ++v) {
+  for (auto v = static_cast<std::uint32_t>(v0); v < v1; ++v) {
     if (mon && (v & 0xffff) == 0) mon->report("network", 1.0);
     const VertexTag& t = tags[v];
     const auto& nb = net.neighbour[v];
@@ -515,10 +514,13 @@ void check_vertices_and_lines(const FourStarNetwork& net, const IsoSurface& surf
                                 std::to_string(deg[0]) + " + " + std::to_string(deg[1]) + ")");
     }
   }
+}
 
-  r.lines = net.num_lines();
-  r.min_line = r.lines ? 0xffffffffu : 0;
-  for (std::size_t l = 0; l < net.num_lines(); ++l) {
+template <class Note, class CheckEdge>
+void check_lines(const FourStarNetwork& net, const std::uint8_t* boundary, NetworkReport& r,
+                 Note&& note, CheckEdge&& check_edge, std::size_t l0, std::size_t l1,
+                 Progress* mon) {
+  for (std::size_t l = l0; l < l1; ++l) {
     if (mon && (l & 0x3fff) == 0) mon->report("network", 1.0);
     const std::uint32_t n = net.line_size(l);
     const std::uint32_t* lv = net.line_begin(l);
@@ -539,6 +541,16 @@ void check_vertices_and_lines(const FourStarNetwork& net, const IsoSurface& surf
     for (std::uint32_t p = 0; p + 1 < n; ++p) check_edge(lv[p], lv[p + 1], l);
     if (net.line_closed[l] && n >= 3) check_edge(lv[n - 1], lv[0], l);
   }
+}
+
+template <class Note, class CheckEdge>
+void check_vertices_and_lines(const FourStarNetwork& net, const IsoSurface& surface,
+                              const std::uint8_t* boundary, NetworkReport& r, Note&& note,
+                              CheckEdge&& check_edge, Progress* mon = nullptr) {
+  check_vertices(net, surface, boundary, r, note, 0, surface.mesh.num_vertices(), mon);
+  r.lines = net.num_lines();
+  r.min_line = r.lines ? 0xffffffffu : 0;
+  check_lines(net, boundary, r, note, check_edge, 0, net.num_lines(), mon);
 }
 
 }  // namespace
@@ -647,8 +659,55 @@ NetworkReport check_network(const FourStarNetwork& net, const IsoSurface& surfac
     }
     boundary[v] = 1;
   }
-  check_vertices_and_lines(net, surface, boundary.data(), r, note,
-                           [](std::uint32_t, std::uint32_t, std::size_t) {}, &mon);
+  // The same checks over fixed blocks of vertices, then of lines, in parallel, each block
+  // into its own report; the reports are merged in block order (counts summed, the first
+  // examples kept), so the report is the serial one. Profile (1e6 relief, 2 threads): the
+  // serial pass was 0.02 s of wall.
+  constexpr std::size_t kVertBlock = 1 << 14, kLineBlock = 1 << 12;
+  const std::size_t vblocks = (nv + kVertBlock - 1) / kVertBlock;
+  const std::size_t nl = net.num_lines();
+  const std::size_t lblocks = (nl + kLineBlock - 1) / kLineBlock;
+  std::vector<NetworkReport> parts(vblocks + lblocks);
+  for (std::size_t b = vblocks; b < parts.size(); ++b) parts[b].min_line = 0xffffffffu;
+  tbb::parallel_for(std::size_t{0}, parts.size(), [&](std::size_t b) {
+    NetworkReport& part = parts[b];
+    auto part_note = [&](std::uint64_t& counter, const std::string& what) {
+      ++counter;
+      if (part.examples.size() < 8) part.examples.push_back(what);
+    };
+    if (b < vblocks)
+      check_vertices(net, surface, boundary.data(), part, part_note, b * kVertBlock,
+                     std::min(nv, (b + 1) * kVertBlock), &mon);
+    else
+      check_lines(net, boundary.data(), part, part_note,
+                  [](std::uint32_t, std::uint32_t, std::size_t) {}, (b - vblocks) * kLineBlock,
+                  std::min(nl, (b - vblocks + 1) * kLineBlock), &mon);
+  });
+  r.lines = nl;
+  r.min_line = nl ? 0xffffffffu : 0;
+  for (std::size_t b = 0; b < parts.size(); ++b) {
+    const NetworkReport& p = parts[b];
+    for (auto [to, from] : {std::pair{&r.edge_vertices, p.edge_vertices},
+                            {&r.cell_vertices, p.cell_vertices},
+                            {&r.interior_edge_vertices, p.interior_edge_vertices},
+                            {&r.boundary_vertices, p.boundary_vertices},
+                            {&r.open_lines, p.open_lines},
+                            {&r.closed_lines, p.closed_lines},
+                            {&r.bad_valence, p.bad_valence},
+                            {&r.bad_boundary, p.bad_boundary},
+                            {&r.off_plane, p.off_plane},
+                            {&r.cell_on_network, p.cell_on_network},
+                            {&r.not_mesh_edge, p.not_mesh_edge},
+                            {&r.missing_edges, p.missing_edges},
+                            {&r.open_line_bad_end, p.open_line_bad_end}})
+      *to += from;
+    if (b >= vblocks) {  // a block of lines
+      r.min_line = std::min(r.min_line, p.min_line);
+      r.max_line = std::max(r.max_line, p.max_line);
+    }
+    for (const std::string& e : p.examples)
+      if (r.examples.size() < 8) r.examples.push_back(e);
+  }
   r.network_edges = net.network_edges;
   r.boundary_edges = net.boundary_edges;
   return r;

@@ -257,6 +257,27 @@ TEST(Network, SameForAnyThreadCount) {
     EXPECT_EQ(a.network_edges, b.network_edges) << threads;
     EXPECT_EQ(a.boundary_edges, b.boundary_edges) << threads;
   }
+  // check_network runs over blocks of vertices and of lines in parallel: with violations in
+  // every block (vertices moved off their planes), its counts and first examples are the
+  // serial validate_network's, under any number of threads.
+  IsoSurface moved = s;
+  std::uint64_t n_moved = 0;
+  // About a dozen, so that the first eight examples come from several blocks.
+  const auto stride = static_cast<std::uint32_t>(moved.mesh.num_vertices() / 12);
+  for (std::uint32_t v = 0; v < moved.mesh.num_vertices(); v += stride)
+    if (moved.tags[v].on_edge()) {
+      moved.mesh.positions[v][moved.tags[v].axis() == 0 ? 1 : 0] += 0.3;
+      ++n_moved;
+    }
+  ASSERT_GT(n_moved, 8u);
+  ASSERT_GT(moved.mesh.num_vertices(), std::size_t{2} << 14);  // three blocks of 2^14 vertices or more
+  const NetworkReport serial = validate_network(a, moved);
+  EXPECT_EQ(serial.off_plane, n_moved);
+  for (const int threads : {1, 2, 4}) {
+    NetworkReport fast;
+    tbb::task_arena(threads).execute([&] { fast = check_with_topology(a, moved); });
+    EXPECT_EQ(fast.summary(), serial.summary()) << threads;
+  }
 }
 
 struct RealCase {
