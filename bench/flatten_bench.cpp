@@ -294,6 +294,85 @@ void run_stages(benchmark::State& st, const CaseSpec& spec, int threads) {
     for (const auto& [name, sec] : cpu) st.counters["cpu_" + name + "_s"] = sec;
 }
 
+// outside/<case>: the stages of flatten() other than the solve, each run five times in
+// rounds (extract, topology, network, its check, boundary map, assembly, uv, quality on the
+// solved uv), the best round's seconds per stage as <stage>_s and their sum outside_s, and
+// at one thread the calling thread's best CPU seconds (cpu_<stage>_s). The best of five is
+// what a loaded machine lets through of each stage's own time; the solve, run once for the
+// uv that quality reads, is not counted.
+void run_outside(benchmark::State& st, const CaseSpec& spec, int threads) {
+  const auto field = spec.make();
+  const FlattenOptions opt = options_for(spec);
+  tbb::task_arena arena(threads);
+  auto thread_cpu = [] {
+    rusage u{};
+    getrusage(RUSAGE_THREAD, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  std::map<std::string, double> best, best_cpu;
+  std::vector<std::string> names;
+  for (auto _ : st) {
+    std::vector<Vec2> uv;
+    arena.execute([&] {
+      const IsoSurface s0 = extract_isosurface(*field, opt.iso, opt.mc);
+      const Topology topo = analyze_topology(s0.mesh);
+      const FourStarNetwork net = build_network(s0);
+      const BoundaryMap b = map_boundary(s0.mesh, topo.boundary_loops.at(0), opt.param.alpha, opt.param.boundary);
+      const ConvexSystem sys = assemble_system(s0, net, b, opt.param.alpha);
+      std::vector<Vec2> x(sys.unknowns(), Vec2{0, 0});
+      solve_system(sys, net, opt.param.solver, x, solve_control(opt.param));
+      uv = compose_uv(sys, x);
+    });
+    double total = 0;
+    for (int round = 0; round < 5; ++round) {
+      auto t0 = std::chrono::steady_clock::now();
+      double c0 = thread_cpu();
+      auto lap = [&](const char* name) {
+        const auto t1 = std::chrono::steady_clock::now();
+        const double c1 = thread_cpu();
+        const double w = std::chrono::duration<double>(t1 - t0).count(), c = c1 - c0;
+        if (!best.count(name)) {
+          names.emplace_back(name);
+          best[name] = w;
+          best_cpu[name] = c;
+        }
+        best[name] = std::min(best[name], w);
+        best_cpu[name] = std::min(best_cpu[name], c);
+        t0 = std::chrono::steady_clock::now();
+        c0 = thread_cpu();
+      };
+      arena.execute([&] {
+        const IsoSurface s = extract_isosurface(*field, opt.iso, opt.mc);
+        lap("extract");
+        const Topology topo = analyze_topology(s.mesh);
+        lap("topology");
+        const FourStarNetwork net = build_network(s);
+        lap("network");
+        const NetworkReport check = check_network(net, s, topo.boundary_loops.at(0));
+        lap("check_network");
+        const BoundaryMap b = map_boundary(s.mesh, topo.boundary_loops.at(0), opt.param.alpha, opt.param.boundary);
+        lap("boundary");
+        const ConvexSystem sys = assemble_system(s, net, b, opt.param.alpha);
+        lap("assemble");
+        std::vector<Vec2> x(sys.unknowns(), Vec2{0, 0});
+        const std::vector<Vec2> u0 = compose_uv(sys, x);
+        lap("compose_uv");
+        const QualityReport q = quality(s.mesh, uv, opt.quality);
+        lap("quality");
+        benchmark::DoNotOptimize(q.flipped + check.network_edges + u0.size());
+      });
+    }
+    for (const auto& n : names) total += best[n];
+    st.SetIterationTime(total);
+    st.counters["outside_s"] = total;
+  }
+  for (const auto& n : names) {
+    st.counters[n + "_s"] = best[n];
+    if (threads == 1) st.counters["cpu_" + n + "_s"] = best_cpu[n];
+  }
+}
+
 // Several alphas on one surface (the alpha search, a server answering requests on one
 // disk): parameterize() once per alpha against a PreparedSurface made once (its disk check
 // and 4*-network) and then parameterize(alpha) per alpha. The same uv bits (tested); the
@@ -513,6 +592,12 @@ int main(int argc, char** argv) {
     for (int threads : {1, 2})
       benchmark::RegisterBenchmark(("stages/" + spec.name + "/threads:" + std::to_string(threads)).c_str(),
                                    [spec, threads](benchmark::State& st) { run_stages(st, spec, threads); })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1)
+          ->UseManualTime();
+    for (int threads : {1, 2})
+      benchmark::RegisterBenchmark(("outside/" + spec.name + "/threads:" + std::to_string(threads)).c_str(),
+                                   [spec, threads](benchmark::State& st) { run_outside(st, spec, threads); })
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1)
           ->UseManualTime();
