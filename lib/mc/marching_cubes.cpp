@@ -71,16 +71,17 @@ struct BrickPlan {
 struct Scratch {
   detail::BrickScratch brick;
   std::vector<std::uint64_t> cut;  // a dense volume's brick: its rows cut out of the wide ones
-  std::vector<std::uint32_t> vid;  // pass 2: first vertex id at each point with an edge
-  std::vector<std::uint8_t> em;    // pass 2: the point's sign-changing edges (bit = axis)
+  // pass 2: at each point with an edge, the id of the vertex on each of its sign-changing
+  // edges (3 per point, axis fastest; the entries of edges without a vertex are never read)
+  std::vector<std::uint32_t> vid;
   // An upper bound of what one thread's scratch grows to for bricks of `brick` cells over a
   // region `width` points wide: per point of the brick's box (with its halo) a float sample,
-  // a vertex id, an edge mask and an inside bit (rows padded by one word), and the inside
-  // bits of a row of bricks (the region's width, rows padded by one word).
+  // three vertex ids and an inside bit (rows padded by one word), and the inside bits of a
+  // row of bricks (the region's width, rows padded by one word).
   static std::uint64_t bytes_bound(std::int64_t brick, std::int64_t width) {
     const auto n = static_cast<std::uint64_t>(brick + 3);
     const auto wide = static_cast<std::uint64_t>(width / 64 + 2) * 8 * n * n;
-    return n * n * n * (sizeof(float) + sizeof(std::uint32_t) + 1) + n * n * 2 * 8 + n * n * n / 8 + wide;
+    return n * n * n * (sizeof(float) + 3 * sizeof(std::uint32_t)) + n * n * 2 * 8 + n * n * n / 8 + wide;
   }
 };
 
@@ -184,11 +185,9 @@ void for_each_active_cell(const BitRows& r, std::int64_t cx, std::int64_t cy, st
 // Asymptotic decider on the cell at local (x, y, z) (see marching_cubes.hpp); counts each
 // ambiguous face once (at its lower cell, or at the region's upper boundary) when `count`.
 template <class T>
-std::uint16_t resolve_case(const Context& c, const BrickValues<T>& v, const Index3& cell_lo,
-                           std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs,
-                           std::uint64_t* count) {
-  const unsigned amb = c.table.ambiguous_faces(signs);
-  if (!amb) return c.table.plain_id(signs);
+[[gnu::noinline]] std::uint16_t decide_case(const Context& c, const BrickValues<T>& v, const Index3& cell_lo,
+                                            std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs,
+                                            unsigned amb, std::uint64_t* count) {
   unsigned decisions = 0;
   {
     double d[8];
@@ -208,6 +207,19 @@ std::uint16_t resolve_case(const Context& c, const BrickValues<T>& v, const Inde
     }
   }
   return c.table.case_id(signs, decisions);
+}
+
+// The case of an active cell: from the 512-byte table without a call unless a face is
+// ambiguous (gyroid512, one thread: the call per cell was 2.7% of the profile and kept the
+// fill's loop from being compiled around it).
+template <class T>
+inline std::uint16_t resolve_case(const Context& c, const BrickValues<T>& v, const Index3& cell_lo,
+                                  std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs,
+                                  std::uint64_t* count) {
+  const unsigned amb = c.table.ambiguous_faces(signs);
+  if (!amb) [[likely]]
+    return c.table.plain_id(signs);
+  return decide_case(c, v, cell_lo, x, y, z, signs, amb, count);
 }
 
 template <class T>
@@ -268,8 +280,7 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
   const std::int64_t px = pts.size(0), py = pts.size(1), pz = pts.size(2);
   // The points the cells touch: [0, cx] x [0, cy] x [0, cz] (local).
   const std::int64_t ex = cx + 1, ey = cy + 1, ez = cz + 1;
-  s.vid.resize(static_cast<std::size_t>(ex * ey * ez));
-  s.em.resize(s.vid.size());
+  s.vid.resize(static_cast<std::size_t>(3 * ex * ey * ez));
   Vec3* pos = out.mesh.positions.data();
   VertexTag* tags = out.tags.data();
   const Index3& o = cells.lo;
@@ -293,17 +304,24 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
           const std::int64_t x = 64 * w + std::countr_zero(m);
           m &= m - 1;
           const unsigned em = bit(e.e[0], x) | bit(e.e[1], x) << 1 | bit(e.e[2], x) << 2;
-          const auto q = static_cast<std::size_t>(x + ex * (y + ey * z));
-          s.em[q] = static_cast<std::uint8_t>(em);
+          // The point's vertices are numbered in axis order from its first: the id on
+          // axis a is the first plus the point's edges below a.
+          std::uint32_t* pv = s.vid.data() + 3 * static_cast<std::size_t>(x + ex * (y + ey * z));
+          const auto number = [&](std::uint64_t first) {
+            const auto f = static_cast<std::uint32_t>(first);
+            pv[0] = f;
+            pv[1] = f + (em & 1u);
+            pv[2] = f + (em & 1u) + ((em >> 1) & 1u);
+          };
           if (x >= px) {
             // The first point of the next brick's row along x.
             const BrickPlan& xo = plans[L.id({bi[0] + 1, ob[1], ob[2]})];
             if (xo.row_start.empty()) inconsistent_field();
-            s.vid[q] = static_cast<std::uint32_t>(xo.vertex_offset + xo.row_start[orow]);
+            number(xo.vertex_offset + xo.row_start[orow]);
             continue;
           }
           if (owner.row_start.empty()) inconsistent_field();
-          s.vid[q] = static_cast<std::uint32_t>(next);
+          number(next);
           if (own_row) {
             std::uint64_t id = next;
             for (int a = 0; a < 3; ++a) {
@@ -321,28 +339,25 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
     }
   std::uint64_t next_cell_vertex = plan.vertex_offset + plan.edges;
   Triangle* tri = out.mesh.triangles.data() + plan.triangle_offset;
-  // Per cell edge: the offset of its first corner in the brick's point grid and the mask of
-  // the axes below its own (its vertex's rank among the point's vertices). The cells' edges
-  // are walked by their set bits (a cell has 3 to 12 of them, usually 3 to 6): testing all
-  // twelve was the most mispredicted loop of the fill in perf (ch2better).
+  // Per cell edge: where its vertex id is, from the cell's first corner in the brick's
+  // point grid (its first corner's entry for its axis). The cells' edges are walked by their
+  // set bits (a cell has 3 to 12 of them, usually 3 to 6): testing all twelve was the most
+  // mispredicted loop of the fill in perf (ch2better). One id per point and an edge mask,
+  // the id's rank rebuilt per cell edge, was 27% of fill_brick on the gyroid.
   std::int64_t qoff[12];
-  unsigned lower[12];
   for (int ed = 0; ed < 12; ++ed) {
     const auto& co = kCornerOffset[kEdgeCorners[ed][0]];
-    qoff[ed] = co[0] + ex * (co[1] + ey * co[2]);
-    lower[ed] = (1u << detail::edge_axis(ed)) - 1u;
+    qoff[ed] = 3 * (co[0] + ex * (co[1] + ey * co[2])) + detail::edge_axis(ed);
   }
   const std::uint32_t* vid = s.vid.data();
-  const std::uint8_t* emask = s.em.data();
   for_each_active_cell(r, cx, cy, cz, [&](std::int64_t x, std::int64_t y, std::int64_t z,
                                           unsigned signs) {
     const McCase& cs = c.table.by_id(resolve_case(c, v, o, x, y, z, signs, nullptr));
     std::uint32_t ids[14];
-    const std::int64_t q0 = x + ex * (y + ey * z);
+    const std::int64_t q0 = 3 * (x + ex * (y + ey * z));
     for (unsigned m = cs.edge_mask; m; m &= m - 1) {
       const int ed = std::countr_zero(m);
-      const auto q = static_cast<std::size_t>(q0 + qoff[ed]);
-      ids[ed] = vid[q] + count3(emask[q] & lower[ed]);
+      ids[ed] = vid[static_cast<std::size_t>(q0 + qoff[ed])];
     }
     Vec3 vpos[12];
     if (cs.num_cell_vertices)
