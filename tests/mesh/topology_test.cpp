@@ -409,6 +409,68 @@ TEST(Topology, GenusOfComponentsAndLargeLoops) {
 }
 
 // Several million triangles: report the time (not asserted) and check the invariants.
+// Many components whose vertex ids are shuffled, so that every block of triangles and of
+// vertices meets many of them: the components (numbers, smallest vertices, sizes, areas)
+// and boundary loops are the same under 1, 2 and 4 threads.
+TEST(Topology, ShuffledComponentsSameForAnyThreadCount) {
+  const std::uint32_t pieces = 300;
+  const TriMesh one_piece = annulus(40, 6);
+  TriMesh m;
+  for (std::uint32_t p = 0; p < pieces; ++p) {
+    const auto base = static_cast<std::uint32_t>(m.positions.size());
+    for (Vec3 q : one_piece.positions) {
+      q[2] += 10.0 * p;
+      m.positions.push_back(q);
+    }
+    // Every third piece keeps only its first half of triangles (other areas and loops).
+    const std::size_t nt = p % 3 == 0 ? one_piece.triangles.size() / 2 : one_piece.triangles.size();
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Triangle& tri = one_piece.triangles[t];
+      m.triangles.push_back({tri[0] + base, tri[1] + base, tri[2] + base});
+    }
+  }
+  // A fixed permutation of the vertex ids (a linear congruential shuffle).
+  const auto nv = static_cast<std::uint32_t>(m.positions.size());
+  std::vector<std::uint32_t> perm(nv);
+  for (std::uint32_t i = 0; i < nv; ++i) perm[i] = i;
+  std::uint64_t x = 12345;
+  for (std::uint32_t i = nv - 1; i > 0; --i) {
+    x = x * 6364136223846793005ull + 1442695040888963407ull;
+    std::swap(perm[i], perm[static_cast<std::uint32_t>((x >> 33) % (i + 1))]);
+  }
+  TriMesh shuffled;
+  shuffled.positions.resize(nv);
+  for (std::uint32_t i = 0; i < nv; ++i) shuffled.positions[perm[i]] = m.positions[i];
+  for (const Triangle& t : m.triangles) shuffled.triangles.push_back({perm[t[0]], perm[t[1]], perm[t[2]]});
+
+  Topology serial;
+  tbb::task_arena(1).execute([&] { serial = analyze_topology(shuffled); });
+  ASSERT_EQ(serial.components.size(), pieces);
+  for (const int threads : {2, 4}) {
+    Topology t;
+    tbb::task_arena(threads).execute([&] { t = analyze_topology(shuffled); });
+    EXPECT_EQ(t.component_of_vertex, serial.component_of_vertex) << threads;
+    EXPECT_EQ(t.boundary_loops, serial.boundary_loops) << threads;
+    ASSERT_EQ(t.components.size(), serial.components.size());
+    for (std::size_t c = 0; c < t.components.size(); ++c) {
+      EXPECT_EQ(t.components[c].first_vertex, serial.components[c].first_vertex);
+      EXPECT_EQ(t.components[c].vertices, serial.components[c].vertices);
+      EXPECT_EQ(t.components[c].triangles, serial.components[c].triangles);
+      EXPECT_EQ(t.components[c].edges, serial.components[c].edges);
+      EXPECT_EQ(t.components[c].boundary_loops, serial.components[c].boundary_loops);
+      EXPECT_EQ(t.components[c].area, serial.components[c].area);
+    }
+  }
+  // Each component's smallest vertex is its first vertex (vertices of no triangle aside).
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    const std::uint32_t c = serial.component_of_vertex[v];
+    if (c == kNoComponent) continue;
+    ASSERT_LT(c, serial.components.size());
+    EXPECT_LE(serial.components[c].first_vertex, v);
+    EXPECT_EQ(serial.component_of_vertex[serial.components[c].first_vertex], c);
+  }
+}
+
 TEST(Topology, LargeTorusTimingAndThreadIndependence) {
   const TriMesh m = torus_grid(1000, 1000);  // 1M vertices, 2M triangles
   const auto t0 = std::chrono::steady_clock::now();
