@@ -193,7 +193,10 @@ Parameterization solve_on_network(const IsoSurface& surface, const FourStarNetwo
   }
   centre[0] /= static_cast<double>(bmap.uv.size());
   centre[1] /= static_cast<double>(bmap.uv.size());
-  std::vector<Vec2> x(sys.unknowns(), centre);
+  // Backed by all threads before the serial fill (16 B per unknown of fresh pages).
+  std::vector<Vec2> x;
+  detail::reserve_backed(x, sys.unknowns());
+  x.assign(sys.unknowns(), centre);
 
   Parameterization out;
   SolveControl control = solve_control(options);

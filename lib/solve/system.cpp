@@ -488,7 +488,9 @@ std::vector<Vec2> compose_uv(const ConvexSystem& sys, std::span<const Vec2> x) {
     throw InvalidInput("compose_uv: " + std::to_string(x.size()) + " values for " +
                        std::to_string(sys.unknowns()) + " unknowns");
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<Vec2> uv(sys.num_vertices, Vec2{nan, nan});
+  std::vector<Vec2> uv;
+  detail::reserve_backed(uv, sys.num_vertices);  // fresh pages backed by all threads
+  uv.assign(sys.num_vertices, Vec2{nan, nan});
   for (std::size_t r = 0; r < sys.unknowns(); ++r) uv[sys.unknown_vertex[r]] = x[r];
   for (std::size_t i = 0; i < sys.boundary.size(); ++i) uv[sys.boundary[i]] = sys.boundary_uv[i];
   for (std::size_t c = 0; c < sys.cell_vertices.size(); ++c) {
