@@ -329,27 +329,25 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
         if (!visited[std::size_t{v} * 2 + s] && degree(v, s) == 1 + closed) walk(v, s, closed);
       }
   });
+  // The lines' records in one list (family by family); their vertices stay in the
+  // families' lists, read from there by the final fill (no concatenated copy).
   std::vector<LineRec> recs;
-  std::vector<std::uint32_t> verts;
+  std::size_t nvert = 0;
   {
-    std::size_t nr = 0, nvert = 0;
+    std::size_t nr = 0;
     for (int f = 0; f < 3; ++f) {
       nr += family_recs[f].size();
       nvert += family_verts[f].size();
     }
     recs.reserve(nr);
-    verts.reserve(nvert);
     for (int f = 0; f < 3; ++f) {
-      const auto base = static_cast<std::uint32_t>(verts.size());
-      for (LineRec r : family_recs[f]) {
-        r.begin += base;
-        recs.push_back(r);
-      }
-      verts.insert(verts.end(), family_verts[f].begin(), family_verts[f].end());
+      recs.insert(recs.end(), family_recs[f].begin(), family_recs[f].end());
       family_recs[f] = {};
-      family_verts[f] = {};
     }
   }
+  auto line_verts = [&](const LineRec& r) {
+    return family_verts[r.family].data() + r.begin;
+  };
 
   // The adjacency's storage becomes the network's neighbours: the walked (vertex, slot)s
   // are overwritten below with their line's previous and next vertex, the others cleared
@@ -372,14 +370,14 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
     const auto& b = recs[y];
     if (a.family != b.family) return a.family < b.family;
     if (a.plane != b.plane) return a.plane < b.plane;
-    return verts[a.begin] < verts[b.begin];
+    return *line_verts(a) < *line_verts(b);
   });
   const std::size_t nl = recs.size();
   net.line_offsets.assign(nl + 1, 0);
-  detail::reserve_backed(net.line_vertices, verts.size());
+  detail::reserve_backed(net.line_vertices, nvert);
   detail::reserve_backed(net.line_of, nv);
   detail::reserve_backed(net.pos_in_line, nv);
-  net.line_vertices.resize(verts.size());
+  net.line_vertices.resize(nvert);
   net.line_family.resize(nl);
   net.line_plane.resize(nl);
   net.line_closed.resize(nl);
@@ -399,15 +397,16 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
       net.line_plane[l] = r.plane;
       net.line_closed[l] = r.closed;
       net.line_colour[l] = static_cast<std::uint8_t>(r.plane & 1);
-      std::copy_n(verts.begin() + r.begin, r.size, net.line_vertices.begin() + off);
+      const std::uint32_t* lv = line_verts(r);
+      std::copy_n(lv, r.size, net.line_vertices.begin() + off);
       for (std::uint32_t p = 0; p < r.size; ++p) {
-        const std::uint32_t v = verts[r.begin + p];
+        const std::uint32_t v = lv[p];
         const int s = slot_of(tags[v].axis(), r.family);
-        std::uint32_t prev = p > 0 ? verts[r.begin + p - 1] : kNone;
-        std::uint32_t next = p + 1 < r.size ? verts[r.begin + p + 1] : kNone;
+        std::uint32_t prev = p > 0 ? lv[p - 1] : kNone;
+        std::uint32_t next = p + 1 < r.size ? lv[p + 1] : kNone;
         if (r.closed) {
-          if (p == 0) prev = verts[r.begin + r.size - 1];
-          if (p + 1 == r.size) next = verts[r.begin];
+          if (p == 0) prev = lv[r.size - 1];
+          if (p + 1 == r.size) next = lv[0];
         }
         net.neighbour[v][2 * s] = prev;
         net.neighbour[v][2 * s + 1] = next;
