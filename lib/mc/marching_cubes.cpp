@@ -289,6 +289,15 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
     for (std::int64_t y = 0; y < ey; ++y) {
       row_edges(r, y, z, ex, e);
       if (!e.any) continue;
+      // The values of row (y, z + 1) are this row's z-edges' far ends, read here for the
+      // first time since the classification (row (y + 1, z) was read as the last plane's
+      // z-ends): fetched two rows ahead, from rows with edges (a sparse surface's rows
+      // without any fetch nothing). gyroid512, one thread, process CPU, alternated twice:
+      // 2.06-2.11 -> 1.93-1.94 s; perf had 11.6% of fill_brick on that load.
+      if (z + 1 < r.nz && y + 2 < r.ny) {
+        const char* pf = reinterpret_cast<const char*>(&v.v[v.sy * (y + 2) + v.sz * (z + 1)]);
+        for (std::int64_t b = 0; b < ex * static_cast<std::int64_t>(sizeof(T)); b += 64) __builtin_prefetch(pf + b);
+      }
       // The row's owner: this brick, or the next one along y and/or z (its first row).
       const Index3 ob{bi[0], bi[1] + (y >= py), bi[2] + (z >= pz)};
       const std::int64_t oy = y >= py ? 0 : y, oz = z >= pz ? 0 : z;
