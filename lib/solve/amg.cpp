@@ -26,12 +26,15 @@ struct Amg::Level {
   const SparseRowMatrix& a() const { return *op; }
   SparseRowMatrix p;  // prolongation to this level from the next (rows: this level)
   // The restriction P^T: its pattern only once the Galerkin product has read its values,
-  // and r_at[q], where entry q's value sits in p's arrays (restrict_pairs reads it there):
-  // 4 B per entry of P less than the values (10 B per unknown on the finest level of the
-  // 1e6 relief, whose P has 2.5 entries per row). Finding each value in p's row at every
-  // restriction instead (no r_at) saved 10 B more but made the solve 30-45 % slower
-  // (multigrid_bench example1_240/multigrid/1/, 1 thread: 0.30-0.41 s -> 0.45-0.59 s).
+  // and where entry q's value sits in p's arrays (restrict_pairs reads it there): r_off[q],
+  // its place in its row of p (p's rows hold at most a few dozen entries), or where a row
+  // of p holds more than 255, r_at[q], its index in p's arrays. Finding each value in p's
+  // row at every restriction instead (no positions) made the solve 30-45 % slower
+  // (multigrid_bench example1_240/multigrid/1/, 1 thread: 0.30-0.41 s -> 0.45-0.59 s); the
+  // index took 4 B per entry of P (10 B per unknown on the finest level of the 1e6 relief,
+  // whose P has 2.5 entries per row), the place in the row takes 1 (docs/benchmarks.md).
   SparseRowMatrix r;
+  Places r_off;
   LargeVector<int> r_at;
   // P's values in single precision once the Galerkin product has read them in double (p then
   // keeps its pattern only): the cycle's transfers are then a fixed linear map a rounding
@@ -52,27 +55,17 @@ struct Amg::Coarse {
   mutable Eigen::MatrixX2d rhs, sol;
 };
 
-namespace {
-// For each entry q of r = transpose(p) (row j, column i), the position of P_ij in p's
-// arrays (p's rows are sorted and hold a few entries), rows in parallel.
-LargeVector<int> value_positions(const SparseRowMatrix& r, const SparseRowMatrix& p,
-                                 const WorkHook& on_work) {
-  LargeVector<int> at(static_cast<std::size_t>(r.nonZeros()));
-  const int* rptr = r.outerIndexPtr();
-  const int* rcol = r.innerIndexPtr();
-  const int* pptr = p.outerIndexPtr();
-  const int* pcol = p.innerIndexPtr();
-  parallel_rows(r.rows(), on_work, [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t j = r0; j < r1; ++j)
-      for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
-        int e = pptr[rcol[q]];
-        while (pcol[e] != j) ++e;  // present: r is p's pattern transposed
-        at[static_cast<std::size_t>(q)] = e;
-      }
+void SparseRowMatrix::values_to_float() {
+  fval_.resize(val_.size());
+  const double* v = val_.data();
+  float* f = fval_.data();
+  parallel_rows(rows_, [&](std::int64_t r0, std::int64_t r1) {
+    for (int q = ptr_[static_cast<std::size_t>(r0)]; q < ptr_[static_cast<std::size_t>(r1)]; ++q)
+      f[q] = static_cast<float>(v[q]);
   });
-  return at;
+  drop_values();
 }
-}  // namespace
+
 
 Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
          const std::function<std::shared_ptr<const PairSmoother>()>& make_fine_smoother)
@@ -129,10 +122,14 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     tick(1);
     SparseRowMatrix r = transpose(p, opt.on_work);
     tick(2);
-    next_op = galerkin(r, A, p, opt.on_work);
-    lev.r_at = value_positions(r, p, opt.on_work);
-    tick(3);
+    transpose_positions(r, p, lev.r_off, lev.r_at, opt.on_work);
+    // R's values go before the product, which reads them from P where they sit: the
+    // setup's peak (the finest level's A P) then no longer holds them, 20 B per unknown on
+    // the 1e6 relief, where that peak had risen above the solve's.
     r.drop_values();
+    next_op = galerkin(r, A, p, lev.r_off.empty() ? nullptr : lev.r_off.data(),
+                       lev.r_at.empty() ? nullptr : lev.r_at.data(), opt.on_work);
+    tick(3);
     lev.pval.resize(static_cast<std::size_t>(p.nonZeros()));
     {
       const double* pv = p.valuePtr();
@@ -155,8 +152,11 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     Level& lev = *levels_[l];
     if (l + 1 == levels_.size()) continue;
     const auto sz = static_cast<std::size_t>(2 * lev.a().rows());
-    // r1, c1 serve the W-cycle and nested iteration too; the rest only the K-cycle.
-    for (auto* v : {&lev.k_c1, &lev.k_r1}) v->resize(sz);
+    // r1, c1 serve the nested iteration too (made there when first needed) and the W-cycle
+    // only on levels without pre-smoothing (with it, the W-cycle's second cycle starts from
+    // the first one's x: cycle_from); the rest only the K-cycle.
+    if (opt.cycle == 2 || (opt.cycle == 1 && opt.pre_at(l) == 0))
+      for (auto* v : {&lev.k_c1, &lev.k_r1}) v->resize(sz);
     if (opt.cycle == 2)
       for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->resize(sz);
   }
@@ -174,6 +174,13 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
       lev.smoother = lev.own_smoother.get();
     }
   }
+  // The coarse operators' values in single precision once the setup has read them (the next
+  // level's product, the smoother's diagonal, the LU): the cycle's coarse corrections are
+  // then a fixed linear map a rounding away from the Galerkin one, as the prolongators'
+  // values are. 4 B per entry: 9 B per unknown on the 1e6 relief, whose level 1 holds 1.8
+  // entries per fine row. Iterations unchanged on relief and Example 1 at 1e5 and 1e6
+  // (docs/benchmarks.md).
+  for (std::size_t l = 1; l < levels_.size(); ++l) levels_[l]->own.values_to_float();
   tick(6);
 }
 
@@ -187,7 +194,8 @@ std::uint64_t Amg::bytes() const {
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const Level& lev = *levels_[l];
     if (l > 0) b += mat(lev.own);  // level 0's matrix is the caller's
-    b += mat(lev.p) + mat(lev.r) + lev.r_at.size() * sizeof(int) + lev.pval.size() * sizeof(float);
+    b += mat(lev.p) + mat(lev.r) + lev.r_at.size() * sizeof(int) + lev.r_off.size() +
+         lev.pval.size() * sizeof(float);
     b += (lev.res.size() + lev.bc.size() + lev.xc.size() + lev.k_c1.size() + lev.k_v1.size() +
           lev.k_c2.size() + lev.k_v2.size() + lev.k_r1.size()) *
          sizeof(double);
@@ -209,31 +217,13 @@ double Amg::operator_complexity() const {
 
 void Amg::apply(const double* b, double* x) const { cycle(0, b, x); }
 
-namespace {
-// y = P^T x over the rows of r, the pattern of P^T (transpose(p): row j lists the rows i of
-// P with an entry in column j, in increasing i), each value P_ij read from P's
-// single-precision values pval at at[q]: an SpMV with the transpose of the P the cycle
-// prolongs with, in the order of the stored transpose's rows, without storing it.
-void restrict_pairs(const SparseRowMatrix& r, const LargeVector<int>& at, const float* pval,
-                    const double* x, double* y) {
-  const int* rptr = r.outerIndexPtr();
-  const int* rcol = r.innerIndexPtr();
-  const int* pos = at.data();
-  parallel_rows(r.rows(), [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t j = r0; j < r1; ++j) {
-      double su = 0.0, sv = 0.0;
-      for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
-        const int i = rcol[q];
-        const double w = pval[pos[q]];
-        su += w * x[2 * i];
-        sv += w * x[2 * i + 1];
-      }
-      y[2 * j] = su;
-      y[2 * j + 1] = sv;
-    }
-  });
+void Amg::restrict_level(std::size_t l, const double* x, double* y) const {
+  const Level& lev = *levels_[l];
+  restrict_pairs(lev.r, lev.p, lev.r_off.empty() ? nullptr : lev.r_off.data(),
+                 lev.r_at.empty() ? nullptr : lev.r_at.data(), lev.pval.data(), x, y);
 }
 
+namespace {
 // x += P xc (P: a level's prolongation), rows in parallel.
 void prolong_add(const SparseRowMatrix& p, const float* val, const double* xc, double* x, bool add) {
   const int* ptr = p.outerIndexPtr();
@@ -262,14 +252,16 @@ void Amg::nested_start(const double* b, double* x) const {
   // Right sides: level l + 1's is levels_[l]->bc.
   const double* bl = b;
   for (std::size_t l = 0; l + 1 < nl; ++l) {
-    restrict_pairs(levels_[l]->r, levels_[l]->r_at, levels_[l]->pval.data(), bl,
-                   levels_[l]->bc.data());
+    restrict_level(l, bl, levels_[l]->bc.data());
     bl = levels_[l]->bc.data();
   }
   coarse_solve(nl - 1, levels_[nl - 2]->bc.data(), levels_[nl - 2]->xc.data());
   // Up: level l's solution lives in levels_[l - 1]->xc.
   for (std::size_t l = nl - 2; l >= 1; --l) {
     const Level& lev = *levels_[l];
+    const auto sz = static_cast<std::size_t>(2 * lev.a().rows());
+    for (auto* v : {&lev.k_c1, &lev.k_r1})
+      if (v->size() != sz) v->resize(sz);
     double* xl = levels_[l - 1]->xc.data();
     const double* b_l = levels_[l - 1]->bc.data();
     prolong_add(lev.p, lev.pval.data(), lev.xc.data(), xl, false);
@@ -300,7 +292,15 @@ void Amg::coarse_solve(std::size_t l, const double* b, double* x) const {
     cycle(l, b, x);
     return;
   }
-  if (opt_.cycle == 1) {  // W: x = B b, then x += B (b - A x)
+  if (opt_.cycle == 1 && opt_.pre_at(l) > 0) {
+    // W: x = B b, then a second cycle from that x (its pre-smoothing starts from x): the
+    // same linear map as x += B (b - A x) without that residual and correction's vectors
+    // (two pair vectors per coarse level: 5.4 B per unknown on the 1e6 relief).
+    cycle(l, b, x);
+    cycle(l, b, x, true);
+    return;
+  }
+  if (opt_.cycle == 1) {  // W without pre-smoothing: x = B b, then x += B (b - A x)
     cycle(l, b, x);
     double* r = lev.k_r1.data();
     double* e = lev.k_c1.data();
@@ -350,7 +350,7 @@ void Amg::coarse_solve(std::size_t l, const double* b, double* x) const {
     x[i] = a1[i & 1] * c1[i] + a2[i & 1] * (c2[i] - g[i & 1] * c1[i]);
 }
 
-void Amg::cycle(std::size_t l, const double* b, double* x) const {
+void Amg::cycle(std::size_t l, const double* b, double* x, bool from_x) const {
   const Level& lev = *levels_[l];
   const std::int64_t n = lev.a().rows();
   if (l + 1 == levels_.size()) {
@@ -367,17 +367,20 @@ void Amg::cycle(std::size_t l, const double* b, double* x) const {
   };
   work();
   if (npre > 0) {
-    lev.smoother->pre_from_zero(b, x, n);
+    if (from_x)
+      lev.smoother->pre(b, x);
+    else
+      lev.smoother->pre_from_zero(b, x, n);
     for (int s = 1; s < npre; ++s) {
       work();
       lev.smoother->pre(b, x);
     }
     work();
     residual_pairs(lev.a(), b, x, lev.res.data());
-    restrict_pairs(lev.r, lev.r_at, lev.pval.data(), lev.res.data(), lev.bc.data());
+    restrict_level(l, lev.res.data(), lev.bc.data());
   } else {
     // From x = 0 the residual is b: restrict it directly, and the prolongation sets x.
-    restrict_pairs(lev.r, lev.r_at, lev.pval.data(), b, lev.bc.data());
+    restrict_level(l, b, lev.bc.data());
   }
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
   work();

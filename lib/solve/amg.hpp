@@ -42,6 +42,7 @@ class SparseRowMatrix {
     ptr_.assign(static_cast<std::size_t>(rows + 1), 0);
     col_.clear();
     val_.clear();
+    fval_.clear();
     view_col_ = nullptr;
     view_val_ = nullptr;
     f1_ = f2_ = nullptr;
@@ -93,11 +94,18 @@ class SparseRowMatrix {
   /// Its values freed, its pattern kept (the multigrid's restrictions: amg.cpp); valuePtr()
   /// is then null.
   void drop_values() { decltype(val_)().swap(val_); }
+  /// Its values in single precision from here on, the doubles freed (the coarse levels'
+  /// operators once the setup has read them: amg.cpp): valuePtr() is then null and the
+  /// kernels read floatValuePtr() through with_values (amg_kernels.hpp), in double
+  /// arithmetic. Not for a view.
+  void values_to_float();
+  const float* floatValuePtr() const { return fval_.empty() ? nullptr : fval_.data(); }
   /// Bytes of the arrays it owns (a view: its row starts).
   std::uint64_t bytes() const {
     return static_cast<std::uint64_t>(ptr_.size()) * sizeof(int) +
            static_cast<std::uint64_t>(col_.size()) * sizeof(int) +
-           static_cast<std::uint64_t>(val_.size()) * sizeof(double);
+           static_cast<std::uint64_t>(val_.size()) * sizeof(double) +
+           static_cast<std::uint64_t>(fval_.size()) * sizeof(float);
   }
 
  private:
@@ -105,6 +113,7 @@ class SparseRowMatrix {
   LargeVector<int> ptr_{0};
   std::vector<int, LargeAllocator<int, true>> col_;  // resize() writes nothing
   std::vector<double, LargeAllocator<double, true>> val_;
+  std::vector<float, LargeAllocator<float, true>> fval_;  // values_to_float()'s
   const int* view_col_ = nullptr;
   const double* view_val_ = nullptr;
   const double *f1_ = nullptr, *f2_ = nullptr;
@@ -210,8 +219,11 @@ class Amg {
 
  private:
   struct Level;
-  void cycle(std::size_t l, const double* b, double* x) const;
+  // x = B_l b from x = 0; from_x (levels with pre-smoothing only): from the x given, which
+  // the pre-smoothing starts from.
+  void cycle(std::size_t l, const double* b, double* x, bool from_x = false) const;
   void coarse_solve(std::size_t l, const double* b, double* x) const;
+  void restrict_level(std::size_t l, const double* x, double* y) const;  // y = P_l^T x
   std::vector<std::unique_ptr<Level>> levels_;
   std::vector<AmgLevelInfo> info_;
   std::shared_ptr<const PairSmoother> fine_;
@@ -259,10 +271,10 @@ struct KrylovReport {
 /// Preconditioned BiCGSTAB on both columns at once (each its own scalars; one SpMV and
 /// one preconditioner pass serve both). Stops when ||B - AX||_F / ||B||_F <= tol.
 /// `precond` == nullptr: unpreconditioned.
-/// BiCGSTAB's six pair vectors (s shares r's, z y's), kept by a solver so that repeated solves
-/// allocate nothing (sized on first use).
+/// BiCGSTAB's pair vectors (s shares r's, z y's, t = A z has none: krylov.cpp), kept by a
+/// solver so that repeated solves allocate nothing (sized on first use).
 struct KrylovWorkspace {
-  RawPairs r, rhat, p, v, y, t;  // s shares r, z = M s shares y; rhat after a restart
+  RawPairs r, rhat, p, v, y;  // s shares r, z = M s shares y; rhat after a restart
 };
 
 /// A right side formed where it is read: value k (pair k / 2, column k % 2) is

@@ -185,4 +185,27 @@ SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
   return spgemm(r, PlainValues{r.valuePtr()}, CsrRows(ap), p.cols(), on_work);
 }
 
+namespace {
+// R's values read from P where they sit (TransposeValues' positions): the same doubles.
+struct TransposedValues {
+  const int* rcol;
+  const int* pptr;
+  const std::uint8_t* off;
+  const int* at;
+  const double* pv;
+  double operator()(std::int64_t, std::int64_t q) const {
+    return off ? pv[pptr[rcol[q]] + off[q]] : pv[at[q]];
+  }
+};
+}  // namespace
+
+SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
+                         const SparseRowMatrix& p, const std::uint8_t* r_off, const int* r_at,
+                         const WorkHook& on_work) {
+  const SparseRowMatrix ap = with_values(
+      a, [&](const auto& val) { return spgemm(a, val, CsrRows(p), p.cols(), on_work); });
+  const TransposedValues rv{r.innerIndexPtr(), p.outerIndexPtr(), r_off, r_at, p.valuePtr()};
+  return spgemm(r, rv, CsrRows(ap), p.cols(), on_work);
+}
+
 }  // namespace isoparam::detail::amg_kernels

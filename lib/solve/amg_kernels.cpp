@@ -5,6 +5,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <type_traits>
 #include <atomic>
 #include <stdexcept>
 #include <string>
@@ -188,6 +189,70 @@ class BlockGaussSeidel final : public PairSmoother {
 
 std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, std::int64_t block) {
   return std::make_unique<BlockGaussSeidel>(a, block);
+}
+
+// ---------------------------------------------------------------------------------------
+// The restriction's places of P's values, and the restriction that reads them.
+void transpose_positions(const SparseRowMatrix& r, const SparseRowMatrix& p, Places& off,
+                         LargeVector<int>& at, const WorkHook& on_work) {
+  const int* rptr = r.outerIndexPtr();
+  const int* rcol = r.innerIndexPtr();
+  const int* pptr = p.outerIndexPtr();
+  const int* pcol = p.innerIndexPtr();
+  std::int64_t widest = 0;  // p's longest row
+  for (std::int64_t i = 0; i < p.rows(); ++i) widest = std::max<std::int64_t>(widest, pptr[i + 1] - pptr[i]);
+  const bool in_row = widest <= 255;
+  auto fill = [&](auto& out) {
+    out.resize(static_cast<std::size_t>(r.nonZeros()));
+    parallel_rows(r.rows(), on_work, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t j = r0; j < r1; ++j)
+        for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
+          const int b = pptr[rcol[q]];
+          int e = b;
+          while (pcol[e] != j) ++e;  // present: r is p's pattern transposed
+          out[static_cast<std::size_t>(q)] =
+              static_cast<typename std::decay_t<decltype(out)>::value_type>(in_row ? e - b : e);
+        }
+    });
+  };
+  if (in_row) {
+    LargeVector<int>().swap(at);
+    fill(off);
+  } else {
+    Places().swap(off);
+    fill(at);
+  }
+}
+
+namespace {
+template <class Pos>
+void restrict_at(const SparseRowMatrix& r, const Pos& pos, const float* pval, const double* x,
+                 double* y) {
+  const int* rptr = r.outerIndexPtr();
+  const int* rcol = r.innerIndexPtr();
+  parallel_rows(r.rows(), [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t j = r0; j < r1; ++j) {
+      double su = 0.0, sv = 0.0;
+      for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
+        const int i = rcol[q];
+        const double w = pval[pos(q, i)];
+        su += w * x[2 * i];
+        sv += w * x[2 * i + 1];
+      }
+      y[2 * j] = su;
+      y[2 * j + 1] = sv;
+    }
+  });
+}
+}  // namespace
+
+void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const std::uint8_t* off,
+                    const int* at, const float* val, const double* x, double* y) {
+  const int* pptr = p.outerIndexPtr();
+  if (off || !at)  // (neither: p has no entries)
+    restrict_at(r, [&](int q, int i) { return pptr[i] + off[q]; }, val, x, y);
+  else
+    restrict_at(r, [&](int q, int) { return at[q]; }, val, x, y);
 }
 
 }  // namespace amg_kernels

@@ -59,9 +59,14 @@ struct ScaledValues {
     return f2 ? x * f2[i] : x;
   }
 };
+struct FloatValues {  // SparseRowMatrix::values_to_float()'s
+  const float* v;
+  double operator()(std::int64_t, std::int64_t q) const { return v[q]; }
+};
 template <class F>
 decltype(auto) with_values(const SparseRowMatrix& a, F&& f) {
   if (a.rowFactor1()) return f(ScaledValues{a.valuePtr(), a.rowFactor1(), a.rowFactor2()});
+  if (a.floatValuePtr()) return f(FloatValues{a.floatValuePtr()});
   return f(PlainValues{a.valuePtr()});
 }
 
@@ -164,8 +169,30 @@ std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, 
 SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
                                      std::int64_t nc, double omega, const WorkHook& on_work = {});
 
+/// The places of P's values for its transpose's pattern (amg.cpp: the restrictions keep no
+/// values of their own): for each entry q of r = transpose(p) (row j, column i), where P_ij
+/// sits. Into off, its place in row i of p, when no row of p holds more than 255 entries
+/// (at is then emptied), else into at, its index in p's arrays (off emptied). Rows in
+/// parallel; the same for any thread count.
+using Places = std::vector<std::uint8_t, LargeAllocator<std::uint8_t, true>>;
+void transpose_positions(const SparseRowMatrix& r, const SparseRowMatrix& p, Places& off,
+                         LargeVector<int>& at, const WorkHook& on_work = {});
+
+/// y = P^T x over r's pattern (transpose(p): row j lists the rows i of P with an entry in
+/// column j, in increasing i), each P_ij read from val (P's values in single precision) at
+/// its place (transpose_positions: off, or at where off is null): an SpMV with the stored
+/// transpose, in its rows' order, without its values. Rows in parallel.
+void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const std::uint8_t* off,
+                    const int* at, const float* val, const double* x, double* y);
+
 /// The Galerkin operator R A P (deterministic for any thread count).
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p, const WorkHook& on_work = {});
+/// The same with R = P^T given by its pattern r only, each of its values read from p where it
+/// sits: at p's row start plus r_off[q] (r_off non-null), else at r_at[q] in p's arrays
+/// (the same values, so the same bits as the product with R's own).
+SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
+                         const SparseRowMatrix& p, const std::uint8_t* r_off, const int* r_at,
+                         const WorkHook& on_work = {});
 
 }  // namespace isoparam::detail::amg_kernels

@@ -76,6 +76,35 @@ bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_itera
   return false;
 }
 
+// y = A x on rows [i0, i1) into out[0 .. 2 (i1 - i0)): spmv_rows's products and sums in its
+// order, so the same bits as the rows of a whole product.
+void spmv_block(const SparseRowMatrix& a, const double* x, double* out, std::int64_t i0,
+                std::int64_t i1) {
+  const int* ptr = a.outerIndexPtr();
+  const int* col = a.innerIndexPtr();
+  with_values(a, [&](const auto& val) {
+    for (std::int64_t i = i0; i < i1; ++i) {
+      double su = 0.0, sv = 0.0;
+      for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
+        const double w = val(i, q);
+        su += w * x[2 * col[q]];
+        sv += w * x[2 * col[q] + 1];
+      }
+      out[2 * (i - i0)] = su;
+      out[2 * (i - i0) + 1] = sv;
+    }
+  });
+}
+
+// A block of fused_block_sums's rows (kSumBlock pairs, 256 KiB: in cache), one per thread:
+// where BiCGSTAB's t = A z lives while its block is summed and used.
+double* block_scratch() {
+  thread_local std::vector<double> buf;
+  if (buf.size() != static_cast<std::size_t>(2 * kSumBlock))
+    buf.resize(static_cast<std::size_t>(2 * kSumBlock));
+  return buf.data();
+}
+
 }  // namespace
 
 namespace {
@@ -91,13 +120,16 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
   KrylovWorkspace local;
   KrylovWorkspace& ws = workspace ? *workspace : local;
   // Every vector is written before it is read (r by the residual, p and v zeroed, y by the
-  // preconditioner, t by the product).
-  for (auto* vec : {&ws.r, &ws.p, &ws.v, &ws.y, &ws.t})
+  // preconditioner).
+  for (auto* vec : {&ws.r, &ws.p, &ws.v, &ws.y})
     if (vec->size() != sz) vec->resize(sz);
   // s = r - alpha v is kept in r (r is not read again before r = s - omega t), and z = M s
   // in y: x takes its alpha y in the pass that forms s, so y is free when z is made (one
-  // pair vector less: 16 B per unknown). With the shadow below, five in all.
-  RawPairs &r = ws.r, &p = ws.p, &v = ws.v, &y = ws.y, &t = ws.t;
+  // pair vector less: 16 B per unknown). t = A z has no vector: each block of it is made
+  // in a block of cache where t . s and t . t are summed, and made again (the same bits)
+  // where r = s - omega t reads it: one more SpMV per iteration for 16 B per unknown less.
+  // With the shadow below, four in all.
+  RawPairs &r = ws.r, &p = ws.p, &v = ws.v, &y = ws.y;
   RawPairs& z = ws.y;
   // Fills and copies row-parallel (they first touch fresh pages).
   auto fill_zero = [&](RawPairs& q) {
@@ -225,13 +257,20 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
     });
     work();
     apply_m(r, z);
-    double* tp = t.data();
-    // t = A z with t . s and t . t (columns u, v) in the same pass.
+    // t = A z, block by block in cache, with t . s and t . t (columns u, v) in the same pass
+    // (tb: this thread's block of t, rows from t0 on).
+    thread_local double* tb = nullptr;
+    thread_local std::int64_t tb0 = 0;
     const auto tst = fused_block_sums<4>(
-        n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, z.data(), tp, i0, i1); },
+        n,
+        [&](std::int64_t i0, std::int64_t i1) {
+          tb = block_scratch();
+          tb0 = i0;
+          spmv_block(a, z.data(), tb, i0, i1);
+        },
         [&](std::int64_t i) {
-          return std::array<double, 4>{tp[2 * i] * sp[2 * i], tp[2 * i + 1] * sp[2 * i + 1],
-                                       tp[2 * i] * tp[2 * i], tp[2 * i + 1] * tp[2 * i + 1]};
+          const double tu = tb[2 * (i - tb0)], tv = tb[2 * (i - tb0) + 1];
+          return std::array<double, 4>{tu * sp[2 * i], tv * sp[2 * i + 1], tu * tu, tv * tv};
         });
     for (int c = 0; c < 2; ++c) omega[c] = tst[2 + c] != 0.0 ? tst[c] / tst[2 + c] : 0.0;
     work();
@@ -241,11 +280,13 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
     const auto upd = fused_block_sums<4>(
         n,
         [&](std::int64_t i0, std::int64_t i1) {
+          double* tq = block_scratch();
+          spmv_block(a, zp, tq, i0, i1);  // t's block again
           for (std::int64_t i = i0; i < i1; ++i)
             for (int c = 0; c < 2; ++c) {
               const std::int64_t k = 2 * i + c;
               x[k] += omega[c] * zp[k];
-              rp[k] = sp[k] - omega[c] * tp[k];  // rp == sp: in place
+              rp[k] = sp[k] - omega[c] * tq[2 * (i - i0) + c];  // rp == sp: in place
             }
         },
         [&](std::int64_t i) {

@@ -31,7 +31,7 @@ using detail::seconds_since;
 class LineSweepSmoother final : public detail::PairSmoother {
  public:
   LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
-                    const std::vector<double>& inv_scale, const std::function<void()>& on_work,
+                    std::span<const double> inv_scale, const std::function<void()>& on_work,
                     bool single)
       : sweep_(sys, net, inv_scale, on_work, single), n_(sys.unknowns()), on_work_(on_work) {}
   void pre(const double* b, double* x) const override { run(b, x, false); }
@@ -50,6 +50,14 @@ class LineSweepSmoother final : public detail::PairSmoother {
   std::size_t n_;
   std::function<void()> on_work_;  // the caller's hook, between the phases of a sweep
 };
+
+// f(r) for r in [0, n), rows in parallel (each row its own: the same for any thread count).
+template <class F>
+void rows_parallel(std::size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+    for (std::size_t r = range.begin(); r < range.end(); ++r) f(r);
+  });
+}
 
 }  // namespace
 
@@ -74,15 +82,15 @@ SparseRowMatrix scaled_copy(const ConvexSystem& system, const std::vector<double
 struct MultigridSolver::Impl {
   const ConvexSystem* sys = nullptr;
   MultigridOptions options;
-  // S A: (6) with rows times symmetric_scale, then times the balance factors, as a view of
-  // (6)'s own columns and values (the factors applied where a value is read: the same bits
-  // as the scaled copy it replaces, which held (6) a second time, 64 B per unknown; the
-  // view's row starts are 4).
+  // S A: (6) with row r times scale_[r] = f1 f2 (f1: symmetric_scale, f2: the column
+  // balance's factor), as a view of (6)'s own columns and values (the factor applied where
+  // a value is read; a scaled copy held (6) a second time, 64 B per unknown; the view's row
+  // starts are 4). One factor of its own, not the system's symmetric_scale and the balance
+  // (read as (v f1) f2 until 2026-12-24): the system's array may go with the sweeps' inputs
+  // (after_fine_smoother), 8 B per unknown less at the solve's peak.
   detail::SparseRowMatrix a;
-  std::vector<double> ones;       // f1 where (6) has no symmetric_scale
-  const double* f1 = nullptr;     // symmetric_scale (or ones)
-  std::vector<double> balance;    // f2: the column balance's row factors (empty: off)
-  std::vector<double> inv_scale;  // 1 / (f1 f2): the stopping measure's weights
+  detail::RawPairs scale_;     // f1 f2 per row (huge pages, filled row-parallel)
+  detail::RawPairs inv_scale;  // 1 / scale_: the stopping measure's weights
   // The right side as pairs, S b (written by solve()), for the K-cycle's GCR and the nested
   // start only: BiCGSTAB reads (6)'s rhs times the rows' scale where it reads b
   // (detail::ScaledPairs, the same bits; 16 B per unknown).
@@ -98,7 +106,7 @@ struct MultigridSolver::Impl {
   std::vector<std::pair<std::string, double>> phases;
 
   // Row r's scale, f1 f2: what multiplies row r of (6) and its right side.
-  double scale(std::size_t r) const { return balance.empty() ? f1[r] : f1[r] * balance[r]; }
+  double scale(std::size_t r) const { return scale_[r]; }
 
   void build(const ConvexSystem& system, const FourStarNetwork* net) {
     const auto t0 = Clock::now();
@@ -120,19 +128,13 @@ struct MultigridSolver::Impl {
     if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
       throw InvalidInput("multigrid: the line-sweep smoother needs the 4*-network; pass it "
                          "or choose the Gauss-Seidel smoother");
-    if (system.symmetric_scale.size() == n) {
-      f1 = system.symmetric_scale.data();
-    } else {
-      ones.assign(n, 1.0);
-      f1 = ones.data();
-    }
-    inv_scale.resize(n);
-    for (std::size_t r = 0; r < n; ++r) {
-      if (!(std::isfinite(f1[r]) && f1[r] > 0.0))
-        throw InvalidInput("multigrid: row scale " + std::to_string(f1[r]) + " of unknown " +
+    const bool has_scale = system.symmetric_scale.size() == n;
+    scale_.resize(n);
+    rows_parallel(n, [&](std::size_t r) { scale_[r] = has_scale ? system.symmetric_scale[r] : 1.0; });
+    for (std::size_t r = 0; r < n; ++r)
+      if (!(std::isfinite(scale_[r]) && scale_[r] > 0.0))
+        throw InvalidInput("multigrid: row scale " + std::to_string(scale_[r]) + " of unknown " +
                            std::to_string(r) + " is not a positive finite number");
-      inv_scale[r] = 1.0 / f1[r];
-    }
     if (n == 0) {
       setup_seconds = seconds_since(t0);
       return;
@@ -146,7 +148,8 @@ struct MultigridSolver::Impl {
       // (6)'s columns are uint32 below 2^31 (checked above): the same bits as int.
       a = detail::SparseRowMatrix::scaled_view(
           static_cast<std::int64_t>(n), std::move(ptr),
-          reinterpret_cast<const int*>(system.columns.data()), system.values.data(), f1, nullptr);
+          reinterpret_cast<const int*>(system.columns.data()), system.values.data(),
+          scale_.data(), nullptr);
     }
     double mark = 0.0;  // the end of the last phase recorded (seconds since t0)
     auto phase = [&](const char* name) {
@@ -157,13 +160,14 @@ struct MultigridSolver::Impl {
     };
     phase("scaled_view");
     if (options.balance) {
-      // The rows' factors for the column balance (see MultigridOptions::balance), the view's
-      // second factor; the stopping measure and the line sweeps' right side follow the
-      // final scale.
-      balance = detail::column_balance(a, options.on_work);
-      a.set_row_factors(f1, balance.data());
-      for (std::size_t r = 0; r < n; ++r) inv_scale[r] = 1.0 / scale(r);
+      // The rows' factors for the column balance (see MultigridOptions::balance), folded
+      // into the view's one factor; the stopping measure and the line sweeps' right side
+      // follow the final scale.
+      const std::vector<double> balance = detail::column_balance(a, options.on_work);
+      rows_parallel(n, [&](std::size_t r) { scale_[r] *= balance[r]; });
     }
+    inv_scale.resize(n);
+    rows_parallel(n, [&](std::size_t r) { inv_scale[r] = 1.0 / scale_[r]; });
     phase("balance");
     // The line sweeps first, then the hook that frees what only they read (the network, the
     // system's neighbours, weights and vertex maps), then the hierarchy: its finest Galerkin
@@ -214,7 +218,7 @@ struct MultigridSolver::Impl {
     if (holds_b()) b.resize(2 * n);
     if (options.cycle != MultigridOptions::Cycle::K) {
       // (Not rhat: the shadow residual is b, a vector of its own only after a restart.)
-      for (auto* v : {&krylov.r, &krylov.p, &krylov.v, &krylov.y, &krylov.t}) v->resize(2 * n);
+      for (auto* v : {&krylov.r, &krylov.p, &krylov.v, &krylov.y}) v->resize(2 * n);
     } else {
       gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
       gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
@@ -261,13 +265,11 @@ double MultigridSolver::bytes_per_unknown() const {
   if (!impl_->amg || n == 0) return 0.0;
   // Hierarchy + the view of (6) (its row starts; the values are the system's) and its
   // factors + smoother + the Krylov method's vectors.
-  const double mat = static_cast<double>(impl_->a.bytes()) +
-                     n * 8.0 * (impl_->balance.empty() ? 1.0 : 2.0) +
-                     static_cast<double>(impl_->ones.size()) * 8.0;
-  // BiCGSTAB's five pair vectors (its shadow residual is b; a sixth after a restart), or
-  // GCR's kept directions; plus b as pairs.
+  const double mat = static_cast<double>(impl_->a.bytes()) + n * 8.0 * 2.0;  // + scale, inverse
+  // BiCGSTAB's four pair vectors (its shadow residual is b, t = A z is made in blocks of
+  // cache; a fifth after a restart), or GCR's kept directions; plus b as pairs.
   const double krylov_vectors =
-      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 5.0) +
+      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 4.0) +
       (impl_->holds_b() ? 1.0 : 0.0);
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
@@ -326,9 +328,9 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   impl_->amg->work();
   if (im.holds_b() && zero_start.load() && im.options.nested)
     impl_->amg->nested_start(b.data(), xp);
-  // rhs's values as pairs (Vec2 is two doubles), times the rows' scale f1 f2 where read.
-  const detail::ScaledPairs scaled_rhs{reinterpret_cast<const double*>(sys.rhs.data()), im.f1,
-                                       im.balance.empty() ? nullptr : im.balance.data()};
+  // rhs's values as pairs (Vec2 is two doubles), times the rows' scale where read.
+  const detail::ScaledPairs scaled_rhs{reinterpret_cast<const double*>(sys.rhs.data()),
+                                       im.scale_.data(), nullptr};
   detail::KrylovReport k;
   if (im.options.cycle == MultigridOptions::Cycle::K)
     k = detail::gcr_pairs(impl_->a, b.data(), xp, control.tolerance, control.max_iterations,

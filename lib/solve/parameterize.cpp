@@ -204,12 +204,14 @@ Parameterization solve_on_network(const IsoSurface& surface, const FourStarNetwo
   // What only the line sweeps' setup reads goes once they are built, before the hierarchy's
   // products and the Krylov vectors are first touched: the network (41 B per vertex; unless
   // a PreparedSurface holds it for its next calls), the system's neighbours and weights
-  // (48 B per unknown; the line sweeps hold their own rows) and its vertex -> unknown and
-  // vertex -> boundary maps (8 B per vertex).
+  // (48 B per unknown; the line sweeps hold their own rows), its vertex -> unknown and
+  // vertex -> boundary maps (8 B per vertex) and its symmetric_scale (8 B per unknown; the
+  // multigrid holds the final scale).
   control.after_setup = [&] {
     if (owned) owned->reset();
     std::vector<std::array<std::uint32_t, 4>>().swap(sys.neighbours);
     std::vector<std::array<double, 4>>().swap(sys.weights);
+    std::vector<double>().swap(sys.symmetric_scale);
     std::vector<std::uint32_t>().swap(sys.vertex_unknown);
     std::vector<std::uint32_t>().swap(sys.vertex_boundary);
     detail::release_free_memory();  // malloc kept them (below its mapping threshold)

@@ -413,14 +413,15 @@ std::uint64_t estimate_solver_bytes(const ConvexSystem& system, SolverKind kind)
   switch (kind) {
     case SolverKind::Multigrid:
     case SolverKind::Auto:
-      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 260 B per
+      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 216 B per
       // unknown counted at 1.1e5 (MultigridSolver::bytes_per_unknown(), Example 1; the
-      // restrictions hold their pattern and where P holds each value, the prolongators'
-      // values and the sweeps' factors are single precision, BiCGSTAB forms S b where it
-      // reads it), with a margin of 10 %. The setup's own peak (the Galerkin products at
-      // their exact size, after the sweeps' inputs are freed) stays under the solve's
+      // restrictions hold their pattern and each value's place in P's row, the
+      // prolongators' and coarse operators' values and the sweeps' factors are single
+      // precision, BiCGSTAB forms S b where it reads it and keeps no t, the W-cycle's second
+      // coarse visit needs no vectors), with a margin of 10 %. The setup's own peak (the Galerkin products at their exact size, after the
+      // sweeps' inputs and R's values are freed) stays under the solve's
       // (docs/benchmarks.md).
-      per_unknown = 290.0;
+      per_unknown = 240.0;
       break;
     case SolverKind::Sweep:
       per_unknown = 160.0;

@@ -114,8 +114,11 @@ struct LineSweepSolver::Impl {
   std::vector<RowF, DefaultInitAllocator<RowF>> rows_f;
   bool single = false;
   // The periodic pieces' Sherman-Morrison vectors, one value per row of theirs (open
-  // pieces, nearly all, have none: 8 bytes per row saved).
+  // pieces have none: 8 bytes per row saved); with single-precision rows in float (z_f;
+  // z empty), like the rows' own factors: 3.3 B per unknown on the 1e6 Example 1, whose
+  // closed curves make 39 % of the rows periodic.
   std::vector<double> z;
+  std::vector<float> z_f;
   std::vector<Piece> pieces;
   std::vector<std::uint32_t> chunk_begin;        // piece index where each chunk starts
   std::array<std::uint32_t, 7> phase_chunk{};    // chunks of phase p: [phase_chunk[p], [p+1])
@@ -204,12 +207,18 @@ struct LineSweepSolver::Impl {
       const Vec2& xl = x[rk[m[k] - 1].self];
       const double su = (x0[0] + p[k]->v_last * xl[0]) * p[k]->sm;
       const double sv = (x0[1] + p[k]->v_last * xl[1]) * p[k]->sm;
-      const double* zz = z.data() + p[k]->z;
-      for (std::uint32_t j = 0; j < m[k]; ++j) {
-        Vec2& xj = x[rk[j].self];
-        xj[0] -= su * zz[j];
-        xj[1] -= sv * zz[j];
-      }
+      auto correct = [&](const auto* zz) {
+        for (std::uint32_t j = 0; j < m[k]; ++j) {
+          Vec2& xj = x[rk[j].self];
+          const double zj = zz[j];
+          xj[0] -= su * zj;
+          xj[1] -= sv * zj;
+        }
+      };
+      if (single)
+        correct(z_f.data() + p[k]->z);
+      else
+        correct(z.data() + p[k]->z);
     }
   }
 
@@ -519,16 +528,26 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   });
   for (const PhaseOut& out : outs)
     if (out.error) std::rethrow_exception(out.error);
-  std::size_t total_pieces = 0;
-  for (const PhaseOut& out : outs) total_pieces += out.pieces.size();
+  std::size_t total_pieces = 0, total_z = 0;
+  for (const PhaseOut& out : outs) {
+    total_pieces += out.pieces.size();
+    total_z += out.z.size();
+  }
   s.pieces.reserve(total_pieces);
+  if (s.single)
+    s.z_f.reserve(total_z);
+  else
+    s.z.reserve(total_z);
   for (int phase = 0; phase < 6; ++phase) {
     work();
     PhaseOut& out = outs[static_cast<std::size_t>(phase)];
     const auto row0 = static_cast<std::uint32_t>(out.base);
     const std::size_t first_piece = s.pieces.size();
-    const auto z0 = static_cast<std::uint32_t>(s.z.size());
-    s.z.insert(s.z.end(), out.z.begin(), out.z.end());
+    const auto z0 = static_cast<std::uint32_t>(s.single ? s.z_f.size() : s.z.size());
+    if (s.single)
+      for (const double v : out.z) s.z_f.push_back(static_cast<float>(v));
+    else
+      s.z.insert(s.z.end(), out.z.begin(), out.z.end());
     for (Piece p : out.pieces) {
       p.begin += row0;
       p.end += row0;
@@ -566,7 +585,8 @@ std::size_t LineSweepSolver::rows() const { return impl_->rows.size() + impl_->r
 std::size_t LineSweepSolver::bytes() const {
   const Impl& s = *impl_;
   return s.rows.capacity() * sizeof(Row) + s.rows_f.capacity() * sizeof(RowF) +
-         s.z.capacity() * sizeof(double) + s.pieces.capacity() * sizeof(Piece) +
+         s.z.capacity() * sizeof(double) + s.z_f.capacity() * sizeof(float) +
+         s.pieces.capacity() * sizeof(Piece) +
          s.chunk_begin.capacity() * sizeof(std::uint32_t) + s.state.capacity() * sizeof(Vec2) +
          s.partial.capacity() * sizeof(double);
 }

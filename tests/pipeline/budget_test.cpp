@@ -85,11 +85,12 @@ ChildRun run_in_child(std::int64_t n, std::uint64_t max_bytes) {
 }
 
 TEST(FlattenBudget, ARefusedCallStaysNearTheBudget) {
-  // Example 1 at 272 (about 1.4e5 vertices): the unbudgeted call's peak is well above 1.5x
+  // Example 1 at 296 (about 1.7e5 vertices): the unbudgeted call's peak is well above 1.5x
   // the budget (at 200 it had come down to 59 MiB once the multigrid held (6) once; at 240,
   // 59.5-59.6 MiB once a VertexTag was 8 bytes or the multigrid's restrictions, sweep rows
-  // and BiCGSTAB's right side shrank).
-  constexpr std::int64_t kN = 272;
+  // and BiCGSTAB's right side shrank; at 272, 57.6 MiB once the solver's share fell under
+  // 400 B per vertex at 1e6).
+  constexpr std::int64_t kN = 296;
   constexpr std::uint64_t kBudget = 40ull << 20;
   const ChildRun refused = run_in_child(kN, kBudget);
   ASSERT_EQ(refused.outcome, 1) << refused.message;

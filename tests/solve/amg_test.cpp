@@ -1,11 +1,13 @@
 // Smoothed-aggregation AMG + BiCGSTAB on systems with the structure of (6).
 #include "solve/amg.hpp"
+#include "solve/amg_kernels.hpp"
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <Eigen/SparseLU>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "grid_system.hpp"
@@ -81,6 +83,68 @@ TEST(Amg, BicgstabOnAScaledRightSideIsTheSameBits) {
       EXPECT_TRUE(r1.history == r2.history);
       EXPECT_TRUE(x1 == x2);
     }
+}
+
+// The restrictions keep P^T's pattern and where each value sits in P (its place in P's row,
+// or where a row of P holds more than 255 entries its index in P's arrays): the restriction
+// and the Galerkin product read through those places are the same bits as with P^T's own
+// values, in both forms.
+TEST(Amg, TheRestrictionReadsPsValuesWhereTheySit) {
+  for (const bool wide : {false, true}) {
+    SCOPED_TRACE(wide ? "a row of 300 entries" : "narrow rows");
+    const int n = 900, m = 400;
+    std::mt19937 rng(7);
+    std::uniform_int_distribution<int> col(0, m - 1);
+    std::uniform_real_distribution<double> val(-1.0, 1.0);
+    Eigen::SparseMatrix<double, Eigen::RowMajor, int> pe(n, m), ae(n, n);
+    std::vector<Eigen::Triplet<double>> t;
+    for (int i = 0; i < n; ++i) {
+      const int count = wide && i == 17 ? 300 : 3;
+      for (int k = 0; k < count; ++k) t.emplace_back(i, wide && i == 17 ? k : col(rng), val(rng));
+    }
+    pe.setFromTriplets(t.begin(), t.end());
+    t.clear();
+    for (int i = 0; i < n; ++i)
+      for (int d : {-31, -1, 0, 1, 31})
+        if (i + d >= 0 && i + d < n) t.emplace_back(i, i + d, d == 0 ? 4.0 : val(rng));
+    ae.setFromTriplets(t.begin(), t.end());
+    const SparseRowMatrix p = from_eigen(pe), a = from_eigen(ae);
+    const SparseRowMatrix r = transpose(p);  // with its values: the reference
+    SparseRowMatrix pattern = transpose(p);
+    amg_kernels::Places off;
+    LargeVector<int> at;
+    amg_kernels::transpose_positions(pattern, p, off, at);
+    pattern.drop_values();
+    EXPECT_EQ(off.empty(), wide);
+    EXPECT_EQ(at.empty(), !wide);
+    const std::uint8_t* o = off.empty() ? nullptr : off.data();
+    const int* w = at.empty() ? nullptr : at.data();
+    // R A P through the places against R's own values, bit for bit.
+    const SparseRowMatrix c1 = amg_kernels::galerkin(r, a, p);
+    const SparseRowMatrix c2 = amg_kernels::galerkin(pattern, a, p, o, w);
+    ASSERT_EQ(c1.nonZeros(), c2.nonZeros());
+    for (std::int64_t q = 0; q < c1.nonZeros(); ++q) {
+      EXPECT_EQ(c1.innerIndexPtr()[q], c2.innerIndexPtr()[q]);
+      EXPECT_EQ(c1.valuePtr()[q], c2.valuePtr()[q]);
+    }
+    // y = P^T x from P's single-precision values against R's rows with the same floats.
+    std::vector<float> pval(static_cast<std::size_t>(p.nonZeros()));
+    for (std::size_t q = 0; q < pval.size(); ++q) pval[q] = static_cast<float>(p.valuePtr()[q]);
+    std::vector<double> x(2 * n), y(2 * m), ref(2 * m);
+    for (double& v : x) v = val(rng);
+    amg_kernels::restrict_pairs(pattern, p, o, w, pval.data(), x.data(), y.data());
+    for (int j = 0; j < m; ++j) {
+      double su = 0.0, sv = 0.0;
+      for (int q = r.outerIndexPtr()[j]; q < r.outerIndexPtr()[j + 1]; ++q) {
+        const double f = static_cast<float>(r.valuePtr()[q]);
+        su += f * x[2 * r.innerIndexPtr()[q]];
+        sv += f * x[2 * r.innerIndexPtr()[q] + 1];
+      }
+      ref[2 * j] = su;
+      ref[2 * j + 1] = sv;
+    }
+    EXPECT_TRUE(y == ref);
+  }
 }
 
 TEST(Amg, IterationsStayFlatAsTheProblemGrows) {

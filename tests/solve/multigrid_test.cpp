@@ -336,8 +336,10 @@ TEST(Multigrid, SinglePrecisionSweepsKeepTheIterationsAndTheSolution) {
     const auto [xd, itd, bytes_d] = run(false);
     EXPECT_LE(std::abs(its - itd), 1) << its << " against " << itd;
     EXPECT_LE(max_diff(xs, xd), testing::tol::kUvAgreement);
-    // Two rows per unknown, 16 bytes less each (a few rows of an unknown on no line aside).
-    EXPECT_NEAR(bytes_d - bytes_s, 32.0, 1.0);
+    // Two rows per unknown, 16 bytes less each (a few rows of an unknown on no line aside),
+    // and 4 less per row of a closed curve's piece (its Sherman-Morrison value).
+    EXPECT_GE(bytes_d - bytes_s, 31.0);
+    EXPECT_LE(bytes_d - bytes_s, 32.0 + 2 * 4.0 + 1.0);
   }
   const Built b = build(testing::example1_surface(48), 0.5);
   LineSweepSolver single(b.sys, b.net, {}, {}, true);
@@ -350,8 +352,8 @@ TEST(Multigrid, SinglePrecisionSweepsKeepTheIterationsAndTheSolution) {
 
 // After the line sweeps are built (MultigridOptions::after_fine_smoother, which
 // solve_system() passes SolveControl::after_setup) the solver reads neither the network nor
-// the system's neighbours, weights and vertex maps: with all of them released by the hook,
-// once and before the hierarchy, the solution is the same bits.
+// the system's neighbours, weights, vertex maps and symmetric_scale: with all of them
+// released by the hook, once and before the hierarchy, the solution is the same bits.
 TEST(Multigrid, TheHookAfterTheSweepsMayReleaseWhatOnlyTheyRead) {
   Built b = build(testing::example1_surface(96), 0.5);
   std::vector<Vec2> kept(b.sys.unknowns(), Vec2{0, 0});
@@ -368,6 +370,7 @@ TEST(Multigrid, TheHookAfterTheSweepsMayReleaseWhatOnlyTheyRead) {
     std::vector<std::array<double, 4>>().swap(b.sys.weights);
     std::vector<std::uint32_t>().swap(b.sys.vertex_unknown);
     std::vector<std::uint32_t>().swap(b.sys.vertex_boundary);
+    std::vector<double>().swap(b.sys.symmetric_scale);
   };
   MultigridSolver mg(b.sys, b.net, o);
   EXPECT_EQ(calls, 1);

@@ -47,9 +47,10 @@ struct SolveControl {
   /// Called once by solve_system() inside the multigrid's setup, once its line sweeps are
   /// built and before its hierarchy (MultigridOptions::after_fine_smoother; other solvers
   /// do not call it). From then on the solve reads neither the network nor the system's
-  /// neighbours, weights, vertex_unknown and vertex_boundary (the line sweeps hold their own
-  /// rows), so the hook may release them; parameterize() does (97 B per vertex at 1e6
-  /// vertices, freed before the hierarchy's Galerkin products and the Krylov vectors).
+  /// neighbours, weights, vertex_unknown, vertex_boundary and symmetric_scale (the line
+  /// sweeps hold their own rows, the multigrid its final scale), so the hook may release
+  /// them; parameterize() does (105 B per vertex at 1e6 vertices, freed before the
+  /// hierarchy's Galerkin products and the Krylov vectors).
   std::function<void()> after_setup{};
   void validate() const;  ///< InvalidInput for a non-finite or negative tolerance, etc.
 };
@@ -217,8 +218,8 @@ struct MultigridOptions {
   bool single_precision_sweeps = true;
   /// Called once during the setup, after the line sweeps are built and before the
   /// hierarchy: from then on the solver reads neither the network nor the system's
-  /// neighbours, weights, vertex_unknown and vertex_boundary, so the hook may release them
-  /// (solve_system() passes SolveControl::after_setup).
+  /// neighbours, weights, vertex_unknown, vertex_boundary and symmetric_scale, so the hook
+  /// may release them (solve_system() passes SolveControl::after_setup).
   std::function<void()> after_fine_smoother{};
   /// Called between the setup's phases (per level) and at each level of every cycle, so a
   /// caller's progress hook is reached every few ms of work (solve_system() passes its
