@@ -71,17 +71,19 @@ struct BrickPlan {
 struct Scratch {
   detail::BrickScratch brick;
   std::vector<std::uint64_t> cut;  // a dense volume's brick: its rows cut out of the wide ones
-  // pass 2: at each point with an edge, the id of the vertex on each of its sign-changing
-  // edges (3 per point, axis fastest; the entries of edges without a vertex are never read)
+  // pass 2: at each point with an edge of two planes of the brick's points (z and z + 1, by
+  // z's parity), the id of the vertex on each of its sign-changing edges (3 per point, axis
+  // fastest; the entries of edges without a vertex are never read)
   std::vector<std::uint32_t> vid;
   // An upper bound of what one thread's scratch grows to for bricks of `brick` cells over a
   // region `width` points wide: per point of the brick's box (with its halo) a float sample,
-  // three vertex ids and an inside bit (rows padded by one word), and the inside bits of a
-  // row of bricks (the region's width, rows padded by one word).
+  // an inside bit (rows padded by one word), per point of two planes three vertex ids, and
+  // the inside bits of a row of bricks (the region's width, rows padded by one word).
   static std::uint64_t bytes_bound(std::int64_t brick, std::int64_t width) {
     const auto n = static_cast<std::uint64_t>(brick + 3);
     const auto wide = static_cast<std::uint64_t>(width / 64 + 2) * 8 * n * n;
-    return n * n * n * (sizeof(float) + 3 * sizeof(std::uint32_t)) + n * n * 2 * 8 + n * n * n / 8 + wide;
+    return n * n * n * sizeof(float) + n * n * 2 * 3 * sizeof(std::uint32_t) + n * n * 2 * 8 +
+           n * n * n / 8 + wide;
   }
 };
 
@@ -151,14 +153,14 @@ inline void row_edges(const BitRows& r, std::int64_t y, std::int64_t z, std::int
   out.any = any != 0;
 }
 
-// Calls f(x, y, z, signs) for each cell of the brick (local coordinates) whose eight
-// corners are not all on one side, in cell order (z, y, x).
+// Calls f(x, y, z, signs) for each cell of the brick (local coordinates) in the planes
+// z0 <= z < z1 whose eight corners are not all on one side, in cell order (z, y, x).
 template <class F>
-void for_each_active_cell(const BitRows& r, std::int64_t cx, std::int64_t cy, std::int64_t cz,
-                          F&& f) {
+void for_each_active_cell(const BitRows& r, std::int64_t cx, std::int64_t cy, std::int64_t z0,
+                          std::int64_t z1, F&& f) {
   const std::int64_t words = (cx + 63) / 64;
   std::uint64_t d[kMaxRowWords + 1];
-  for (std::int64_t z = 0; z < cz; ++z)
+  for (std::int64_t z = z0; z < z1; ++z)
     for (std::int64_t y = 0; y < cy; ++y) {
       const std::uint64_t* r00 = r.row(y, z);
       const std::uint64_t* r10 = r.row(y + 1, z);
@@ -252,7 +254,7 @@ void count_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, co
   if (n > std::numeric_limits<std::uint32_t>::max())
     throw InvalidInput("marching cubes: a brick has more than 2^32 - 1 vertices; use smaller bricks");
   if (n == 0) std::vector<std::uint32_t>().swap(plan.row_start);
-  for_each_active_cell(r, cells.size(0), cells.size(1), cells.size(2),
+  for_each_active_cell(r, cells.size(0), cells.size(1), 0, cells.size(2),
                        [&](std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs) {
                          // The compact counts (2 bytes per case), not the 98-byte case:
                          // brain mask, one thread, perf: count_brick 19.5% of the profile,
@@ -278,14 +280,19 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
   const Box cells = L.cells(bi), pts = L.points(bi);
   const std::int64_t cx = cells.size(0), cy = cells.size(1), cz = cells.size(2);
   const std::int64_t px = pts.size(0), py = pts.size(1), pz = pts.size(2);
-  // The points the cells touch: [0, cx] x [0, cy] x [0, cz] (local).
-  const std::int64_t ex = cx + 1, ey = cy + 1, ez = cz + 1;
-  s.vid.resize(static_cast<std::size_t>(3 * ex * ey * ez));
+  // The points the cells touch: [0, cx] x [0, cy] x [0, cz] (local), planes z = 0..cz.
+  const std::int64_t ex = cx + 1, ey = cy + 1;
+  // The ids of two planes of points: plane z at (z & 1). The points of plane z + 1 are
+  // numbered just before the cells of plane z read them, so the ids a cell reads are in
+  // the first-level cache (the whole brick's, 430 KB, were read back from further out: the
+  // loads were 9.7% of fill_brick on the gyroid).
+  const std::int64_t plane = 3 * ex * ey;
+  s.vid.resize(static_cast<std::size_t>(2 * plane));
   Vec3* pos = out.mesh.positions.data();
   VertexTag* tags = out.tags.data();
   const Index3& o = cells.lo;
   RowEdges e;
-  for (std::int64_t z = 0; z < ez; ++z)
+  const auto number_plane = [&](std::int64_t z) {
     for (std::int64_t y = 0; y < ey; ++y) {
       row_edges(r, y, z, ex, e);
       if (!e.any) continue;
@@ -315,7 +322,8 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
           const unsigned em = bit(e.e[0], x) | bit(e.e[1], x) << 1 | bit(e.e[2], x) << 2;
           // The point's vertices are numbered in axis order from its first: the id on
           // axis a is the first plus the point's edges below a.
-          std::uint32_t* pv = s.vid.data() + 3 * static_cast<std::size_t>(x + ex * (y + ey * z));
+          std::uint32_t* pv = s.vid.data() + 3 * static_cast<std::size_t>(x + ex * y) +
+                              static_cast<std::size_t>(plane * (z & 1));
           const auto number = [&](std::uint64_t first) {
             const auto f = static_cast<std::uint32_t>(first);
             pv[0] = f;
@@ -346,6 +354,7 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
         }
       }
     }
+  };
   std::uint64_t next_cell_vertex = plan.vertex_offset + plan.edges;
   Triangle* tri = out.mesh.triangles.data() + plan.triangle_offset;
   // Per cell edge: where its vertex id is, from the cell's first corner in the brick's
@@ -353,20 +362,25 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
   // set bits (a cell has 3 to 12 of them, usually 3 to 6): testing all twelve was the most
   // mispredicted loop of the fill in perf (ch2better). One id per point and an edge mask,
   // the id's rank rebuilt per cell edge, was 27% of fill_brick on the gyroid.
-  std::int64_t qoff[12];
+  // qoff[z & 1][ed]: from the cell's first corner's entry, the entry of edge ed's first
+  // corner for its axis (a corner at z + 1 is in the other plane: + plane for even z,
+  // - plane for odd z).
+  std::int64_t qoff[2][12];
   for (int ed = 0; ed < 12; ++ed) {
     const auto& co = kCornerOffset[kEdgeCorners[ed][0]];
-    qoff[ed] = 3 * (co[0] + ex * (co[1] + ey * co[2])) + detail::edge_axis(ed);
+    const std::int64_t in_plane = 3 * (co[0] + ex * co[1]) + detail::edge_axis(ed);
+    qoff[0][ed] = in_plane + co[2] * plane;
+    qoff[1][ed] = in_plane - co[2] * plane;
   }
   const std::uint32_t* vid = s.vid.data();
-  for_each_active_cell(r, cx, cy, cz, [&](std::int64_t x, std::int64_t y, std::int64_t z,
-                                          unsigned signs) {
+  const auto cell = [&](std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs) {
     const McCase& cs = c.table.by_id(resolve_case(c, v, o, x, y, z, signs, nullptr));
     std::uint32_t ids[14];
-    const std::int64_t q0 = 3 * (x + ex * (y + ey * z));
+    const std::int64_t q0 = 3 * (x + ex * y) + plane * (z & 1);
+    const std::int64_t* qo = qoff[z & 1];
     for (unsigned m = cs.edge_mask; m; m &= m - 1) {
       const int ed = std::countr_zero(m);
-      ids[ed] = vid[static_cast<std::size_t>(q0 + qoff[ed])];
+      ids[ed] = vid[static_cast<std::size_t>(q0 + qo[ed])];
     }
     Vec3 vpos[12];
     if (cs.num_cell_vertices)
@@ -395,7 +409,15 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
     }
     for (int t = 0; t < cs.num_triangles; ++t)
       *tri++ = {ids[cs.triangles[t][0]], ids[cs.triangles[t][1]], ids[cs.triangles[t][2]]};
-  });
+  };
+  // Planes of points 0 and 1, then the cells of plane z after the points of plane z + 1:
+  // the vertices in any order (each at its id), the triangles and cell vertices in cell
+  // order as before.
+  number_plane(0);
+  for (std::int64_t z = 0; z < cz; ++z) {
+    number_plane(z + 1);
+    for_each_active_cell(r, cx, cy, z, z + 1, cell);
+  }
 }
 
 // A dense Volume is read a row of bricks at a time (the bricks (*, by, bz)): the points of
