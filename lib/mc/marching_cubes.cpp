@@ -375,9 +375,19 @@ void fill_brick(const Context& c, const BrickValues<T>& v, const BitRows& r, con
   const std::uint32_t* vid = s.vid.data();
   const auto cell = [&](std::int64_t x, std::int64_t y, std::int64_t z, unsigned signs) {
     const McCase& cs = c.table.by_id(resolve_case(c, v, o, x, y, z, signs, nullptr));
-    std::uint32_t ids[14];
     const std::int64_t q0 = 3 * (x + ex * y) + plane * (z & 1);
     const std::int64_t* qo = qoff[z & 1];
+    if (cs.num_cell_vertices == 0) [[likely]] {
+      // Every corner is an edge vertex: its id read where the points' ids are (in the
+      // first-level cache), not gathered into ids[] first.
+      const std::uint32_t* w = vid + q0;
+      for (int t = 0; t < cs.num_triangles; ++t) {
+        const auto& k = cs.triangles[t];
+        *tri++ = {w[qo[k[0]]], w[qo[k[1]]], w[qo[k[2]]]};
+      }
+      return;
+    }
+    std::uint32_t ids[14];
     for (unsigned m = cs.edge_mask; m; m &= m - 1) {
       const int ed = std::countr_zero(m);
       ids[ed] = vid[static_cast<std::size_t>(q0 + qo[ed])];
