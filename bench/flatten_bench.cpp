@@ -124,6 +124,15 @@ FlattenOptions options_for(const CaseSpec& spec) {
   return o;
 }
 
+// CPU seconds of the calling thread: with one thread an arena runs everything on it, so
+// this is a stage's own work whatever else the machine runs (with two, only a part).
+double thread_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 long max_rss_kib() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -239,22 +248,14 @@ void run_stages(benchmark::State& st, const CaseSpec& spec, int threads) {
   const FlattenOptions opt = options_for(spec);
   tbb::task_arena arena(threads);
   std::vector<std::pair<std::string, double>> times, cpu;
-  // CPU seconds of the calling thread: with one thread the arena runs everything on it, so
-  // this is the stage's work whatever else the machine runs (with two, only a part).
-  auto thread_cpu = [] {
-    rusage u{};
-    getrusage(RUSAGE_THREAD, &u);
-    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  };
   for (auto _ : st) {
     times.clear();
     cpu.clear();
     auto t0 = std::chrono::steady_clock::now();
-    double c0 = thread_cpu();
+    double c0 = thread_cpu_seconds();
     auto lap = [&](const char* name) {
       const auto t1 = std::chrono::steady_clock::now();
-      const double c1 = thread_cpu();
+      const double c1 = thread_cpu_seconds();
       times.emplace_back(name, std::chrono::duration<double>(t1 - t0).count());
       cpu.emplace_back(name, c1 - c0);
       t0 = t1;
@@ -304,12 +305,6 @@ void run_outside(benchmark::State& st, const CaseSpec& spec, int threads) {
   const auto field = spec.make();
   const FlattenOptions opt = options_for(spec);
   tbb::task_arena arena(threads);
-  auto thread_cpu = [] {
-    rusage u{};
-    getrusage(RUSAGE_THREAD, &u);
-    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  };
   std::map<std::string, double> best, best_cpu;
   std::vector<std::string> names;
   for (auto _ : st) {
@@ -327,10 +322,10 @@ void run_outside(benchmark::State& st, const CaseSpec& spec, int threads) {
     double total = 0;
     for (int round = 0; round < 5; ++round) {
       auto t0 = std::chrono::steady_clock::now();
-      double c0 = thread_cpu();
+      double c0 = thread_cpu_seconds();
       auto lap = [&](const char* name) {
         const auto t1 = std::chrono::steady_clock::now();
-        const double c1 = thread_cpu();
+        const double c1 = thread_cpu_seconds();
         const double w = std::chrono::duration<double>(t1 - t0).count(), c = c1 - c0;
         if (!best.count(name)) {
           names.emplace_back(name);
@@ -340,7 +335,7 @@ void run_outside(benchmark::State& st, const CaseSpec& spec, int threads) {
         best[name] = std::min(best[name], w);
         best_cpu[name] = std::min(best_cpu[name], c);
         t0 = std::chrono::steady_clock::now();
-        c0 = thread_cpu();
+        c0 = thread_cpu_seconds();
       };
       arena.execute([&] {
         const IsoSurface s = extract_isosurface(*field, opt.iso, opt.mc);
@@ -383,12 +378,6 @@ void run_alphas(benchmark::State& st, const CaseSpec& spec, int threads) {
   const auto field = spec.make();
   const FlattenOptions opt = options_for(spec);
   tbb::task_arena arena(threads);
-  auto thread_cpu = [] {
-    rusage u{};
-    getrusage(RUSAGE_THREAD, &u);
-    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  };
   const double alphas[] = {0.0, 0.5, 1.0};
   double one_shot = 0, prepared = 0, prepare = 0, cpu_one_shot = 0, cpu_prepared = 0;
   for (auto _ : st) {
@@ -396,16 +385,16 @@ void run_alphas(benchmark::State& st, const CaseSpec& spec, int threads) {
       const FlattenResult r = flatten(*field, opt);  // the disk, as flatten() selects it
       using clock = std::chrono::steady_clock;
       auto t0 = clock::now();
-      double c0 = thread_cpu();
+      double c0 = thread_cpu_seconds();
       for (const double a : alphas) {
         ParamOptions p = opt.param;
         p.alpha = a;
         benchmark::DoNotOptimize(parameterize(r.surface, p).uv.data());
       }
       one_shot = std::chrono::duration<double>(clock::now() - t0).count();
-      cpu_one_shot = thread_cpu() - c0;
+      cpu_one_shot = thread_cpu_seconds() - c0;
       t0 = clock::now();
-      c0 = thread_cpu();
+      c0 = thread_cpu_seconds();
       const PreparedSurface prep(r.surface, opt.param);
       prepare = std::chrono::duration<double>(clock::now() - t0).count();
       for (const double a : alphas) {
@@ -414,7 +403,7 @@ void run_alphas(benchmark::State& st, const CaseSpec& spec, int threads) {
         benchmark::DoNotOptimize(prep.parameterize(p).uv.data());
       }
       prepared = std::chrono::duration<double>(clock::now() - t0).count();
-      cpu_prepared = thread_cpu() - c0;
+      cpu_prepared = thread_cpu_seconds() - c0;
       st.counters["vertices"] = static_cast<double>(r.surface.mesh.num_vertices());
       st.counters["prepared_MB"] = static_cast<double>(prep.bytes()) / 1e6;
     });
@@ -485,32 +474,26 @@ void run_cgal(benchmark::State& st, const CaseSpec& spec, bench::CgalSolver solv
   }
   ParamOptions p = opt.param;
   p.alpha = 1.0;  // chord length, as CGAL's arc-length border
-  // The calling thread's CPU seconds: CGAL runs on it, and so does a one-thread arena.
-  auto thread_cpu = [] {
-    rusage u{};
-    getrusage(RUSAGE_THREAD, &u);
-    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  };
+  // CPU: CGAL runs on the calling thread, and so does a one-thread arena.
   double ours[3] = {0, 0, 0}, ours_cpu = 0, cgal_cpu = 0;
   std::uint64_t ours_flipped = 0;
   for (int threads : {1, 2}) {
     tbb::task_arena arena(threads);
     const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = thread_cpu();
+    const double c0 = thread_cpu_seconds();
     Parameterization pr;
     arena.execute([&] { pr = parameterize(r.surface, p); });
     ours[threads] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (threads == 1) {
-      ours_cpu = thread_cpu() - c0;
+      ours_cpu = thread_cpu_seconds() - c0;
       ours_flipped = quality(r.surface.mesh, pr.uv, opt.quality).flipped;
     }
   }
   bench::CgalRun c;
   for (auto _ : st) {
-    const double c0 = thread_cpu();
+    const double c0 = thread_cpu_seconds();
     c = bench::cgal_mean_value(r.surface.mesh, solver);
-    cgal_cpu = thread_cpu() - c0 - c.convert_seconds;  // the conversion is not counted
+    cgal_cpu = thread_cpu_seconds() - c0 - c.convert_seconds;  // the conversion is not counted
     if (!c.ok) {
       st.SkipWithError(("CGAL: " + c.status).c_str());
       return;
