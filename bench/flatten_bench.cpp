@@ -238,6 +238,43 @@ void run_peak(benchmark::State& st, const CaseSpec& spec, int threads) {
   }
 }
 
+// flatten()'s chain one public stage at a time (what parameterize() does inside), calling
+// lap(name) after each stage. validate: also the full Theorem 2 check, validate_network,
+// after check_network (for comparison; not part of the chain). solved: the uv of a solve
+// made before, which quality then reads, and the solve is not run (outside/); null: the
+// solve runs here (stages/).
+template <class Lap>
+void stage_chain(const ScalarField& field, const FlattenOptions& opt, Lap&& lap, bool validate,
+                 const std::vector<Vec2>* solved) {
+  const IsoSurface s = extract_isosurface(field, opt.iso, opt.mc);
+  lap("extract");
+  const Topology topo = analyze_topology(s.mesh);
+  lap("topology");
+  const FourStarNetwork net = build_network(s);
+  lap("network");
+  const NetworkReport check = check_network(net, s, topo.boundary_loops.at(0));
+  lap("check_network");
+  if (validate) {
+    benchmark::DoNotOptimize(validate_network(net, s).network_edges);
+    lap("validate_network");
+  }
+  const BoundaryMap b = map_boundary(s.mesh, topo.boundary_loops.at(0), opt.param.alpha, opt.param.boundary);
+  lap("boundary");
+  const ConvexSystem sys = assemble_system(s, net, b, opt.param.alpha);
+  lap("assemble");
+  std::vector<Vec2> x(sys.unknowns(), Vec2{0, 0});
+  std::int64_t iterations = 0;
+  if (!solved) {
+    iterations = solve_system(sys, net, opt.param.solver, x, solve_control(opt.param)).iterations;
+    lap("solve");
+  }
+  const std::vector<Vec2> uv = compose_uv(sys, x);
+  lap("compose_uv");
+  const QualityReport q = quality(s.mesh, solved ? *solved : uv, opt.quality);
+  lap("quality");
+  benchmark::DoNotOptimize(q.flipped + check.network_edges + iterations);
+}
+
 // stages/<case>: flatten()'s chain called one public stage at a time (what parameterize()
 // does inside, each timed on its own), for the profile of where the time outside the
 // solve goes: counters <stage>_s, and at one thread cpu_<stage>_s (the thread's CPU
@@ -261,30 +298,7 @@ void run_stages(benchmark::State& st, const CaseSpec& spec, int threads) {
       t0 = t1;
       c0 = c1;
     };
-    arena.execute([&] {
-      const IsoSurface s = extract_isosurface(*field, opt.iso, opt.mc);
-      lap("extract");
-      const Topology topo = analyze_topology(s.mesh);
-      lap("topology");
-      const FourStarNetwork net = build_network(s);
-      lap("network");
-      const NetworkReport check = check_network(net, s, topo.boundary_loops.at(0));
-      lap("check_network");
-      benchmark::DoNotOptimize(validate_network(net, s).network_edges);
-      lap("validate_network");
-      const BoundaryMap b = map_boundary(s.mesh, topo.boundary_loops.at(0), opt.param.alpha, opt.param.boundary);
-      lap("boundary");
-      const ConvexSystem sys = assemble_system(s, net, b, opt.param.alpha);
-      lap("assemble");
-      std::vector<Vec2> x(sys.unknowns(), Vec2{0, 0});
-      const SolveReport r = solve_system(sys, net, opt.param.solver, x, solve_control(opt.param));
-      lap("solve");
-      const std::vector<Vec2> uv = compose_uv(sys, x);
-      lap("compose_uv");
-      const QualityReport q = quality(s.mesh, uv, opt.quality);
-      lap("quality");
-      benchmark::DoNotOptimize(q.flipped + check.network_edges + r.iterations);
-    });
+    arena.execute([&] { stage_chain(*field, opt, lap, /*validate=*/true, nullptr); });
     double total = 0;
     for (const auto& [name, sec] : times)
       if (name != "validate_network") total += sec;
@@ -337,26 +351,7 @@ void run_outside(benchmark::State& st, const CaseSpec& spec, int threads) {
         t0 = std::chrono::steady_clock::now();
         c0 = thread_cpu_seconds();
       };
-      arena.execute([&] {
-        const IsoSurface s = extract_isosurface(*field, opt.iso, opt.mc);
-        lap("extract");
-        const Topology topo = analyze_topology(s.mesh);
-        lap("topology");
-        const FourStarNetwork net = build_network(s);
-        lap("network");
-        const NetworkReport check = check_network(net, s, topo.boundary_loops.at(0));
-        lap("check_network");
-        const BoundaryMap b = map_boundary(s.mesh, topo.boundary_loops.at(0), opt.param.alpha, opt.param.boundary);
-        lap("boundary");
-        const ConvexSystem sys = assemble_system(s, net, b, opt.param.alpha);
-        lap("assemble");
-        std::vector<Vec2> x(sys.unknowns(), Vec2{0, 0});
-        const std::vector<Vec2> u0 = compose_uv(sys, x);
-        lap("compose_uv");
-        const QualityReport q = quality(s.mesh, uv, opt.quality);
-        lap("quality");
-        benchmark::DoNotOptimize(q.flipped + check.network_edges + u0.size());
-      });
+      arena.execute([&] { stage_chain(*field, opt, lap, /*validate=*/false, &uv); });
     }
     for (const auto& n : names) total += best[n];
     st.SetIterationTime(total);

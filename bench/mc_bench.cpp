@@ -380,6 +380,17 @@ std::map<std::pair<std::string, std::int64_t>, double>& memory_results() {
   return m;
 }
 
+// set_counters for one of isoparam's surfaces: its output bytes are the positions and tags
+// per vertex and the triangles.
+void set_surface_counters(benchmark::State& state, const Case& c, const Timing& t, double voxels,
+                          const isoparam::IsoSurface& surf) {
+  const double nv = static_cast<double>(surf.mesh.num_vertices());
+  const double nt = static_cast<double>(surf.mesh.num_triangles());
+  set_counters(state, c, t, voxels, nv, nt, 0.0,
+               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
+                   nt * sizeof(isoparam::Triangle));
+}
+
 void bm_isoparam(benchmark::State& state, const Case& c) {
   if (skip_if_absent(state, c)) return;
   const Volume& vol = volume_for(c);
@@ -392,11 +403,7 @@ void bm_isoparam(benchmark::State& state, const Case& c) {
         benchmark::DoNotOptimize(surf.mesh.positions.data());
         benchmark::ClobberMemory();
       });
-  const double nv = static_cast<double>(surf.mesh.num_vertices());
-  const double nt = static_cast<double>(surf.mesh.num_triangles());
-  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
-               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
-                   nt * sizeof(isoparam::Triangle));
+  set_surface_counters(state, c, t, static_cast<double>(vol.lattice().points()), surf);
   state.counters["ambiguous_faces"] = static_cast<double>(surf.stats.ambiguous_faces);
   state.counters["cell_vertices"] = static_cast<double>(surf.stats.cell_vertices);
   if (t.iterations > 0) memory_results()[{c.name, state.range(0)}] = t.seconds / double(t.iterations);
@@ -444,11 +451,7 @@ void bm_isoparam_streamed(benchmark::State& state, const Case& c) {
         benchmark::DoNotOptimize(surf.mesh.positions.data());
         benchmark::ClobberMemory();
       });
-  const double nv = static_cast<double>(surf.mesh.num_vertices());
-  const double nt = static_cast<double>(surf.mesh.num_triangles());
-  set_counters(state, c, t, static_cast<double>(field->lattice().points()), nv, nt, 0.0,
-               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
-                   nt * sizeof(isoparam::Triangle));
+  set_surface_counters(state, c, t, static_cast<double>(field->lattice().points()), surf);
   const isoparam::StreamStats st = field->stats();
   state.counters["cache_bytes"] = static_cast<double>(so.cache_bytes);
   state.counters["chunk_peak_bytes"] = static_cast<double>(st.peak_bytes);
@@ -474,11 +477,7 @@ void bm_isoparam_reuse(benchmark::State& state, const Case& c) {
         benchmark::DoNotOptimize(surf.mesh.positions.data());
         benchmark::ClobberMemory();
       });
-  const double nv = static_cast<double>(surf.mesh.num_vertices());
-  const double nt = static_cast<double>(surf.mesh.num_triangles());
-  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
-               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
-                   nt * sizeof(isoparam::Triangle));
+  set_surface_counters(state, c, t, static_cast<double>(vol.lattice().points()), surf);
 }
 
 // The same, with a brick summary made once outside the timing (a server's repeated calls).
@@ -496,11 +495,7 @@ void bm_isoparam_summary(benchmark::State& state, const Case& c) {
         benchmark::DoNotOptimize(surf.mesh.positions.data());
         benchmark::ClobberMemory();
       });
-  const double nv = static_cast<double>(surf.mesh.num_vertices());
-  const double nt = static_cast<double>(surf.mesh.num_triangles());
-  set_counters(state, c, t, static_cast<double>(vol.lattice().points()), nv, nt, 0.0,
-               nv * (sizeof(isoparam::Vec3) + sizeof(isoparam::VertexTag)) +
-                   nt * sizeof(isoparam::Triangle));
+  set_surface_counters(state, c, t, static_cast<double>(vol.lattice().points()), surf);
   state.counters["bricks_skipped"] = static_cast<double>(surf.stats.bricks_skipped);
   state.counters["summary_bytes"] = static_cast<double>(summary.bytes());
 }
