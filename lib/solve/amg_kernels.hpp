@@ -70,10 +70,10 @@ decltype(auto) with_values(const SparseRowMatrix& a, F&& f) {
   return f(PlainValues{a.valuePtr()});
 }
 
-// y = A x on rows [r0, r1).
+// y = A x on rows [r0, r1); row i's pair goes to y[2 (i - y0)] (y0 = r0: a block of its own).
 template <class V>
 void spmv_rows(const SparseRowMatrix& a, const V& val, const double* x, double* y,
-               std::int64_t r0, std::int64_t r1) {
+               std::int64_t r0, std::int64_t r1, std::int64_t y0 = 0) {
   const int* ptr = a.outerIndexPtr();
   const int* col = a.innerIndexPtr();
   for (std::int64_t i = r0; i < r1; ++i) {
@@ -83,13 +83,13 @@ void spmv_rows(const SparseRowMatrix& a, const V& val, const double* x, double* 
       su += w * x[2 * col[q]];
       sv += w * x[2 * col[q] + 1];
     }
-    y[2 * i] = su;
-    y[2 * i + 1] = sv;
+    y[2 * (i - y0)] = su;
+    y[2 * (i - y0) + 1] = sv;
   }
 }
 inline void spmv_rows(const SparseRowMatrix& a, const double* x, double* y, std::int64_t r0,
-                      std::int64_t r1) {
-  with_values(a, [&](const auto& val) { spmv_rows(a, val, x, y, r0, r1); });
+                      std::int64_t r1, std::int64_t y0 = 0) {
+  with_values(a, [&](const auto& val) { spmv_rows(a, val, x, y, r0, r1, y0); });
 }
 
 // r = b - A x, rows in parallel; b is a pointer to pairs or anything read as b[2 i + c]

@@ -76,26 +76,6 @@ bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_itera
   return false;
 }
 
-// y = A x on rows [i0, i1) into out[0 .. 2 (i1 - i0)): spmv_rows's products and sums in its
-// order, so the same bits as the rows of a whole product.
-void spmv_block(const SparseRowMatrix& a, const double* x, double* out, std::int64_t i0,
-                std::int64_t i1) {
-  const int* ptr = a.outerIndexPtr();
-  const int* col = a.innerIndexPtr();
-  with_values(a, [&](const auto& val) {
-    for (std::int64_t i = i0; i < i1; ++i) {
-      double su = 0.0, sv = 0.0;
-      for (int q = ptr[i]; q < ptr[i + 1]; ++q) {
-        const double w = val(i, q);
-        su += w * x[2 * col[q]];
-        sv += w * x[2 * col[q] + 1];
-      }
-      out[2 * (i - i0)] = su;
-      out[2 * (i - i0) + 1] = sv;
-    }
-  });
-}
-
 // A block of fused_block_sums's rows (kSumBlock pairs, 256 KiB: in cache), one per thread:
 // where BiCGSTAB's t = A z lives while its block is summed and used.
 double* block_scratch() {
@@ -266,7 +246,7 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
         [&](std::int64_t i0, std::int64_t i1) {
           tb = block_scratch();
           tb0 = i0;
-          spmv_block(a, z.data(), tb, i0, i1);
+          spmv_rows(a, z.data(), tb, i0, i1, i0);
         },
         [&](std::int64_t i) {
           const double tu = tb[2 * (i - tb0)], tv = tb[2 * (i - tb0) + 1];
@@ -281,7 +261,7 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
         n,
         [&](std::int64_t i0, std::int64_t i1) {
           double* tq = block_scratch();
-          spmv_block(a, zp, tq, i0, i1);  // t's block again
+          spmv_rows(a, zp, tq, i0, i1, i0);  // t's block again
           for (std::int64_t i = i0; i < i1; ++i)
             for (int c = 0; c < 2; ++c) {
               const std::int64_t k = 2 * i + c;
