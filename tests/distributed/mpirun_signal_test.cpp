@@ -87,9 +87,7 @@ class MpirunSignalTest : public ::testing::Test {
     bin_ = fs::path(bin_dir) / "tools" / "isoparam";
     ASSERT_TRUE(fs::exists(bin_)) << bin_;
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(ISOPARAM_TEST_TMP) / (std::string("mpirun_signal_") + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = testing::fresh_dir(std::string("mpirun_signal_") + info->name());
   }
 
   pid_t start_mpiexec() const {
