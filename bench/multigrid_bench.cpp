@@ -15,6 +15,7 @@
 //   ./build/bench/multigrid_bench --max_unknowns=2e6    # without the 1e7 case
 //   ./build/bench/multigrid_bench --benchmark_filter=example1_76/
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 #include <tbb/global_control.h>
 
 #include <Eigen/IterativeLinearSolvers>
@@ -126,6 +127,14 @@ void record(benchmark::State& st, const CaseSpec& spec, const std::string& solve
   if (it == rows.end() || row.seconds < it->second.seconds) rows[solver] = row;
 }
 
+// User + system CPU seconds of this process, all its threads.
+double process_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 // The case, or nullptr after SkipWithError (a case that cannot be built is reported, not
 // fatal: the other cases and the table still run).
 const Case* case_or_skip(benchmark::State& st, const CaseSpec& spec) {
@@ -148,16 +157,25 @@ void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, Mult
   SolveReport r;
   double bytes = 0, levels = 0;
   std::vector<std::pair<std::string, double>> phases;
+  double cpu_setup = 0, cpu_solve = 0;
   for (auto _ : st) {
     std::vector<Vec2> x(c.sys.unknowns(), Vec2{0, 0});
+    const double c0 = process_cpu_seconds();
     MultigridSolver mg(c.sys, c.net, o);
+    const double c1 = process_cpu_seconds();
     r = mg.solve(x, SolveControl{});
+    cpu_setup = c1 - c0;
+    cpu_solve = process_cpu_seconds() - c1;
     bytes = mg.bytes_per_unknown();
     levels = static_cast<double>(mg.levels());
     phases = mg.setup_phases();
     benchmark::DoNotOptimize(x.data());
   }
   record(st, spec, label, c.sys, r, bytes, levels);
+  // CPU seconds of the whole process (all threads) in the setup and the solve: on a loaded
+  // machine the fairer comparison of two builds or settings than the wall times.
+  st.counters["cpu_setup_s"] = cpu_setup;
+  st.counters["cpu_solve_s"] = cpu_solve;
   // The setup's phases (MultigridSolver::setup_phases), in seconds: setup_<phase>.
   for (const auto& [name, seconds] : phases) st.counters["setup_" + name] = seconds;
 }
@@ -652,6 +670,13 @@ int main(int argc, char** argv) {
       });
       reg("multigrid_gauss_seidel" + t, [spec, threads, gs, t](benchmark::State& st) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
+      });
+      // The default's cycle inside BiCGSTAB (two cycles per iteration), the outer method
+      // before GCR.
+      MultigridOptions bicg = def;
+      bicg.krylov = MultigridOptions::Krylov::Bicgstab;
+      reg("multigrid_bicgstab" + t, [spec, threads, bicg, t](benchmark::State& st) {
+        run_multigrid(st, spec, threads, bicg, "multigrid_bicgstab" + t);
       });
     }
     reg("multigrid_hook_gaps/2", [spec](benchmark::State& st) { run_hook_gaps(st, spec, 2); });

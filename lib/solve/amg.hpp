@@ -259,6 +259,12 @@ void scale_rows(SparseRowMatrix& a, const std::vector<double>& y);
 
 /// Search directions kept by the GCR of the K-cycle solver.
 inline constexpr int kGcrKeep = 4;
+/// ... and by the GCR around a V- or W-cycle (the default outer method): the current
+/// direction and one before it (ORTHOMIN(1)). Four kept did no better in iterations on
+/// Example 1 at 1.1e5 / 1.1e6 and cost more orthogonalization (docs/design.md).
+inline constexpr int kGcrKeepLinear = 2;
+/// The most directions gcr_pairs keeps (its fused dot products are sized for it).
+inline constexpr int kGcrMaxKeep = 4;
 
 struct KrylovReport {
   std::int64_t iterations = 0;
@@ -308,14 +314,21 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const ScaledPairs& b, doub
 /// GCR's kept directions (c: preconditioned, v: their images) and residual, kept by a
 /// solver so that repeated solves allocate nothing (sized on first use).
 struct GcrWorkspace {
-  std::vector<Pairs> c, v;
-  Pairs r;
+  std::vector<RawPairs> c, v;
+  RawPairs r;
 };
 
 /// Flexible GCR on both columns (each its own coefficients), keeping the last `keep`
 /// search directions (ORTHOMIN(keep)): one preconditioner pass and one SpMV per iteration;
 /// the preconditioner may change from one application to the next (K-cycle).
+/// keep: 1..kGcrMaxKeep (std::invalid_argument otherwise).
 KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
+                       int keep, const std::function<bool(std::int64_t, double)>& progress = {},
+                       const double* measure = nullptr, GcrWorkspace* workspace = nullptr);
+/// The same on a right side formed where it is read (the same iterates as on the array of
+/// its values).
+KrylovReport gcr_pairs(const SparseRowMatrix& a, const ScaledPairs& b, double* x, double tol,
                        std::int64_t max_iterations, double max_seconds, const Amg& precond,
                        int keep, const std::function<bool(std::int64_t, double)>& progress = {},
                        const double* measure = nullptr, GcrWorkspace* workspace = nullptr);

@@ -8,6 +8,8 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
 
 #include "amg.hpp"
@@ -305,86 +307,157 @@ KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const ScaledPairs& b, doub
                      workspace);
 }
 
-KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
-                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
-                       int keep, const std::function<bool(std::int64_t, double)>& progress,
-                       const double* measure, GcrWorkspace* workspace) {
+namespace {
+// GCR on b, an array or a ScaledPairs (gcr_pairs's two forms). Each iteration: z = M r;
+// w = A z with w . v_j for the kept directions j in the same pass (block by block);
+// w -= sum beta_j v_j and z -= sum beta_j c_j with w . w and w . r in one pass (classical
+// Gram-Schmidt: the kept v_j are orthogonal to each other, each having been made
+// orthogonal to those before it in the window, so it equals the modified form in exact
+// arithmetic; with two kept directions, one previous, the two are the same); then x, r and
+// ||W r||^2 in one pass. Three passes over the vectors besides the cycle and the SpMV
+// (there were seven, each dot its own pass).
+template <class B>
+KrylovReport gcr_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
+                    std::int64_t max_iterations, double max_seconds, const Amg& precond, int keep,
+                    const std::function<bool(std::int64_t, double)>& progress,
+                    const double* measure, GcrWorkspace* workspace) {
   const auto t0 = Clock::now();
   const std::int64_t n = a.rows();
   const auto sz = static_cast<std::size_t>(2 * n);
-  const auto m = static_cast<std::size_t>(std::max(1, keep));
+  if (keep < 1 || keep > kGcrMaxKeep)
+    throw std::invalid_argument("gcr: keep must be in 1.." + std::to_string(kGcrMaxKeep));
+  const auto m = static_cast<std::size_t>(keep);
   GcrWorkspace local;
   GcrWorkspace& ws = workspace ? *workspace : local;
-  // (Re)sized only when the shape changes: every vector is written before it is read.
+  // Sized, not written: z by the cycle, w by the SpMV, r by the residual, each before it is
+  // read (their pages first touched by those parallel passes).
   for (auto* set : {&ws.c, &ws.v}) {
     if (set->size() != m) set->resize(m);
-    for (Pairs& p : *set)
-      if (p.size() != sz) p.assign(sz, 0.0);
+    for (RawPairs& q : *set)
+      if (q.size() != sz) q.resize(sz);
   }
-  if (ws.r.size() != sz) ws.r.assign(sz, 0.0);
-  std::vector<Pairs>& c = ws.c;
-  std::vector<Pairs>& v = ws.v;
-  Pairs& r = ws.r;
-  std::vector<std::array<double, 2>> vv(m);
+  if (ws.r.size() != sz) ws.r.resize(sz);
+  std::vector<RawPairs>& c = ws.c;
+  std::vector<RawPairs>& v = ws.v;
+  double* r = ws.r.data();
+  std::vector<std::array<double, 2>> vv(m);  // v_j . v_j per column
   KrylovReport rep;
   const double bnorm = rhs_norm(b, x, n, measure, rep);
   if (bnorm == 0.0) return rep;
-  residual_pairs(a, b, x, r.data());
+  residual_of(a, b, x, r);
   auto relres = [&] {
-    const auto q = norms2_pairs(r.data(), n, measure);
+    const auto q = norms2_pairs(r, n, measure);
     return std::sqrt(q[0] + q[1]) / bnorm;
   };
   double rel = relres();
   rep.history.push_back(rel);
   rep.status = "max_iterations";
   std::int64_t k = 0;  // directions made so far (the last min(k, m) are kept)
+  constexpr std::size_t kDots = 2 * (kGcrMaxKeep - 1);
   while (rel > tol) {
     if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
-    const std::size_t slot = static_cast<std::size_t>(k % static_cast<std::int64_t>(m));
+    const auto mi = static_cast<std::int64_t>(m);
+    const std::size_t slot = static_cast<std::size_t>(k % mi);
     double* z = c[slot].data();
     double* w = v[slot].data();
-    precond.apply(r.data(), z);
-    spmv_pairs(a, z, w);
-    // Orthogonalize w against the kept directions, oldest first (fixed order).
-    const std::int64_t first = std::max<std::int64_t>(0, k - static_cast<std::int64_t>(m) + 1);
-    for (std::int64_t j = first; j < k; ++j) {
-      const std::size_t sj = static_cast<std::size_t>(j % static_cast<std::int64_t>(m));
-      const auto wv = dots_pairs(w, v[sj].data(), n);
-      std::array<double, 2> beta{};
-      for (int q = 0; q < 2; ++q) beta[q] = vv[sj][q] > 0.0 ? wv[q] / vv[sj][q] : 0.0;
-      const double* vj = v[sj].data();
-      const double* cj = c[sj].data();
-      parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-        for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) {
-          w[i] -= beta[i & 1] * vj[i];
-          z[i] -= beta[i & 1] * cj[i];
-        }
-      });
+    // The kept previous directions, oldest first.
+    const std::int64_t first = std::max<std::int64_t>(0, k - mi + 1);
+    const int nprev = static_cast<int>(k - first);
+    std::array<const double*, kGcrMaxKeep - 1> vj{}, cj{};
+    std::array<std::size_t, kGcrMaxKeep - 1> sj{};
+    for (int j = 0; j < nprev; ++j) {
+      sj[static_cast<std::size_t>(j)] = static_cast<std::size_t>((first + j) % mi);
+      vj[static_cast<std::size_t>(j)] = v[sj[static_cast<std::size_t>(j)]].data();
+      cj[static_cast<std::size_t>(j)] = c[sj[static_cast<std::size_t>(j)]].data();
     }
-    vv[slot] = dots_pairs(w, w, n);
-    const auto wr = dots_pairs(w, r.data(), n);
+    precond.apply(r, z);
+    const auto wv = fused_block_sums<kDots>(
+        n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, z, w, i0, i1); },
+        [&](std::int64_t i) {
+          std::array<double, kDots> t{};
+          for (int j = 0; j < nprev; ++j) {
+            const double* q = vj[static_cast<std::size_t>(j)];
+            t[static_cast<std::size_t>(2 * j)] = w[2 * i] * q[2 * i];
+            t[static_cast<std::size_t>(2 * j + 1)] = w[2 * i + 1] * q[2 * i + 1];
+          }
+          return t;
+        });
+    std::array<std::array<double, 2>, kGcrMaxKeep - 1> beta{};
+    for (int j = 0; j < nprev; ++j)
+      for (int q = 0; q < 2; ++q) {
+        const double d = vv[sj[static_cast<std::size_t>(j)]][static_cast<std::size_t>(q)];
+        beta[static_cast<std::size_t>(j)][static_cast<std::size_t>(q)] =
+            d > 0.0 ? wv[static_cast<std::size_t>(2 * j + q)] / d : 0.0;
+      }
+    const auto ww = fused_block_sums<4>(
+        n,
+        [&](std::int64_t i0, std::int64_t i1) {
+          for (int j = 0; j < nprev; ++j) {
+            const auto& bj = beta[static_cast<std::size_t>(j)];
+            const double* q = vj[static_cast<std::size_t>(j)];
+            const double* p = cj[static_cast<std::size_t>(j)];
+            for (std::int64_t e = 2 * i0; e < 2 * i1; ++e) {
+              w[e] -= bj[static_cast<std::size_t>(e & 1)] * q[e];
+              z[e] -= bj[static_cast<std::size_t>(e & 1)] * p[e];
+            }
+          }
+        },
+        [&](std::int64_t i) {
+          return std::array<double, 4>{w[2 * i] * w[2 * i], w[2 * i + 1] * w[2 * i + 1],
+                                       w[2 * i] * r[2 * i], w[2 * i + 1] * r[2 * i + 1]};
+        });
+    vv[slot] = {ww[0], ww[1]};
     std::array<double, 2> al{};
-    for (int q = 0; q < 2; ++q) al[q] = vv[slot][q] > 0.0 ? wr[q] / vv[slot][q] : 0.0;
+    for (int q = 0; q < 2; ++q)
+      al[static_cast<std::size_t>(q)] =
+          ww[static_cast<std::size_t>(q)] > 0.0
+              ? ww[static_cast<std::size_t>(2 + q)] / ww[static_cast<std::size_t>(q)]
+              : 0.0;
     if (al[0] == 0.0 && al[1] == 0.0) {
       rep.status = "breakdown";
       break;
     }
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-      for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) {
-        x[i] += al[i & 1] * z[i];
-        r[static_cast<std::size_t>(i)] -= al[i & 1] * w[i];
-      }
-    });
+    const auto rr = fused_block_sums<2>(
+        n,
+        [&](std::int64_t i0, std::int64_t i1) {
+          for (std::int64_t e = 2 * i0; e < 2 * i1; ++e) {
+            x[e] += al[static_cast<std::size_t>(e & 1)] * z[e];
+            r[e] -= al[static_cast<std::size_t>(e & 1)] * w[e];
+          }
+        },
+        [&](std::int64_t i) {
+          const double mw = measure ? measure[i] : 1.0;
+          const double u = mw * r[2 * i], vq = mw * r[2 * i + 1];
+          return std::array<double, 2>{u * u, vq * vq};
+        });
     ++k;
     ++rep.iterations;
-    rel = relres();
+    rel = std::sqrt(rr[0] + rr[1]) / bnorm;
     rep.history.push_back(rel);
   }
-  residual_pairs(a, b, x, r.data());
+  // Report the true residual, not the recurrence's.
+  residual_of(a, b, x, r);
   rep.relative_residual = relres();
   rep.converged = rep.relative_residual <= tol;
   if (rep.converged) rep.status = "converged";
   return rep;
+}
+}  // namespace
+
+KrylovReport gcr_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
+                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
+                       int keep, const std::function<bool(std::int64_t, double)>& progress,
+                       const double* measure, GcrWorkspace* workspace) {
+  return gcr_on(a, b, x, tol, max_iterations, max_seconds, precond, keep, progress, measure,
+                workspace);
+}
+
+KrylovReport gcr_pairs(const SparseRowMatrix& a, const ScaledPairs& b, double* x, double tol,
+                       std::int64_t max_iterations, double max_seconds, const Amg& precond,
+                       int keep, const std::function<bool(std::int64_t, double)>& progress,
+                       const double* measure, GcrWorkspace* workspace) {
+  return gcr_on(a, b, x, tol, max_iterations, max_seconds, precond, keep, progress, measure,
+                workspace);
 }
 
 KrylovReport vcycles_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,

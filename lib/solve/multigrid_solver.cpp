@@ -91,15 +91,23 @@ struct MultigridSolver::Impl {
   detail::SparseRowMatrix a;
   detail::RawPairs scale_;     // f1 f2 per row (huge pages, filled row-parallel)
   detail::RawPairs inv_scale;  // 1 / scale_: the stopping measure's weights
-  // The right side as pairs, S b (written by solve()), for the K-cycle's GCR and the nested
-  // start only: BiCGSTAB reads (6)'s rhs times the rows' scale where it reads b
-  // (detail::ScaledPairs, the same bits; 16 B per unknown).
+  // The right side as pairs, S b (written by solve()), for the nested start only: GCR and
+  // BiCGSTAB read (6)'s rhs times the rows' scale where they read b (detail::ScaledPairs,
+  // the same bits; 16 B per unknown).
   detail::RawPairs b;
-  bool holds_b() const {
-    return options.cycle == MultigridOptions::Cycle::K || options.nested;
+  bool holds_b() const { return options.nested; }
+  // GCR around the cycle: always for the K-cycle (keeping kGcrKeep directions), by default
+  // for V and W (kGcrKeepLinear); else BiCGSTAB.
+  bool uses_gcr() const {
+    return options.cycle == MultigridOptions::Cycle::K ||
+           options.krylov == MultigridOptions::Krylov::Gcr;
+  }
+  int gcr_keep() const {
+    return options.cycle == MultigridOptions::Cycle::K ? detail::kGcrKeep
+                                                       : detail::kGcrKeepLinear;
   }
   detail::KrylovWorkspace krylov;  // BiCGSTAB's vectors
-  detail::GcrWorkspace gcr;        // GCR's (the K-cycle's outer method)
+  detail::GcrWorkspace gcr;        // GCR's
   std::unique_ptr<detail::Amg> amg;
   std::uint64_t smoother_bytes = 0;
   double setup_seconds = 0.0;
@@ -216,13 +224,16 @@ struct MultigridSolver::Impl {
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.
     if (holds_b()) b.resize(2 * n);
-    if (options.cycle != MultigridOptions::Cycle::K) {
+    if (!uses_gcr()) {
       // (Not rhat: the shadow residual is b, a vector of its own only after a restart.)
       for (auto* v : {&krylov.r, &krylov.p, &krylov.v, &krylov.y}) v->resize(2 * n);
     } else {
-      gcr.c.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
-      gcr.v.assign(detail::kGcrKeep, detail::Pairs(2 * n, 0.0));
-      gcr.r.assign(2 * n, 0.0);
+      const auto keep = static_cast<std::size_t>(gcr_keep());
+      gcr.c.resize(keep);
+      gcr.v.resize(keep);
+      for (auto* set : {&gcr.c, &gcr.v})
+        for (auto& v : *set) v.resize(2 * n);
+      gcr.r.resize(2 * n);
     }
     phase("workspace");
     setup_seconds = seconds_since(t0);
@@ -267,10 +278,10 @@ double MultigridSolver::bytes_per_unknown() const {
   // factors + smoother + the Krylov method's vectors.
   const double mat = static_cast<double>(impl_->a.bytes()) + n * 8.0 * 2.0;  // + scale, inverse
   // BiCGSTAB's four pair vectors (its shadow residual is b, t = A z is made in blocks of
-  // cache; a fifth after a restart), or GCR's kept directions; plus b as pairs.
+  // cache; a fifth after a restart), or GCR's kept directions and their images and r; plus
+  // b as pairs.
   const double krylov_vectors =
-      (impl_->options.cycle == MultigridOptions::Cycle::K ? 2.0 * detail::kGcrKeep + 1.0 : 4.0) +
-      (impl_->holds_b() ? 1.0 : 0.0);
+      (impl_->uses_gcr() ? 2.0 * impl_->gcr_keep() + 1.0 : 4.0) + (impl_->holds_b() ? 1.0 : 0.0);
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
 }
@@ -309,9 +320,9 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   static_assert(sizeof(Vec2) == 2 * sizeof(double) && alignof(Vec2) == alignof(double));
   double* xp = reinterpret_cast<double*>(x.data());
   const Impl& im = *impl_;
-  // The right side, S b: as pairs, rows in parallel, where the K-cycle or the nested start
-  // needs an array (the nested start also needs to know that x is zero: the flag only ever
-  // goes from true to false); BiCGSTAB otherwise forms it where it reads it.
+  // The right side, S b: as pairs, rows in parallel, where the nested start needs an array
+  // (it also needs to know that x is zero: the flag only ever goes from true to false); GCR
+  // and BiCGSTAB otherwise form it where they read it.
   std::atomic<bool> zero_start{true};
   if (im.holds_b()) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
@@ -332,9 +343,13 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   const detail::ScaledPairs scaled_rhs{reinterpret_cast<const double*>(sys.rhs.data()),
                                        im.scale_.data(), nullptr};
   detail::KrylovReport k;
-  if (im.options.cycle == MultigridOptions::Cycle::K)
+  if (im.uses_gcr() && im.holds_b())  // (the nested start)
     k = detail::gcr_pairs(impl_->a, b.data(), xp, control.tolerance, control.max_iterations,
-                          control.max_seconds, *impl_->amg, detail::kGcrKeep, control.progress,
+                          control.max_seconds, *impl_->amg, im.gcr_keep(), control.progress,
+                          impl_->inv_scale.data(), &impl_->gcr);
+  else if (im.uses_gcr())
+    k = detail::gcr_pairs(impl_->a, scaled_rhs, xp, control.tolerance, control.max_iterations,
+                          control.max_seconds, *impl_->amg, im.gcr_keep(), control.progress,
                           impl_->inv_scale.data(), &impl_->gcr);
   else if (im.holds_b())
     k = detail::bicgstab_pairs(impl_->a, b.data(), xp, control.tolerance,

@@ -87,6 +87,7 @@ SolveControl solve_control(const ParamOptions& o) {
   c.multigrid_smoother = o.multigrid_smoother;
   c.multigrid_cycle = o.multigrid_cycle;
   c.multigrid_fine_pre_sweeps = o.multigrid_fine_pre_sweeps;
+  c.multigrid_krylov = o.multigrid_krylov;
   return c;
 }
 
@@ -413,15 +414,15 @@ std::uint64_t estimate_solver_bytes(const ConvexSystem& system, SolverKind kind)
   switch (kind) {
     case SolverKind::Multigrid:
     case SolverKind::Auto:
-      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 216 B per
+      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 232 B per
       // unknown counted at 1.1e5 (MultigridSolver::bytes_per_unknown(), Example 1; the
       // restrictions hold their pattern and each value's place in P's row, the
       // prolongators' and coarse operators' values and the sweeps' factors are single
-      // precision, BiCGSTAB forms S b where it reads it and keeps no t, the W-cycle's second
-      // coarse visit needs no vectors), with a margin of 10 %. The setup's own peak (the Galerkin products at their exact size, after the
-      // sweeps' inputs and R's values are freed) stays under the solve's
-      // (docs/benchmarks.md).
-      per_unknown = 240.0;
+      // precision, GCR forms S b where it reads it and keeps five pair vectors (BiCGSTAB:
+      // four), the W-cycle's second coarse visit needs no vectors), with a margin of 10 %.
+      // The setup's own peak (the Galerkin products at their exact size, after the sweeps'
+      // inputs and R's values are freed) stays under the solve's (docs/benchmarks.md).
+      per_unknown = 256.0;
       break;
     case SolverKind::Sweep:
       per_unknown = 160.0;
@@ -496,6 +497,7 @@ SolveReport solve_with(const ConvexSystem& system, const FourStarNetwork& networ
         mo.smoother = control.multigrid_smoother;
         mo.cycle = control.multigrid_cycle;
         mo.fine_pre_sweeps = control.multigrid_fine_pre_sweeps;
+        mo.krylov = control.multigrid_krylov;
         if (mon) mo.on_work = [mon] { mon->tick("multigrid"); };
         mo.after_fine_smoother = control.after_setup;
         MultigridSolver s(system, network, mo);

@@ -115,6 +115,7 @@ def flatten(field, *, iso=_FLAT["iso"], crop=None, component=None,
             multigrid_smoother=_FLAT["multigrid_smoother"],
             multigrid_cycle=_FLAT["multigrid_cycle"],
             multigrid_fine_pre_sweeps=_FLAT["multigrid_fine_pre_sweeps"],
+            multigrid_krylov=_FLAT["multigrid_krylov"],
             degenerate_relative_area=_FLAT["degenerate_relative_area"],
             histogram_bins=_FLAT["histogram_bins"],
             angle_histogram_lo=_FLAT["angle_histogram_lo"],
@@ -131,7 +132,7 @@ def flatten(field, *, iso=_FLAT["iso"], crop=None, component=None,
     'multigrid' | 'sweep' | 'cgnr' | 'lsq5', tolerance, max_iterations, max_seconds,
     square_corners (4 indices into the boundary loop), residual_every, multigrid_smoother
     'line-sweep' | 'gauss-seidel', multigrid_cycle 'v' | 'w' | 'k',
-    multigrid_fine_pre_sweeps), the quality options and max_bytes (the memory budget of the
+    multigrid_fine_pre_sweeps, multigrid_krylov 'gcr' | 'bicgstab'), the quality options and max_bytes (the memory budget of the
     call, 0: none). Returns a FlattenResult. Raises InvalidInput (bad options, empty
     surface), TopologyError (not a disk: the message says what was found), ResourceError (a
     stage would exceed max_bytes: refused before it allocates; the message gives the
@@ -162,6 +163,7 @@ def flatten_disks(field, iso, *, crop=None, components=_DISKS["components"], cut
                   multigrid_smoother=_DISKS["multigrid_smoother"],
                   multigrid_cycle=_DISKS["multigrid_cycle"],
                   multigrid_fine_pre_sweeps=_DISKS["multigrid_fine_pre_sweeps"],
+                  multigrid_krylov=_DISKS["multigrid_krylov"],
                   degenerate_relative_area=_DISKS["degenerate_relative_area"],
                   histogram_bins=_DISKS["histogram_bins"],
                   angle_histogram_lo=_DISKS["angle_histogram_lo"],

@@ -53,6 +53,7 @@ py::dict param_defaults() {
   d["multigrid_smoother"] = smoother_name(p.multigrid_smoother);
   d["multigrid_cycle"] = cycle_name(p.multigrid_cycle);
   d["multigrid_fine_pre_sweeps"] = p.multigrid_fine_pre_sweeps;
+  d["multigrid_krylov"] = p.multigrid_krylov == MultigridKrylov::Gcr ? "gcr" : "bicgstab";
   const McOptions mc;
   d["edge_clamp"] = mc.edge_clamp;
   d["brick"] = mc.brick;
@@ -158,6 +159,14 @@ ParamOptions param_options(const py::dict& d) {
   else
     throw InvalidInput("multigrid_cycle must be 'v', 'w' or 'k', got '" + cycle + "'");
   take(d, "multigrid_fine_pre_sweeps", p.multigrid_fine_pre_sweeps);
+  const std::string krylov = text(
+      d, "multigrid_krylov", p.multigrid_krylov == MultigridKrylov::Gcr ? "gcr" : "bicgstab");
+  if (krylov == "gcr")
+    p.multigrid_krylov = MultigridKrylov::Gcr;
+  else if (krylov == "bicgstab")
+    p.multigrid_krylov = MultigridKrylov::Bicgstab;
+  else
+    throw InvalidInput("multigrid_krylov must be 'gcr' or 'bicgstab', got '" + krylov + "'");
   return p;
 }
 

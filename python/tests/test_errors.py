@@ -69,6 +69,8 @@ def test_invalid_options():
         isoparam.flatten(f, alpha=float("inf"))
     with pytest.raises(isoparam.InvalidInput):
         isoparam.flatten(f, solver="gauss")
+    with pytest.raises(isoparam.InvalidInput, match="multigrid_krylov must be 'gcr' or 'bicgstab'"):
+        isoparam.flatten(f, solver="multigrid", multigrid_krylov="cg")
     with pytest.raises(isoparam.InvalidInput, match="max_iterations"):
         isoparam.flatten(f, max_iterations="many")
     with pytest.raises(isoparam.InvalidInput):

@@ -492,7 +492,16 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
       run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
           "--multigrid-fine-pre 0 --report d.json -o d.obj");
   ASSERT_EQ(d.status, 0) << d.err;
+  // BiCGSTAB around the same cycle instead of the default GCR: the same solution, another
+  // iteration history.
+  const Result k =
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-krylov bicgstab "
+          "--report k.json -o k.obj");
+  ASSERT_EQ(k.status, 0) << k.err;
+  const auto jk = nlohmann::json::parse(read_text(path("k.json")));
+  EXPECT_TRUE(jk["solve"]["converged"].get<bool>());
   const auto ja = nlohmann::json::parse(read_text(path("a.json")));
+  EXPECT_NE(jk["solve"]["iterations"], ja["solve"]["iterations"]);
   const auto jb = nlohmann::json::parse(read_text(path("b.json")));
   const auto jc = nlohmann::json::parse(read_text(path("c.json")));
   const auto jd = nlohmann::json::parse(read_text(path("d.json")));
@@ -518,8 +527,11 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
   EXPECT_LT(diff_from_a("b.obj"), 1e-6);
   EXPECT_EQ(diff_from_a("c.obj"), 0.0);
   EXPECT_LT(diff_from_a("d.obj"), 1e-6);
+  EXPECT_LT(diff_from_a("k.obj"), 1e-6);
   expect_usage_error("flatten --solver multigrid --multigrid-cycle x -o e.obj",
                      "--multigrid-cycle");
+  expect_usage_error("flatten --solver multigrid --multigrid-krylov cg -o e.obj",
+                     "--multigrid-krylov");
   expect_usage_error("flatten --solver multigrid --multigrid-fine-pre 17 -o e.obj",
                      "--multigrid-fine-pre");
 }

@@ -92,12 +92,15 @@ TEST(Multigrid, EveryCycleTheNestedStartAndNoBalanceReachTheTolerance) {
   DirectSolver d(b.sys);
   ASSERT_TRUE(d.solve(xd, tight()).converged);
   for (const auto cycle : {MultigridOptions::Cycle::V, MultigridOptions::Cycle::W, MultigridOptions::Cycle::K})
+    for (const auto krylov : {MultigridOptions::Krylov::Gcr, MultigridOptions::Krylov::Bicgstab})
     for (bool nested : {false, true})
     for (bool balance : {true, false}) {
-      SCOPED_TRACE(std::to_string(static_cast<int>(cycle)) + (nested ? " nested" : "") +
-                   (balance ? "" : " unbalanced"));
+      SCOPED_TRACE(std::to_string(static_cast<int>(cycle)) +
+                   (krylov == MultigridOptions::Krylov::Gcr ? " gcr" : " bicgstab") +
+                   (nested ? " nested" : "") + (balance ? "" : " unbalanced"));
       MultigridOptions o;
       o.cycle = cycle;
+      o.krylov = krylov;
       o.nested = nested;
       o.balance = balance;
       MultigridSolver mg(b.sys, b.net, o);
@@ -266,8 +269,10 @@ TEST(Multigrid, LineSweepSmootherNeedsTheNetwork) {
 
 TEST(Multigrid, BitIdenticalForAnyThreadCount) {
   const Built b = build(testing::example1_surface(48), 0.5);
-  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel})
+  for (const auto krylov : {MultigridOptions::Krylov::Gcr, MultigridOptions::Krylov::Bicgstab}) {
     MultigridOptions o = options_for(smoother);
+    o.krylov = krylov;
     auto run = [&](int threads) {
       std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
       SolveReport r;
@@ -282,6 +287,31 @@ TEST(Multigrid, BitIdenticalForAnyThreadCount) {
     EXPECT_EQ(a.first, c.first);
     EXPECT_EQ(a.first, d.first);
     EXPECT_EQ(a.second, c.second);
+  }
+}
+
+// The default outer method, GCR keeping one previous direction, applies the cycle once per
+// iteration and BiCGSTAB twice: GCR's reason to be the default is that it needs no more
+// cycles (Example 1, 7.5e3 -> 1.3e5 unknowns, both smoothers; fewer in all but one case)
+// and fewer SpMVs and vector passes per cycle, for the same solution.
+TEST(Multigrid, GcrNeedsFewerCyclesThanBicgstab) {
+  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel})
+  for (std::int64_t n : {64, 128, 256}) {
+    SCOPED_TRACE(std::to_string(n) + (smoother == MultigridOptions::Smoother::LineSweep ? " line sweeps" : " gauss-seidel"));
+    const Built b = build(testing::example1_surface(n), 0.5);
+    auto solve = [&](MultigridOptions::Krylov k) {
+      MultigridOptions o = options_for(smoother);
+      o.krylov = k;
+      MultigridSolver mg(b.sys, b.net, o);
+      std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
+      const SolveReport r = mg.solve(x, SolveControl{});
+      EXPECT_TRUE(r.converged) << r.status;
+      return std::pair{x, r.iterations};
+    };
+    const auto [xg, gcr] = solve(MultigridOptions::Krylov::Gcr);
+    const auto [xb, bicg] = solve(MultigridOptions::Krylov::Bicgstab);
+    EXPECT_LE(gcr, 2 * bicg) << "GCR " << gcr << " cycles, BiCGSTAB " << 2 * bicg;
+    EXPECT_LE(max_diff(xg, xb), testing::tol::kUvAgreement);
   }
 }
 
@@ -305,9 +335,12 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
     EXPECT_GT(sizes.back(), 10 * sizes.front());
     // 7.5e3 -> 1.3e5 unknowns, where the plain sweep needs 16x more sweeps. (From n = 32,
     // 1.8e3 unknowns, the hierarchy has two levels, nearly a direct solve.) Measured
-    // (n = 64, 128, 256): the default 8 9 9 (alpha 0.5) and 11 10 11 (alpha 1);
-    // Gauss-Seidel with V-cycles 12 12 14 and 14 14 17.
-    const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 2 : 5;
+    // (n = 64, 128, 256), GCR iterations, one cycle each: the default 16 16 16 (alpha 0.5)
+    // and 19 18 21 (alpha 1); Gauss-Seidel with V-cycles 20 22 23 and 26 25 31. (With
+    // BiCGSTAB, two cycles each: 8 9 9, 11 10 11; 12 12 14, 14 14 17.) The slack is in cycles:
+    // 4 (BiCGSTAB's 2 iterations) with the line sweeps, 8 with Gauss-Seidel, whose count
+    // creeps (docs/design.md).
+    const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 4 : 8;
     EXPECT_LE(its.back(), its.front() + slack) << alpha << ": " << its.front() << " -> " << its[1] << " -> " << its.back();
   }
 }

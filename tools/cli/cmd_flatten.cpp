@@ -47,6 +47,7 @@ struct FlattenArgs {
   std::string multigrid_smoother = "line-sweep";
   std::optional<std::string> multigrid_cycle;  // unset: the smoother's preset
   std::optional<int> multigrid_fine_pre;       // unset: the smoother's preset
+  std::string multigrid_krylov = "gcr";
   std::string crop;
   std::string raw;
   std::string output;
@@ -149,6 +150,12 @@ int run_flatten(FlattenArgs& a, const CLI::App& sub) {
       throw InvalidInput("--multigrid-cycle: '" + *a.multigrid_cycle + "' is not v, w or k");
   }
   opt.param.multigrid_fine_pre_sweeps = a.multigrid_fine_pre.value_or(preset.fine_pre_sweeps);
+  if (a.multigrid_krylov == "gcr")
+    opt.param.multigrid_krylov = MultigridKrylov::Gcr;
+  else if (a.multigrid_krylov == "bicgstab")
+    opt.param.multigrid_krylov = MultigridKrylov::Bicgstab;
+  else
+    throw InvalidInput("--multigrid-krylov: '" + a.multigrid_krylov + "' is not gcr or bicgstab");
   opt.param.tolerance = a.tolerance;
   opt.param.max_iterations = a.max_iterations;
   opt.param.max_seconds = a.max_seconds;
@@ -353,6 +360,9 @@ Subcommand add_flatten_command(CLI::App& root) {
                   "as on every level) or 0..16; default 0 with line-sweep (one sweep after the "
                   "coarse correction), -1 with gauss-seidel")
       ->check(CLI::Range(-1, 16));
+  sub->add_option("--multigrid-krylov", args->multigrid_krylov,
+                  "Krylov method around the multigrid's V- or W-cycle: gcr (default: one cycle "
+                  "per iteration) or bicgstab (two); the K-cycle always has GCR");
   add_crop_option(*sub, args->crop);
   add_raw_option(*sub, args->raw);
   add_max_bytes_option(*sub, args->max_bytes);

@@ -47,12 +47,20 @@ enum class MultigridCycle {
   K,  ///< Notay's K-cycle, two GCR steps per coarse visit (nonlinear: GCR outside)
 };
 
+/// The Krylov method around the multigrid's V- or W-cycle (solver.hpp, MultigridOptions;
+/// the K-cycle, a nonlinear preconditioner, always has GCR).
+enum class MultigridKrylov {
+  Gcr,       ///< GCR keeping one previous direction: one cycle per iteration
+  Bicgstab,  ///< BiCGSTAB: two cycles per iteration
+};
+
 /// The multigrid solver's default finest-level smoother, cycle and finest-level
 /// pre-smoothing steps: MultigridOptions, SolveControl and ParamOptions all start from them
 /// (solver.hpp says why).
 inline constexpr MultigridSmoother kDefaultMultigridSmoother = MultigridSmoother::LineSweep;
 inline constexpr MultigridCycle kDefaultMultigridCycle = MultigridCycle::W;
 inline constexpr int kDefaultMultigridFinePreSweeps = 0;
+inline constexpr MultigridKrylov kDefaultMultigridKrylov = MultigridKrylov::Gcr;
 
 struct ParamOptions {
   double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
@@ -81,6 +89,8 @@ struct ParamOptions {
   MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
   MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
   int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;
+  /// Multigrid solver: the Krylov method around a V- or W-cycle (default GCR).
+  MultigridKrylov multigrid_krylov = kDefaultMultigridKrylov;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.
   void validate() const;

@@ -44,6 +44,7 @@ struct SolveControl {
   MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
   MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
   int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;  ///< MultigridOptions's
+  MultigridKrylov multigrid_krylov = kDefaultMultigridKrylov;       ///< MultigridOptions's
   /// Called once by solve_system() inside the multigrid's setup, once its line sweeps are
   /// built and before its hierarchy (MultigridOptions::after_fine_smoother; other solvers
   /// do not call it). From then on the solve reads neither the network nor the system's
@@ -188,6 +189,7 @@ struct MultigridOptions {
   /// GaussSeidel: block Gauss-Seidel over fixed row blocks on every level.
   using Smoother = MultigridSmoother;
   using Cycle = MultigridCycle;
+  using Krylov = MultigridKrylov;
   /// The default: the paper's line sweeps on the finest level, W-cycles, and on the
   /// finest level one line sweep after the coarse correction and none before. Its
   /// iteration count stays flat from 1e4 to 1e7 unknowns where Gauss-Seidel with V-cycles
@@ -200,6 +202,12 @@ struct MultigridOptions {
   /// default): the cycle restricts the residual at once, and one smoothing step follows
   /// the coarse correction.
   int fine_pre_sweeps = kDefaultMultigridFinePreSweeps, fine_post_sweeps = -1;
+  /// The Krylov method around a V- or W-cycle (the K-cycle always has GCR). GCR keeping one
+  /// previous direction takes one cycle per iteration and BiCGSTAB two: on Example 1 at
+  /// 1.1e5 / 1.1e6 unknowns GCR needed 16 / 17 cycles where BiCGSTAB needed 22 / 18 (it
+  /// stalls near 1e-10 at 1.1e5), and its solve took 0.75x / 0.93x BiCGSTAB's on one
+  /// thread, for one pair vector more (16 B per unknown; docs/design.md).
+  Krylov krylov = kDefaultMultigridKrylov;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
   /// it starts at a relative residual of ~0.5 instead of 1 but saves no iteration.
@@ -236,7 +244,7 @@ struct MultigridOptions {
   }
 };
 
-/// BiCGSTAB (GCR for the K-cycle) on (6), u and v together, preconditioned by a multigrid
+/// GCR (or BiCGSTAB: MultigridOptions::krylov) on (6), u and v together, preconditioned by a multigrid
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
 /// symmetric_scale and its balance factor (docs/design.md says why this design, with the
 /// measurements that decided it); it stops on (6)'s own relative residual. The hierarchy
