@@ -375,13 +375,14 @@ namespace {
 // SolverKind::Auto: the multigrid (MultigridSolver with the control's smoother, cycle and
 // finest-level counts: by default the paper's line sweeps with W-cycles) above
 // kAutoMultigridUnknowns, the sparse LU below, where it is exact and takes milliseconds.
-// In Auto the multigrid stops after kAutoMultigridIterations (it needs about 10 at alpha 0.5
-// and 1; ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds); if it
+// In Auto the multigrid stops after kAutoMultigridIterations (with GCR, one cycle each, it
+// needs about 15-20 at alpha 0.5 and 1; ill-conditioned systems, alpha 2 with the 1e-3 edge
+// clamp, can need hundreds: the cap is the 200 BiCGSTAB iterations of before in cycles); if it
 // stops short of the tolerance, or its hierarchy cannot be built (InvalidInput), the LU
 // finishes the solve, up to kAutoDirectFallbackUnknowns. The measurements behind the
 // threshold: docs/design.md ("Which solver").
 constexpr std::size_t kAutoMultigridUnknowns = 20'000;
-constexpr std::int64_t kAutoMultigridIterations = 200;
+constexpr std::int64_t kAutoMultigridIterations = 400;
 constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
 
 // The sparse LU's time on Example 1 at alpha 0.5 (table in choose_solver(): 1.5 s at
