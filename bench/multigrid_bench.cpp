@@ -180,6 +180,26 @@ void run_multigrid(benchmark::State& st, const CaseSpec& spec, int threads, Mult
   for (const auto& [name, seconds] : phases) st.counters["setup_" + name] = seconds;
 }
 
+// The default multigrid's setup alone (MultigridSolver's constructor, no solve): its phases'
+// seconds, setup_<phase>, and setup_s, for timing the setup with many repetitions.
+void run_setup(benchmark::State& st, const CaseSpec& spec, int threads) {
+  const Case* cp = case_or_skip(st, spec);
+  if (!cp) return;
+  const Case& c = *cp;
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  std::vector<std::pair<std::string, double>> phases;
+  double setup = 0.0;
+  for (auto _ : st) {
+    MultigridSolver mg(c.sys, c.net, MultigridOptions{});
+    phases = mg.setup_phases();
+    setup = mg.setup_seconds();
+    benchmark::DoNotOptimize(&mg);
+  }
+  st.counters["unknowns"] = static_cast<double>(c.sys.unknowns());
+  st.counters["setup_s"] = setup;
+  for (const auto& [name, seconds] : phases) st.counters["setup_" + name] = seconds;
+}
+
 // How often the default multigrid calls the caller's hook (MultigridOptions::on_work,
 // which flatten() turns into its progress report and cancellation check): the longest gap
 // between two calls in the setup and in the solve, in ms (the latency of a cancellation),
@@ -679,6 +699,9 @@ int main(int argc, char** argv) {
         run_multigrid(st, spec, threads, bicg, "multigrid_bicgstab" + t);
       });
     }
+    for (int threads : {1, 2})
+      reg("multigrid_setup/" + std::to_string(threads),
+          [spec, threads](benchmark::State& st) { run_setup(st, spec, threads); });
     reg("multigrid_hook_gaps/2", [spec](benchmark::State& st) { run_hook_gaps(st, spec, 2); });
     // The line sweeps before and after the coarse correction, with V- and W-cycles.
     MultigridOptions ls_v = def;

@@ -22,6 +22,86 @@ using namespace amg_kernels;
 // and the chunked parallel aggregation tried instead: docs/design.md.)
 namespace {
 
+// Where column i sits in row j (columns sorted), or -1: entry()'s search for the
+// transposed entry a_ji, for rows of up to 16 entries by counting the columns below i (no
+// branch to mispredict; the fine level's rows hold 5), longer ones by binary search. The
+// same entry, so the same bits.
+inline int find_in_row(const int* ap, const int* ac, std::int64_t j, std::int64_t i) {
+  const int b = ap[j], e = ap[j + 1];
+  int k = b;
+  if (e - b <= 16) {
+    for (int q = b; q < e; ++q) k += ac[q] < i ? 1 : 0;
+  } else {
+    k = static_cast<int>(std::lower_bound(ac + b, ac + e, static_cast<int>(i)) - ac);
+  }
+  return (k < e && ac[k] == i) ? k : -1;
+}
+template <class V>
+double transposed(const int* ap, const int* ac, const V& val, std::int64_t j, std::int64_t i) {
+  const int k = find_in_row(ap, ac, j, i);
+  return k >= 0 ? val(j, k) : 0.0;
+}
+// Rows ahead whose neighbours' rows the strength and balance loops prefetch.
+constexpr std::int64_t kAhead = 8;
+// Row i's neighbours j: their rows' columns and values, and a per-row value of theirs
+// (their row factor; the diagonal or the balance factor: `own`, may be null).
+struct NeighbourRows {
+  const int* ap;
+  const int* ac;
+  const double* av;  // the stored values (a view's before its factors; may be null)
+  const double* f1;  // a view's row factors, or null
+  const double* own;
+  void prefetch(std::int64_t i, std::int64_t end) const {
+    if (i >= end) return;
+    for (int q = ap[i]; q < ap[i + 1]; ++q) {
+      const int j = ac[q];
+      __builtin_prefetch(ac + ap[j]);
+      if (av) __builtin_prefetch(av + ap[j]);
+      if (f1) __builtin_prefetch(f1 + j);
+      if (own) __builtin_prefetch(own + j);
+    }
+  }
+};
+
+// For each entry q = (i, j) of a, where (j, i) sits (-1 on the diagonal), by one pass
+// over the rows' lower parts: visiting rows j in order, the entries (i, j), j > i, of a row
+// i come up in column order, so a cursor per row finds each one's mirror. False where the
+// pattern is not structurally symmetric (the caller then searches).
+bool mirror_positions(const SparseRowMatrix& a, std::vector<int, LargeAllocator<int, true>>& m,
+                      const WorkHook& on_work) {
+  const std::int64_t n = a.rows();
+  const int* ap = a.outerIndexPtr();
+  const int* ac = a.innerIndexPtr();
+  m.resize(static_cast<std::size_t>(a.nonZeros()));
+  // cur[i]: row i's first entry right of the diagonal (then: its next unmatched one).
+  std::vector<int, LargeAllocator<int, true>> cur(static_cast<std::size_t>(n));
+  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t i = r0; i < r1; ++i) {
+      int q = ap[i];
+      while (q < ap[i + 1] && ac[q] < i) ++q;
+      if (q < ap[i + 1] && ac[q] == i) m[static_cast<std::size_t>(q++)] = -1;
+      cur[static_cast<std::size_t>(i)] = q;
+    }
+  });
+  int* mp = m.data();
+  int* cp = cur.data();
+  for (std::int64_t j = 0; j < n; ++j) {
+    if (j % kSerialRows == 0) work(on_work);
+    for (int q = ap[j]; q < ap[j + 1]; ++q) {
+      const int i = ac[q];
+      if (i >= j) break;
+      const int p = cp[i];
+      if (p >= ap[i + 1] || ac[p] != j) return false;
+      cp[i] = p + 1;
+      mp[q] = p;
+      mp[p] = q;
+    }
+  }
+  for (std::int64_t i = 0; i < n; ++i)
+    if (cp[i] != ap[i + 1]) return false;
+  return true;
+}
+
 template <class V>
 std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double theta,
                               LargeVector<int>& agg, const WorkHook& on_work) {
@@ -35,27 +115,46 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
         if (ac[q] == i) diag[static_cast<std::size_t>(i)] = std::abs(val(i, q));
   });
   // Both directions need the transpose's values; A's pattern is structurally symmetric on
-  // the fine level (network edges) and on Galerkin levels, so look a_ji up by search.
-  auto value_at = [&](std::int64_t j, std::int64_t i) { return entry(a, val, j, i); };
+  // the fine level (network edges) and on Galerkin levels. On rows of a few entries (the
+  // fine level's 5) a_ji is found in row j by counting, row j prefetched a few rows ahead;
+  // on longer ones (Galerkin levels: 12 per row on Example 1's level 1), where a search per
+  // entry costs more the longer the row, by the transpose's positions (mirror_positions:
+  // O(1) each). Example 1 at 1.1e5, one thread, level 1's strong marks: 4.6 ms by search,
+  // 1.8 with the positions (0.5 of them to find them); level 0's: 3.2 by search either way
+  // (positions: 1.4 + 1.7, a serial pass that grows to 21 ms at 1.1e6).
+  const bool long_rows = a.nonZeros() > 8 * n;
+  std::vector<int, LargeAllocator<int, true>> mirror;
+  if (long_rows && !mirror_positions(a, mirror, on_work)) mirror.clear();
   // The strong graph, rows in parallel: marks over A's pattern, then compacted.
   // Every mark is written by its row's task (no zeroing pass first).
   std::vector<char, LargeAllocator<char, true>> is_strong(static_cast<std::size_t>(a.nonZeros()));
   LargeVector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
   std::vector<int, LargeAllocator<int, true>> strong;  // filled row-parallel below
+  const double theta2 = theta * theta;
   parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
-  for (std::int64_t i = r0; i < r1; ++i) {
-    int cnt = 0;
-    for (int q = ap[i]; q < ap[i + 1]; ++q) {
-      const std::int64_t j = ac[q];
-      const bool strong_q =
-          j != i && !(std::abs(val(i, q) * value_at(j, i)) <
-                      theta * theta * diag[static_cast<std::size_t>(i)] *
-                          diag[static_cast<std::size_t>(j)]);
-      is_strong[static_cast<std::size_t>(q)] = strong_q ? 1 : 0;
-      cnt += strong_q ? 1 : 0;
+    // Locals: the mark stores (char) may alias anything reached through a reference.
+    const double* dg = diag.data();
+    const int* mp = mirror.empty() ? nullptr : mirror.data();
+    char* mark = is_strong.data();
+    const NeighbourRows ahead{ap, ac, a.valuePtr(), a.rowFactor1(), dg};
+    int* cnt_out = strong_ptr.data();
+    for (std::int64_t i = r0; i < r1; ++i) {
+      if (!mp) ahead.prefetch(i + kAhead, r1);
+      int cnt = 0;
+      const double di = dg[i];
+      for (int q = ap[i]; q < ap[i + 1]; ++q) {
+        const std::int64_t j = ac[q];
+        if (j == i) {
+          mark[q] = 0;
+          continue;
+        }
+        const double aji = mp ? (mp[q] >= 0 ? val(j, mp[q]) : 0.0) : transposed(ap, ac, val, j, i);
+        const bool strong_q = !(std::abs(val(i, q) * aji) < theta2 * di * dg[j]);
+        mark[q] = strong_q ? 1 : 0;
+        cnt += strong_q ? 1 : 0;
+      }
+      cnt_out[i + 1] = cnt;
     }
-    strong_ptr[static_cast<std::size_t>(i + 1)] = cnt;
-  }
   });
   for (std::int64_t i = 0; i < n; ++i)
     strong_ptr[static_cast<std::size_t>(i + 1)] += strong_ptr[static_cast<std::size_t>(i)];
@@ -64,8 +163,8 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
     for (std::int64_t i = r0; i < r1; ++i) {
       int o = strong_ptr[static_cast<std::size_t>(i)];
-      for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q)
-        if (is_strong[static_cast<std::size_t>(q)]) strong[static_cast<std::size_t>(o++)] = a.innerIndexPtr()[q];
+      for (int q = ap[i]; q < ap[i + 1]; ++q)
+        if (is_strong[static_cast<std::size_t>(q)]) strong[static_cast<std::size_t>(o++)] = ac[q];
     }
   });
   agg.assign(static_cast<std::size_t>(n), -1);
@@ -100,10 +199,11 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
       // not pull the row into a neighbouring aggregate.
       double best = -1.0;
       int target = -1;
-      auto [sb, se] = nbrs(i);
-      for (const int* p = sb; p != se; ++p) {
-        const int g = phase1[static_cast<std::size_t>(*p)];
-        const double v = std::abs(value_at(i, *p));
+      // Row i's strong entries in column order, as the strong list holds them.
+      for (int q = ap[i]; q < ap[i + 1]; ++q) {
+        if (!is_strong[static_cast<std::size_t>(q)]) continue;
+        const int g = phase1[static_cast<std::size_t>(ac[q])];
+        const double v = std::abs(val(i, q));
         if (g >= 0 && v > best) {
           best = v;
           target = g;
@@ -139,7 +239,9 @@ std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       work(on_work);
       const std::int64_t lo = blk * kBlock, hi = std::min(n, lo + kBlock);
+      const NeighbourRows ahead{ap, ac, a.valuePtr(), a.rowFactor1(), y.data()};
       for (std::int64_t i = lo; i < hi; ++i) {
+        ahead.prefetch(i + kAhead, hi);
         double s = 0.0, d = 0.0;
         for (int q = ap[i]; q < ap[i + 1]; ++q) s += val(i, q);  // (a 1)_i
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
@@ -149,7 +251,7 @@ std::vector<double> column_balance_values(const SparseRowMatrix& a, const V& val
             continue;
           }
           // Rows of this block before i are updated; every other row counts as 1.
-          s -= entry(a, val, j, i) * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
+          s -= transposed(ap, ac, val, j, i) * ((j >= lo && j < i) ? y[static_cast<std::size_t>(j)] : 1.0);
         }
         const double v = d != 0.0 ? s / d : 1.0;
         y[static_cast<std::size_t>(i)] = std::isfinite(v) ? std::clamp(v, 0.125, 8.0) : 1.0;
@@ -209,6 +311,9 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
     std::vector<double, LargeAllocator<double, true>> vals(static_cast<std::size_t>(A.nonZeros()));
     parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
+        if (i + kAhead < r1)
+          for (int q = ap[i + kAhead]; q < ap[i + kAhead + 1]; ++q)
+            __builtin_prefetch(agg.data() + ac[q]);
         int* c = cols.data() + ap[i];
         double* v = vals.data() + ap[i];
         int cnt = 0;
