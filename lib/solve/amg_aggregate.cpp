@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -108,81 +109,100 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   const std::int64_t n = a.rows();
   const int* ap = a.outerIndexPtr();
   const int* ac = a.innerIndexPtr();
-  LargeVector<double> diag(static_cast<std::size_t>(n), 0.0);
+  // Every entry written by its row's task (0 where the row has no diagonal): no serial
+  // zeroing pass first, the pages first touched by the tasks.
+  std::vector<double, LargeAllocator<double, true>> diag(static_cast<std::size_t>(n));
   parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t i = r0; i < r1; ++i)
+    for (std::int64_t i = r0; i < r1; ++i) {
+      double d = 0.0;
       for (int q = ap[i]; q < ap[i + 1]; ++q)
-        if (ac[q] == i) diag[static_cast<std::size_t>(i)] = std::abs(val(i, q));
+        if (ac[q] == i) d = std::abs(val(i, q));
+      diag[static_cast<std::size_t>(i)] = d;
+    }
   });
   // Both directions need the transpose's values; A's pattern is structurally symmetric on
   // the fine level (network edges) and on Galerkin levels. On rows of a few entries (the
   // fine level's 5) a_ji is found in row j by counting, row j prefetched a few rows ahead;
   // on longer ones (Galerkin levels: 12 per row on Example 1's level 1), where a search per
   // entry costs more the longer the row, by the transpose's positions (mirror_positions:
-  // O(1) each). Example 1 at 1.1e5, one thread, level 1's strong marks: 4.6 ms by search,
-  // 1.8 with the positions (0.5 of them to find them); level 0's: 3.2 by search either way
-  // (positions: 1.4 + 1.7, a serial pass that grows to 21 ms at 1.1e6).
+  // O(1) each). Example 1 at 1.1e5, one thread: level 1's strong marks took 4.6 ms by
+  // binary search, 1.8 with the positions (0.5 of them to find them); on level 0 the
+  // positions' serial pass costs what it saves (1.4 + 1.7 ms against 3.2; 21 ms at 1.1e6).
   const bool long_rows = a.nonZeros() > 8 * n;
   std::vector<int, LargeAllocator<int, true>> mirror;
   if (long_rows && !mirror_positions(a, mirror, on_work)) mirror.clear();
-  // The strong graph, rows in parallel: marks over A's pattern, then compacted.
-  // Every mark is written by its row's task (no zeroing pass first).
+  // The strong graph: a mark per entry of A. The measure is symmetric, so each pair (i, j),
+  // j > i, is looked up once, by row i's task, which marks both of its entries (each with
+  // its own row's threshold, theta^2 a_ii a_jj in its own order: the bits of marking each
+  // entry from its row); diagonal entries are marked weak by their own row. Every entry
+  // below a diagonal has then been marked by its mirror's row, which the count of mirrors
+  // found checks; where the pattern is not symmetric, every row marks its own entries.
   std::vector<char, LargeAllocator<char, true>> is_strong(static_cast<std::size_t>(a.nonZeros()));
-  LargeVector<int> strong_ptr(static_cast<std::size_t>(n + 1), 0);
-  std::vector<int, LargeAllocator<int, true>> strong;  // filled row-parallel below
   const double theta2 = theta * theta;
+  std::atomic<std::int64_t> unmatched{0};  // entries below the diagonal less mirrors found
   parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
     // Locals: the mark stores (char) may alias anything reached through a reference.
     const double* dg = diag.data();
     const int* mp = mirror.empty() ? nullptr : mirror.data();
     char* mark = is_strong.data();
     const NeighbourRows ahead{ap, ac, a.valuePtr(), a.rowFactor1(), dg};
-    int* cnt_out = strong_ptr.data();
+    std::int64_t left = 0;
     for (std::int64_t i = r0; i < r1; ++i) {
       if (!mp) ahead.prefetch(i + kAhead, r1);
-      int cnt = 0;
       const double di = dg[i];
       for (int q = ap[i]; q < ap[i + 1]; ++q) {
         const std::int64_t j = ac[q];
+        if (j < i) {
+          ++left;
+          continue;
+        }
         if (j == i) {
           mark[q] = 0;
           continue;
         }
-        const double aji = mp ? (mp[q] >= 0 ? val(j, mp[q]) : 0.0) : transposed(ap, ac, val, j, i);
-        const bool strong_q = !(std::abs(val(i, q) * aji) < theta2 * di * dg[j]);
-        mark[q] = strong_q ? 1 : 0;
-        cnt += strong_q ? 1 : 0;
+        const int k = mp ? mp[q] : find_in_row(ap, ac, j, i);
+        const double aij = val(i, q);
+        const double aji = k >= 0 ? val(j, k) : 0.0;
+        mark[q] = !(std::abs(aij * aji) < theta2 * di * dg[j]) ? 1 : 0;
+        if (k >= 0) {
+          mark[k] = !(std::abs(aji * aij) < theta2 * dg[j] * di) ? 1 : 0;
+          --left;
+        }
       }
-      cnt_out[i + 1] = cnt;
     }
+    unmatched.fetch_add(left, std::memory_order_relaxed);
   });
-  for (std::int64_t i = 0; i < n; ++i)
-    strong_ptr[static_cast<std::size_t>(i + 1)] += strong_ptr[static_cast<std::size_t>(i)];
-  work(on_work);
-  strong.resize(static_cast<std::size_t>(strong_ptr[static_cast<std::size_t>(n)]));
-  parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t i = r0; i < r1; ++i) {
-      int o = strong_ptr[static_cast<std::size_t>(i)];
-      for (int q = ap[i]; q < ap[i + 1]; ++q)
-        if (is_strong[static_cast<std::size_t>(q)]) strong[static_cast<std::size_t>(o++)] = ac[q];
-    }
-  });
+  if (unmatched.load() != 0) {
+    // Not structurally symmetric: each row marks its own entries, a_ji by search.
+    parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
+      const double* dg = diag.data();
+      char* mark = is_strong.data();
+      for (std::int64_t i = r0; i < r1; ++i)
+        for (int q = ap[i]; q < ap[i + 1]; ++q) {
+          const std::int64_t j = ac[q];
+          mark[q] = j != i && !(std::abs(val(i, q) * transposed(ap, ac, val, j, i)) <
+                                theta2 * dg[i] * dg[j])
+                        ? 1
+                        : 0;
+        }
+    });
+  }
+  // Phases 1 and 3 read the marks where they lie, beside A's columns (a compacted list of
+  // the strong neighbours took a pass and a prefix sum of its own: 0.6 ms at 1.1e5).
   agg.assign(static_cast<std::size_t>(n), -1);
   int count = 0;
-  auto nbrs = [&](std::int64_t i) {
-    return std::pair{strong.data() + strong_ptr[static_cast<std::size_t>(i)],
-                     strong.data() + strong_ptr[static_cast<std::size_t>(i + 1)]};
-  };
+  const char* mark = is_strong.data();
+  int* ag = agg.data();
   // Phase 1: a root whose strong neighbours are all free takes them.
   for (std::int64_t i = 0; i < n; ++i) {
     if (i % kSerialRows == 0) work(on_work);
-    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
-    auto [b, e] = nbrs(i);
+    if (ag[i] >= 0) continue;
     bool free = true;
-    for (const int* p = b; p != e; ++p) free &= agg[static_cast<std::size_t>(*p)] < 0;
+    for (int q = ap[i]; q < ap[i + 1]; ++q) free &= !mark[q] || ag[ac[q]] < 0;
     if (!free) continue;
-    agg[static_cast<std::size_t>(i)] = count;
-    for (const int* p = b; p != e; ++p) agg[static_cast<std::size_t>(*p)] = count;
+    ag[i] = count;
+    for (int q = ap[i]; q < ap[i + 1]; ++q)
+      if (mark[q]) ag[ac[q]] = count;
     ++count;
   }
   // Phase 2: free rows join a neighbouring aggregate from phase 1 (strongest coupling).
@@ -199,7 +219,7 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
       // not pull the row into a neighbouring aggregate.
       double best = -1.0;
       int target = -1;
-      // Row i's strong entries in column order, as the strong list holds them.
+      // Row i's strong entries in column order.
       for (int q = ap[i]; q < ap[i + 1]; ++q) {
         if (!is_strong[static_cast<std::size_t>(q)]) continue;
         const int g = phase1[static_cast<std::size_t>(ac[q])];
@@ -215,11 +235,10 @@ std::int64_t aggregate_values(const SparseRowMatrix& a, const V& val, double the
   // Phase 3: what is left (no aggregated neighbour) forms aggregates of its own.
   for (std::int64_t i = 0; i < n; ++i) {
     if (i % kSerialRows == 0) work(on_work);
-    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
-    agg[static_cast<std::size_t>(i)] = count;
-    auto [b, e] = nbrs(i);
-    for (const int* p = b; p != e; ++p)
-      if (agg[static_cast<std::size_t>(*p)] < 0) agg[static_cast<std::size_t>(*p)] = count;
+    if (ag[i] >= 0) continue;
+    ag[i] = count;
+    for (int q = ap[i]; q < ap[i + 1]; ++q)
+      if (mark[q] && ag[ac[q]] < 0) ag[ac[q]] = count;
     ++count;
   }
   return count;
@@ -322,17 +341,37 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
           if (ac[q] == i) d = val(i, q);
         if (d == 0.0) d = 1.0;  // (checked again by the smoother)
         const double f = omega / d;
+        // Row i's own aggregate first (most of its columns are in it): 1 minus its terms
+        // in column order, the others from 0 likewise (the same sums as merging in column
+        // order). Without a column in it (no diagonal, no neighbour in it) it has no entry.
         const int own = agg[static_cast<std::size_t>(i)];
+        c[0] = own;
+        v[0] = 1.0;
+        cnt = 1;
+        bool own_seen = false;
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
           const int g = agg[static_cast<std::size_t>(ac[q])];
-          int k = 0;
+          const double t = f * val(i, q);
+          if (g == own) {
+            v[0] -= t;
+            own_seen = true;
+            continue;
+          }
+          int k = 1;
           while (k < cnt && c[k] != g) ++k;
           if (k == cnt) {
             c[cnt] = g;
-            v[cnt] = g == own ? 1.0 : 0.0;
+            v[cnt] = 0.0;
             ++cnt;
           }
-          v[k] -= f * val(i, q);
+          v[k] -= t;
+        }
+        if (!own_seen) {
+          --cnt;
+          for (int x = 0; x < cnt; ++x) {
+            c[x] = c[x + 1];
+            v[x] = v[x + 1];
+          }
         }
         // Sort the few entries by column; drop exact zeros (omega = 0: plain P0).
         for (int x = 1; x < cnt; ++x)

@@ -6,7 +6,9 @@
 #include <tbb/task_arena.h>
 
 #include <Eigen/SparseLU>
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -196,6 +198,101 @@ double imbalance(const SparseRowMatrix& a, const std::vector<double>& y) {
   double s = 0.0;
   for (double v : d) s += v * v;
   return std::sqrt(s);
+}
+
+// The aggregation by its definition (amg.hpp), serially, each entry's a_ji by search: the
+// reference for the kernel's shortcuts (each pair looked up once, the transpose's
+// positions on long rows, the marks read in place).
+std::vector<int> aggregate_by_definition(const SparseRowMatrix& a, double theta) {
+  const std::int64_t n = a.rows();
+  const int* ap = a.outerIndexPtr();
+  const int* ac = a.innerIndexPtr();
+  std::vector<double> d(static_cast<std::size_t>(n), 0.0);
+  for (std::int64_t i = 0; i < n; ++i) d[static_cast<std::size_t>(i)] = std::abs(amg_kernels::entry(a, i, i));
+  std::vector<std::vector<int>> strong(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i)
+    for (int q = ap[i]; q < ap[i + 1]; ++q) {
+      const int j = ac[q];
+      if (j != i && !(std::abs(a.valuePtr()[q] * amg_kernels::entry(a, j, i)) <
+                      theta * theta * d[static_cast<std::size_t>(i)] * d[static_cast<std::size_t>(j)]))
+        strong[static_cast<std::size_t>(i)].push_back(j);
+    }
+  std::vector<int> agg(static_cast<std::size_t>(n), -1);
+  int count = 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto& s = strong[static_cast<std::size_t>(i)];
+    if (agg[static_cast<std::size_t>(i)] >= 0 ||
+        !std::all_of(s.begin(), s.end(), [&](int j) { return agg[static_cast<std::size_t>(j)] < 0; }))
+      continue;
+    agg[static_cast<std::size_t>(i)] = count;
+    for (int j : s) agg[static_cast<std::size_t>(j)] = count;
+    ++count;
+  }
+  const std::vector<int> phase1 = agg;
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (phase1[static_cast<std::size_t>(i)] >= 0) continue;
+    double best = -1.0;
+    for (int j : strong[static_cast<std::size_t>(i)]) {
+      const double v = std::abs(amg_kernels::entry(a, i, j));
+      if (phase1[static_cast<std::size_t>(j)] >= 0 && v > best) {
+        best = v;
+        agg[static_cast<std::size_t>(i)] = phase1[static_cast<std::size_t>(j)];
+      }
+    }
+  }
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
+    agg[static_cast<std::size_t>(i)] = count;
+    for (int j : strong[static_cast<std::size_t>(i)])
+      if (agg[static_cast<std::size_t>(j)] < 0) agg[static_cast<std::size_t>(j)] = count;
+    ++count;
+  }
+  return agg;
+}
+
+// m with the entries (i, j), i != j, for which drop(i, j) holds removed.
+SparseRowMatrix without(const SparseRowMatrix& m, const std::function<bool(int, int)>& drop) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (std::int64_t i = 0; i < m.rows(); ++i)
+    for (int q = m.outerIndexPtr()[i]; q < m.outerIndexPtr()[i + 1]; ++q) {
+      const int j = m.innerIndexPtr()[q];
+      if (j == i || !drop(static_cast<int>(i), j)) t.emplace_back(static_cast<int>(i), j, m.valuePtr()[q]);
+    }
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> e(m.rows(), m.cols());
+  e.setFromTriplets(t.begin(), t.end());
+  return from_eigen(e);
+}
+
+TEST(Amg, AggregatesAreThoseOfTheirDefinition) {
+  const auto s = testing::grid_system(120, 0.5, 5);  // 1.4e4 rows of 5 entries
+  // A Galerkin level of it: rows of 20-30 entries (the transpose's positions).
+  LargeVector<int> agg0;
+  const std::int64_t nc = aggregate(s.a, 0.08, agg0);
+  const SparseRowMatrix p = amg_kernels::smoothed_prolongator(s.a, agg0, nc, 2.0 / 3.0);
+  const SparseRowMatrix coarse = amg_kernels::galerkin(transpose(p), s.a, p);
+  ASSERT_GT(coarse.nonZeros(), 8 * coarse.rows());
+  // Patterns that are not structurally symmetric: every seventh row loses its entries
+  // right of the diagonal (the search path).
+  auto one_sided = [](int i, int j) { return i % 7 == 3 && j > i; };
+  const SparseRowMatrix fine_cut = without(s.a, one_sided), coarse_cut = without(coarse, one_sided);
+  struct Case {
+    const char* name;
+    const SparseRowMatrix* a;
+    double theta;
+  };
+  for (const Case& c : {Case{"fine", &s.a, 0.08}, Case{"galerkin", &coarse, 0.04},
+                        Case{"fine, one-sided rows", &fine_cut, 0.08},
+                        Case{"galerkin, one-sided rows", &coarse_cut, 0.04},
+                        Case{"galerkin, all strong", &coarse, 0.0}}) {
+    SCOPED_TRACE(c.name);
+    LargeVector<int> agg;
+    const std::int64_t count = aggregate(*c.a, c.theta, agg);
+    const std::vector<int> want = aggregate_by_definition(*c.a, c.theta);
+    ASSERT_EQ(agg.size(), want.size());
+    EXPECT_TRUE(std::equal(agg.begin(), agg.end(), want.begin()));
+    EXPECT_EQ(count, *std::max_element(want.begin(), want.end()) + 1);
+    EXPECT_LT(count, c.a->rows());
+  }
 }
 
 TEST(Amg, ColumnBalanceLeavesASymmetricMatrixAlone) {
