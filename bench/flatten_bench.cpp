@@ -33,6 +33,7 @@
 #include <tbb/task_arena.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -53,6 +54,7 @@
 #include "isoparam/solver.hpp"
 #include "isoparam/synthetic.hpp"
 #include "isoparam/system.hpp"
+#include "mesh/number_text.hpp"
 #ifdef ISOPARAM_BENCH_CGAL
 #include "cgal_peer.hpp"
 #endif
@@ -458,6 +460,48 @@ void run_write(benchmark::State& st, const std::string& format, int threads) {
                                                      benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The writers' number formatting alone, one thread, on the same disk's numbers: its
+// positions and uv (5 doubles a vertex) or its triangles' indices + 1 (3 a triangle), each
+// followed by a space, into a 1 MB buffer written over and over (as write_items' pieces).
+void run_format(benchmark::State& st, const std::string& what, bool ours) {
+  const WriteCase& c = write_case();
+  const auto& mesh = c.r.surface.mesh;
+  std::vector<char> buf(std::size_t{1} << 20);
+  char* const limit = buf.data() + buf.size() - 64;
+  std::size_t numbers = 0, bytes = 0;
+  for (auto _ : st) {
+    char* p = buf.data();
+    numbers = bytes = 0;
+    auto put = [&](auto x) {
+      if (p > limit) {
+        bytes += static_cast<std::size_t>(p - buf.data());
+        p = buf.data();
+      }
+      if constexpr (std::is_same_v<decltype(x), double>)
+        p = ours ? isoparam::detail::put_double(p, x) : std::to_chars(p, p + 32, x).ptr;
+      else
+        p = ours ? isoparam::detail::put_uint(p, x) : std::to_chars(p, p + 16, x).ptr;
+      *p++ = ' ';
+      ++numbers;
+    };
+    if (what == "doubles") {
+      for (const auto& v : mesh.positions)
+        for (int a = 0; a < 3; ++a) put(v[a]);
+      for (const auto& t : c.r.uv)
+        for (int a = 0; a < 2; ++a) put(t[a]);
+    } else {
+      for (const auto& t : mesh.triangles)
+        for (int a = 0; a < 3; ++a) put(static_cast<std::uint32_t>(t[a] + 1));
+    }
+    bytes += static_cast<std::size_t>(p - buf.data());
+    benchmark::DoNotOptimize(buf.data());
+  }
+  st.counters["ns_per_number"] =
+      benchmark::Counter(static_cast<double>(numbers) * 1e-9,
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  st.counters["MB"] = static_cast<double>(bytes) / 1e6;
+}
+
 #ifdef ISOPARAM_BENCH_CGAL
 void run_cgal(benchmark::State& st, const CaseSpec& spec, bench::CgalSolver solver) {
   const auto field = spec.make();
@@ -620,6 +664,14 @@ int main(int argc, char** argv) {
           ->Iterations(1)
           ->Repetitions(reps)
           ->UseManualTime();
+  for (const char* what : {"doubles", "indices"})
+    for (const bool ours : {false, true})
+      benchmark::RegisterBenchmark(
+          ("format/" + std::string(what) + "/" + (ours ? "put" : "to_chars") + "/relief_1e6").c_str(),
+          [what = std::string(what), ours](benchmark::State& st) { run_format(st, what, ours); })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1)
+          ->Repetitions(reps);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -12,6 +12,9 @@ if(ISOPARAM_BUILD_VIZ)
   pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 endif()
 find_package(nlohmann_json 3 CONFIG REQUIRED)
+# libfmt (libfmt-dev), header-only: Dragonbox's shortest digits for the OBJ and PLY text
+# writers (lib/mesh/number_text.cpp). Nothing is linked, and an installed isoparam needs none.
+find_package(fmt CONFIG REQUIRED)
 # Debian's NIFTIConfig.cmake points at /usr/lib/libznz.so.* which the package does not
 # ship (it is under the multiarch dir), so find nifticlib by hand.
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)

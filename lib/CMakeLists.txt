@@ -32,7 +32,7 @@ endfunction()
 
 isoparam_stage(util     LIBS nlohmann_json::nlohmann_json)
 isoparam_stage(volume   STAGES util LIBS ZLIB::ZLIB $<BUILD_INTERFACE:isoparam_nifti> OpenVDB::openvdb)
-isoparam_stage(mesh     STAGES util)
+isoparam_stage(mesh     STAGES util LIBS $<BUILD_INTERFACE:fmt::fmt-header-only>)
 isoparam_stage(mc       STAGES volume mesh)
 isoparam_stage(network  STAGES mc)
 isoparam_stage(quality  STAGES mesh LIBS nlohmann_json::nlohmann_json)

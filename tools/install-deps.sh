@@ -6,7 +6,7 @@ pkgs=(
   build-essential cmake ninja-build pkg-config
   libtbb-dev libeigen3-dev libopenvdb-dev
   libniftiio-dev libznz-dev libnifti2-dev
-  nlohmann-json3-dev libcli11-dev libpng-dev libtiff-dev zlib1g-dev
+  nlohmann-json3-dev libfmt-dev libcli11-dev libpng-dev libtiff-dev zlib1g-dev
   libcairo2-dev fonts-dejavu-core
   libbenchmark-dev libgtest-dev libgmock-dev
   libboost-iostreams-dev libblosc-dev

@@ -6,6 +6,7 @@
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "format.hpp"
+#include "number_text.hpp"
 
 namespace isoparam {
 
@@ -19,41 +20,54 @@ void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
   out.write(" vertices, ");
   out.write_uint(mesh.num_triangles());
   out.write(" triangles\n");
-  out.write_items(mesh.num_vertices(), 3 * 32 + 4, [&](std::size_t v, char* s) {
+  using detail::kPutDoubleBytes;
+  out.write_items(mesh.num_vertices(), 4 + 3 * kPutDoubleBytes, [&](std::size_t v, char* s) {
     const Vec3& p = mesh.positions[v];
-    char* const e = s + 3 * 32 + 4;
-    *s++ = 'v';
-    for (int a = 0; a < 3; ++a) {
-      *s++ = ' ';
-      s = std::to_chars(s, e, p[a]).ptr;
-    }
+    s[0] = 'v';
+    s[1] = ' ';
+    s = detail::put_double(s + 2, p[0]);
+    *s++ = ' ';
+    s = detail::put_double(s, p[1]);
+    *s++ = ' ';
+    s = detail::put_double(s, p[2]);
     *s++ = '\n';
     return s;
   });
-  out.write_items(opt.uv.size(), 2 * 32 + 4, [&](std::size_t v, char* s) {
+  out.write_items(opt.uv.size(), 4 + 2 * kPutDoubleBytes, [&](std::size_t v, char* s) {
     const Vec2& t = opt.uv[v];
-    char* const e = s + 2 * 32 + 4;
-    *s++ = 'v';
-    *s++ = 't';
-    for (int a = 0; a < 2; ++a) {
-      *s++ = ' ';
-      s = std::to_chars(s, e, t[a]).ptr;
-    }
+    s[0] = 'v';
+    s[1] = 't';
+    s[2] = ' ';
+    s = detail::put_double(s + 3, t[0]);
+    *s++ = ' ';
+    s = detail::put_double(s, t[1]);
     *s++ = '\n';
     return s;
   });
+  // "f a b c" or "f a/a b/b c/c": an index below 10^8 is one word of digits, stored once
+  // or twice.
   const bool with_uv = !opt.uv.empty();
-  out.write_items(mesh.num_triangles(), 6 * 12 + 8, [&](std::size_t f, char* s) {
+  out.write_items(mesh.num_triangles(), 8 + 6 * detail::kPutIntBytes, [&](std::size_t f, char* s) {
     const Triangle& tri = mesh.triangles[f];
-    char* const e = s + 6 * 12 + 8;
     *s++ = 'f';
     for (int c = 0; c < 3; ++c) {
       *s++ = ' ';
-      const std::uint64_t idx = std::uint64_t{tri[c]} + 1;
-      s = std::to_chars(s, e, idx).ptr;
-      if (with_uv) {
-        *s++ = '/';
-        s = std::to_chars(s, e, idx).ptr;
+      const std::uint32_t idx = tri[c] + 1;  // < 2^32 - 1 (validate_for_write)
+      if (idx < 100000000u) {
+        const detail::DigitWord d = detail::digit_word(idx);
+        detail::store_word(s, d.word);
+        s += d.len;
+        if (with_uv) {
+          *s = '/';
+          detail::store_word(s + 1, d.word);
+          s += d.len + 1;
+        }
+      } else {
+        s = detail::put_uint(s, idx);
+        if (with_uv) {
+          *s++ = '/';
+          s = detail::put_uint(s, idx);
+        }
       }
     }
     *s++ = '\n';

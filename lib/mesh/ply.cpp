@@ -7,6 +7,7 @@
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
 #include "format.hpp"
+#include "number_text.hpp"
 
 namespace isoparam {
 
@@ -74,38 +75,38 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
       return store_ply_triangle(s, mesh.triangles[f]);
     });
   } else {
-    constexpr std::size_t kLine = 5 * 32 + 4 * 12 + 8;
+    using detail::kPutDoubleBytes;
+    using detail::kPutIntBytes;
+    constexpr std::size_t kLine = 5 * kPutDoubleBytes + 4 * kPutIntBytes + 8;
     out.write_items(nv, kLine, [&](std::size_t v, char* s) {
-      char* const e = s + kLine;
       const Vec3& p = mesh.positions[v];
-      s = std::to_chars(s, e, p[0]).ptr;
+      s = detail::put_double(s, p[0]);
       *s++ = ' ';
-      s = std::to_chars(s, e, p[1]).ptr;
+      s = detail::put_double(s, p[1]);
       *s++ = ' ';
-      s = std::to_chars(s, e, p[2]).ptr;
+      s = detail::put_double(s, p[2]);
       if (tags) {
         const VertexTag& t = opt.tags[v];
         for (const std::int32_t x : {t.i(), t.j(), t.k(), static_cast<std::int32_t>(t.kind())}) {
           *s++ = ' ';
-          s = std::to_chars(s, e, x).ptr;
+          s = detail::put_int(s, x);
         }
       }
       if (uv) {
         for (int a = 0; a < 2; ++a) {
           *s++ = ' ';
-          s = std::to_chars(s, e, opt.uv[v][a]).ptr;
+          s = detail::put_double(s, opt.uv[v][a]);
         }
       }
       *s++ = '\n';
       return s;
     });
-    out.write_items(mesh.num_triangles(), 3 * 12 + 4, [&](std::size_t f, char* s) {
+    out.write_items(mesh.num_triangles(), 4 + 3 * kPutIntBytes, [&](std::size_t f, char* s) {
       const Triangle& tri = mesh.triangles[f];
-      char* const e = s + 3 * 12 + 4;
       *s++ = '3';
       for (int c = 0; c < 3; ++c) {
         *s++ = ' ';
-        s = std::to_chars(s, e, tri[c]).ptr;
+        s = detail::put_uint(s, tri[c]);
       }
       *s++ = '\n';
       return s;

@@ -1,0 +1,104 @@
+#pragma once
+// Numbers as text for the OBJ and ASCII PLY writers: the bytes std::to_chars writes, in a
+// fraction of its time.
+//
+// Doubles: std::to_chars(char*, char*, double) is the shortest text that reads back to the
+// same double, in fixed or scientific notation (the shorter one, fixed on a tie; a whole
+// number beyond the mantissa in fixed notation is its exact value). libstdc++ finds the
+// digits with Ryu (~530 instructions a double, callgrind); put_double finds the same
+// digits with Dragonbox (libfmt's, ~95) and lays them out itself (~70: eight digits from
+// one word, then whole-word stores). An integer below 10^5 in magnitude (two of a vertex's
+// three coordinates on a unit-spacing lattice) takes a path of its own.
+// Measured (`flatten_bench --benchmark_filter='^format/'`, one thread, the 10^6 relief's
+// 5e6 positions and uv, 3e6 of them fractions): 26.6 ns a double with std::to_chars,
+// 20 ns with put_double; the indices of its f lines 4.7 ns with either (the line
+// writer then stores one word twice for "a/a").
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace isoparam::detail {
+
+/// put_double writes at most this many bytes from p (its text is at most 24 of them; the
+/// rest may be overwritten): a line buffer needs this much room after a number's start.
+inline constexpr std::size_t kPutDoubleBytes = 32;
+/// put_uint and put_int write at most this many bytes from p (the text is at most 11).
+inline constexpr std::size_t kPutIntBytes = 16;
+
+/// The eight decimal digits of n < 10^8 as ASCII, the most significant in the lowest byte
+/// (so a little-endian store writes them in reading order).
+inline std::uint64_t ascii8(std::uint32_t n) noexcept {
+  // Two 4-digit halves in 32-bit lanes, each split into 2-digit halves in 16-bit lanes,
+  // then into digits in bytes: x / 100 = (x * 10486) >> 20 for x < 10^4, x / 10 =
+  // (x * 103) >> 10 for x < 100.
+  std::uint64_t m = std::uint64_t{n / 10000} | (std::uint64_t{n % 10000} << 32);
+  std::uint64_t q = ((m * 10486) >> 20) & 0x0000007F0000007Full;
+  m = q | ((m - q * 100) << 16);
+  q = ((m * 103) >> 10) & 0x000F000F000F000Full;
+  m = q | ((m - q * 10) << 8);
+  return m + 0x3030303030303030ull;
+}
+
+inline void store_word(char* p, std::uint64_t w) noexcept {
+  if constexpr (std::endian::native == std::endian::big) w = __builtin_bswap64(w);
+  std::memcpy(p, &w, 8);
+}
+
+/// The digits of n < 10^8 without leading zeros: `len` of them in `word`'s low bytes.
+struct DigitWord {
+  std::uint64_t word;
+  int len;
+};
+inline DigitWord digit_word(std::uint32_t n) noexcept {
+  const std::uint64_t a = ascii8(n);
+  // Leading zeros are the low bytes equal to '0'; n = 0 keeps its last digit.
+  const int zeros = n == 0 ? 7 : std::countr_zero(a ^ 0x3030303030303030ull) >> 3;
+  return {a >> (8 * zeros), 8 - zeros};
+}
+
+/// Writes x as std::to_chars does; returns the end.
+inline char* put_uint(char* p, std::uint32_t x) noexcept {
+  if (x < 100000000u) {
+    const DigitWord d = digit_word(x);
+    store_word(p, d.word);
+    return p + d.len;
+  }
+  const std::uint32_t hi = x / 100000000u;  // 1..42
+  if (hi >= 10) {
+    p[0] = static_cast<char>('0' + hi / 10);
+    p[1] = static_cast<char>('0' + hi % 10);
+    p += 2;
+  } else {
+    *p++ = static_cast<char>('0' + hi);
+  }
+  store_word(p, ascii8(x % 100000000u));
+  return p + 8;
+}
+
+inline char* put_int(char* p, std::int32_t x) noexcept {
+  *p = '-';
+  p += x < 0;
+  return put_uint(p, x < 0 ? 0u - static_cast<std::uint32_t>(x) : static_cast<std::uint32_t>(x));
+}
+
+/// put_double for doubles that are not integers of magnitude below 10^5.
+char* put_double_general(char* p, double x) noexcept;
+
+/// Writes x (finite, or not: then as std::to_chars too) as std::to_chars(p, p + 32, x)
+/// does; returns the end.
+inline char* put_double(char* p, double x) noexcept {
+  // An integer below 10^5 in magnitude: its digits are the shortest text (fixed notation
+  // is at most 5 characters, scientific at least 5), and -0 keeps its sign.
+  if (x > -1e5 && x < 1e5) {
+    const auto i = static_cast<std::int32_t>(x);
+    if (static_cast<double>(i) == x) {
+      *p = '-';
+      p += std::bit_cast<std::uint64_t>(x) >> 63;
+      return put_uint(p, static_cast<std::uint32_t>(i < 0 ? -i : i));
+    }
+  }
+  return put_double_general(p, x);
+}
+
+}  // namespace isoparam::detail

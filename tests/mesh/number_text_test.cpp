@@ -1,0 +1,190 @@
+// The text writers' number formatting (lib/mesh/number_text.hpp) against std::to_chars,
+// byte for byte, on millions of doubles and integers.
+#include "mesh/number_text.hpp"
+
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <string>
+#include <string_view>
+
+namespace isoparam {
+namespace {
+
+using detail::kPutDoubleBytes;
+using detail::kPutIntBytes;
+
+// Compares put_double(x) with std::to_chars(x); also that it wrote nothing past
+// kPutDoubleBytes. Returns false (after a message) at the first difference.
+class DoubleCheck {
+ public:
+  bool operator()(double x) {
+    char want[64];
+    const char* want_end = std::to_chars(want, want + sizeof want, x).ptr;
+    std::memset(got_, 0x7f, sizeof got_);
+    const char* got_end = detail::put_double(got_, x);
+    ++count_;
+    const std::string_view w(want, static_cast<std::size_t>(want_end - want));
+    const std::string_view g(got_, static_cast<std::size_t>(got_end - got_));
+    if (w != g) {
+      ADD_FAILURE() << "put_double(" << std::bit_cast<std::uint64_t>(x) << " bits) wrote '" << g
+                    << "', std::to_chars '" << w << "'";
+      return false;
+    }
+    for (std::size_t i = kPutDoubleBytes; i < sizeof got_; ++i)
+      if (got_[i] != 0x7f) {
+        ADD_FAILURE() << "put_double('" << w << "') wrote byte " << i << " past its "
+                      << kPutDoubleBytes;
+        return false;
+      }
+    return true;
+  }
+  std::size_t count() const { return count_; }
+
+ private:
+  char got_[kPutDoubleBytes + 16];
+  std::size_t count_ = 0;
+};
+
+class UintCheck {
+ public:
+  bool operator()(std::int64_t x) {
+    char want[32];
+    const char* want_end = std::to_chars(want, want + sizeof want, x).ptr;
+    std::memset(got_, 0x7f, sizeof got_);
+    const char* got_end =
+        x >= 0 && x <= std::numeric_limits<std::uint32_t>::max()
+            ? detail::put_uint(got_, static_cast<std::uint32_t>(x))
+            : detail::put_int(got_, static_cast<std::int32_t>(x));
+    const std::string_view w(want, static_cast<std::size_t>(want_end - want));
+    const std::string_view g(got_, static_cast<std::size_t>(got_end - got_));
+    if (w != g) {
+      ADD_FAILURE() << "put_uint/put_int(" << x << ") wrote '" << g << "'";
+      return false;
+    }
+    for (std::size_t i = kPutIntBytes; i < sizeof got_; ++i)
+      if (got_[i] != 0x7f) {
+        ADD_FAILURE() << "put_uint(" << x << ") wrote byte " << i << " past its " << kPutIntBytes;
+        return false;
+      }
+    return true;
+  }
+
+ private:
+  char got_[kPutIntBytes + 16];
+};
+
+// Runs f(i) for i in [0, n) until it returns false.
+template <class F>
+void each(std::size_t n, F&& f) {
+  for (std::size_t i = 0; i < n; ++i)
+    if (!f(i)) return;
+}
+
+TEST(NumberText, DoublesOfEveryBitPatternAsToChars) {
+  // Uniform 64-bit patterns: every exponent alike (normals, subnormals, inf and nan).
+  DoubleCheck check;
+  std::mt19937_64 rng(1);
+  each(4'000'000, [&](std::size_t) { return check(std::bit_cast<double>(rng())); });
+  // Short significands at every exponent: 1..4 random digits' worth of bits.
+  each(1'000'000, [&](std::size_t i) {
+    const std::uint64_t exp = rng() % 2047;
+    const std::uint64_t mant = (rng() & ((std::uint64_t{1} << (i % 52 + 1)) - 1))
+                               << (52 - (i % 52 + 1));
+    return check(std::bit_cast<double>((exp << 52) | mant | (rng() & (std::uint64_t{1} << 63))));
+  });
+  // Subnormals.
+  each(1'000'000, [&](std::size_t) {
+    return check(std::bit_cast<double>(rng() & ((std::uint64_t{1} << 52) - 1)));
+  });
+  EXPECT_EQ(check.count(), 6'000'000u);
+}
+
+TEST(NumberText, DoublesOfMeshesAsToChars) {
+  DoubleCheck check;
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // Lattice coordinates: an index 0..4096 plus a fraction along its edge, any sign.
+  each(3'000'000, [&](std::size_t i) {
+    const double t = i % 3 == 0 ? unit(rng) : i % 3 == 1 ? 1.0 - unit(rng) * 1e-3 : unit(rng) * 1e-3;
+    const double x = static_cast<double>(rng() % 4097) + t;
+    return check(i % 7 == 0 ? -x : x);
+  });
+  // World coordinates: an origin plus a spacing times an index (CT and MRI headers).
+  each(1'000'000, [&](std::size_t i) {
+    const double spacing = i % 2 ? 0.78125 : 0.4 + unit(rng);
+    return check(-120.5 + spacing * (static_cast<double>(rng() % 512) + unit(rng)));
+  });
+  // uv in [-1, 1], some near 0 (the small numbers of a disk's centre).
+  each(3'000'000, [&](std::size_t i) {
+    const double u = 2.0 * unit(rng) - 1.0;
+    return check(i % 10 == 0 ? u * 1e-6 : u);
+  });
+  // Integers: every one below 10^5 in magnitude, then larger ones up to 2^53.
+  for (int x = -100000; x <= 100000; ++x)
+    if (!check(x)) break;
+  each(1'000'000, [&](std::size_t i) {
+    const std::uint64_t m = rng() >> (11 + i % 53);  // < 2^53: exact
+    return check(static_cast<double>(m) * (i % 2 ? 1.0 : -1.0));
+  });
+}
+
+TEST(NumberText, DoublesAtTheNotationBoundariesAsToChars) {
+  DoubleCheck check;
+  std::mt19937_64 rng(3);
+  // Powers of ten and their neighbours, the whole range.
+  for (int e = -325; e <= 308; ++e) {
+    const double p = std::strtod(("1e" + std::to_string(e)).c_str(), nullptr);
+    double x = p;
+    for (int s = 0; s < 40 && x > 0; ++s) x = std::nextafter(x, 0.0);
+    for (int s = 0; s < 80; ++s) {
+      if (!check(x) || !check(-x)) return;
+      x = std::nextafter(x, std::numeric_limits<double>::infinity());
+    }
+  }
+  // d * 10^e for short d: where fixed and scientific are close in length (1e-5..1e-4,
+  // 1e15..1e22 and every other exponent a double reaches with few digits).
+  for (int e = -30; e <= 30; ++e)
+    for (int d = 1; d < 10000; ++d) {
+      const double x = std::strtod((std::to_string(d) + "e" + std::to_string(e)).c_str(), nullptr);
+      if (!check(x)) return;
+    }
+  // Uniform in [1e-5, 1e-4] and [1e15, 1e22] (by their logarithms).
+  std::uniform_real_distribution<double> lo(-5.0, -4.0), hi(15.0, 22.0);
+  each(1'000'000, [&](std::size_t i) { return check(std::pow(10.0, i % 2 ? lo(rng) : hi(rng))); });
+  for (const double x :
+       {0.0, -0.0, 1.0, -1.0, 0.1, 1e-4, 1e-5, 1.5e-4, 1.25e-5, 123456789012345678.0, 1e22, 1e21,
+        9.999999999999999e22, 123456789.125, 12345678.5, 1234567.0, 1e16, 1e15, 1e17,
+        std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::min(),
+        std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(),
+        std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+        std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::quiet_NaN()})
+    if (!check(x)) break;
+}
+
+TEST(NumberText, IntegersAsToChars) {
+  UintCheck check;
+  for (std::int64_t x = 0; x <= 2'000'000; ++x)
+    if (!check(x)) return;
+  std::mt19937_64 rng(4);
+  each(2'000'000, [&](std::size_t i) {
+    return check(static_cast<std::int64_t>(static_cast<std::uint32_t>(rng()) >> (i % 32)));
+  });
+  // Each power of ten and its neighbours, both signs; the ends of both types.
+  for (std::int64_t p = 1; p <= 1'000'000'000; p *= 10)
+    for (std::int64_t d = -2; d <= 2; ++d)
+      if (!check(p + d) || !check(-(p + d))) return;
+  for (const std::int64_t x : {std::int64_t{0xffffffff}, std::int64_t{0xfffffffe},
+                               std::int64_t{std::numeric_limits<std::int32_t>::min()},
+                               std::int64_t{std::numeric_limits<std::int32_t>::max()}, std::int64_t{-1}})
+    if (!check(x)) return;
+}
+
+}  // namespace
+}  // namespace isoparam
