@@ -65,10 +65,12 @@ char* put_double_general(char* p, double x) noexcept {
   const int k = dec.exponent + n - 1;
   // As 17 digits (the n, then zeros): d0, then w1 = d1..d8 and w2 = d9..d16 in words.
   const std::uint64_t sig = dec.significand * kPow10[17 - n];
-  const char d0 = static_cast<char>('0' + sig / 10000000000000000ull);
-  const std::uint64_t rest = sig % 10000000000000000ull;
-  const std::uint64_t w1 = ascii8(static_cast<std::uint32_t>(rest / 100000000u));
-  const std::uint64_t w2 = ascii8(static_cast<std::uint32_t>(rest % 100000000u));
+  const std::uint64_t head = sig / 100000000u;  // d0..d8, < 10^9
+  const auto top = static_cast<std::uint32_t>(head / 100000000u);
+  const Words w = ascii16(static_cast<std::uint32_t>(head - top * std::uint64_t{100000000u}),
+                          static_cast<std::uint32_t>(sig - head * 100000000u));
+  const char d0 = static_cast<char>('0' + top);
+  const std::uint64_t w1 = w.hi, w2 = w.lo;
   // std::to_chars's choice: fixed if it is not longer than scientific.
   const int ak = k < 0 ? -k : k;
   const int sci_len = n + (n > 1) + (ak >= 100 ? 5 : 4);  // d[.ddd]e+XX

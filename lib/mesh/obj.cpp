@@ -44,29 +44,35 @@ void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
     *s++ = '\n';
     return s;
   });
-  // "f a b c" or "f a/a b/b c/c": an index below 10^8 is one word of digits, stored once
-  // or twice.
+  // "f a b c" or "f a/a b/b c/c": an index below 10^8 is one word of digits (two of
+  // them from one ascii16), stored once or twice.
   const bool with_uv = !opt.uv.empty();
   out.write_items(mesh.num_triangles(), 8 + 6 * detail::kPutIntBytes, [&](std::size_t f, char* s) {
     const Triangle& tri = mesh.triangles[f];
+    const std::uint32_t idx[3] = {tri[0] + 1, tri[1] + 1, tri[2] + 1};  // < 2^32 - 1
     *s++ = 'f';
-    for (int c = 0; c < 3; ++c) {
-      *s++ = ' ';
-      const std::uint32_t idx = tri[c] + 1;  // < 2^32 - 1 (validate_for_write)
-      if (idx < 100000000u) {
-        const detail::DigitWord d = detail::digit_word(idx);
-        detail::store_word(s, d.word);
-        s += d.len;
+    if (idx[0] < 100000000u && idx[1] < 100000000u && idx[2] < 100000000u) {
+      const detail::Words ab = detail::ascii16(idx[0], idx[1]);
+      const detail::DigitWord d[3] = {detail::strip_zeros(ab.hi, idx[0]),
+                                      detail::strip_zeros(ab.lo, idx[1]),
+                                      detail::digit_word(idx[2])};
+      for (int c = 0; c < 3; ++c) {
+        *s = ' ';
+        detail::store_word(s + 1, d[c].word);
+        s += d[c].len + 1;
         if (with_uv) {
           *s = '/';
-          detail::store_word(s + 1, d.word);
-          s += d.len + 1;
+          detail::store_word(s + 1, d[c].word);
+          s += d[c].len + 1;
         }
-      } else {
-        s = detail::put_uint(s, idx);
+      }
+    } else {
+      for (int c = 0; c < 3; ++c) {
+        *s++ = ' ';
+        s = detail::put_uint(s, idx[c]);
         if (with_uv) {
           *s++ = '/';
-          s = detail::put_uint(s, idx);
+          s = detail::put_uint(s, idx[c]);
         }
       }
     }
