@@ -48,7 +48,8 @@ int count_digits(std::uint64_t x) {
 
 }  // namespace
 
-char* put_double_general(char* p, double x) noexcept {
+// flatten: Dragonbox inlined here, 4 % off `format/doubles/put` (76-79 -> 72-76 ms).
+[[gnu::flatten]] char* put_double_general(char* p, double x) noexcept {
   if (!std::isfinite(x)) return std::to_chars(p, p + kPutDoubleBytes, x).ptr;
   std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
   char* s = p;

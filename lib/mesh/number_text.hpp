@@ -6,13 +6,15 @@
 // same double, in fixed or scientific notation (the shorter one, fixed on a tie; a whole
 // number beyond the mantissa in fixed notation is its exact value). libstdc++ finds the
 // digits with Ryu (~530 instructions a double, callgrind); put_double finds the same
-// digits with Dragonbox (libfmt's, ~95) and lays them out itself (~70: eight digits from
-// one word, then whole-word stores). An integer below 10^5 in magnitude (two of a vertex's
-// three coordinates on a unit-spacing lattice) takes a path of its own.
-// Measured (`flatten_bench --benchmark_filter='^format/'`, one thread, the 10^6 relief's
-// 5e6 positions and uv, 3e6 of them fractions): 26.6 ns a double with std::to_chars,
-// 20 ns with put_double; the indices of its f lines 4.7 ns with either (the line
-// writer then stores one word twice for "a/a").
+// digits with Dragonbox (libfmt's, ~95) and lays them out itself (~60: 16 digits from one
+// SSE2 conversion, then whole-word stores). An integer below 10^5 in magnitude (two of a
+// vertex's three coordinates on a unit-spacing lattice) takes a path of its own.
+// Measured (`flatten_bench --benchmark_filter='^format/'`, one thread's CPU, the 10^6
+// relief's 5e6 positions and uv, 3e6 of them fractions, loaded VM): 132-137 ms with
+// std::to_chars, 72-77 ms with put_double (1.8x). Not the 3-5x of the instruction counts:
+// the layout is a chain of dependent multiplies. Integers: put_uint is no faster than
+// libstdc++'s (26-28 against 28-31 ms for the 6e6 face indices); the OBJ writer gains by
+// storing one word twice for "a/a" and converting two indices at once (ascii16).
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -44,8 +46,8 @@ inline std::uint64_t ascii8(std::uint32_t n) noexcept {
 }
 
 /// ascii8 of hi and of lo (each < 10^8). With SSE2 both at once, ascii8's steps in 32- and
-/// 16-bit lanes: a double's digits and layout in 6.6 instead of 12.7 ns (10^6 doubles of
-/// a mesh), 30 % off the doubles of the 10^6 relief (`format/doubles/put`).
+/// 16-bit lanes: a double's digits and layout in 6.6 instead of 12.7 ns (a prototype, 10^6
+/// doubles of a mesh); `format/doubles/put` of the 10^6 relief 107 -> 76 ms.
 struct Words {
   std::uint64_t hi, lo;
 };
