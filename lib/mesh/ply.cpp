@@ -86,11 +86,22 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
       *s++ = ' ';
       s = detail::put_double(s, p[2]);
       if (tags) {
+        static_assert(kMaxTagIndex < 100000000);
+        // i, j, k in [0, kMaxTagIndex] (< 10^8: one word each, i and j from one ascii16),
+        // the kind one digit.
         const VertexTag& t = opt.tags[v];
-        for (const std::int32_t x : {t.i(), t.j(), t.k(), static_cast<std::int32_t>(t.kind())}) {
-          *s++ = ' ';
-          s = detail::put_int(s, x);
+        const auto i = static_cast<std::uint32_t>(t.i()), j = static_cast<std::uint32_t>(t.j()),
+                   k = static_cast<std::uint32_t>(t.k());
+        const detail::Words ij = detail::ascii16(i, j);
+        for (const detail::DigitWord d :
+             {detail::strip_zeros(ij.hi, i), detail::strip_zeros(ij.lo, j), detail::digit_word(k)}) {
+          *s = ' ';
+          detail::store_word(s + 1, d.word);
+          s += d.len + 1;
         }
+        s[0] = ' ';
+        s[1] = static_cast<char>('0' + static_cast<int>(t.kind()));
+        s += 2;
       }
       if (uv) {
         for (int a = 0; a < 2; ++a) {
