@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -292,6 +293,57 @@ TEST(Amg, AggregatesAreThoseOfTheirDefinition) {
     EXPECT_TRUE(std::equal(agg.begin(), agg.end(), want.begin()));
     EXPECT_EQ(count, *std::max_element(want.begin(), want.end()) + 1);
     EXPECT_LT(count, c.a->rows());
+  }
+}
+
+TEST(Amg, TheSmoothedProlongatorIsOneJacobiStepOnP0) {
+  const auto s = testing::grid_system(80, 0.5, 2);
+  LargeVector<int> agg;
+  const std::int64_t nc = aggregate(s.a, 0.08, agg);
+  // A row without its diagonal whose neighbours lie in other aggregates: no entry of its
+  // own aggregate (and with omega = 0 no entry at all).
+  const int lonely = 1234;
+  const SparseRowMatrix a = without(s.a, [&](int i, int j) {
+    return i == lonely && agg[static_cast<std::size_t>(j)] == agg[static_cast<std::size_t>(i)];
+  });
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> ae = [&] {
+    Eigen::SparseMatrix<double, Eigen::RowMajor, int> e(a.rows(), a.cols());
+    std::vector<Eigen::Triplet<double>> t;
+    for (std::int64_t i = 0; i < a.rows(); ++i)
+      for (int q = a.outerIndexPtr()[i]; q < a.outerIndexPtr()[i + 1]; ++q)
+        if (a.innerIndexPtr()[q] != i || i != lonely) t.emplace_back(static_cast<int>(i), a.innerIndexPtr()[q], a.valuePtr()[q]);
+    e.setFromTriplets(t.begin(), t.end());
+    return e;
+  }();
+  const SparseRowMatrix a_lonely = from_eigen(ae);
+  for (const double omega : {0.0, 2.0 / 3.0}) {
+    SCOPED_TRACE(omega);
+    const SparseRowMatrix p = amg_kernels::smoothed_prolongator(a_lonely, agg, nc, omega);
+    ASSERT_EQ(p.rows(), a_lonely.rows());
+    ASSERT_EQ(p.cols(), nc);
+    for (std::int64_t i = 0; i < p.rows(); ++i) {
+      // Row i of (I - omega D^-1 A) P0, its exact zeros left out, columns in order.
+      std::map<int, double> want;
+      const double d = amg_kernels::entry(a_lonely, i, i);
+      const double f = omega / (d != 0.0 ? d : 1.0);
+      const int own = agg[static_cast<std::size_t>(i)];
+      for (int q = a_lonely.outerIndexPtr()[i]; q < a_lonely.outerIndexPtr()[i + 1]; ++q) {
+        const int g = agg[static_cast<std::size_t>(a_lonely.innerIndexPtr()[q])];
+        want.try_emplace(g, g == own ? 1.0 : 0.0).first->second -= f * a_lonely.valuePtr()[q];
+      }
+      std::erase_if(want, [](const auto& e) { return e.second == 0.0; });
+      const int b = p.outerIndexPtr()[i], e = p.outerIndexPtr()[i + 1];
+      ASSERT_EQ(e - b, static_cast<int>(want.size())) << "row " << i;
+      int x = b;
+      for (const auto& [col, v] : want) {
+        EXPECT_EQ(p.innerIndexPtr()[x], col) << "row " << i;
+        EXPECT_EQ(p.valuePtr()[x], v) << "row " << i;
+        ++x;
+      }
+      if (omega == 0.0) {
+        EXPECT_EQ(e - b, i == lonely ? 0 : 1) << "row " << i;
+      }
+    }
   }
 }
 
