@@ -119,14 +119,14 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     if (static_cast<double>(A.nonZeros()) > kMaxRowNonzeros * static_cast<double>(n)) plain = true;
     const double omega = plain ? 0.0 : opt.prolongator_omega;
     SparseRowMatrix p = smoothed_prolongator(A, agg, nc, omega, opt.on_work);
+    LargeVector<int>().swap(agg);  // (not held through the products: 4 B per row of their peak)
     tick(1);
-    SparseRowMatrix r = transpose(p, opt.on_work);
+    // R = P^T without values: the product reads them from P where they sit, so the
+    // setup's peak (the finest level's A P) does not hold them, 20 B per unknown on the 1e6
+    // relief, where that peak had risen above the solve's.
+    SparseRowMatrix r;
+    restriction(p, r, lev.r_off, lev.r_at, opt.on_work);
     tick(2);
-    transpose_positions(r, p, lev.r_off, lev.r_at, opt.on_work);
-    // R's values go before the product, which reads them from P where they sit: the
-    // setup's peak (the finest level's A P) then no longer holds them, 20 B per unknown on
-    // the 1e6 relief, where that peak had risen above the solve's.
-    r.drop_values();
     next_op = galerkin(r, A, p, lev.r_off.empty() ? nullptr : lev.r_off.data(),
                        lev.r_at.empty() ? nullptr : lev.r_at.data(), opt.on_work);
     tick(3);

@@ -192,38 +192,7 @@ std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, 
 }
 
 // ---------------------------------------------------------------------------------------
-// The restriction's places of P's values, and the restriction that reads them.
-void transpose_positions(const SparseRowMatrix& r, const SparseRowMatrix& p, Places& off,
-                         LargeVector<int>& at, const WorkHook& on_work) {
-  const int* rptr = r.outerIndexPtr();
-  const int* rcol = r.innerIndexPtr();
-  const int* pptr = p.outerIndexPtr();
-  const int* pcol = p.innerIndexPtr();
-  std::int64_t widest = 0;  // p's longest row
-  for (std::int64_t i = 0; i < p.rows(); ++i) widest = std::max<std::int64_t>(widest, pptr[i + 1] - pptr[i]);
-  const bool in_row = widest <= 255;
-  auto fill = [&](auto& out) {
-    out.resize(static_cast<std::size_t>(r.nonZeros()));
-    parallel_rows(r.rows(), on_work, [&](std::int64_t r0, std::int64_t r1) {
-      for (std::int64_t j = r0; j < r1; ++j)
-        for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
-          const int b = pptr[rcol[q]];
-          int e = b;
-          while (pcol[e] != j) ++e;  // present: r is p's pattern transposed
-          out[static_cast<std::size_t>(q)] =
-              static_cast<typename std::decay_t<decltype(out)>::value_type>(in_row ? e - b : e);
-        }
-    });
-  };
-  if (in_row) {
-    LargeVector<int>().swap(at);
-    fill(off);
-  } else {
-    Places().swap(off);
-    fill(at);
-  }
-}
-
+// The restriction that reads P's values at their places (amg_galerkin.cpp: restriction).
 namespace {
 template <class Pos>
 void restrict_at(const SparseRowMatrix& r, const Pos& pos, const float* pval, const double* x,

@@ -172,15 +172,16 @@ SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector
 /// The places of P's values for its transpose's pattern (amg.cpp: the restrictions keep no
 /// values of their own): for each entry q of r = transpose(p) (row j, column i), where P_ij
 /// sits. Into off, its place in row i of p, when no row of p holds more than 255 entries
-/// (at is then emptied), else into at, its index in p's arrays (off emptied). Rows in
-/// parallel; the same for any thread count.
+/// (at is then emptied), else into at, its index in p's arrays (off emptied).
 using Places = std::vector<std::uint8_t, LargeAllocator<std::uint8_t, true>>;
-void transpose_positions(const SparseRowMatrix& r, const SparseRowMatrix& p, Places& off,
-                         LargeVector<int>& at, const WorkHook& on_work = {});
+/// The restriction of p: r gets P^T's pattern (transpose(p)'s, columns sorted; no values)
+/// and off / at the places of P's values in it. Parallel; the same for any thread count.
+void restriction(const SparseRowMatrix& p, SparseRowMatrix& r, Places& off, LargeVector<int>& at,
+                 const WorkHook& on_work = {});
 
 /// y = P^T x over r's pattern (transpose(p): row j lists the rows i of P with an entry in
 /// column j, in increasing i), each P_ij read from val (P's values in single precision) at
-/// its place (transpose_positions: off, or at where off is null): an SpMV with the stored
+/// its place (restriction: off, or at where off is null): an SpMV with the stored
 /// transpose, in its rows' order, without its values. Rows in parallel.
 void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const std::uint8_t* off,
                     const int* at, const float* val, const double* x, double* y);

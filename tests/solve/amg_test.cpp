@@ -113,15 +113,24 @@ TEST(Amg, TheRestrictionReadsPsValuesWhereTheySit) {
     ae.setFromTriplets(t.begin(), t.end());
     const SparseRowMatrix p = from_eigen(pe), a = from_eigen(ae);
     const SparseRowMatrix r = transpose(p);  // with its values: the reference
-    SparseRowMatrix pattern = transpose(p);
+    SparseRowMatrix pattern;
     amg_kernels::Places off;
     LargeVector<int> at;
-    amg_kernels::transpose_positions(pattern, p, off, at);
-    pattern.drop_values();
+    amg_kernels::restriction(p, pattern, off, at);
     EXPECT_EQ(off.empty(), wide);
     EXPECT_EQ(at.empty(), !wide);
     const std::uint8_t* o = off.empty() ? nullptr : off.data();
     const int* w = at.empty() ? nullptr : at.data();
+    // The restriction's pattern is the transpose's, and each place holds P_ij's value.
+    ASSERT_EQ(pattern.rows(), r.rows());
+    ASSERT_EQ(pattern.nonZeros(), r.nonZeros());
+    for (std::int64_t j = 0; j <= r.rows(); ++j) ASSERT_EQ(pattern.outerIndexPtr()[j], r.outerIndexPtr()[j]);
+    for (std::int64_t q = 0; q < r.nonZeros(); ++q) {
+      ASSERT_EQ(pattern.innerIndexPtr()[q], r.innerIndexPtr()[q]);
+      const int i = r.innerIndexPtr()[q];
+      const double pij = o ? p.valuePtr()[p.outerIndexPtr()[i] + o[q]] : p.valuePtr()[w[q]];
+      ASSERT_EQ(pij, r.valuePtr()[q]);
+    }
     // R A P through the places against R's own values, bit for bit.
     const SparseRowMatrix c1 = amg_kernels::galerkin(r, a, p);
     const SparseRowMatrix c2 = amg_kernels::galerkin(pattern, a, p, o, w);
@@ -147,6 +156,65 @@ TEST(Amg, TheRestrictionReadsPsValuesWhereTheySit) {
       ref[2 * j + 1] = sv;
     }
     EXPECT_TRUE(y == ref);
+  }
+}
+
+// R A P in one numeric pass per product (A P kept in its threads' chunks, R A P copied
+// once): the entries of Eigen's R (A P) to rounding, its pattern exactly, the same bits for
+// any thread count. Sizes that span many row blocks and chunks, and a row of P wide enough
+// that a block's products outgrow a chunk.
+TEST(Amg, TheGalerkinProductIsRAPForAnyThreadCount) {
+  const int n = 30000, m = 3500;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> val(-1.0, 1.0);
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) {
+    const int home = static_cast<int>(static_cast<std::int64_t>(i) * m / n);
+    const int count = i == 5000 ? 400 : 1 + static_cast<int>(rng() % 4);
+    for (int k = 0; k < count; ++k) {
+      const int c = i == 5000 ? k : std::clamp(home + static_cast<int>(rng() % 9) - 4, 0, m - 1);
+      t.emplace_back(i, c, val(rng));
+    }
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> pe(n, m), ae(n, n);
+  pe.setFromTriplets(t.begin(), t.end());
+  t.clear();
+  for (int i = 0; i < n; ++i)
+    for (int d : {-173, -1, 0, 1, 173})
+      if (i + d >= 0 && i + d < n) t.emplace_back(i, i + d, d == 0 ? 4.0 : val(rng));
+  ae.setFromTriplets(t.begin(), t.end());
+  const SparseRowMatrix p = from_eigen(pe), a = from_eigen(ae);
+  SparseRowMatrix r;
+  amg_kernels::Places off;
+  LargeVector<int> at;
+  amg_kernels::restriction(p, r, off, at);
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    SparseRowMatrix c;
+    arena.execute([&] {
+      c = amg_kernels::galerkin(r, a, p, off.empty() ? nullptr : off.data(), at.empty() ? nullptr : at.data());
+    });
+    return c;
+  };
+  const SparseRowMatrix c1 = run(1);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> ref =
+      Eigen::SparseMatrix<double, Eigen::RowMajor, int>(pe.transpose()) * (ae * pe);
+  ASSERT_EQ(c1.rows(), m);
+  ASSERT_EQ(c1.nonZeros(), ref.nonZeros());
+  for (int i = 0; i < m; ++i) {
+    int q = c1.outerIndexPtr()[i];
+    ASSERT_EQ(c1.outerIndexPtr()[i + 1] - q, ref.outerIndexPtr()[i + 1] - ref.outerIndexPtr()[i]);
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor, int>::InnerIterator it(ref, i); it; ++it, ++q) {
+      ASSERT_EQ(c1.innerIndexPtr()[q], it.col());
+      EXPECT_NEAR(c1.valuePtr()[q], it.value(), 1e-12 * (1.0 + std::abs(it.value())));
+    }
+  }
+  for (const int threads : {2, 3}) {
+    const SparseRowMatrix c = run(threads);
+    ASSERT_EQ(c.nonZeros(), c1.nonZeros());
+    EXPECT_TRUE(std::equal(c.outerIndexPtr(), c.outerIndexPtr() + m + 1, c1.outerIndexPtr()));
+    EXPECT_TRUE(std::equal(c.innerIndexPtr(), c.innerIndexPtr() + c.nonZeros(), c1.innerIndexPtr()));
+    EXPECT_TRUE(std::equal(c.valuePtr(), c.valuePtr() + c.nonZeros(), c1.valuePtr()));
   }
 }
 
