@@ -322,9 +322,11 @@ void restriction(const SparseRowMatrix& p, SparseRowMatrix& r, Places& off, Larg
     std::vector<int>& cnt = next[static_cast<std::size_t>(t)];
     cnt.assign(static_cast<std::size_t>(m), 0);
     const auto [lo, hi] = part_rows(t);
-    for (std::int64_t i = lo; i < hi; ++i) {
-      if ((i - lo) % kSerialRows == 0) work(on_work);
-      for (int q = pp[i]; q < pp[i + 1]; ++q) ++cnt[static_cast<std::size_t>(pc[q])];
+    for (std::int64_t b0 = lo; b0 < hi; b0 += kSerialRows) {
+      work(on_work);
+      const int* c0 = pc + pp[b0];
+      const int* c1 = pc + pp[std::min(hi, b0 + kSerialRows)];
+      for (const int* x = c0; x < c1; ++x) ++cnt[static_cast<std::size_t>(*x)];
     }
   });
   work(on_work);
@@ -342,16 +344,17 @@ void restriction(const SparseRowMatrix& p, SparseRowMatrix& r, Places& off, Larg
   tbb::parallel_for(std::int64_t{0}, parts, [&](std::int64_t t) {
     int* nx = next[static_cast<std::size_t>(t)].data();
     const auto [lo, hi] = part_rows(t);
-    for (std::int64_t i = lo; i < hi; ++i) {
-      if ((i - lo) % kSerialRows == 0) work(on_work);
-      for (int q = pp[i]; q < pp[i + 1]; ++q) {
-        const int x = nx[pc[q]]++;
-        rc[x] = static_cast<int>(i);
-        if (in_row)
-          off[static_cast<std::size_t>(x)] = static_cast<std::uint8_t>(q - pp[i]);
-        else
-          at[static_cast<std::size_t>(x)] = q;
-      }
+    for (std::int64_t b0 = lo; b0 < hi; b0 += kSerialRows) {
+      work(on_work);
+      for (std::int64_t i = b0; i < std::min(hi, b0 + kSerialRows); ++i)
+        for (int q = pp[i]; q < pp[i + 1]; ++q) {
+          const int x = nx[pc[q]]++;
+          rc[x] = static_cast<int>(i);
+          if (in_row)
+            off[static_cast<std::size_t>(x)] = static_cast<std::uint8_t>(q - pp[i]);
+          else
+            at[static_cast<std::size_t>(x)] = q;
+        }
     }
   });
 }
