@@ -239,13 +239,13 @@ SparseRowMatrix to_csr(const BlockRows& c, std::int64_t m, const WorkHook& on_wo
 // R A P: A P, then R (A P), then its CSR once A P is freed (the copy then never coexists
 // with A P, the setup's peak). One scratch per thread serves both products (both are P's
 // width).
-// Measured (Example 1, one thread, the hierarchy's products and its restrictions' patterns,
-// CPU seconds; the same bits as before), against two passes per product (a counting pass of
-// ~30 % of the CPU sizing each product exactly, then the numeric one, rows of up to 48
-// products summed by an insertion sort of their products, 30 % of the instructions) and the
-// serial transpose with values, then a search of each entry's place in P: 1.1e6 unknowns
-// 0.62-0.69 -> 0.26 s, 1.1e5 0.060-0.070 -> 0.025-0.030 s. The branch-free `touched`
-// store: 8 % of that.
+// Measured against two passes per product (a counting pass, ~30 % of the CPU, sizing each
+// product exactly; then the numeric one, rows of up to 48 products summed by an insertion
+// sort of their products, 30 % of the instructions; the serial transpose with values, then a
+// search of each entry's place in P): the same bits; Example 1 at 1.1e6, one thread
+// (multigrid_bench example1_760/multigrid_setup/1, the Galerkin phase), 0.50-0.58 ->
+// 0.22-0.31 s, two threads 0.26-0.30 -> 0.15-0.18 s (docs/benchmarks.md). The branch-free
+// `touched` store: 8 % of the products' CPU.
 template <class RV>
 SparseRowMatrix rap(const SparseRowMatrix& r, const RV& rv, const SparseRowMatrix& a,
                     const SparseRowMatrix& p, const WorkHook& on_work) {
