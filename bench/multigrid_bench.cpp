@@ -691,18 +691,25 @@ int main(int argc, char** argv) {
       reg("multigrid_gauss_seidel" + t, [spec, threads, gs, t](benchmark::State& st) {
         run_multigrid(st, spec, threads, gs, "multigrid_gauss_seidel" + t);
       });
-      // The default's cycle inside BiCGSTAB (two cycles per iteration), the outer method
-      // before GCR.
-      MultigridOptions bicg = def;
-      bicg.krylov = MultigridOptions::Krylov::Bicgstab;
-      reg("multigrid_bicgstab" + t, [spec, threads, bicg, t](benchmark::State& st) {
-        run_multigrid(st, spec, threads, bicg, "multigrid_bicgstab" + t);
+      // GCR keeping one previous direction around the default's W-cycle (one cycle per
+      // iteration; with it the coarse levels keep their pre-smoothing).
+      MultigridOptions gcr = def;
+      gcr.krylov = MultigridOptions::Krylov::Gcr;
+      reg("multigrid_gcr" + t, [spec, threads, gcr, t](benchmark::State& st) {
+        run_multigrid(st, spec, threads, gcr, "multigrid_gcr" + t);
       });
     }
     for (int threads : {1, 2})
       reg("multigrid_setup/" + std::to_string(threads),
           [spec, threads](benchmark::State& st) { run_setup(st, spec, threads); });
     reg("multigrid_hook_gaps/2", [spec](benchmark::State& st) { run_hook_gaps(st, spec, 2); });
+    // The default with one pre-smoothing step on the coarse levels too (the default before
+    // 2026-12-24: the W-cycle's coarse visits then smooth twice and form a residual).
+    MultigridOptions coarse_pre = def;
+    coarse_pre.coarse_pre_sweeps = 1;
+    reg("multigrid_coarse_pre/1", [spec, coarse_pre](benchmark::State& st) {
+      run_multigrid(st, spec, 1, coarse_pre, "multigrid_coarse_pre/1");
+    });
     // The line sweeps before and after the coarse correction, with V- and W-cycles.
     MultigridOptions ls_v = def;
     ls_v.cycle = MultigridOptions::Cycle::V;

@@ -142,9 +142,11 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     p.drop_values();
     lev.p = std::move(p);
     lev.r = std::move(r);
-    // The residual after pre-smoothing; the finest level without pre-smoothing restricts b
-    // itself (16 bytes per unknown less).
-    if (opt.pre_at(static_cast<std::size_t>(l)) > 0) lev.res.resize(static_cast<std::size_t>(2 * n));
+    // The residual after pre-smoothing, or, on a coarse level without it, the W-cycle's
+    // second cycle's residual (that cycle starts from the first one's x); the finest level
+    // without pre-smoothing restricts b itself (16 bytes per unknown less).
+    if (opt.pre_at(static_cast<std::size_t>(l)) > 0 || (l > 0 && opt.cycle == 1))
+      lev.res.resize(static_cast<std::size_t>(2 * n));
     lev.bc.resize(static_cast<std::size_t>(2 * nc));
     lev.xc.resize(static_cast<std::size_t>(2 * nc));
   }
@@ -152,10 +154,9 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     Level& lev = *levels_[l];
     if (l + 1 == levels_.size()) continue;
     const auto sz = static_cast<std::size_t>(2 * lev.a().rows());
-    // r1, c1 serve the nested iteration too (made there when first needed) and the W-cycle
-    // only on levels without pre-smoothing (with it, the W-cycle's second cycle starts from
-    // the first one's x: cycle_from); the rest only the K-cycle.
-    if (opt.cycle == 2 || (opt.cycle == 1 && opt.pre_at(l) == 0))
+    // r1, c1 serve the nested iteration too (made there when first needed); the rest only
+    // the K-cycle (the W-cycle's second cycle starts from the first one's x).
+    if (opt.cycle == 2)
       for (auto* v : {&lev.k_c1, &lev.k_r1}) v->resize(sz);
     if (opt.cycle == 2)
       for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->resize(sz);
@@ -292,23 +293,13 @@ void Amg::coarse_solve(std::size_t l, const double* b, double* x) const {
     cycle(l, b, x);
     return;
   }
-  if (opt_.cycle == 1 && opt_.pre_at(l) > 0) {
-    // W: x = B b, then a second cycle from that x (its pre-smoothing starts from x): the
-    // same linear map as x += B (b - A x) without that residual and correction's vectors
-    // (two pair vectors per coarse level: 5.4 B per unknown on the 1e6 relief).
+  if (opt_.cycle == 1) {
+    // W: x = B b, then a second cycle from that x (its pre-smoothing, or without one its
+    // residual, starts from x): the same linear map as x += B (b - A x) without that
+    // residual and correction's vectors (two pair vectors per coarse level: 5.4 B per
+    // unknown on the 1e6 relief).
     cycle(l, b, x);
     cycle(l, b, x, true);
-    return;
-  }
-  if (opt_.cycle == 1) {  // W without pre-smoothing: x = B b, then x += B (b - A x)
-    cycle(l, b, x);
-    double* r = lev.k_r1.data();
-    double* e = lev.k_c1.data();
-    residual_pairs(lev.a(), b, x, r);
-    cycle(l, r, e);
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-      for (std::int64_t i = 2 * r0; i < 2 * r1; ++i) x[i] += e[i];
-    });
     return;
   }
   // K-cycle: two steps of GCR on A_l x = b preconditioned by cycle(l), each column (u, v)
@@ -378,13 +369,17 @@ void Amg::cycle(std::size_t l, const double* b, double* x, bool from_x) const {
     work();
     residual_pairs(lev.a(), b, x, lev.res.data());
     restrict_level(l, lev.res.data(), lev.bc.data());
+  } else if (from_x) {
+    // No pre-smoothing, from the x given (the W-cycle's second cycle): its residual.
+    residual_pairs(lev.a(), b, x, lev.res.data());
+    restrict_level(l, lev.res.data(), lev.bc.data());
   } else {
     // From x = 0 the residual is b: restrict it directly, and the prolongation sets x.
     restrict_level(l, b, lev.bc.data());
   }
   coarse_solve(l + 1, lev.bc.data(), lev.xc.data());
   work();
-  prolong_add(lev.p, lev.pval.data(), lev.xc.data(), x, npre > 0);
+  prolong_add(lev.p, lev.pval.data(), lev.xc.data(), x, npre > 0 || from_x);
   for (int s = 0; s < npost; ++s) {
     work();
     lev.smoother->post(b, x);

@@ -229,14 +229,31 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
     work();
     double* sp = r.data();  // s, in place of r
     const double* yp = y.data();
-    parallel_rows(n, [&](std::int64_t r0, std::int64_t r1) {
-      for (std::int64_t i = r0; i < r1; ++i) {
-        sp[2 * i] -= alpha[0] * vp[2 * i];
-        sp[2 * i + 1] -= alpha[1] * vp[2 * i + 1];
-        x[2 * i] += alpha[0] * yp[2 * i];
-        x[2 * i + 1] += alpha[1] * yp[2 * i + 1];
-      }
-    });
+    // s = r - alpha v and x += alpha y, with ||W s||^2 in the same pass: where s is already
+    // below the tolerance, x is the solution and the iteration stops half way (the second
+    // cycle, the two SpMVs of t and the last pass saved; without the check BiCGSTAB's count
+    // moves in steps of two cycles).
+    const auto sn = fused_block_sums<2>(
+        n,
+        [&](std::int64_t r0, std::int64_t r1) {
+          for (std::int64_t i = r0; i < r1; ++i) {
+            sp[2 * i] -= alpha[0] * vp[2 * i];
+            sp[2 * i + 1] -= alpha[1] * vp[2 * i + 1];
+            x[2 * i] += alpha[0] * yp[2 * i];
+            x[2 * i + 1] += alpha[1] * yp[2 * i + 1];
+          }
+        },
+        [&](std::int64_t i) {
+          const double w = measure ? measure[i] : 1.0;
+          const double u = w * sp[2 * i], vv = w * sp[2 * i + 1];
+          return std::array<double, 2>{u * u, vv * vv};
+        });
+    if (std::sqrt(sn[0] + sn[1]) / bnorm <= tol) {
+      ++rep.iterations;
+      rel = std::sqrt(sn[0] + sn[1]) / bnorm;
+      rep.history.push_back(rel);
+      break;
+    }
     work();
     apply_m(r, z);
     // t = A z, block by block in cache, with t . s and t . t (columns u, v) in the same pass

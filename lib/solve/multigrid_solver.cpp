@@ -131,6 +131,10 @@ struct MultigridSolver::Impl {
       if (f < -1 || f > 16)
         throw InvalidInput("multigrid: the finest level's sweeps must be in 0..16 (or -1: "
                            "sweeps), got " + std::to_string(f));
+    if (options.coarse_pre_sweeps < -1 || options.coarse_pre_sweeps > 16)
+      throw InvalidInput("multigrid: the coarse levels' pre-smoothing steps must be in 0..16 "
+                         "(or -1: none with W-cycles, sweeps otherwise), got " +
+                         std::to_string(options.coarse_pre_sweeps));
     if (options.fine_pre_sweeps == 0 && options.fine_post_sweeps == 0)
       throw InvalidInput("multigrid: the finest level needs a pre- or a post-smoothing step");
     if (options.smoother == MultigridOptions::Smoother::LineSweep && net == nullptr)
@@ -199,6 +203,11 @@ struct MultigridSolver::Impl {
     if (fine) make_fine = [&] { return fine; };
     detail::AmgOptions o;
     o.pre_sweeps = o.post_sweeps = options.sweeps;
+    if (options.coarse_pre_sweeps >= 0)
+      o.pre_sweeps = options.coarse_pre_sweeps;
+    else if (options.cycle == MultigridOptions::Cycle::W &&
+             options.krylov == MultigridOptions::Krylov::Bicgstab)
+      o.pre_sweeps = 0;
     o.fine_pre_sweeps = options.fine_pre_sweeps;
     o.fine_post_sweeps = options.fine_post_sweeps;
     o.strength = options.strength;

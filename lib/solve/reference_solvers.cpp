@@ -415,12 +415,12 @@ std::uint64_t estimate_solver_bytes(const ConvexSystem& system, SolverKind kind)
   switch (kind) {
     case SolverKind::Multigrid:
     case SolverKind::Auto:
-      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 232 B per
-      // unknown counted at 1.1e5 (MultigridSolver::bytes_per_unknown(), Example 1; the
-      // restrictions hold their pattern and each value's place in P's row, the
-      // prolongators' and coarse operators' values and the sweeps' factors are single
-      // precision, GCR forms S b where it reads it and keeps five pair vectors (BiCGSTAB:
-      // four), the W-cycle's second coarse visit needs no vectors), with a margin of 10 %.
+      // The hierarchy, its view of (6), the line sweeps and the Krylov vectors: 216 B per
+      // unknown counted at 1.1e5 with the default BiCGSTAB's four pair vectors, 232 with
+      // GCR's five (MultigridSolver::bytes_per_unknown(), Example 1; the restrictions hold
+      // their pattern and each value's place in P's row, the prolongators' and coarse
+      // operators' values and the sweeps' factors are single precision, S b is formed where
+      // it is read, the W-cycle's second coarse visit needs no vectors), with a margin of 10 %.
       // The setup's own peak (the Galerkin products at their exact size, after the sweeps'
       // inputs and R's values are freed) stays under the solve's (docs/benchmarks.md).
       per_unknown = 256.0;

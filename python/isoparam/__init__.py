@@ -132,7 +132,7 @@ def flatten(field, *, iso=_FLAT["iso"], crop=None, component=None,
     'multigrid' | 'sweep' | 'cgnr' | 'lsq5', tolerance, max_iterations, max_seconds,
     square_corners (4 indices into the boundary loop), residual_every, multigrid_smoother
     'line-sweep' | 'gauss-seidel', multigrid_cycle 'v' | 'w' | 'k',
-    multigrid_fine_pre_sweeps, multigrid_krylov 'gcr' | 'bicgstab'), the quality options and max_bytes (the memory budget of the
+    multigrid_fine_pre_sweeps, multigrid_krylov 'bicgstab' | 'gcr'), the quality options and max_bytes (the memory budget of the
     call, 0: none). Returns a FlattenResult. Raises InvalidInput (bad options, empty
     surface), TopologyError (not a disk: the message says what was found), ResourceError (a
     stage would exceed max_bytes: refused before it allocates; the message gives the

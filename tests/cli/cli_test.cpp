@@ -492,10 +492,10 @@ TEST_F(CliTest, FlattenMultigridSmootherAndCycle) {
       run("flatten synthetic:example1:48 --solver multigrid --multigrid-smoother gauss-seidel "
           "--multigrid-fine-pre 0 --report d.json -o d.obj");
   ASSERT_EQ(d.status, 0) << d.err;
-  // BiCGSTAB around the same cycle instead of the default GCR: the same solution, another
+  // GCR around the same cycle instead of the default BiCGSTAB: the same solution, another
   // iteration history.
   const Result k =
-      run("flatten synthetic:example1:48 --solver multigrid --multigrid-krylov bicgstab "
+      run("flatten synthetic:example1:48 --solver multigrid --multigrid-krylov gcr "
           "--report k.json -o k.obj");
   ASSERT_EQ(k.status, 0) << k.err;
   const auto jk = nlohmann::json::parse(read_text(path("k.json")));

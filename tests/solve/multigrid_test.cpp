@@ -290,28 +290,37 @@ TEST(Multigrid, BitIdenticalForAnyThreadCount) {
   }
 }
 
-// The default outer method, GCR keeping one previous direction, applies the cycle once per
-// iteration and BiCGSTAB twice: GCR's reason to be the default is that it needs no more
-// cycles (Example 1, 7.5e3 -> 1.3e5 unknowns, both smoothers; fewer in all but one case)
-// and fewer SpMVs and vector passes per cycle, for the same solution.
-TEST(Multigrid, GcrNeedsFewerCyclesThanBicgstab) {
-  for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel})
-  for (std::int64_t n : {64, 128, 256}) {
-    SCOPED_TRACE(std::to_string(n) + (smoother == MultigridOptions::Smoother::LineSweep ? " line sweeps" : " gauss-seidel"));
-    const Built b = build(testing::example1_surface(n), 0.5);
-    auto solve = [&](MultigridOptions::Krylov k) {
-      MultigridOptions o = options_for(smoother);
-      o.krylov = k;
+// The W-cycle's coarse levels without pre-smoothing (the default inside BiCGSTAB: the
+// second cycle on a level starts from the first one's result with its residual) and with
+// one step reach the same solution; GCR keeps the pre-smoothing by default and still
+// converges on an ill-conditioned system (alpha 2), where without it it stalls.
+TEST(Multigrid, CoarseVisitsWithoutPreSmoothingReachTheSameSolution) {
+  for (double alpha : {0.5, 2.0}) {
+    SCOPED_TRACE(alpha);
+    const Built b = build(testing::example1_surface(64), alpha);
+    std::vector<Vec2> xd(b.sys.unknowns(), Vec2{0, 0});
+    DirectSolver d(b.sys);
+    ASSERT_TRUE(d.solve(xd, tight()).converged);
+    auto solve = [&](MultigridOptions o) {
       MultigridSolver mg(b.sys, b.net, o);
       std::vector<Vec2> x(b.sys.unknowns(), Vec2{0, 0});
-      const SolveReport r = mg.solve(x, SolveControl{});
-      EXPECT_TRUE(r.converged) << r.status;
-      return std::pair{x, r.iterations};
+      SolveControl c = tight();
+      c.max_iterations = 400;
+      const SolveReport r = mg.solve(x, c);
+      EXPECT_TRUE(r.converged) << r.status << " after " << r.iterations;
+      EXPECT_LE(max_diff(x, xd), testing::tol::kUvAgreement);
+      return r.iterations;
     };
-    const auto [xg, gcr] = solve(MultigridOptions::Krylov::Gcr);
-    const auto [xb, bicg] = solve(MultigridOptions::Krylov::Bicgstab);
-    EXPECT_LE(gcr, 2 * bicg) << "GCR " << gcr << " cycles, BiCGSTAB " << 2 * bicg;
-    EXPECT_LE(max_diff(xg, xb), testing::tol::kUvAgreement);
+    MultigridOptions none;  // the default: BiCGSTAB, W, no coarse pre-smoothing
+    MultigridOptions one;
+    one.coarse_pre_sweeps = 1;
+    MultigridOptions gcr;
+    gcr.krylov = MultigridOptions::Krylov::Gcr;
+    const std::int64_t its_none = solve(none), its_one = solve(one);
+    solve(gcr);
+    // One step fewer per coarse visit costs at most a few iterations (measured to 1e-13:
+    // 10 / 10 at alpha 0.5, 15 / 16 at alpha 2 on this disk).
+    EXPECT_LE(its_none, its_one + 3);
   }
 }
 
@@ -335,12 +344,10 @@ TEST(Multigrid, IterationsStayFlatWithTheSurfaceSize) {
     EXPECT_GT(sizes.back(), 10 * sizes.front());
     // 7.5e3 -> 1.3e5 unknowns, where the plain sweep needs 16x more sweeps. (From n = 32,
     // 1.8e3 unknowns, the hierarchy has two levels, nearly a direct solve.) Measured
-    // (n = 64, 128, 256), GCR iterations, one cycle each: the default 16 16 16 (alpha 0.5)
-    // and 19 18 21 (alpha 1); Gauss-Seidel with V-cycles 20 22 23 and 26 25 31. (With
-    // BiCGSTAB, two cycles each: 8 9 9, 11 10 11; 12 12 14, 14 14 17.) The slack is in cycles:
-    // 4 (BiCGSTAB's 2 iterations) with the line sweeps, 8 with Gauss-Seidel, whose count
-    // creeps (docs/design.md).
-    const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 4 : 8;
+    // (n = 64, 128, 256): the default 8 9 9 (alpha 0.5) and 11 10 11 (alpha 1), the same
+    // with the coarse levels' pre-smoothing and without the half-way stop; Gauss-Seidel
+    // with V-cycles 12 12 14 and 14 14 17.
+    const std::int64_t slack = smoother == MultigridOptions::Smoother::LineSweep ? 2 : 5;
     EXPECT_LE(its.back(), its.front() + slack) << alpha << ": " << its.front() << " -> " << its[1] << " -> " << its.back();
   }
 }

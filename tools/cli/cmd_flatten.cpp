@@ -47,7 +47,7 @@ struct FlattenArgs {
   std::string multigrid_smoother = "line-sweep";
   std::optional<std::string> multigrid_cycle;  // unset: the smoother's preset
   std::optional<int> multigrid_fine_pre;       // unset: the smoother's preset
-  std::string multigrid_krylov = "gcr";
+  std::string multigrid_krylov = "bicgstab";
   std::string crop;
   std::string raw;
   std::string output;
@@ -361,8 +361,9 @@ Subcommand add_flatten_command(CLI::App& root) {
                   "coarse correction), -1 with gauss-seidel")
       ->check(CLI::Range(-1, 16));
   sub->add_option("--multigrid-krylov", args->multigrid_krylov,
-                  "Krylov method around the multigrid's V- or W-cycle: gcr (default: one cycle "
-                  "per iteration) or bicgstab (two); the K-cycle always has GCR");
+                  "Krylov method around the multigrid's V- or W-cycle: bicgstab (default: two "
+                  "cycles per iteration) or gcr (one; it can stall on ill-conditioned systems, "
+                  "alpha 2); the K-cycle always has GCR");
   add_crop_option(*sub, args->crop);
   add_raw_option(*sub, args->raw);
   add_max_bytes_option(*sub, args->max_bytes);

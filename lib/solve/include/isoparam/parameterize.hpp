@@ -50,8 +50,8 @@ enum class MultigridCycle {
 /// The Krylov method around the multigrid's V- or W-cycle (solver.hpp, MultigridOptions;
 /// the K-cycle, a nonlinear preconditioner, always has GCR).
 enum class MultigridKrylov {
+  Bicgstab,  ///< BiCGSTAB: two cycles per iteration, stopping half way where it can
   Gcr,       ///< GCR keeping one previous direction: one cycle per iteration
-  Bicgstab,  ///< BiCGSTAB: two cycles per iteration
 };
 
 /// The multigrid solver's default finest-level smoother, cycle and finest-level
@@ -60,7 +60,7 @@ enum class MultigridKrylov {
 inline constexpr MultigridSmoother kDefaultMultigridSmoother = MultigridSmoother::LineSweep;
 inline constexpr MultigridCycle kDefaultMultigridCycle = MultigridCycle::W;
 inline constexpr int kDefaultMultigridFinePreSweeps = 0;
-inline constexpr MultigridKrylov kDefaultMultigridKrylov = MultigridKrylov::Gcr;
+inline constexpr MultigridKrylov kDefaultMultigridKrylov = MultigridKrylov::Bicgstab;
 
 struct ParamOptions {
   double alpha = 0.5;  ///< any finite real; 0 uniform, 0.5 centripetal, 1 chord length
@@ -89,7 +89,7 @@ struct ParamOptions {
   MultigridSmoother multigrid_smoother = kDefaultMultigridSmoother;
   MultigridCycle multigrid_cycle = kDefaultMultigridCycle;
   int multigrid_fine_pre_sweeps = kDefaultMultigridFinePreSweeps;
-  /// Multigrid solver: the Krylov method around a V- or W-cycle (default GCR).
+  /// Multigrid solver: the Krylov method around a V- or W-cycle (default BiCGSTAB).
   MultigridKrylov multigrid_krylov = kDefaultMultigridKrylov;
   /// Throws InvalidInput for a non-finite alpha, a tolerance that is not finite and >= 0,
   /// max_iterations < 0, max_seconds not > 0, or residual_every < 1.

@@ -202,11 +202,21 @@ struct MultigridOptions {
   /// default): the cycle restricts the residual at once, and one smoothing step follows
   /// the coarse correction.
   int fine_pre_sweeps = kDefaultMultigridFinePreSweeps, fine_post_sweeps = -1;
-  /// The Krylov method around a V- or W-cycle (the K-cycle always has GCR). GCR keeping one
-  /// previous direction takes one cycle per iteration and BiCGSTAB two: on Example 1 at
-  /// 1.1e5 / 1.1e6 unknowns GCR needed 16 / 17 cycles where BiCGSTAB needed 22 / 18 (it
-  /// stalls near 1e-10 at 1.1e5), and its solve took 0.75x / 0.93x BiCGSTAB's on one
-  /// thread, for one pair vector more (16 B per unknown; docs/design.md).
+  /// The coarse levels' pre-smoothing steps: -1 (the default) none with the W-cycle inside
+  /// BiCGSTAB (the W-cycle's second cycle on a level then starts from the first one's
+  /// result with its residual), `sweeps` otherwise; else 0..16. Without them the W-cycle's
+  /// coarse visits cost about half (one Gauss-Seidel sweep and no residual after it) for
+  /// a cycle or two more (docs/design.md, "Coarse visits without pre-smoothing"). V-cycles
+  /// need them (Gauss-Seidel V: 54 cycles instead of 22 at 1.1e5 unknowns), and GCR stalls
+  /// without them on ill-conditioned systems (Example 1 at 160, alpha 2: thousands of
+  /// iterations, against 16 BiCGSTAB iterations).
+  int coarse_pre_sweeps = -1;
+  /// The Krylov method around a V- or W-cycle (the K-cycle always has GCR). BiCGSTAB (the
+  /// default) applies the cycle twice per iteration and stops half way where its s is
+  /// below the tolerance; GCR keeping one previous direction applies it once, with one SpMV
+  /// and three passes over the vectors, and needs one pair vector more (16 B per unknown).
+  /// GCR was the faster with the coarse pre-smoothing (docs/design.md, "Why BiCGSTAB
+  /// around the cycle"), but BiCGSTAB without it is as fast and does not stall.
   Krylov krylov = kDefaultMultigridKrylov;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
   /// the prolongated solution (used when the initial guess is all zero). Off by default:
@@ -244,7 +254,7 @@ struct MultigridOptions {
   }
 };
 
-/// GCR (or BiCGSTAB: MultigridOptions::krylov) on (6), u and v together, preconditioned by a multigrid
+/// BiCGSTAB (or GCR: MultigridOptions::krylov) on (6), u and v together, preconditioned by a multigrid
 /// cycle over a smoothed-aggregation hierarchy of (6) with each row times its
 /// symmetric_scale and its balance factor (docs/design.md says why this design, with the
 /// measurements that decided it); it stops on (6)'s own relative residual. The hierarchy
