@@ -76,7 +76,7 @@ void refuse_distributed(const CLI::App& sub, const DiskCliOptions& disk) {
                      "crop the volume (--crop) or pick a component (--component K) so the "
                      "surface is one disk");
   for (const char* o : {"--solver", "--multigrid-smoother", "--multigrid-cycle",
-                        "--multigrid-fine-pre", "--max-seconds"}) {
+                        "--multigrid-fine-pre", "--multigrid-krylov", "--max-seconds"}) {
     if (!sub.get_option_no_throw(o) || sub.count(o) == 0) continue;
     const std::string why = std::string(o) == "--max-seconds"
                                 ? "bound the solve with --max-iterations"
