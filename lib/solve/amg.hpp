@@ -259,7 +259,7 @@ void scale_rows(SparseRowMatrix& a, const std::vector<double>& y);
 
 /// Search directions kept by the GCR of the K-cycle solver.
 inline constexpr int kGcrKeep = 4;
-/// ... and by the GCR around a V- or W-cycle (the default outer method): the current
+/// ... and by the GCR around a V- or W-cycle (MultigridOptions::krylov): the current
 /// direction and one before it (ORTHOMIN(1)). Four kept did no better in iterations on
 /// Example 1 at 1.1e5 / 1.1e6 and cost more orthogonalization (docs/design.md).
 inline constexpr int kGcrKeepLinear = 2;
