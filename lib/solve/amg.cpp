@@ -157,9 +157,7 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     // r1, c1 serve the nested iteration too (made there when first needed); the rest only
     // the K-cycle (the W-cycle's second cycle starts from the first one's x).
     if (opt.cycle == 2)
-      for (auto* v : {&lev.k_c1, &lev.k_r1}) v->resize(sz);
-    if (opt.cycle == 2)
-      for (auto* v : {&lev.k_v1, &lev.k_c2, &lev.k_v2}) v->resize(sz);
+      for (auto* v : {&lev.k_c1, &lev.k_r1, &lev.k_v1, &lev.k_c2, &lev.k_v2}) v->resize(sz);
   }
   if (make_fine_smoother && levels_.size() > 1) {
     tick(6);  // the coarse levels' cycle vectors above count with the smoothers

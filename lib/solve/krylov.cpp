@@ -78,6 +78,14 @@ bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_itera
   return false;
 }
 
+// (w_i x_2i)^2 and (w_i x_2i+1)^2 (w null: 1): a term of ||W x||^2 for fused_block_sums,
+// the sums norms2_pairs makes on its own pass.
+std::array<double, 2> measured_squares(const double* w, const double* x, std::int64_t i) {
+  const double s = w ? w[i] : 1.0;
+  const double u = s * x[2 * i], v = s * x[2 * i + 1];
+  return {u * u, v * v};
+}
+
 // A block of fused_block_sums's rows (kSumBlock pairs, 256 KiB: in cache), one per thread:
 // where BiCGSTAB's t = A z lives while its block is summed and used.
 double* block_scratch() {
@@ -243,15 +251,10 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
             x[2 * i + 1] += alpha[1] * yp[2 * i + 1];
           }
         },
-        [&](std::int64_t i) {
-          const double w = measure ? measure[i] : 1.0;
-          const double u = w * sp[2 * i], vv = w * sp[2 * i + 1];
-          return std::array<double, 2>{u * u, vv * vv};
-        });
-    if (std::sqrt(sn[0] + sn[1]) / bnorm <= tol) {
+        [&](std::int64_t i) { return measured_squares(measure, sp, i); });
+    if (const double srel = std::sqrt(sn[0] + sn[1]) / bnorm; srel <= tol) {
       ++rep.iterations;
-      rel = std::sqrt(sn[0] + sn[1]) / bnorm;
-      rep.history.push_back(rel);
+      rep.history.push_back(srel);
       break;
     }
     work();
@@ -289,9 +292,8 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
             }
         },
         [&](std::int64_t i) {
-          const double w = measure ? measure[i] : 1.0;
-          const double u = w * rp[2 * i], vv = w * rp[2 * i + 1];
-          return std::array<double, 4>{u * u, vv * vv, shadow(2 * i) * rp[2 * i],
+          const auto q = measured_squares(measure, rp, i);
+          return std::array<double, 4>{q[0], q[1], shadow(2 * i) * rp[2 * i],
                                        shadow(2 * i + 1) * rp[2 * i + 1]};
         });
     rho_next = {upd[2], upd[3]};
@@ -369,55 +371,45 @@ KrylovReport gcr_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
   double rel = relres();
   rep.history.push_back(rel);
   rep.status = "max_iterations";
-  std::int64_t k = 0;  // directions made so far (the last min(k, m) are kept)
+  std::size_t k = 0;  // directions made so far (the last min(k, m) are kept)
   constexpr std::size_t kDots = 2 * (kGcrMaxKeep - 1);
   while (rel > tol) {
     if (should_stop(rep, t0, max_iterations, max_seconds, progress, rel)) break;
-    const auto mi = static_cast<std::int64_t>(m);
-    const std::size_t slot = static_cast<std::size_t>(k % mi);
+    const std::size_t slot = k % m;
     double* z = c[slot].data();
     double* w = v[slot].data();
     // The kept previous directions, oldest first.
-    const std::int64_t first = std::max<std::int64_t>(0, k - mi + 1);
-    const int nprev = static_cast<int>(k - first);
+    const std::size_t nprev = std::min(k, m - 1);
     std::array<const double*, kGcrMaxKeep - 1> vj{}, cj{};
     std::array<std::size_t, kGcrMaxKeep - 1> sj{};
-    for (int j = 0; j < nprev; ++j) {
-      sj[static_cast<std::size_t>(j)] = static_cast<std::size_t>((first + j) % mi);
-      vj[static_cast<std::size_t>(j)] = v[sj[static_cast<std::size_t>(j)]].data();
-      cj[static_cast<std::size_t>(j)] = c[sj[static_cast<std::size_t>(j)]].data();
+    for (std::size_t j = 0; j < nprev; ++j) {
+      sj[j] = (k - nprev + j) % m;
+      vj[j] = v[sj[j]].data();
+      cj[j] = c[sj[j]].data();
     }
     precond.apply(r, z);
     const auto wv = fused_block_sums<kDots>(
         n, [&](std::int64_t i0, std::int64_t i1) { spmv_rows(a, z, w, i0, i1); },
         [&](std::int64_t i) {
           std::array<double, kDots> t{};
-          for (int j = 0; j < nprev; ++j) {
-            const double* q = vj[static_cast<std::size_t>(j)];
-            t[static_cast<std::size_t>(2 * j)] = w[2 * i] * q[2 * i];
-            t[static_cast<std::size_t>(2 * j + 1)] = w[2 * i + 1] * q[2 * i + 1];
+          for (std::size_t j = 0; j < nprev; ++j) {
+            t[2 * j] = w[2 * i] * vj[j][2 * i];
+            t[2 * j + 1] = w[2 * i + 1] * vj[j][2 * i + 1];
           }
           return t;
         });
     std::array<std::array<double, 2>, kGcrMaxKeep - 1> beta{};
-    for (int j = 0; j < nprev; ++j)
-      for (int q = 0; q < 2; ++q) {
-        const double d = vv[sj[static_cast<std::size_t>(j)]][static_cast<std::size_t>(q)];
-        beta[static_cast<std::size_t>(j)][static_cast<std::size_t>(q)] =
-            d > 0.0 ? wv[static_cast<std::size_t>(2 * j + q)] / d : 0.0;
-      }
+    for (std::size_t j = 0; j < nprev; ++j)
+      for (std::size_t q = 0; q < 2; ++q)
+        beta[j][q] = vv[sj[j]][q] > 0.0 ? wv[2 * j + q] / vv[sj[j]][q] : 0.0;
     const auto ww = fused_block_sums<4>(
         n,
         [&](std::int64_t i0, std::int64_t i1) {
-          for (int j = 0; j < nprev; ++j) {
-            const auto& bj = beta[static_cast<std::size_t>(j)];
-            const double* q = vj[static_cast<std::size_t>(j)];
-            const double* p = cj[static_cast<std::size_t>(j)];
+          for (std::size_t j = 0; j < nprev; ++j)
             for (std::int64_t e = 2 * i0; e < 2 * i1; ++e) {
-              w[e] -= bj[static_cast<std::size_t>(e & 1)] * q[e];
-              z[e] -= bj[static_cast<std::size_t>(e & 1)] * p[e];
+              w[e] -= beta[j][e & 1] * vj[j][e];
+              z[e] -= beta[j][e & 1] * cj[j][e];
             }
-          }
         },
         [&](std::int64_t i) {
           return std::array<double, 4>{w[2 * i] * w[2 * i], w[2 * i + 1] * w[2 * i + 1],
@@ -425,11 +417,7 @@ KrylovReport gcr_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
         });
     vv[slot] = {ww[0], ww[1]};
     std::array<double, 2> al{};
-    for (int q = 0; q < 2; ++q)
-      al[static_cast<std::size_t>(q)] =
-          ww[static_cast<std::size_t>(q)] > 0.0
-              ? ww[static_cast<std::size_t>(2 + q)] / ww[static_cast<std::size_t>(q)]
-              : 0.0;
+    for (std::size_t q = 0; q < 2; ++q) al[q] = ww[q] > 0.0 ? ww[2 + q] / ww[q] : 0.0;
     if (al[0] == 0.0 && al[1] == 0.0) {
       rep.status = "breakdown";
       break;
@@ -438,15 +426,11 @@ KrylovReport gcr_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
         n,
         [&](std::int64_t i0, std::int64_t i1) {
           for (std::int64_t e = 2 * i0; e < 2 * i1; ++e) {
-            x[e] += al[static_cast<std::size_t>(e & 1)] * z[e];
-            r[e] -= al[static_cast<std::size_t>(e & 1)] * w[e];
+            x[e] += al[e & 1] * z[e];
+            r[e] -= al[e & 1] * w[e];
           }
         },
-        [&](std::int64_t i) {
-          const double mw = measure ? measure[i] : 1.0;
-          const double u = mw * r[2 * i], vq = mw * r[2 * i + 1];
-          return std::array<double, 2>{u * u, vq * vq};
-        });
+        [&](std::int64_t i) { return measured_squares(measure, r, i); });
     ++k;
     ++rep.iterations;
     rel = std::sqrt(rr[0] + rr[1]) / bnorm;

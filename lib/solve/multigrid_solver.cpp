@@ -96,8 +96,8 @@ struct MultigridSolver::Impl {
   // the same bits; 16 B per unknown).
   detail::RawPairs b;
   bool holds_b() const { return options.nested; }
-  // GCR around the cycle: always for the K-cycle (keeping kGcrKeep directions), by default
-  // for V and W (kGcrKeepLinear); else BiCGSTAB.
+  // GCR around the cycle: always for the K-cycle (keeping kGcrKeep directions), for V and W
+  // when options.krylov asks for it (kGcrKeepLinear); else BiCGSTAB (the default).
   bool uses_gcr() const {
     return options.cycle == MultigridOptions::Cycle::K ||
            options.krylov == MultigridOptions::Krylov::Gcr;
@@ -351,23 +351,20 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
   // rhs's values as pairs (Vec2 is two doubles), times the rows' scale where read.
   const detail::ScaledPairs scaled_rhs{reinterpret_cast<const double*>(sys.rhs.data()),
                                        im.scale_.data(), nullptr};
-  detail::KrylovReport k;
-  if (im.uses_gcr() && im.holds_b())  // (the nested start)
-    k = detail::gcr_pairs(impl_->a, b.data(), xp, control.tolerance, control.max_iterations,
-                          control.max_seconds, *impl_->amg, im.gcr_keep(), control.progress,
-                          impl_->inv_scale.data(), &impl_->gcr);
-  else if (im.uses_gcr())
-    k = detail::gcr_pairs(impl_->a, scaled_rhs, xp, control.tolerance, control.max_iterations,
-                          control.max_seconds, *impl_->amg, im.gcr_keep(), control.progress,
-                          impl_->inv_scale.data(), &impl_->gcr);
-  else if (im.holds_b())
-    k = detail::bicgstab_pairs(impl_->a, b.data(), xp, control.tolerance,
-                               control.max_iterations, control.max_seconds, impl_->amg.get(),
-                               control.progress, impl_->inv_scale.data(), &impl_->krylov);
-  else
-    k = detail::bicgstab_pairs(impl_->a, scaled_rhs, xp, control.tolerance,
-                               control.max_iterations, control.max_seconds, impl_->amg.get(),
-                               control.progress, impl_->inv_scale.data(), &impl_->krylov);
+  // The Krylov method on the right side: the array b (the nested start) or S b formed where
+  // it is read.
+  auto krylov = [&](const auto& rhs) {
+    return im.uses_gcr()
+               ? detail::gcr_pairs(impl_->a, rhs, xp, control.tolerance, control.max_iterations,
+                                   control.max_seconds, *impl_->amg, im.gcr_keep(),
+                                   control.progress, impl_->inv_scale.data(), &impl_->gcr)
+               : detail::bicgstab_pairs(impl_->a, rhs, xp, control.tolerance,
+                                        control.max_iterations, control.max_seconds,
+                                        impl_->amg.get(), control.progress,
+                                        impl_->inv_scale.data(), &impl_->krylov);
+  };
+  const detail::KrylovReport k =
+      im.holds_b() ? krylov(static_cast<const double*>(b.data())) : krylov(scaled_rhs);
   rep.iterations = k.iterations;
   rep.residual_history = k.history;
   rep.relative_residual = relative_residual(sys, x);  // the common measure of every solver

@@ -375,14 +375,20 @@ namespace {
 // SolverKind::Auto: the multigrid (MultigridSolver with the control's smoother, cycle and
 // finest-level counts: by default the paper's line sweeps with W-cycles) above
 // kAutoMultigridUnknowns, the sparse LU below, where it is exact and takes milliseconds.
-// In Auto the multigrid stops after kAutoMultigridIterations (with GCR, one cycle each, it
-// needs about 15-20 at alpha 0.5 and 1; ill-conditioned systems, alpha 2 with the 1e-3 edge
-// clamp, can need hundreds: the cap is the 200 BiCGSTAB iterations of before in cycles); if it
+// In Auto the multigrid stops after kAutoMultigridCycles applications of its cycle
+// (BiCGSTAB, the default, needs about 10 iterations of two at alpha 0.5 and 1;
+// ill-conditioned systems, alpha 2 with the 1e-3 edge clamp, can need hundreds): 200
+// BiCGSTAB iterations, 400 of GCR around a V- or W-cycle (auto_multigrid_iterations); if it
 // stops short of the tolerance, or its hierarchy cannot be built (InvalidInput), the LU
 // finishes the solve, up to kAutoDirectFallbackUnknowns. The measurements behind the
 // threshold: docs/design.md ("Which solver").
 constexpr std::size_t kAutoMultigridUnknowns = 20'000;
-constexpr std::int64_t kAutoMultigridIterations = 400;
+constexpr std::int64_t kAutoMultigridCycles = 400;
+std::int64_t auto_multigrid_iterations(const SolveControl& c) {
+  const bool one_cycle_each =
+      c.multigrid_krylov == MultigridKrylov::Gcr && c.multigrid_cycle != MultigridCycle::K;
+  return one_cycle_each ? kAutoMultigridCycles : kAutoMultigridCycles / 2;
+}
 constexpr std::size_t kAutoDirectFallbackUnknowns = 3'000'000;
 
 // The sparse LU's time on Example 1 at alpha 0.5 (table in choose_solver(): 1.5 s at
@@ -503,7 +509,7 @@ SolveReport solve_with(const ConvexSystem& system, const FourStarNetwork& networ
         mo.after_fine_smoother = control.after_setup;
         MultigridSolver s(system, network, mo);
         SolveControl c = control;
-        if (automatic) c.max_iterations = std::min(c.max_iterations, kAutoMultigridIterations);
+        if (automatic) c.max_iterations = std::min(c.max_iterations, auto_multigrid_iterations(c));
         rep = s.solve(x, c);
       } catch (const InvalidInput& e) {
         // The hierarchy could not be built: an error when asked for by name, otherwise

@@ -14,6 +14,8 @@ const char* smoother_name(MultigridSmoother s) {
 const char* cycle_name(MultigridCycle c) {
   return c == MultigridCycle::V ? "v" : c == MultigridCycle::W ? "w" : "k";
 }
+
+const char* krylov_name(MultigridKrylov k) { return k == MultigridKrylov::Gcr ? "gcr" : "bicgstab"; }
 const char* energy_name(ShroudEnergy e) {
   return e == ShroudEnergy::Membrane ? "membrane" : "umbrella";
 }
@@ -53,7 +55,7 @@ py::dict param_defaults() {
   d["multigrid_smoother"] = smoother_name(p.multigrid_smoother);
   d["multigrid_cycle"] = cycle_name(p.multigrid_cycle);
   d["multigrid_fine_pre_sweeps"] = p.multigrid_fine_pre_sweeps;
-  d["multigrid_krylov"] = p.multigrid_krylov == MultigridKrylov::Gcr ? "gcr" : "bicgstab";
+  d["multigrid_krylov"] = krylov_name(p.multigrid_krylov);
   const McOptions mc;
   d["edge_clamp"] = mc.edge_clamp;
   d["brick"] = mc.brick;
@@ -159,8 +161,7 @@ ParamOptions param_options(const py::dict& d) {
   else
     throw InvalidInput("multigrid_cycle must be 'v', 'w' or 'k', got '" + cycle + "'");
   take(d, "multigrid_fine_pre_sweeps", p.multigrid_fine_pre_sweeps);
-  const std::string krylov = text(
-      d, "multigrid_krylov", p.multigrid_krylov == MultigridKrylov::Gcr ? "gcr" : "bicgstab");
+  const std::string krylov = text(d, "multigrid_krylov", krylov_name(p.multigrid_krylov));
   if (krylov == "gcr")
     p.multigrid_krylov = MultigridKrylov::Gcr;
   else if (krylov == "bicgstab")

@@ -206,7 +206,8 @@ struct MultigridOptions {
   /// BiCGSTAB (the W-cycle's second cycle on a level then starts from the first one's
   /// result with its residual), `sweeps` otherwise; else 0..16. Without them the W-cycle's
   /// coarse visits cost about half (one Gauss-Seidel sweep and no residual after it) for
-  /// a cycle or two more (docs/design.md, "Coarse visits without pre-smoothing"). V-cycles
+  /// a cycle or two more (docs/design.md, "Why BiCGSTAB around the cycle, and the coarse
+  /// visits without pre-smoothing"). V-cycles
   /// need them (Gauss-Seidel V: 54 cycles instead of 22 at 1.1e5 unknowns), and GCR stalls
   /// without them on ill-conditioned systems (Example 1 at 160, alpha 2: thousands of
   /// iterations, against 16 BiCGSTAB iterations).
