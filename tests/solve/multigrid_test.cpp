@@ -152,6 +152,12 @@ TEST(Multigrid, FinestLevelSweepCountsReachTheTolerance) {
   EXPECT_THROW(MultigridSolver(b.sys, b.net, bad), InvalidInput);
   bad.fine_post_sweeps = 17;
   EXPECT_THROW(MultigridSolver(b.sys, b.net, bad), InvalidInput);
+  // The coarse levels' pre-smoothing count: -1 (the cycle's rule) or 0..16.
+  for (const int c : {-2, 17}) {
+    MultigridOptions coarse;
+    coarse.coarse_pre_sweeps = c;
+    EXPECT_THROW(MultigridSolver(b.sys, b.net, coarse), InvalidInput) << c;
+  }
 }
 
 TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
