@@ -442,7 +442,17 @@ void run_write(benchmark::State& st, const std::string& format, int threads) {
   o.tags = c.r.surface.tags;
   o.binary = format == "ply_binary";
   tbb::task_arena arena(threads);
+  // The process's user and system CPU seconds of the write (the copy into the page cache
+  // is system time); with two threads they include TBB's workers spinning after.
+  const auto process_cpu = [] {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return std::pair{static_cast<double>(u.ru_utime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec),
+                     static_cast<double>(u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_stime.tv_usec)};
+  };
+  double cpu_user = 0, cpu_sys = 0;
   for (auto _ : st) {
+    const auto c0 = process_cpu();
     const auto t0 = std::chrono::steady_clock::now();
     arena.execute([&] {
       if (format == "obj")
@@ -451,7 +461,12 @@ void run_write(benchmark::State& st, const std::string& format, int threads) {
         write_ply(c.r.surface.mesh, path, o);
     });
     st.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const auto c1 = process_cpu();
+    cpu_user += c1.first - c0.first;
+    cpu_sys += c1.second - c0.second;
   }
+  st.counters["cpu_user_s"] = benchmark::Counter(cpu_user, benchmark::Counter::kAvgIterations);
+  st.counters["cpu_sys_s"] = benchmark::Counter(cpu_sys, benchmark::Counter::kAvgIterations);
   const double bytes = static_cast<double>(std::filesystem::file_size(path));
   std::filesystem::remove(path);
   st.counters["MB"] = bytes / 1e6;

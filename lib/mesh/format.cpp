@@ -11,6 +11,9 @@
 #include <filesystem>
 #include <system_error>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "isoparam/error.hpp"
 
 namespace isoparam::detail {
@@ -83,6 +86,36 @@ void MeshOutputFile::finish() {
   progress_.done("write");  // before the rename: a cancel here still leaves no output
   file_ = nullptr;
   out_->commit();  // throws IoError; out_ then removes the temporary
+}
+
+IndexText::IndexText(std::size_t n, std::uint32_t base, std::uint32_t limit) : base_(base) {
+  limit = std::min(limit, kLimit);
+  size_ = limit > base ? static_cast<std::uint32_t>(std::min<std::size_t>(n, limit - base)) : 0;
+  if (size_ == 0) return;
+  block_ = LargeBlock(std::size_t{9} * size_);
+  auto* const words = reinterpret_cast<std::uint64_t*>(block_.get());
+  auto* const len = reinterpret_cast<std::uint8_t*>(block_.get() + std::size_t{8} * size_);
+  tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, size_, 1u << 15),
+                    [&](const tbb::blocked_range<std::uint32_t>& r) {
+                      // Two indices from one ascii16.
+                      std::uint32_t v = r.begin();
+                      for (; v + 1 < r.end(); v += 2) {
+                        const std::uint32_t a = v + base_, b = a + 1;
+                        const Words w = ascii16(a, b);
+                        const DigitWord da = strip_zeros(w.hi, a), db = strip_zeros(w.lo, b);
+                        words[v] = da.word;
+                        words[v + 1] = db.word;
+                        len[v] = static_cast<std::uint8_t>(da.len);
+                        len[v + 1] = static_cast<std::uint8_t>(db.len);
+                      }
+                      if (v < r.end()) {
+                        const DigitWord d = digit_word(v + base_);
+                        words[v] = d.word;
+                        len[v] = static_cast<std::uint8_t>(d.len);
+                      }
+                    });
+  words_ = words;
+  len_ = len;
 }
 
 MeshInputFile::MeshInputFile(const std::string& path) {

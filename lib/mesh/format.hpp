@@ -17,9 +17,37 @@
 #include <vector>
 
 #include "isoparam/atomic_file.hpp"
+#include "isoparam/detail/large_alloc.hpp"
 #include "isoparam/mesh_io.hpp"
+#include "number_text.hpp"
 
 namespace isoparam::detail {
+
+/// A block of large_allocate (huge pages from 2 MiB on): scratch that the writers fill
+/// whole, so its first touch is a few huge-page faults, not one fault per 4 KiB (6-7 us each
+/// on the project's VM: a fresh 9 MB table cost 15 ms).
+class LargeBlock {
+ public:
+  LargeBlock() = default;
+  explicit LargeBlock(std::size_t bytes)
+      : p_(bytes ? static_cast<char*>(large_allocate(bytes)) : nullptr), bytes_(bytes) {}
+  ~LargeBlock() {
+    if (p_) large_free(p_, bytes_);
+  }
+  LargeBlock(LargeBlock&& o) noexcept
+      : p_(std::exchange(o.p_, nullptr)), bytes_(std::exchange(o.bytes_, 0)) {}
+  LargeBlock& operator=(LargeBlock&& o) noexcept {
+    std::swap(p_, o.p_);
+    std::swap(bytes_, o.bytes_);
+    return *this;
+  }
+  char* get() const noexcept { return p_; }
+  std::size_t size() const noexcept { return bytes_; }
+
+ private:
+  char* p_ = nullptr;
+  std::size_t bytes_ = 0;
+};
 
 /// Writes through a buffer of `capacity` bytes. Any failure throws IoError naming the path
 /// and removes the file; so does destruction before finish() (e.g. during unwinding).
@@ -94,6 +122,7 @@ class MeshOutputFile {
   std::size_t used_ = 0;
   Progress progress_;
   std::uint64_t written_ = 0, expected_ = 0;
+  LargeBlock pieces_;  // write_items' buffers, kept for the next call
 };
 
 template <class F>
@@ -109,7 +138,9 @@ void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format
   // buffer c % tokens: piece c + tokens starts only after piece c was written.
   const std::size_t tokens =
       2 * static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()) + 2;
-  std::vector<std::unique_ptr<char[]>> bufs(tokens);
+  const std::size_t piece_bytes = kChunk * max_item;
+  if (pieces_.size() < tokens * piece_bytes) pieces_ = LargeBlock(tokens * piece_bytes);
+  char* const bufs = pieces_.get();
   struct Piece {
     std::size_t chunk;
     char* end;
@@ -127,9 +158,7 @@ void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format
                                           }) &
           tbb::make_filter<std::size_t, Piece>(tbb::filter_mode::parallel,
                                                [&](std::size_t c) {
-                                                 auto& b = bufs[c % tokens];
-                                                 if (!b) b.reset(new char[kChunk * max_item]);
-                                                 char* p = b.get();
+                                                 char* p = bufs + c % tokens * piece_bytes;
                                                  const std::size_t i1 =
                                                      std::min(n, (c + 1) * kChunk);
                                                  for (std::size_t i = c * kChunk; i < i1; ++i)
@@ -137,10 +166,44 @@ void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format
                                                  return Piece{c, p};
                                                }) &
           tbb::make_filter<Piece, void>(tbb::filter_mode::serial_in_order, [&](const Piece& pc) {
-            const char* b = bufs[pc.chunk % tokens].get();
+            const char* b = bufs + pc.chunk % tokens * piece_bytes;
             write_direct(b, static_cast<std::size_t>(pc.end - b));
           }));
 }
+
+/// The text of the face lines' vertex references, converted once per vertex instead of at
+/// each of its ~6 corners: put(p, v) writes base + v as put_uint does (at most kPutIntBytes
+/// bytes from p). Indices from `limit` (<= 10^8) on take put_uint itself. Filled in
+/// parallel (two indices per ascii16), 9 bytes a vertex. Copy the view() into a local
+/// before a loop of put: stores through char* may alias the members, which the compiler
+/// would then reload at each one. Measured on the 10^6 relief's disk, one thread's CPU,
+/// best of 8, three alternations (load 3.5-4.5): ASCII PLY 142-156 -> 126-135 ms; the OBJ
+/// 131-139 either way (its f lines' instructions 367 -> 213 M by callgrind, table
+/// included, but no faster: they were not bound by the conversions).
+class IndexText {
+ public:
+  static constexpr std::uint32_t kLimit = 100000000u;  // 8 digits: one word
+  IndexText(std::size_t n, std::uint32_t base, std::uint32_t limit = kLimit);
+  struct View {
+    const std::uint64_t* words;  // digits in the low bytes (store_word's order)
+    const std::uint8_t* len;
+    std::uint32_t size, base;
+    char* put(char* p, std::uint32_t v) const noexcept {
+      if (v < size) [[likely]] {
+        store_word(p, words[v]);
+        return p + len[v];
+      }
+      return put_uint(p, v + base);
+    }
+  };
+  View view() const noexcept { return {words_, len_, size_, base_}; }
+
+ private:
+  std::uint32_t base_, size_;
+  LargeBlock block_;  // the words, then the lengths
+  const std::uint64_t* words_ = nullptr;
+  const std::uint8_t* len_ = nullptr;
+};
 
 /// A whole file's bytes, memory-mapped (read with stdio where it cannot be mapped);
 /// throws IoError naming the path if it cannot be read.

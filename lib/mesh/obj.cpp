@@ -2,6 +2,7 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "isoparam/error.hpp"
 #include "isoparam/mesh_io.hpp"
@@ -44,41 +45,30 @@ void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
     *s++ = '\n';
     return s;
   });
-  // "f a b c" or "f a/a b/b c/c": an index below 10^8 is one word of digits (two of
-  // them from one ascii16), stored once or twice.
+  // "f a b c" or "f a/a b/b c/c", each index's text converted once (IndexText).
   const bool with_uv = !opt.uv.empty();
-  out.write_items(mesh.num_triangles(), 8 + 6 * detail::kPutIntBytes, [&](std::size_t f, char* s) {
-    const Triangle& tri = mesh.triangles[f];
-    const std::uint32_t idx[3] = {tri[0] + 1, tri[1] + 1, tri[2] + 1};  // < 2^32 - 1
-    *s++ = 'f';
-    if (idx[0] < 100000000u && idx[1] < 100000000u && idx[2] < 100000000u) {
-      const detail::Words ab = detail::ascii16(idx[0], idx[1]);
-      const detail::DigitWord d[3] = {detail::strip_zeros(ab.hi, idx[0]),
-                                      detail::strip_zeros(ab.lo, idx[1]),
-                                      detail::digit_word(idx[2])};
+  const detail::IndexText index(mesh.num_vertices(), 1);
+  const auto write_faces = [&](auto uv_form) {
+    out.write_items(mesh.num_triangles(), 8 + 6 * detail::kPutIntBytes, [&](std::size_t f, char* s) {
+      const detail::IndexText::View text = index.view();
+      const Triangle tri = mesh.triangles[f];
+      *s++ = 'f';
       for (int c = 0; c < 3; ++c) {
         *s = ' ';
-        detail::store_word(s + 1, d[c].word);
-        s += d[c].len + 1;
-        if (with_uv) {
+        s = text.put(s + 1, tri[c]);
+        if constexpr (decltype(uv_form)::value) {
           *s = '/';
-          detail::store_word(s + 1, d[c].word);
-          s += d[c].len + 1;
+          s = text.put(s + 1, tri[c]);
         }
       }
-    } else {
-      for (int c = 0; c < 3; ++c) {
-        *s++ = ' ';
-        s = detail::put_uint(s, idx[c]);
-        if (with_uv) {
-          *s++ = '/';
-          s = detail::put_uint(s, idx[c]);
-        }
-      }
-    }
-    *s++ = '\n';
-    return s;
-  });
+      *s++ = '\n';
+      return s;
+    });
+  };
+  if (with_uv)
+    write_faces(std::true_type{});
+  else
+    write_faces(std::false_type{});
   out.finish();
 }
 

@@ -112,25 +112,15 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
       *s++ = '\n';
       return s;
     });
+    const detail::IndexText index(nv, 0);  // each index's text converted once
     out.write_items(mesh.num_triangles(), 4 + 3 * kPutIntBytes, [&](std::size_t f, char* s) {
-      const Triangle& tri = mesh.triangles[f];
+      const detail::IndexText::View text = index.view();
+      const Triangle tri = mesh.triangles[f];
       *s++ = '3';
-      if (tri[0] < 100000000u && tri[1] < 100000000u) {  // two indices from one ascii16
-        const detail::Words ab = detail::ascii16(tri[0], tri[1]);
-        for (const detail::DigitWord d :
-             {detail::strip_zeros(ab.hi, tri[0]), detail::strip_zeros(ab.lo, tri[1])}) {
-          *s = ' ';
-          detail::store_word(s + 1, d.word);
-          s += d.len + 1;
-        }
-      } else {
-        for (int c = 0; c < 2; ++c) {
-          *s++ = ' ';
-          s = detail::put_uint(s, tri[c]);
-        }
+      for (int c = 0; c < 3; ++c) {
+        *s = ' ';
+        s = text.put(s + 1, tri[c]);
       }
-      *s++ = ' ';
-      s = detail::put_uint(s, tri[2]);
       *s++ = '\n';
       return s;
     });

@@ -2,6 +2,10 @@
 // byte for byte, on millions of doubles and integers.
 #include "mesh/number_text.hpp"
 
+#include <tbb/task_arena.h>
+
+#include "mesh/format.hpp"
+
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -184,6 +188,40 @@ TEST(NumberText, IntegersAsToChars) {
                                std::int64_t{std::numeric_limits<std::int32_t>::min()},
                                std::int64_t{std::numeric_limits<std::int32_t>::max()}, std::int64_t{-1}})
     if (!check(x)) return;
+}
+
+// The face lines' table of index text (format.hpp): every entry as std::to_chars writes
+// base + v, from the table and, from `limit` on, from put_uint; the same at 1 and 2 threads
+// (it is filled in parallel) and nothing written past kPutIntBytes.
+TEST(NumberText, IndexTextAsToChars) {
+  struct Case {
+    std::size_t n;
+    std::uint32_t base, limit;
+  };
+  for (const Case c : {Case{300'000, 0, detail::IndexText::kLimit}, Case{300'000, 1, detail::IndexText::kLimit},
+                       Case{300'000, 1, 1000}, Case{20'000, 99'990'000, detail::IndexText::kLimit},
+                       Case{5, 7, 3}, Case{0, 1, detail::IndexText::kLimit}})
+    for (const int threads : {1, 2}) {
+      tbb::task_arena arena(threads);
+      arena.execute([&] {
+        const detail::IndexText table(c.n, c.base, c.limit);
+        const detail::IndexText::View text = table.view();
+        char got[kPutIntBytes + 16];
+        for (std::size_t v = 0; v < c.n; ++v) {
+          char want[32];
+          const char* want_end =
+              std::to_chars(want, want + sizeof want, std::uint64_t{c.base} + v).ptr;
+          std::memset(got, 0x7f, sizeof got);
+          const char* got_end = text.put(got, static_cast<std::uint32_t>(v));
+          const std::string_view w(want, static_cast<std::size_t>(want_end - want));
+          const std::string_view g(got, static_cast<std::size_t>(got_end - got));
+          ASSERT_EQ(g, w) << "index " << v << " of base " << c.base << ", limit " << c.limit
+                          << ", " << threads << " threads";
+          for (std::size_t i = kPutIntBytes; i < sizeof got; ++i)
+            ASSERT_EQ(got[i], 0x7f) << "wrote byte " << i << " for index " << v;
+        }
+      });
+    }
 }
 
 }  // namespace
