@@ -13,6 +13,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "isoparam/error.hpp"
 
@@ -22,6 +23,19 @@ namespace {
 
 std::string errno_text(int e) {
   return e != 0 ? std::error_code(e, std::generic_category()).message() : "unknown error";
+}
+
+// The smallest i < n with bad(i), or n: blocks in parallel, each stopping at its first.
+template <class F>
+std::size_t first_where(std::size_t n, const F& bad) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, n, std::size_t{1} << 16), n,
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {
+        for (std::size_t i = r.begin(); i < r.end() && i < first; ++i)
+          if (bad(i)) return i;
+        return first;
+      },
+      [](std::size_t a, std::size_t b) { return std::min(a, b); });
 }
 
 }  // namespace
@@ -180,23 +194,30 @@ void validate_for_write(const TriMesh& mesh, const MeshWriteOptions& opt, const 
   if (!opt.uv.empty() && opt.uv.size() != nv)
     throw InvalidInput(path + ": " + std::to_string(opt.uv.size()) + " uv pairs for " +
                        std::to_string(nv) + " vertices; pass one per vertex or none");
-  for (std::size_t v = 0; v < nv; ++v) {
+  // The first offending vertex and triangle, found in parallel (a serial pass was ~2.5 ms
+  // of a 10^6-vertex disk's write on one thread, before any writing started).
+  const std::size_t bad_position = first_where(nv, [&](std::size_t v) {
     const Vec3& p = mesh.positions[v];
-    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
-      throw InvalidInput(path + ": vertex " + std::to_string(v) +
-                         " has a non-finite position; nothing was written");
-  }
-  for (std::size_t v = 0; v < opt.uv.size(); ++v)
-    if (!std::isfinite(opt.uv[v][0]) || !std::isfinite(opt.uv[v][1]))
-      throw InvalidInput(path + ": vertex " + std::to_string(v) +
-                         " has a non-finite uv; nothing was written");
-  for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+    return !std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]);
+  });
+  if (bad_position < nv)
+    throw InvalidInput(path + ": vertex " + std::to_string(bad_position) +
+                       " has a non-finite position; nothing was written");
+  const std::size_t bad_uv = first_where(opt.uv.size(), [&](std::size_t v) {
+    return !std::isfinite(opt.uv[v][0]) || !std::isfinite(opt.uv[v][1]);
+  });
+  if (bad_uv < opt.uv.size())
+    throw InvalidInput(path + ": vertex " + std::to_string(bad_uv) +
+                       " has a non-finite uv; nothing was written");
+  const std::size_t nt = mesh.num_triangles();
+  const std::size_t bad_triangle = first_where(nt, [&](std::size_t t) {
     const Triangle& tri = mesh.triangles[t];
-    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv)
-      throw InvalidInput(path + ": triangle " + std::to_string(t) +
-                         " refers to a vertex >= the vertex count " + std::to_string(nv) +
-                         "; nothing was written");
-  }
+    return tri[0] >= nv || tri[1] >= nv || tri[2] >= nv;
+  });
+  if (bad_triangle < nt)
+    throw InvalidInput(path + ": triangle " + std::to_string(bad_triangle) +
+                       " refers to a vertex >= the vertex count " + std::to_string(nv) +
+                       "; nothing was written");
 }
 
 }  // namespace isoparam::detail

@@ -72,34 +72,36 @@ int count_digits(std::uint64_t x) {
                           static_cast<std::uint32_t>(sig - head * 100000000u));
   const char d0 = static_cast<char>('0' + top);
   const std::uint64_t w1 = w.hi, w2 = w.lo;
-  // std::to_chars's choice: fixed if it is not longer than scientific.
+  // std::to_chars's choice: fixed if it is not longer than scientific (d[.ddd]e+XX, n +
+  // (n > 1) + 4 characters for |k| < 100). The two layouts of a mesh's coordinates first,
+  // without the lengths: ddd.ddd (fixed is n + 1) and 0.000ddd (n + 1 - k: fixed while
+  // k >= -3 - (n > 1)).
+  if (k >= 0 && k < n - 1) {  // ddd.ddd
+    if (k < 8) [[likely]] {
+      s[0] = d0;
+      store_word(s + 1, w1);
+      store_word(s + k + 2, w1 >> (8 * k));  // d(k+1).. one byte on
+      store_word(s + 10, w2);
+      s[k + 1] = '.';
+      return s + n + 1;
+    }
+    char digits[24];
+    digits[0] = d0;
+    store_word(digits + 1, w1);
+    store_word(digits + 9, w2);
+    return put_long_fixed(s, digits, n, k);
+  }
+  if (k < 0 && k >= -3 - (n > 1)) {  // 0.000ddd
+    store_word(s, 0x3030303030302e30ull);  // "0.000000"
+    char* d = s + 1 - k;
+    d[0] = d0;
+    store_word(d + 1, w1);
+    store_word(d + 9, w2);
+    return s + n + 1 - k;
+  }
   const int ak = k < 0 ? -k : k;
-  const int sci_len = n + (n > 1) + (ak >= 100 ? 5 : 4);  // d[.ddd]e+XX
-  const int fix_len = k >= n - 1 ? k + 1 : k >= 0 ? n + 1 : n + 1 - k;
-  if (fix_len <= sci_len) {
-    if (k >= 0 && k < n - 1) {  // ddd.ddd
-      if (k < 8) {
-        s[0] = d0;
-        store_word(s + 1, w1);
-        store_word(s + k + 2, w1 >> (8 * k));  // d(k+1).. one byte on
-        store_word(s + 10, w2);
-        s[k + 1] = '.';
-        return s + n + 1;
-      }
-      char digits[24];
-      digits[0] = d0;
-      store_word(digits + 1, w1);
-      store_word(digits + 9, w2);
-      return put_long_fixed(s, digits, n, k);
-    }
-    if (k < 0) {  // 0.000ddd: at most 4 zeros after the point (else scientific is shorter)
-      store_word(s, 0x3030303030302e30ull);  // "0.000000"
-      char* d = s + 1 - k;
-      d[0] = d0;
-      store_word(d + 1, w1);
-      store_word(d + 9, w2);
-      return s + n + 1 - k;
-    }
+  const int sci_len = n + (n > 1) + (ak >= 100 ? 5 : 4);
+  if (k >= n - 1 && k + 1 <= sci_len) {
     // A whole number of k + 1 <= 22 digits. libstdc++ prints its exact value ("as if by
     // printf"): the shortest digits then zeros where they fit in the mantissa (its test,
     // copied), else its own exact formatting (|x| >= 2^50 or so, rare here).

@@ -92,12 +92,19 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
         const VertexTag& t = opt.tags[v];
         const auto i = static_cast<std::uint32_t>(t.i()), j = static_cast<std::uint32_t>(t.j()),
                    k = static_cast<std::uint32_t>(t.k());
-        const detail::Words ij = detail::ascii16(i, j);
-        for (const detail::DigitWord d :
-             {detail::strip_zeros(ij.hi, i), detail::strip_zeros(ij.lo, j), detail::digit_word(k)}) {
-          *s = ' ';
-          detail::store_word(s + 1, d.word);
-          s += d.len + 1;
+        if (i < 10000 && j < 10000 && k < 10000) {  // lattices up to 10^4 a side: one load each
+          for (const std::uint32_t n : {i, j, k}) {
+            *s = ' ';
+            s = detail::put_small_uint(s + 1, n);
+          }
+        } else {
+          const detail::Words ij = detail::ascii16(i, j);
+          for (const detail::DigitWord d :
+               {detail::strip_zeros(ij.hi, i), detail::strip_zeros(ij.lo, j), detail::digit_word(k)}) {
+            *s = ' ';
+            detail::store_word(s + 1, d.word);
+            s += d.len + 1;
+          }
         }
         s[0] = ' ';
         s[1] = static_cast<char>('0' + static_cast<int>(t.kind()));
