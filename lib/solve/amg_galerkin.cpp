@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -20,11 +21,10 @@ namespace {
 
 static_assert(kRowBlock == 4096, "BlockRows indexes a row's block by a shift");
 constexpr int kRowBlockShift = 12;
-// A thread's arena takes chunks of kChunk entries (4 MiB of columns, 8 of values: whole
-// huge pages), more where one block needs more. Chunks that started at 32k entries and
-// doubled put their small ones in malloc's heap, which kept them: flatten's peak on the 1e6
-// relief (2 threads, later in the call) rose by 10 B per vertex; with one size it is today's.
-constexpr std::int64_t kChunk = std::int64_t{1} << 20;
+// A product's first chunk (SharedChunks): whole huge pages. (Per-thread chunks that started
+// at 32k entries and doubled put their small ones in malloc's heap, which kept them:
+// flatten's peak on the 1e6 relief, 2 threads, later in the call, rose by 10 B per vertex.)
+constexpr std::int64_t kChunkWords = std::int64_t{3} << 19;  // 12 MiB, then each twice the last
 
 // Rows of a CSR matrix, for a product's right factor.
 struct CsrRows {
@@ -43,16 +43,30 @@ struct CsrRows {
 // the block (row i of block b starts at start[i + b], ends at start[i + b + 1]). No counting
 // pass sizes it: A P is read in this form by R (A P), and R A P is copied once into its CSR.
 struct BlockRows {
+  // One of the product's chunks of 8-byte words (huge pages: large_alloc.hpp), shared by
+  // its threads: each block's columns (padded to a whole word), then its values.
   struct Chunk {
-    std::vector<int, LargeAllocator<int, true>> col;  // resize() writes nothing
-    std::vector<double, LargeAllocator<double, true>> val;
-    explicit Chunk(std::int64_t cap) : col(static_cast<std::size_t>(cap)), val(static_cast<std::size_t>(cap)) {}
+    double* w = nullptr;
+    std::int64_t cap = 0;  // words
+    explicit Chunk(std::int64_t words) : cap(words) {
+      w = static_cast<double*>(large_allocate(static_cast<std::size_t>(cap) * sizeof(double)));
+    }
+    Chunk(Chunk&& o) noexcept : w(std::exchange(o.w, nullptr)), cap(o.cap) {}
+    Chunk& operator=(Chunk&&) = delete;
+    Chunk(const Chunk&) = delete;
+    Chunk& operator=(const Chunk&) = delete;
+    ~Chunk() { large_free(w, static_cast<std::size_t>(cap) * sizeof(double)); }
   };
   std::int64_t rows = 0;
   LargeVector<int> start;  // rows + blocks entries
   std::vector<const int*> bcol;
   std::vector<const double*> bval;
   std::vector<Chunk> chunks;
+  std::int64_t nonzeros() const {
+    std::int64_t s = 0;
+    for (std::int64_t b = 0; b * kRowBlock < rows; ++b) s += block_nnz(b);
+    return s;
+  }
   std::int64_t block_nnz(std::int64_t b) const {
     const std::int64_t end = std::min(rows, (b + 1) * kRowBlock);
     return start[static_cast<std::size_t>(end + b)];
@@ -64,41 +78,73 @@ struct BlockRows {
   }
   const int* cols(std::int64_t k) const { return bcol[static_cast<std::size_t>(k >> kRowBlockShift)] + base(k); }
   const double* vals(std::int64_t k) const { return bval[static_cast<std::size_t>(k >> kRowBlockShift)] + base(k); }
+  // Its rows for a product's right factor (a view a kernel copies into its locals).
+  struct View {
+    const int* start;
+    const int* const* bcol;
+    const double* const* bval;
+    std::int64_t at(std::int64_t k) const { return k + (k >> kRowBlockShift); }
+    std::int64_t size(std::int64_t k) const { return start[at(k) + 1] - start[at(k)]; }
+    const int* cols(std::int64_t k) const { return bcol[k >> kRowBlockShift] + start[at(k)]; }
+    const double* vals(std::int64_t k) const { return bval[k >> kRowBlockShift] + start[at(k)]; }
+  };
+  View view() const { return {start.data(), bcol.data(), bval.data()}; }
 };
+inline CsrRows rows_view(const CsrRows& b) { return b; }
+inline BlockRows::View rows_view(const BlockRows& b) { return b.view(); }
 
 // A thread's dense accumulator of the products' width (allocated once per Galerkin
-// product, reset row by row: a row's result does not depend on which thread computes it).
+// product, reset row by row: a row's result does not depend on which thread computes it),
+// and its block's rows before they go to the product's chunks.
 struct Scratch {
-  std::vector<double> acc;
+  LargeVector<double> acc;
   std::vector<char> used;
-  std::vector<int> touched;
+  LargeVector<int> touched;
+  std::vector<int> col;
+  std::vector<double> val;
 };
-// A thread's arena: its chunks and the room left in the last.
-struct Arena {
-  std::vector<BlockRows::Chunk> chunks;
-  std::int64_t used = 0, cap = 0;  // the current block's start in the last chunk; its size
+// The products' chunks, shared by their threads: a finished block takes the next words of
+// the last chunk (a lock per block of 4096 rows), or a new chunk twice the last's size;
+// R (A P) goes on in A P's last chunk. With a chunk per thread (before), each thread's
+// last left the last huge page of its columns and of its values in part written, resident
+// whole: up to 2 MiB per array, thread and product; now one for both products. The
+// block's copy from the thread's buffer (in cache) is the price.
+struct SharedChunks {
+  std::vector<BlockRows::Chunk>* chunks = nullptr;  // the product's, the last one filling
+  std::mutex lock;
+  std::int64_t used = 0, cap = 0, next = kChunkWords;
+  double* take(std::int64_t words) {
+    std::lock_guard<std::mutex> hold(lock);
+    if (cap - used < words) {
+      const std::int64_t size = std::max(next, words);
+      chunks->emplace_back(size);
+      next = 2 * size;
+      used = 0;
+      cap = size;
+    }
+    double* at = chunks->back().w + used;
+    used += words;
+    return at;
+  }
 };
 
 // C = A * B (A's values through av: a scaled view's are formed here; B's rows through b),
 // parallel over row blocks, in one pass. Each row accumulates in the fixed order of A's row
-// and B's rows in a dense per-thread array, and its columns are sorted, so the result is
-// the same for any number of threads. A block's rows go to its thread's arena; where its
-// chunk has no room for the next row, the block so far moves to a new chunk (so a chunk
-// is used to within a row, each of its huge pages written whole). The caller's hook runs
+// and B's rows in a dense per-thread array, and its columns are sorted (`sorted`) or in
+// the order first met, so the result is the same for any number of threads. A block's rows
+// go to its thread's buffer, then to the product's shared chunks. The caller's hook runs
 // before each block.
 template <class AV, class B>
-BlockRows product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64_t m,
-                  tbb::enumerable_thread_specific<Scratch>& scratch, const WorkHook& on_work, bool trim) {
+void product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64_t m,
+             tbb::enumerable_thread_specific<Scratch>& scratch, SharedChunks& shared, BlockRows& c,
+             const WorkHook& on_work, bool sorted) {
   const std::int64_t n = a.rows();
   const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
-  const int* ap = a.outerIndexPtr();
-  const int* ac = a.innerIndexPtr();
-  BlockRows c;
   c.rows = n;
   c.start.resize(static_cast<std::size_t>(n + nblocks));
   c.bcol.resize(static_cast<std::size_t>(nblocks));
   c.bval.resize(static_cast<std::size_t>(nblocks));
-  tbb::enumerable_thread_specific<Arena> arenas;
+  shared.chunks = &c.chunks;
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     Scratch& sc = scratch.local();
     if (sc.acc.empty()) {
@@ -109,27 +155,29 @@ BlockRows product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64
     double* acc = sc.acc.data();
     char* used = sc.used.data();
     int* touched = sc.touched.data();
-    Arena& arena = arenas.local();
+    // Locals, not the captures: the char stores to `used` may alias anything reached
+    // through a reference, which the compiler then reloads at every product.
+    const int* ap = a.outerIndexPtr();
+    const int* ac = a.innerIndexPtr();
+    const AV val = av;
+    const auto rows = rows_view(b);
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       work(on_work);
       const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
-      int* out_c = nullptr;
-      double* out_v = nullptr;
-      if (!arena.chunks.empty()) {
-        out_c = arena.chunks.back().col.data() + arena.used;
-        out_v = arena.chunks.back().val.data() + arena.used;
-      }
+      int* out_c = sc.col.data();
+      double* out_v = sc.val.data();
+      std::int64_t room = static_cast<std::int64_t>(sc.col.size());
       int* start = c.start.data() + lo + blk;
       int o = 0;  // the block's entries so far
       for (std::int64_t i = lo; i < hi; ++i) {
         start[i - lo] = o;
         int nt = 0;
         for (int q = ap[i]; q < ap[i + 1]; ++q) {
-          const double w = av(i, q);
+          const double w = val(i, q);
           const int k = ac[q];
-          const int* bc = b.cols(k);
-          const double* bv = b.vals(k);
-          const std::int64_t len = b.size(k);
+          const int* bc = rows.cols(k);
+          const double* bv = rows.vals(k);
+          const std::int64_t len = rows.size(k);
           for (std::int64_t z = 0; z < len; ++z) {
             const int j = bc[z];
             touched[nt] = j;  // kept where j is new (branch-free: which is unpredictable)
@@ -139,28 +187,33 @@ BlockRows product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64
           }
         }
         if (o > std::numeric_limits<int>::max() - nt) throw std::runtime_error("multigrid: operator too large");
-        if (arena.cap - arena.used - o < nt) {
-          // The chunk is full: the block so far moves to a new one (the old one's unused
-          // tail is less than a row; its copy of the block's rows is the only waste).
-          const std::int64_t cap = std::max<std::int64_t>(kChunk, 2 * (std::int64_t{o} + nt));
-          BlockRows::Chunk& ch = arena.chunks.emplace_back(cap);
-          std::copy_n(out_c, o, ch.col.data());
-          std::copy_n(out_v, o, ch.val.data());
-          out_c = ch.col.data();
-          out_v = ch.val.data();
-          arena.used = 0;
-          arena.cap = cap;
+        if (room - o < nt) {  // the buffer grows (kept for the thread's next blocks)
+          room = std::max<std::int64_t>(std::int64_t{1} << 14, 2 * (std::int64_t{o} + nt));
+          sc.col.resize(static_cast<std::size_t>(room));
+          sc.val.resize(static_cast<std::size_t>(room));
+          out_c = sc.col.data();
+          out_v = sc.val.data();
         }
-        if (nt <= 32) {  // rows have a few dozen entries: insertion sort
-          for (int x = 1; x < nt; ++x) {
-            const int t = touched[x];
-            int y = x;
-            for (; y > 0 && touched[y - 1] > t; --y) touched[y] = touched[y - 1];
-            touched[y] = t;
+        if (sorted && nt <= 32) {
+          // Rows have a few dozen entries: each column goes to its rank among the row's
+          // (distinct) columns, counted without a branch (an insertion sort's compares
+          // mispredict).
+          for (int x = 0; x < nt; ++x) {
+            const int j = touched[x];
+            int rank = 0;
+            for (int y = 0; y < nt; ++y) rank += touched[y] < j ? 1 : 0;
+            out_c[o + rank] = j;
+            out_v[o + rank] = acc[j];
+            acc[j] = 0.0;
+            used[j] = 0;
           }
-        } else {
-          std::sort(touched, touched + nt);
+          o += nt;
+          continue;
         }
+        // Unsorted: columns in the order first met (A P: R (A P) sums each of its columns
+        // over A P's rows in R's row order, one term per row of A P, whatever the order
+        // inside it).
+        if (sorted) std::sort(touched, touched + nt);
         for (int x = 0; x < nt; ++x) {
           // Structural zeros are kept (callers rely on the pattern).
           const int j = touched[x];
@@ -172,40 +225,15 @@ BlockRows product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64
         }
       }
       start[hi - lo] = o;
-      c.bcol[static_cast<std::size_t>(blk)] = out_c;
-      c.bval[static_cast<std::size_t>(blk)] = out_v;
-      arena.used += o;
+      const std::int64_t col_words = (std::int64_t{o} + 1) / 2;
+      double* at = shared.take(col_words + o);
+      int* to_c = reinterpret_cast<int*>(at);
+      std::copy_n(out_c, o, to_c);
+      std::copy_n(out_v, o, at + col_words);
+      c.bcol[static_cast<std::size_t>(blk)] = to_c;
+      c.bval[static_cast<std::size_t>(blk)] = at + col_words;
     }
   });
-  for (Arena& arena : arenas) {
-    if (arena.chunks.empty() || !trim) {
-      for (BlockRows::Chunk& ch : arena.chunks) c.chunks.push_back(std::move(ch));
-      continue;
-    }
-    // The last chunk's rows into one of their size (trim: A P, which R (A P) reads while
-    // it makes the setup's peak): a chunk in part written holds its last huge page whole,
-    // up to 2 MiB per array and thread; the exact block's tail is on small pages
-    // (large_alloc.hpp). The setup's peak on the 1e6 relief at 2 threads: 398 -> 392 MiB.
-    BlockRows::Chunk& last = arena.chunks.back();
-    const int* from = last.col.data();
-    const std::int64_t used = arena.used;
-    BlockRows::Chunk exact(used);
-    for (std::int64_t blk = 0; blk < nblocks; ++blk) {  // its blocks, the hook before each
-      const auto x = static_cast<std::size_t>(blk);
-      if (c.bcol[x] >= from && c.bcol[x] < from + used) {
-        work(on_work);
-        const std::ptrdiff_t d = c.bcol[x] - from;
-        const std::int64_t nnz = c.block_nnz(blk);
-        std::copy_n(c.bcol[x], nnz, exact.col.data() + d);
-        std::copy_n(c.bval[x], nnz, exact.val.data() + d);
-        c.bcol[x] = exact.col.data() + d;
-        c.bval[x] = exact.val.data() + d;
-      }
-    }
-    last = std::move(exact);
-    for (BlockRows::Chunk& ch : arena.chunks) c.chunks.push_back(std::move(ch));
-  }
-  return c;
 }
 
 // The CSR of a product's rows (its one copy), rows in parallel.
@@ -245,16 +273,29 @@ SparseRowMatrix to_csr(const BlockRows& c, std::int64_t m, const WorkHook& on_wo
 // search of each entry's place in P): the same bits; Example 1 at 1.1e6, one thread
 // (multigrid_bench example1_760/multigrid_setup/1, the Galerkin phase), 0.50-0.58 ->
 // 0.22-0.31 s, two threads 0.26-0.30 -> 0.15-0.18 s (docs/benchmarks.md). The branch-free
-// `touched` store: 8 % of the products' CPU.
+// `touched` store: 8 % of the products' CPU. Then (2026-12-24, the same bits): A P's rows
+// left unsorted, R A P's columns placed by their rank instead of an insertion sort, the
+// kernel's pointers in locals (the char stores had the compiler reload them at every
+// product), the chunks shared: the Galerkin phase, one thread, 0.0225 -> 0.0189 s at
+// 1.1e5 (best of 20), 0.320 -> 0.278 s at 1.1e6 (best of 9, load 4-6), two threads
+// 0.326 -> 0.270 s; flatten's peak on the 1e5 relief 455-474 -> 440-444 B per vertex, the
+// 1e6 relief's 381-384 either way (old and new binaries alternated).
 template <class RV>
 SparseRowMatrix rap(const SparseRowMatrix& r, const RV& rv, const SparseRowMatrix& a,
                     const SparseRowMatrix& p, const WorkHook& on_work) {
   tbb::enumerable_thread_specific<Scratch> scratch;
+  SharedChunks shared;
   BlockRows c;
   {
-    const BlockRows ap = with_values(
-        a, [&](const auto& val) { return product(a, val, CsrRows(p), p.cols(), scratch, on_work, true); });
-    c = product(r, rv, ap, p.cols(), scratch, on_work, false);
+    BlockRows ap;
+    with_values(a, [&](const auto& val) {
+      product(a, val, CsrRows(p), p.cols(), scratch, shared, ap, on_work, false);
+    });
+    if (!ap.chunks.empty()) {  // (R (A P) fills it on; A P's rows there stay until c goes)
+      c.chunks.push_back(std::move(ap.chunks.back()));
+      ap.chunks.pop_back();
+    }
+    product(r, rv, ap, p.cols(), scratch, shared, c, on_work, true);
   }
   return to_csr(c, p.cols(), on_work);
 }
