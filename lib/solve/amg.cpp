@@ -25,8 +25,8 @@ struct Amg::Level {
   const SparseRowMatrix* op = nullptr;  // the operator: &own, or level 0's the caller's
   const SparseRowMatrix& a() const { return *op; }
   SparseRowMatrix p;  // prolongation to this level from the next (rows: this level)
-  // The restriction P^T: its pattern only once the Galerkin product has read its values,
-  // and where entry q's value sits in p's arrays (restrict_pairs reads it there): r_off[q],
+  // The restriction P^T: its pattern only, and for the Galerkin product where entry q's
+  // value sits in p's arrays: r_off[q],
   // its place in its row of p (p's rows hold at most a few dozen entries), or where a row
   // of p holds more than 255, r_at[q], its index in p's arrays. Finding each value in p's
   // row at every restriction instead (no positions) made the solve 30-45 % slower
@@ -36,6 +36,14 @@ struct Amg::Level {
   SparseRowMatrix r;
   Places r_off;
   LargeVector<int> r_at;
+  // Once the product has read them (r_off and r_at then freed): R's values in its own
+  // order, P's single-precision ones. The cycle's restriction is an SpMV with them, the same
+  // products in the same order as through the places (the same bits), without two dependent
+  // scattered reads per entry (P's row start at the entry's fine row, then the value there):
+  // the solve on example1_760 (one thread) 1.37-1.40 -> 1.27-1.31 s CPU, ch2better's
+  // 0.246-0.253 -> 0.228-0.237, for 3 B more per entry of P (bytes_per_unknown 214.8 ->
+  // 224.3 on example1_760; flatten's peak on the 1e6 relief 382.7 -> 392.3 B per vertex).
+  std::vector<float, LargeAllocator<float, true>> rval;
   // P's values in single precision once the Galerkin product has read them in double (p then
   // keeps its pattern only): the cycle's transfers are then a fixed linear map a rounding
   // away from the Galerkin one, which a preconditioner may be (4 B per entry of P less: 10 B
@@ -139,6 +147,10 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
         for (int q = pp[r0]; q < pp[r1]; ++q) out[q] = static_cast<float>(pv[q]);
       });
     }
+    lev.rval = restriction_values(r, p, lev.r_off.empty() ? nullptr : lev.r_off.data(),
+                                  lev.r_at.empty() ? nullptr : lev.r_at.data(), lev.pval.data());
+    Places().swap(lev.r_off);
+    LargeVector<int>().swap(lev.r_at);
     p.drop_values();
     lev.p = std::move(p);
     lev.r = std::move(r);
@@ -194,7 +206,7 @@ std::uint64_t Amg::bytes() const {
     const Level& lev = *levels_[l];
     if (l > 0) b += mat(lev.own);  // level 0's matrix is the caller's
     b += mat(lev.p) + mat(lev.r) + lev.r_at.size() * sizeof(int) + lev.r_off.size() +
-         lev.pval.size() * sizeof(float);
+         (lev.pval.size() + lev.rval.size()) * sizeof(float);
     b += (lev.res.size() + lev.bc.size() + lev.xc.size() + lev.k_c1.size() + lev.k_v1.size() +
           lev.k_c2.size() + lev.k_v2.size() + lev.k_r1.size()) *
          sizeof(double);
@@ -218,8 +230,9 @@ void Amg::apply(const double* b, double* x) const { cycle(0, b, x); }
 
 void Amg::restrict_level(std::size_t l, const double* x, double* y) const {
   const Level& lev = *levels_[l];
-  restrict_pairs(lev.r, lev.p, lev.r_off.empty() ? nullptr : lev.r_off.data(),
-                 lev.r_at.empty() ? nullptr : lev.r_at.data(), lev.pval.data(), x, y);
+  const FloatValues val{lev.rval.data()};
+  parallel_rows(lev.r.rows(),
+                [&](std::int64_t r0, std::int64_t r1) { spmv_rows(lev.r, val, x, y, r0, r1); });
 }
 
 namespace {

@@ -192,36 +192,21 @@ std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, 
 }
 
 // ---------------------------------------------------------------------------------------
-// The restriction that reads P's values at their places (amg_galerkin.cpp: restriction).
-namespace {
-template <class Pos>
-void restrict_at(const SparseRowMatrix& r, const Pos& pos, const float* pval, const double* x,
-                 double* y) {
-  const int* rptr = r.outerIndexPtr();
-  const int* rcol = r.innerIndexPtr();
+// R's values from P's at their places (amg_galerkin.cpp: restriction).
+std::vector<float, LargeAllocator<float, true>> restriction_values(const SparseRowMatrix& r,
+                                                                  const SparseRowMatrix& p,
+                                                                  const std::uint8_t* off,
+                                                                  const int* at,
+                                                                  const float* pval) {
+  std::vector<float, LargeAllocator<float, true>> v(static_cast<std::size_t>(r.nonZeros()));
+  const int* rp = r.outerIndexPtr();
+  const int* rc = r.innerIndexPtr();
+  const int* pp = p.outerIndexPtr();
+  float* out = v.data();
   parallel_rows(r.rows(), [&](std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t j = r0; j < r1; ++j) {
-      double su = 0.0, sv = 0.0;
-      for (int q = rptr[j]; q < rptr[j + 1]; ++q) {
-        const int i = rcol[q];
-        const double w = pval[pos(q, i)];
-        su += w * x[2 * i];
-        sv += w * x[2 * i + 1];
-      }
-      y[2 * j] = su;
-      y[2 * j + 1] = sv;
-    }
+    for (int q = rp[r0]; q < rp[r1]; ++q) out[q] = pval[off ? pp[rc[q]] + off[q] : at[q]];
   });
-}
-}  // namespace
-
-void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const std::uint8_t* off,
-                    const int* at, const float* val, const double* x, double* y) {
-  const int* pptr = p.outerIndexPtr();
-  if (off || !at)  // (neither: p has no entries)
-    restrict_at(r, [&](int q, int i) { return pptr[i] + off[q]; }, val, x, y);
-  else
-    restrict_at(r, [&](int q, int) { return at[q]; }, val, x, y);
+  return v;
 }
 
 }  // namespace amg_kernels

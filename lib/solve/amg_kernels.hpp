@@ -179,12 +179,16 @@ using Places = std::vector<std::uint8_t, LargeAllocator<std::uint8_t, true>>;
 void restriction(const SparseRowMatrix& p, SparseRowMatrix& r, Places& off, LargeVector<int>& at,
                  const WorkHook& on_work = {});
 
-/// y = P^T x over r's pattern (transpose(p): row j lists the rows i of P with an entry in
-/// column j, in increasing i), each P_ij read from val (P's values in single precision) at
-/// its place (restriction: off, or at where off is null): an SpMV with the stored
-/// transpose, in its rows' order, without its values. Rows in parallel.
-void restrict_pairs(const SparseRowMatrix& r, const SparseRowMatrix& p, const std::uint8_t* off,
-                    const int* at, const float* val, const double* x, double* y);
+/// R's values in its own order (r = transpose(p)'s pattern), each P_ij read from pval (P's
+/// values in single precision) at its place (restriction: off, or at where off is null):
+/// with them the cycle's restriction y = P^T x is an SpMV over r (amg.cpp), the same
+/// products in the same order as with the stored transpose's values rounded to float.
+/// Rows in parallel.
+std::vector<float, LargeAllocator<float, true>> restriction_values(const SparseRowMatrix& r,
+                                                                  const SparseRowMatrix& p,
+                                                                  const std::uint8_t* off,
+                                                                  const int* at,
+                                                                  const float* pval);
 
 /// The Galerkin operator R A P (deterministic for any thread count).
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,

@@ -139,12 +139,14 @@ TEST(Amg, TheRestrictionReadsPsValuesWhereTheySit) {
       EXPECT_EQ(c1.innerIndexPtr()[q], c2.innerIndexPtr()[q]);
       EXPECT_EQ(c1.valuePtr()[q], c2.valuePtr()[q]);
     }
-    // y = P^T x from P's single-precision values against R's rows with the same floats.
+    // y = P^T x with R's values made from P's single-precision ones at their places (the
+    // cycle's restriction) against R's rows with the same floats.
     std::vector<float> pval(static_cast<std::size_t>(p.nonZeros()));
     for (std::size_t q = 0; q < pval.size(); ++q) pval[q] = static_cast<float>(p.valuePtr()[q]);
     std::vector<double> x(2 * n), y(2 * m), ref(2 * m);
     for (double& v : x) v = val(rng);
-    amg_kernels::restrict_pairs(pattern, p, o, w, pval.data(), x.data(), y.data());
+    const auto rval = amg_kernels::restriction_values(pattern, p, o, w, pval.data());
+    amg_kernels::spmv_rows(pattern, amg_kernels::FloatValues{rval.data()}, x.data(), y.data(), 0, m);
     for (int j = 0; j < m; ++j) {
       double su = 0.0, sv = 0.0;
       for (int q = r.outerIndexPtr()[j]; q < r.outerIndexPtr()[j + 1]; ++q) {
