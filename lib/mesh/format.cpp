@@ -26,13 +26,15 @@ std::string errno_text(int e) {
 }
 
 // The smallest i < n with bad(i), or n: blocks in parallel, each stopping at its first.
+// (A block's scan does not look at the others': a valid mesh, the common case, has none.)
 template <class F>
 std::size_t first_where(std::size_t n, const F& bad) {
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, n, std::size_t{1} << 16), n,
       [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {
-        for (std::size_t i = r.begin(); i < r.end() && i < first; ++i)
-          if (bad(i)) return i;
+        if (first < r.begin()) return first;  // one before this block is bad already
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          if (bad(i)) return std::min(i, first);
         return first;
       },
       [](std::size_t a, std::size_t b) { return std::min(a, b); });
