@@ -10,8 +10,9 @@
 // of parallel work; a chunk solves its pieces two at a time, their recurrences interleaved.
 //
 // Speed: rows stored over their Thomas pivots (one multiply-subtract on each recurrence's
-// critical path), two pieces interleaved, 40-byte rows; the measurements, and the orders and
-// prefetches tried and dropped, are in docs/design.md ("The line-sweep kernel").
+// critical path), two pieces interleaved, 40-byte rows, the smoother's gathers prefetched
+// (kSweepAhead); the measurements, and the orders and prefetches tried and dropped, are in
+// docs/design.md ("The line-sweep kernel").
 //
 // Determinism. Within a phase no piece reads a value another piece of the phase writes
 // (lines of one family and plane parity never share a vertex, and their rows read only
@@ -53,6 +54,13 @@ constexpr std::uint32_t kChunkRows = 2048;
 // unknown's weights and neighbours) are scattered reads; fetching them 8 rows ahead halved
 // the setup (BM_SweepSetup in bench/solver_bench.cpp; 16 rows ahead did less).
 constexpr std::size_t kSetupAhead = 8;
+// Rows: the smoother's prefetch distance. Its forward recurrence gathers five scattered
+// values per row (b and the scale d at the row's vertex, x there for the write, x at its two
+// other-plane neighbours); fetching all five 32 rows ahead cut the multigrid's solve by a
+// fifth (example1_760, one thread, cpu_solve_s 1.70-1.76 -> 1.36-1.42 s, the same bits;
+// 16, 24, 48 rows within noise of 32). Without d's fetch the gain was 3 %: the out-of-order
+// window alone covers only a few rows' misses.
+constexpr std::uint32_t kSweepAhead = 32;
 
 // Leaves trivially constructible elements uninitialized on resize, on huge pages: the row
 // arrays are written in parallel by the phases, so their pages are first touched there, not
@@ -156,6 +164,17 @@ struct LineSweepSolver::Impl {
       for (int k = 0; k < L; ++k) {
         if (j >= m[k]) continue;
         const R& q = r[k][j];
+        if constexpr (kRhs) {
+          // The row kSweepAhead rows on: its scattered reads fetched now (see kSweepAhead).
+          if (j + kSweepAhead < m[k]) {
+            const R& a = r[k][j + kSweepAhead];
+            __builtin_prefetch(&b[a.self]);
+            __builtin_prefetch(&x[a.self], 1);
+            __builtin_prefetch(&x[a.o0]);
+            __builtin_prefetch(&x[a.o1]);
+            if (sc) __builtin_prefetch(&sc[a.self]);
+          }
+        }
         double tu, tv;
         const double qq = q.q, p0 = q.p0, ql = q.l;
         const double p1 = qq - p0;
