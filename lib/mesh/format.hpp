@@ -100,7 +100,9 @@ class MeshOutputFile {
 
   /// Writes items [0, n) in order, each formatted by `format(i, p)` into at most
   /// `max_item` bytes at p (returning the end). Chunks of items are formatted in parallel
-  /// and written in order, so the bytes are those of a serial loop.
+  /// and written in order, so the bytes are those of a serial loop. The copy into the page
+  /// cache (~27 ms for 157 MB here) stays in the serial stage: two threads' pwrite of one
+  /// file are serialized by its inode lock, and a shared mapping was 10x slower on this VM.
   template <class F>
   void write_items(std::size_t n, std::size_t max_item, F&& format);
 
