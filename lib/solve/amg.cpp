@@ -126,7 +126,10 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     constexpr double kMaxRowNonzeros = 30.0;
     if (static_cast<double>(A.nonZeros()) > kMaxRowNonzeros * static_cast<double>(n)) plain = true;
     const double omega = plain ? 0.0 : opt.prolongator_omega;
-    SparseRowMatrix p = smoothed_prolongator(A, agg, nc, omega, opt.on_work);
+    // Its work arrays (A's size, written) are the Galerkin products' first chunks: their
+    // pages are resident, where fresh ones cost their first touch.
+    SpareBlocks spare;
+    SparseRowMatrix p = smoothed_prolongator(A, agg, nc, omega, opt.on_work, &spare);
     LargeVector<int>().swap(agg);  // (not held through the products: 4 B per row of their peak)
     tick(1);
     // R = P^T without values: the product reads them from P where they sit, so the
@@ -136,7 +139,8 @@ Amg::Amg(const SparseRowMatrix& a, const AmgOptions& opt,
     restriction(p, r, lev.r_off, lev.r_at, opt.on_work);
     tick(2);
     next_op = galerkin(r, A, p, lev.r_off.empty() ? nullptr : lev.r_off.data(),
-                       lev.r_at.empty() ? nullptr : lev.r_at.data(), opt.on_work);
+                       lev.r_at.empty() ? nullptr : lev.r_at.data(), opt.on_work, &spare);
+    SpareBlocks().swap(spare);
     tick(3);
     lev.pval.resize(static_cast<std::size_t>(p.nonZeros()));
     {

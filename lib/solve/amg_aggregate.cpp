@@ -317,7 +317,8 @@ namespace {
 template <class V>
 SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& val,
                                             const LargeVector<int>& agg, std::int64_t nc,
-                                            double omega, const WorkHook& on_work) {
+                                            double omega, const WorkHook& on_work,
+                                            SpareBlocks* spare) {
   const std::int64_t n = A.rows();
   SparseRowMatrix p(n, nc);
     // Written before they are read (each row's entries and count by its own task): left
@@ -325,16 +326,20 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
     std::vector<int, LargeAllocator<int, true>> row_nnz(static_cast<std::size_t>(n));
     const int* ap = A.outerIndexPtr();
     const int* ac = A.innerIndexPtr();
-    // At most one entry per entry of A (the diagonal's aggregate is i's own).
-    std::vector<int, LargeAllocator<int, true>> cols(static_cast<std::size_t>(A.nonZeros()));
-    std::vector<double, LargeAllocator<double, true>> vals(static_cast<std::size_t>(A.nonZeros()));
+    // At most one entry per entry of A (the diagonal's aggregate is i's own). Handed on to
+    // the Galerkin products (`spare`), which fill them again.
+    const auto nnz_a = static_cast<std::size_t>(A.nonZeros());
+    LargeBlock col_block(std::max<std::size_t>(nnz_a, 1) * sizeof(int));
+    LargeBlock val_block(std::max<std::size_t>(nnz_a, 1) * sizeof(double));
+    int* const cols = col_block.as<int>();
+    double* const vals = val_block.as<double>();
     parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
         if (i + kAhead < r1)
           for (int q = ap[i + kAhead]; q < ap[i + kAhead + 1]; ++q)
             __builtin_prefetch(agg.data() + ac[q]);
-        int* c = cols.data() + ap[i];
-        double* v = vals.data() + ap[i];
+        int* c = cols + ap[i];
+        double* v = vals + ap[i];
         int cnt = 0;
         double d = 0.0;
         for (int q = ap[i]; q < ap[i + 1]; ++q)
@@ -397,18 +402,23 @@ SparseRowMatrix smoothed_prolongator_values(const SparseRowMatrix& A, const V& v
     for (std::int64_t i = 0; i < n; ++i) pp[i + 1] = pp[i] + row_nnz[static_cast<std::size_t>(i)];
     parallel_rows(n, on_work, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t i = r0; i < r1; ++i) {
-        std::copy_n(cols.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.innerIndexPtr() + pp[i]);
-        std::copy_n(vals.data() + ap[i], row_nnz[static_cast<std::size_t>(i)], p.valuePtr() + pp[i]);
+        std::copy_n(cols + ap[i], row_nnz[static_cast<std::size_t>(i)], p.innerIndexPtr() + pp[i]);
+        std::copy_n(vals + ap[i], row_nnz[static_cast<std::size_t>(i)], p.valuePtr() + pp[i]);
       }
     });
+  if (spare) {
+    spare->push_back(std::move(val_block));
+    spare->push_back(std::move(col_block));
+  }
   return p;
 }
 }  // namespace
 
 SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
-                                     std::int64_t nc, double omega, const WorkHook& on_work) {
+                                     std::int64_t nc, double omega, const WorkHook& on_work,
+                                     SpareBlocks* spare) {
   return with_values(A, [&](const auto& val) {
-    return smoothed_prolongator_values(A, val, agg, nc, omega, on_work);
+    return smoothed_prolongator_values(A, val, agg, nc, omega, on_work, spare);
   });
 }
 

@@ -43,19 +43,16 @@ struct CsrRows {
 // the block (row i of block b starts at start[i + b], ends at start[i + b + 1]). No counting
 // pass sizes it: A P is read in this form by R (A P), and R A P is copied once into its CSR.
 struct BlockRows {
-  // One of the product's chunks of 8-byte words (huge pages: large_alloc.hpp), shared by
-  // its threads: each block's columns (padded to a whole word), then its values.
+  // One of the product's chunks of 8-byte words (huge pages: large_alloc.hpp; or a spare
+  // block of the setup's), shared by its threads: each block's columns (padded to a whole
+  // word), then its values.
   struct Chunk {
+    LargeBlock block;
     double* w = nullptr;
     std::int64_t cap = 0;  // words
-    explicit Chunk(std::int64_t words) : cap(words) {
-      w = static_cast<double*>(large_allocate(static_cast<std::size_t>(cap) * sizeof(double)));
-    }
-    Chunk(Chunk&& o) noexcept : w(std::exchange(o.w, nullptr)), cap(o.cap) {}
-    Chunk& operator=(Chunk&&) = delete;
-    Chunk(const Chunk&) = delete;
-    Chunk& operator=(const Chunk&) = delete;
-    ~Chunk() { large_free(w, static_cast<std::size_t>(cap) * sizeof(double)); }
+    explicit Chunk(std::int64_t words) : block(static_cast<std::size_t>(words) * sizeof(double)), w(block.as<double>()), cap(words) {}
+    explicit Chunk(LargeBlock&& b)
+        : block(std::move(b)), w(block.as<double>()), cap(static_cast<std::int64_t>(block.bytes / sizeof(double))) {}
   };
   std::int64_t rows = 0;
   LargeVector<int> start;  // rows + blocks entries
@@ -105,22 +102,39 @@ struct Scratch {
 };
 // The products' chunks, shared by their threads: a finished block takes the next words of
 // the last chunk (a lock per block of 4096 rows), or a new chunk twice the last's size;
-// R (A P) goes on in A P's last chunk. With a chunk per thread (before), each thread's
+// R (A P) goes on in A P's last chunk. The first chunks are the prolongator's work arrays
+// (`spare`: A's size, written, so resident): on Example 1 at 1.1e6 they hold level 0's A P
+// (67 MB) and level 1's two products (26 MB), which took fresh pages before, whose first
+// touch costs 0.1-0.2 ms per MB on this VM (~15 ms of the setup; not resolved in its wall
+// time at load 5-7). flatten's peak is unchanged (1e6 relief 382-384 B per vertex). With a chunk per thread (before), each thread's
 // last left the last huge page of its columns and of its values in part written, resident
 // whole: up to 2 MiB per array, thread and product; now one for both products. The
 // block's copy from the thread's buffer (in cache) is the price.
 struct SharedChunks {
   std::vector<BlockRows::Chunk>* chunks = nullptr;  // the product's, the last one filling
+  SpareBlocks* spare = nullptr;  // written blocks to fill first (the prolongator's)
+  std::size_t next_spare = 0;
   std::mutex lock;
   std::int64_t used = 0, cap = 0, next = kChunkWords;
   double* take(std::int64_t words) {
     std::lock_guard<std::mutex> hold(lock);
     if (cap - used < words) {
-      const std::int64_t size = std::max(next, words);
-      chunks->emplace_back(size);
-      next = 2 * size;
+      bool adopted = false;
+      while (spare && next_spare < spare->size()) {
+        LargeBlock& b = (*spare)[next_spare++];
+        if (static_cast<std::int64_t>(b.bytes / sizeof(double)) >= words) {
+          chunks->emplace_back(std::move(b));
+          adopted = true;
+          break;
+        }
+      }
+      if (!adopted) {
+        const std::int64_t size = std::max(next, words);
+        chunks->emplace_back(size);
+        next = 2 * size;
+      }
       used = 0;
-      cap = size;
+      cap = chunks->back().cap;
     }
     double* at = chunks->back().w + used;
     used += words;
@@ -282,9 +296,10 @@ SparseRowMatrix to_csr(const BlockRows& c, std::int64_t m, const WorkHook& on_wo
 // 1e6 relief's 381-384 either way (old and new binaries alternated).
 template <class RV>
 SparseRowMatrix rap(const SparseRowMatrix& r, const RV& rv, const SparseRowMatrix& a,
-                    const SparseRowMatrix& p, const WorkHook& on_work) {
+                    const SparseRowMatrix& p, const WorkHook& on_work, SpareBlocks* spare) {
   tbb::enumerable_thread_specific<Scratch> scratch;
   SharedChunks shared;
+  shared.spare = spare;
   BlockRows c;
   {
     BlockRows ap;
@@ -305,7 +320,7 @@ SparseRowMatrix rap(const SparseRowMatrix& r, const RV& rv, const SparseRowMatri
 // The Galerkin operator R A P with R's own values.
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p, const WorkHook& on_work) {
-  return rap(r, PlainValues{r.valuePtr()}, a, p, on_work);
+  return rap(r, PlainValues{r.valuePtr()}, a, p, on_work, nullptr);
 }
 
 namespace {
@@ -324,9 +339,9 @@ struct TransposedValues {
 
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p, const std::uint8_t* r_off, const int* r_at,
-                         const WorkHook& on_work) {
+                         const WorkHook& on_work, SpareBlocks* spare) {
   const TransposedValues rv{r.innerIndexPtr(), p.outerIndexPtr(), r_off, r_at, p.valuePtr()};
-  return rap(r, rv, a, p, on_work);
+  return rap(r, rv, a, p, on_work, spare);
 }
 
 // A counting sort by column over fixed parts of P's rows, counted and then scattered in

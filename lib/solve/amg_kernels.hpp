@@ -164,10 +164,39 @@ std::array<double, 2> dots_pairs(const double* x, const double* y, std::int64_t 
 /// across blocks): the coarse levels' smoother, and the finest one without a network.
 std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, std::int64_t block);
 
+/// A block of large_allocate (huge pages where 2 MiB and more), owned; move-only.
+struct LargeBlock {
+  void* p = nullptr;
+  std::size_t bytes = 0;
+  LargeBlock() = default;
+  explicit LargeBlock(std::size_t n) : p(large_allocate(n)), bytes(n) {}
+  LargeBlock(LargeBlock&& o) noexcept : p(std::exchange(o.p, nullptr)), bytes(std::exchange(o.bytes, 0)) {}
+  LargeBlock& operator=(LargeBlock&& o) noexcept {
+    if (this != &o) {
+      large_free(p, bytes);
+      p = std::exchange(o.p, nullptr);
+      bytes = std::exchange(o.bytes, 0);
+    }
+    return *this;
+  }
+  LargeBlock(const LargeBlock&) = delete;
+  LargeBlock& operator=(const LargeBlock&) = delete;
+  ~LargeBlock() { large_free(p, bytes); }
+  template <class T>
+  T* as() const {
+    return static_cast<T*>(p);
+  }
+};
+/// Blocks one setup step has written and no longer needs, for the next to fill again
+/// (their pages are resident: no first touch).
+using SpareBlocks = std::vector<LargeBlock>;
+
 /// The smoothed prolongator P = (I - omega D^-1 A) P0 of the aggregation `agg` (nc
-/// aggregates); omega = 0 gives the piecewise constant P0.
+/// aggregates); omega = 0 gives the piecewise constant P0. Its work arrays (A's size)
+/// go to `spare` where given, else are freed.
 SparseRowMatrix smoothed_prolongator(const SparseRowMatrix& A, const LargeVector<int>& agg,
-                                     std::int64_t nc, double omega, const WorkHook& on_work = {});
+                                     std::int64_t nc, double omega, const WorkHook& on_work = {},
+                                     SpareBlocks* spare = nullptr);
 
 /// The places of P's values for its transpose's pattern (amg.cpp: the restrictions keep no
 /// values of their own): for each entry q of r = transpose(p) (row j, column i), where P_ij
@@ -190,7 +219,8 @@ std::vector<float, LargeAllocator<float, true>> restriction_values(const SparseR
                                                                   const int* at,
                                                                   const float* pval);
 
-/// The Galerkin operator R A P (deterministic for any thread count).
+/// The Galerkin operator R A P (deterministic for any thread count). The products fill the
+/// `spare` blocks first (taken), then fresh ones.
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p, const WorkHook& on_work = {});
 /// The same with R = P^T given by its pattern r only, each of its values read from p where it
@@ -198,6 +228,6 @@ SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
 /// (the same values, so the same bits as the product with R's own).
 SparseRowMatrix galerkin(const SparseRowMatrix& r, const SparseRowMatrix& a,
                          const SparseRowMatrix& p, const std::uint8_t* r_off, const int* r_at,
-                         const WorkHook& on_work = {});
+                         const WorkHook& on_work = {}, SpareBlocks* spare = nullptr);
 
 }  // namespace isoparam::detail::amg_kernels
