@@ -19,8 +19,14 @@
 namespace isoparam::detail::amg_kernels {
 namespace {
 
-static_assert(kRowBlock == 4096, "BlockRows indexes a row's block by a shift");
-constexpr int kRowBlockShift = 12;
+// Rows per block of a product (BlockRows indexes a row's block by a shift). 1024, not the
+// 4096 of the row loops: a block's rows wait in its thread's buffer before they go to the
+// shared chunks, and on the 1e5 relief two threads' buffers of 4096 rows were ~2 MB of the
+// setup's peak: flatten's peak there 439-442 -> 429-438 B per vertex, the 1e6 relief's
+// 391-394 either way, the Galerkin phase unchanged (1.1e6, 1 and 2 threads; 1.1e5).
+// Alternated with main's binaries, three times.
+constexpr int kBlockShift = 10;
+constexpr std::int64_t kBlock = std::int64_t{1} << kBlockShift;
 // A product's first chunk (SharedChunks): whole huge pages. (Per-thread chunks that started
 // at 32k entries and doubled put their small ones in malloc's heap, which kept them:
 // flatten's peak on the 1e6 relief, 2 threads, later in the call, rose by 10 B per vertex.)
@@ -38,7 +44,7 @@ struct CsrRows {
   const double* vals(std::int64_t k) const { return val + ptr[k]; }
 };
 
-// A product's rows as it made them: blocks of kRowBlock rows, each block's entries
+// A product's rows as it made them: blocks of kBlock rows, each block's entries
 // contiguous in a chunk of the arena of the thread that computed it, at offsets local to
 // the block (row i of block b starts at start[i + b], ends at start[i + b + 1]). No counting
 // pass sizes it: A P is read in this form by R (A P), and R A P is copied once into its CSR.
@@ -61,29 +67,29 @@ struct BlockRows {
   std::vector<Chunk> chunks;
   std::int64_t nonzeros() const {
     std::int64_t s = 0;
-    for (std::int64_t b = 0; b * kRowBlock < rows; ++b) s += block_nnz(b);
+    for (std::int64_t b = 0; b * kBlock < rows; ++b) s += block_nnz(b);
     return s;
   }
   std::int64_t block_nnz(std::int64_t b) const {
-    const std::int64_t end = std::min(rows, (b + 1) * kRowBlock);
+    const std::int64_t end = std::min(rows, (b + 1) * kBlock);
     return start[static_cast<std::size_t>(end + b)];
   }
-  std::int64_t base(std::int64_t k) const { return start[static_cast<std::size_t>(k + (k >> kRowBlockShift))]; }
+  std::int64_t base(std::int64_t k) const { return start[static_cast<std::size_t>(k + (k >> kBlockShift))]; }
   std::int64_t size(std::int64_t k) const {
-    const std::size_t x = static_cast<std::size_t>(k + (k >> kRowBlockShift));
+    const std::size_t x = static_cast<std::size_t>(k + (k >> kBlockShift));
     return start[x + 1] - start[x];
   }
-  const int* cols(std::int64_t k) const { return bcol[static_cast<std::size_t>(k >> kRowBlockShift)] + base(k); }
-  const double* vals(std::int64_t k) const { return bval[static_cast<std::size_t>(k >> kRowBlockShift)] + base(k); }
+  const int* cols(std::int64_t k) const { return bcol[static_cast<std::size_t>(k >> kBlockShift)] + base(k); }
+  const double* vals(std::int64_t k) const { return bval[static_cast<std::size_t>(k >> kBlockShift)] + base(k); }
   // Its rows for a product's right factor (a view a kernel copies into its locals).
   struct View {
     const int* start;
     const int* const* bcol;
     const double* const* bval;
-    std::int64_t at(std::int64_t k) const { return k + (k >> kRowBlockShift); }
+    std::int64_t at(std::int64_t k) const { return k + (k >> kBlockShift); }
     std::int64_t size(std::int64_t k) const { return start[at(k) + 1] - start[at(k)]; }
-    const int* cols(std::int64_t k) const { return bcol[k >> kRowBlockShift] + start[at(k)]; }
-    const double* vals(std::int64_t k) const { return bval[k >> kRowBlockShift] + start[at(k)]; }
+    const int* cols(std::int64_t k) const { return bcol[k >> kBlockShift] + start[at(k)]; }
+    const double* vals(std::int64_t k) const { return bval[k >> kBlockShift] + start[at(k)]; }
   };
   View view() const { return {start.data(), bcol.data(), bval.data()}; }
 };
@@ -101,7 +107,7 @@ struct Scratch {
   std::vector<double> val;
 };
 // The products' chunks, shared by their threads: a finished block takes the next words of
-// the last chunk (a lock per block of 4096 rows), or a new chunk twice the last's size;
+// the last chunk (a lock per block of kBlock rows), or a new chunk twice the last's size;
 // R (A P) goes on in A P's last chunk. The first chunks are the prolongator's work arrays
 // (`spare`: A's size, written, so resident): on Example 1 at 1.1e6 they hold level 0's A P
 // (67 MB) and level 1's two products (26 MB), which took fresh pages before, whose first
@@ -153,7 +159,7 @@ void product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64_t m,
              tbb::enumerable_thread_specific<Scratch>& scratch, SharedChunks& shared, BlockRows& c,
              const WorkHook& on_work, bool sorted) {
   const std::int64_t n = a.rows();
-  const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
+  const std::int64_t nblocks = (n + kBlock - 1) / kBlock;
   c.rows = n;
   c.start.resize(static_cast<std::size_t>(n + nblocks));
   c.bcol.resize(static_cast<std::size_t>(nblocks));
@@ -177,7 +183,7 @@ void product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64_t m,
     const auto rows = rows_view(b);
     for (std::int64_t blk = r.begin(); blk < r.end(); ++blk) {
       work(on_work);
-      const std::int64_t lo = blk * kRowBlock, hi = std::min(n, lo + kRowBlock);
+      const std::int64_t lo = blk * kBlock, hi = std::min(n, lo + kBlock);
       int* out_c = sc.col.data();
       double* out_v = sc.val.data();
       std::int64_t room = static_cast<std::int64_t>(sc.col.size());
@@ -202,7 +208,7 @@ void product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64_t m,
         }
         if (o > std::numeric_limits<int>::max() - nt) throw std::runtime_error("multigrid: operator too large");
         if (room - o < nt) {  // the buffer grows (kept for the thread's next blocks)
-          room = std::max<std::int64_t>(std::int64_t{1} << 14, 2 * (std::int64_t{o} + nt));
+          room = std::max<std::int64_t>(std::int64_t{1} << 12, 2 * (std::int64_t{o} + nt));
           sc.col.resize(static_cast<std::size_t>(room));
           sc.val.resize(static_cast<std::size_t>(room));
           out_c = sc.col.data();
@@ -253,7 +259,7 @@ void product(const SparseRowMatrix& a, const AV& av, const B& b, std::int64_t m,
 // The CSR of a product's rows (its one copy), rows in parallel.
 SparseRowMatrix to_csr(const BlockRows& c, std::int64_t m, const WorkHook& on_work) {
   const std::int64_t n = c.rows;
-  const std::int64_t nblocks = (n + kRowBlock - 1) / kRowBlock;
+  const std::int64_t nblocks = (n + kBlock - 1) / kBlock;
   std::vector<std::int64_t> base(static_cast<std::size_t>(nblocks) + 1, 0);
   for (std::int64_t b = 0; b < nblocks; ++b)
     base[static_cast<std::size_t>(b + 1)] = base[static_cast<std::size_t>(b)] + c.block_nnz(b);
@@ -266,7 +272,7 @@ SparseRowMatrix to_csr(const BlockRows& c, std::int64_t m, const WorkHook& on_wo
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nblocks, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
     for (std::int64_t b = r.begin(); b < r.end(); ++b) {
       work(on_work);
-      const std::int64_t lo = b * kRowBlock, hi = std::min(n, lo + kRowBlock);
+      const std::int64_t lo = b * kBlock, hi = std::min(n, lo + kBlock);
       const auto o = static_cast<int>(base[static_cast<std::size_t>(b)]);
       const int* start = c.start.data() + lo + b;
       for (std::int64_t i = lo; i < hi; ++i) cp[i + 1] = o + start[i - lo + 1];
