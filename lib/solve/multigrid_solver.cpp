@@ -197,8 +197,10 @@ struct MultigridSolver::Impl {
       fine = std::move(s);
       phase("line_sweep");
     }
-    if (options.after_fine_smoother) options.after_fine_smoother();
-    mark = seconds_since(t0);  // the hook's time is the caller's
+    if (options.after_fine_smoother) {
+      options.after_fine_smoother();
+      mark = seconds_since(t0);  // the hook's time is the caller's
+    }
     std::function<std::shared_ptr<const detail::PairSmoother>()> make_fine;
     if (fine) make_fine = [&] { return fine; };
     detail::AmgOptions o;
@@ -215,6 +217,7 @@ struct MultigridSolver::Impl {
     o.cycle = options.cycle == MultigridOptions::Cycle::V   ? 0
               : options.cycle == MultigridOptions::Cycle::W ? 1
                                                             : 2;
+    const double hierarchy_start = mark;
     try {
       amg = std::make_unique<detail::Amg>(a, o, make_fine);
     } catch (const Cancelled&) {  // the caller's hook (options.on_work) asked to stop
@@ -225,11 +228,18 @@ struct MultigridSolver::Impl {
       throw InvalidInput(std::string("multigrid: the hierarchy cannot be built (") + e.what() +
                          "); solve with ParamOptions::solver = SolverKind::Direct");
     }
-    // (The hierarchy's "fine_smoother" phase only hands over the sweeps made above.)
-    for (const auto& [name, seconds] : amg->setup_phases())
-      if (name != "fine_smoother") phases.emplace_back(name, seconds);
-    if (!fine) phases.emplace_back("line_sweep", 0.0);
+    // The hierarchy's phases, and what its constructor spent outside them (freeing its
+    // temporaries on return: a few ms at 1.1e6) in "hierarchy_rest", so the phases tile the
+    // setup: a preemption between two clock reads cannot leave time uncounted.
     mark = seconds_since(t0);
+    double in_phases = 0.0;
+    for (const auto& [name, seconds] : amg->setup_phases()) {
+      if (name == "fine_smoother") continue;  // only hands over the sweeps made above
+      in_phases += seconds;
+      phases.emplace_back(name, seconds);
+    }
+    phases.emplace_back("hierarchy_rest", std::max(0.0, mark - hierarchy_start - in_phases));
+    if (!fine) phases.emplace_back("line_sweep", 0.0);
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.
     if (holds_b()) b.resize(2 * n);
@@ -245,7 +255,7 @@ struct MultigridSolver::Impl {
       gcr.r.resize(2 * n);
     }
     phase("workspace");
-    setup_seconds = seconds_since(t0);
+    setup_seconds = mark;  // the phases sum to it, less the after_fine_smoother hook's time
   }
 };
 

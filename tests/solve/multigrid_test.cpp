@@ -172,8 +172,10 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
 }
 
 // The setup's phases (MultigridSolver::setup_phases) account for all of it, none negative:
-// with the line sweeps built inside the hierarchy's setup, their time is moved out of its
-// "smoothers" phase into "line_sweep".
+// they tile it (each phase ends where the next begins, on one clock), so the sum is the
+// setup's seconds to rounding whatever the machine's load; before, time spent between two
+// clock reads (freeing the hierarchy's temporaries, or a preemption there) went uncounted
+// and the sum missed the total by 4 ms once on a loaded machine.
 TEST(Multigrid, SetupPhasesAddUpToTheSetup) {
   const Built b = build(testing::example1_surface(64), 0.5);
   for (const auto smoother : {MultigridOptions::Smoother::LineSweep, MultigridOptions::Smoother::GaussSeidel}) {
@@ -187,7 +189,7 @@ TEST(Multigrid, SetupPhasesAddUpToTheSetup) {
       workspace |= name == "workspace";
     }
     EXPECT_TRUE(workspace);
-    EXPECT_NEAR(sum, mg.setup_seconds(), 0.05 * mg.setup_seconds() + 1e-3);
+    EXPECT_NEAR(sum, mg.setup_seconds(), 1e-9);
     if (smoother == MultigridOptions::Smoother::LineSweep) {
       EXPECT_GT(line_sweep, 0.0);
     } else {

@@ -281,9 +281,11 @@ class MultigridSolver {
   std::size_t levels() const;
   /// Unknowns per level, finest first.
   std::vector<std::int64_t> level_sizes() const;
-  /// Setup seconds by phase, adding up to setup_seconds(): scaled_view, balance, aggregate,
-  /// prolongator, transpose, galerkin, coarse_lu, line_sweep (the smoother's factorization,
-  /// made after the hierarchy), smoothers, workspace.
+  /// Setup seconds by phase: scaled_view, balance, line_sweep (the smoother's factorization,
+  /// made before the hierarchy), aggregate, prolongator, transpose, galerkin, coarse_lu,
+  /// smoothers, hierarchy_rest (the hierarchy's build outside those: freeing its
+  /// temporaries), workspace. They tile the setup: their sum is setup_seconds() less the
+  /// time of MultigridOptions::after_fine_smoother (the caller's).
   std::vector<std::pair<std::string, double>> setup_phases() const;
   /// Bytes of the whole solver per unknown: hierarchy, its view of (6) (row starts and row
   /// factors; the values are the system's), smoother and Krylov workspace.
