@@ -94,8 +94,6 @@ struct MultigridSolver::Impl {
   // The right side as pairs, S b (written by solve()), for the nested start only: GCR and
   // BiCGSTAB read (6)'s rhs times the rows' scale where they read b (detail::ScaledPairs,
   // the same bits; 16 B per unknown).
-  detail::RawPairs b;
-  bool holds_b() const { return options.nested; }
   // GCR around the cycle: always for the K-cycle (keeping kGcrKeep directions), for V and W
   // when options.krylov asks for it (kGcrKeepLinear); else BiCGSTAB (the default).
   bool uses_gcr() const {
@@ -242,7 +240,6 @@ struct MultigridSolver::Impl {
     if (!fine) phases.emplace_back("line_sweep", 0.0);
     // Sized, not written: solve() and BiCGSTAB write them before reading, in parallel,
     // so their pages are first touched there.
-    if (holds_b()) b.resize(2 * n);
     if (!uses_gcr()) {
       // (Not rhat: the shadow residual is b, a vector of its own only after a restart.)
       for (auto* v : {&krylov.r, &krylov.p, &krylov.v, &krylov.y}) v->resize(2 * n);
@@ -297,10 +294,9 @@ double MultigridSolver::bytes_per_unknown() const {
   // factors + smoother + the Krylov method's vectors.
   const double mat = static_cast<double>(impl_->a.bytes()) + n * 8.0 * 2.0;  // + scale, inverse
   // BiCGSTAB's four pair vectors (its shadow residual is b, t = A z is made in blocks of
-  // cache; a fifth after a restart), or GCR's kept directions and their images and r; plus
-  // b as pairs.
-  const double krylov_vectors =
-      (impl_->uses_gcr() ? 2.0 * impl_->gcr_keep() + 1.0 : 4.0) + (impl_->holds_b() ? 1.0 : 0.0);
+  // cache; a fifth after a restart), or GCR's kept directions and their images and r (the
+  // nested start borrows one of them for S b).
+  const double krylov_vectors = impl_->uses_gcr() ? 2.0 * impl_->gcr_keep() + 1.0 : 4.0;
   return (static_cast<double>(impl_->amg->bytes() + impl_->smoother_bytes) + mat) / n +
          krylov_vectors * 2.0 * 8.0;
 }
@@ -333,36 +329,34 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
     return rep;
   }
   const std::size_t n = sys.unknowns();
-  detail::RawPairs& b = impl_->b;
   // The iterate is x itself: Vec2 is two doubles, so x's values are the interleaved pairs
   // (no copy of x in and out: 16 B per unknown).
   static_assert(sizeof(Vec2) == 2 * sizeof(double) && alignof(Vec2) == alignof(double));
   double* xp = reinterpret_cast<double*>(x.data());
   const Impl& im = *impl_;
-  // The right side, S b: as pairs, rows in parallel, where the nested start needs an array
-  // (it also needs to know that x is zero: the flag only ever goes from true to false); GCR
-  // and BiCGSTAB otherwise form it where they read it.
-  std::atomic<bool> zero_start{true};
-  if (im.holds_b()) {
+  // The nested start (from a zero x only) restricts S b from an array: one of the Krylov
+  // method's vectors, which it writes before it reads them (BiCGSTAB's y, GCR's r), so the
+  // start holds no vector of its own (it held b, 16 B per unknown). The Krylov method then
+  // forms S b where it reads it, the bits of that array.
+  impl_->amg->work();
+  if (im.options.nested) {
+    double* sb = im.uses_gcr() ? impl_->gcr.r.data() : impl_->krylov.y.data();
+    std::atomic<bool> zero_start{true};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
       bool zero = true;
       for (std::size_t i = range.begin(); i < range.end(); ++i) {
         const double s = im.scale(i);
-        b[2 * i] = sys.rhs[i][0] * s;
-        b[2 * i + 1] = sys.rhs[i][1] * s;
+        sb[2 * i] = sys.rhs[i][0] * s;
+        sb[2 * i + 1] = sys.rhs[i][1] * s;
         zero &= x[i][0] == 0.0 && x[i][1] == 0.0;
       }
       if (!zero) zero_start.store(false, std::memory_order_relaxed);
     });
+    if (zero_start.load()) impl_->amg->nested_start(sb, xp);
   }
-  impl_->amg->work();
-  if (im.holds_b() && zero_start.load() && im.options.nested)
-    impl_->amg->nested_start(b.data(), xp);
   // rhs's values as pairs (Vec2 is two doubles), times the rows' scale where read.
   const detail::ScaledPairs scaled_rhs{reinterpret_cast<const double*>(sys.rhs.data()),
                                        im.scale_.data(), nullptr};
-  // The Krylov method on the right side: the array b (the nested start) or S b formed where
-  // it is read.
   auto krylov = [&](const auto& rhs) {
     return im.uses_gcr()
                ? detail::gcr_pairs(impl_->a, rhs, xp, control.tolerance, control.max_iterations,
@@ -373,8 +367,7 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
                                         impl_->amg.get(), control.progress,
                                         impl_->inv_scale.data(), &impl_->krylov);
   };
-  const detail::KrylovReport k =
-      im.holds_b() ? krylov(static_cast<const double*>(b.data())) : krylov(scaled_rhs);
+  const detail::KrylovReport k = krylov(scaled_rhs);
   rep.iterations = k.iterations;
   rep.residual_history = k.history;
   rep.relative_residual = relative_residual(sys, x);  // the common measure of every solver
