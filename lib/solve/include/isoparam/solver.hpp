@@ -220,8 +220,10 @@ struct MultigridOptions {
   /// around the cycle"), but BiCGSTAB without it is as fast and does not stall.
   Krylov krylov = kDefaultMultigridKrylov;
   /// Nested iteration: solve on the coarse levels first and start the fine iteration from
-  /// the prolongated solution (used when the initial guess is all zero). Off by default:
-  /// it starts at a relative residual of ~0.5 instead of 1 but saves no iteration.
+  /// the prolongated solution (used when the initial guess is all zero; it holds no vector
+  /// of its own). Off by default: it starts at a relative residual of ~0.5 instead of 1, and
+  /// of the seven multigrid_bench cases saves an iteration only on the ch2better disk
+  /// (docs/design.md, "Cycles").
   bool nested = false;
   /// Aggregation: couplings count as strong when |a_ij a_ji| >= strength^2 a_ii a_jj on
   /// the row-scaled system, the threshold halving per level.
