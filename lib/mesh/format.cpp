@@ -109,8 +109,8 @@ IndexText::IndexText(std::size_t n, std::uint32_t base, std::uint32_t limit) : b
   size_ = limit > base ? static_cast<std::uint32_t>(std::min<std::size_t>(n, limit - base)) : 0;
   if (size_ == 0) return;
   block_ = LargeBlock(std::size_t{9} * size_);
-  auto* const words = reinterpret_cast<std::uint64_t*>(block_.get());
-  auto* const len = reinterpret_cast<std::uint8_t*>(block_.get() + std::size_t{8} * size_);
+  auto* const words = block_.as<std::uint64_t>();
+  auto* const len = reinterpret_cast<std::uint8_t*>(block_.as() + std::size_t{8} * size_);
   tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, size_, 1u << 15),
                     [&](const tbb::blocked_range<std::uint32_t>& r) {
                       // Two indices from one ascii16.

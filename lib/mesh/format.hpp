@@ -23,32 +23,6 @@
 
 namespace isoparam::detail {
 
-/// A block of large_allocate (huge pages from 2 MiB on): scratch that the writers fill
-/// whole, so its first touch is a few huge-page faults, not one fault per 4 KiB (6-7 us each
-/// on the project's VM: a fresh 9 MB table cost 15 ms).
-class LargeBlock {
- public:
-  LargeBlock() = default;
-  explicit LargeBlock(std::size_t bytes)
-      : p_(bytes ? static_cast<char*>(large_allocate(bytes)) : nullptr), bytes_(bytes) {}
-  ~LargeBlock() {
-    if (p_) large_free(p_, bytes_);
-  }
-  LargeBlock(LargeBlock&& o) noexcept
-      : p_(std::exchange(o.p_, nullptr)), bytes_(std::exchange(o.bytes_, 0)) {}
-  LargeBlock& operator=(LargeBlock&& o) noexcept {
-    std::swap(p_, o.p_);
-    std::swap(bytes_, o.bytes_);
-    return *this;
-  }
-  char* get() const noexcept { return p_; }
-  std::size_t size() const noexcept { return bytes_; }
-
- private:
-  char* p_ = nullptr;
-  std::size_t bytes_ = 0;
-};
-
 /// Writes through a buffer of `capacity` bytes. Any failure throws IoError naming the path
 /// and removes the file; so does destruction before finish() (e.g. during unwinding).
 class MeshOutputFile {
@@ -141,8 +115,8 @@ void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format
   const std::size_t tokens =
       2 * static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()) + 2;
   const std::size_t piece_bytes = kChunk * max_item;
-  if (pieces_.size() < tokens * piece_bytes) pieces_ = LargeBlock(tokens * piece_bytes);
-  char* const bufs = pieces_.get();
+  if (pieces_.bytes() < tokens * piece_bytes) pieces_ = LargeBlock(tokens * piece_bytes);
+  char* const bufs = pieces_.as();
   struct Piece {
     std::size_t chunk;
     char* end;

@@ -58,7 +58,7 @@ struct BlockRows {
     std::int64_t cap = 0;  // words
     explicit Chunk(std::int64_t words) : block(static_cast<std::size_t>(words) * sizeof(double)), w(block.as<double>()), cap(words) {}
     explicit Chunk(LargeBlock&& b)
-        : block(std::move(b)), w(block.as<double>()), cap(static_cast<std::int64_t>(block.bytes / sizeof(double))) {}
+        : block(std::move(b)), w(block.as<double>()), cap(static_cast<std::int64_t>(block.bytes() / sizeof(double))) {}
   };
   std::int64_t rows = 0;
   LargeVector<int> start;  // rows + blocks entries
@@ -128,7 +128,7 @@ struct SharedChunks {
       bool adopted = false;
       while (spare && next_spare < spare->size()) {
         LargeBlock& b = (*spare)[next_spare++];
-        if (static_cast<std::int64_t>(b.bytes / sizeof(double)) >= words) {
+        if (static_cast<std::int64_t>(b.bytes() / sizeof(double)) >= words) {
           chunks->emplace_back(std::move(b));
           adopted = true;
           break;

@@ -164,29 +164,6 @@ std::array<double, 2> dots_pairs(const double* x, const double* y, std::int64_t 
 /// across blocks): the coarse levels' smoother, and the finest one without a network.
 std::unique_ptr<PairSmoother> make_block_gauss_seidel(const SparseRowMatrix& a, std::int64_t block);
 
-/// A block of large_allocate (huge pages where 2 MiB and more), owned; move-only.
-struct LargeBlock {
-  void* p = nullptr;
-  std::size_t bytes = 0;
-  LargeBlock() = default;
-  explicit LargeBlock(std::size_t n) : p(large_allocate(n)), bytes(n) {}
-  LargeBlock(LargeBlock&& o) noexcept : p(std::exchange(o.p, nullptr)), bytes(std::exchange(o.bytes, 0)) {}
-  LargeBlock& operator=(LargeBlock&& o) noexcept {
-    if (this != &o) {
-      large_free(p, bytes);
-      p = std::exchange(o.p, nullptr);
-      bytes = std::exchange(o.bytes, 0);
-    }
-    return *this;
-  }
-  LargeBlock(const LargeBlock&) = delete;
-  LargeBlock& operator=(const LargeBlock&) = delete;
-  ~LargeBlock() { large_free(p, bytes); }
-  template <class T>
-  T* as() const {
-    return static_cast<T*>(p);
-  }
-};
 /// Blocks one setup step has written and no longer needs, for the next to fill again
 /// (their pages are resident: no first touch).
 using SpareBlocks = std::vector<LargeBlock>;

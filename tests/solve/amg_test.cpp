@@ -34,6 +34,19 @@ std::vector<double> direct(const testing::GridSystem& s) {
   return out;
 }
 
+// n x n with 4 on the diagonal and values uniform in [-1, 1] at offsets -w, -1, 1 and w
+// (drawn from rng in row order): the operator of the restriction and Galerkin tests.
+SparseRowMatrix banded(int n, int w, std::mt19937& rng) {
+  std::uniform_real_distribution<double> val(-1.0, 1.0);
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i)
+    for (int d : {-w, -1, 0, 1, w})
+      if (i + d >= 0 && i + d < n) t.emplace_back(i, i + d, d == 0 ? 4.0 : val(rng));
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> e(n, n);
+  e.setFromTriplets(t.begin(), t.end());
+  return from_eigen(e);
+}
+
 TEST(Amg, MatchesTheDirectSolveForSeveralAlphas) {
   for (double alpha : {-0.25, 0.0, 0.5, 1.0, 2.0}) {
     SCOPED_TRACE(alpha);
@@ -99,19 +112,14 @@ TEST(Amg, TheRestrictionReadsPsValuesWhereTheySit) {
     std::mt19937 rng(7);
     std::uniform_int_distribution<int> col(0, m - 1);
     std::uniform_real_distribution<double> val(-1.0, 1.0);
-    Eigen::SparseMatrix<double, Eigen::RowMajor, int> pe(n, m), ae(n, n);
+    Eigen::SparseMatrix<double, Eigen::RowMajor, int> pe(n, m);
     std::vector<Eigen::Triplet<double>> t;
     for (int i = 0; i < n; ++i) {
       const int count = wide && i == 17 ? 300 : 3;
       for (int k = 0; k < count; ++k) t.emplace_back(i, wide && i == 17 ? k : col(rng), val(rng));
     }
     pe.setFromTriplets(t.begin(), t.end());
-    t.clear();
-    for (int i = 0; i < n; ++i)
-      for (int d : {-31, -1, 0, 1, 31})
-        if (i + d >= 0 && i + d < n) t.emplace_back(i, i + d, d == 0 ? 4.0 : val(rng));
-    ae.setFromTriplets(t.begin(), t.end());
-    const SparseRowMatrix p = from_eigen(pe), a = from_eigen(ae);
+    const SparseRowMatrix p = from_eigen(pe), a = banded(n, 31, rng);
     const SparseRowMatrix r = transpose(p);  // with its values: the reference
     SparseRowMatrix pattern;
     amg_kernels::Places off;
@@ -178,14 +186,10 @@ TEST(Amg, TheGalerkinProductIsRAPForAnyThreadCount) {
       t.emplace_back(i, c, val(rng));
     }
   }
-  Eigen::SparseMatrix<double, Eigen::RowMajor, int> pe(n, m), ae(n, n);
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> pe(n, m);
   pe.setFromTriplets(t.begin(), t.end());
-  t.clear();
-  for (int i = 0; i < n; ++i)
-    for (int d : {-173, -1, 0, 1, 173})
-      if (i + d >= 0 && i + d < n) t.emplace_back(i, i + d, d == 0 ? 4.0 : val(rng));
-  ae.setFromTriplets(t.begin(), t.end());
-  const SparseRowMatrix p = from_eigen(pe), a = from_eigen(ae);
+  const SparseRowMatrix p = from_eigen(pe), a = banded(n, 173, rng);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> ae = to_eigen(a);
   SparseRowMatrix r;
   amg_kernels::Places off;
   LargeVector<int> at;

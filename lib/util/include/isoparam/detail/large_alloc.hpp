@@ -54,6 +54,33 @@ void reserve_backed(std::vector<T, A>& v, std::size_t n) {
   populate_parallel(v.data(), n * sizeof(T));
 }
 
+/// A block of large_allocate, owned and move-only; empty (no memory) for 0 bytes. Scratch
+/// that is written whole (the mesh writers' buffers) or handed from one setup step to the
+/// next (the multigrid's spare blocks, whose pages are resident already).
+class LargeBlock {
+ public:
+  LargeBlock() = default;
+  explicit LargeBlock(std::size_t bytes) : p_(bytes ? large_allocate(bytes) : nullptr), bytes_(bytes) {}
+  LargeBlock(LargeBlock&& o) noexcept : p_(std::exchange(o.p_, nullptr)), bytes_(std::exchange(o.bytes_, 0)) {}
+  LargeBlock& operator=(LargeBlock&& o) noexcept {
+    std::swap(p_, o.p_);
+    std::swap(bytes_, o.bytes_);
+    return *this;
+  }
+  LargeBlock(const LargeBlock&) = delete;
+  LargeBlock& operator=(const LargeBlock&) = delete;
+  ~LargeBlock() { large_free(p_, bytes_); }
+  template <class T = char>
+  T* as() const noexcept {
+    return static_cast<T*>(p_);
+  }
+  std::size_t bytes() const noexcept { return bytes_; }
+
+ private:
+  void* p_ = nullptr;
+  std::size_t bytes_ = 0;
+};
+
 /// std::allocator-like, on large_allocate. kDefaultInit: resize() leaves trivially
 /// constructible elements unwritten (arrays filled in parallel are then first touched by
 /// the threads that fill them, not by a serial zeroing pass; mapped blocks read as zero).
