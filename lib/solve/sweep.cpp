@@ -416,79 +416,20 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   };
   // Emits one piece: the unknown vertices seq[0..m) of line l in order, with Dirichlet ends
   // (mesh vertex ids; kNone for a periodic piece).
-  // A non-periodic piece's factors wait for the next one's: the two recurrences then
-  // interleave (each row's pivot is a division on the chain of the row before). The same
-  // bits; BM_SweepSetup (solver_bench), one thread's CPU, old and new binaries alternated on
-  // the loaded VM: 1.1e5 5.32-5.41 -> 4.94-5.02 ms, 1.1e6 79.3-82.8 -> 77.2-77.9 ms (the
-  // rows' scattered reads, not the chain, are most of it).
-  struct Pending {
-    Piece p{};
-    std::uint32_t first = 0;  // its first vertex (for the error)
-    std::vector<double> lower, upper, p0w, inv_d;
-  };
-  std::array<Pending, 2> pending;
-  int npending = 0;
-  auto singular = [&](std::uint32_t v) {
-    return InvalidInput("line sweep: the tridiagonal system of a line through vertex " +
-                        std::to_string(v) + " is singular (non-finite weights?)");
-  };
-  auto finish = [&](Piece& p, const std::vector<double>& lo, const std::vector<double>& pw,
-                    const std::vector<double>& inv) {
-    const std::size_t m = p.end - p.begin;
-    for (std::size_t j = 0; j < m; ++j) set_factors(p.begin + j, lo[j] * inv[j], pw[j] * inv[j], inv[j]);
-    p.wl *= inv[0];
-    p.wr *= inv[m - 1];
-    out.pieces.push_back(p);
-  };
-  // factor_tridiagonal (tridiagonal.hpp) of the pending pieces, diagonal 2, the two at once
-  // (the same operations in the same order per piece, so the same bits).
-  auto flush = [&] {
-    if (npending == 0) return;
-    std::array<std::size_t, 2> m{};
-    for (int k = 0; k < npending; ++k) {
-      Pending& q = pending[static_cast<std::size_t>(k)];
-      m[static_cast<std::size_t>(k)] = q.p.end - q.p.begin;
-      q.inv_d.resize(m[static_cast<std::size_t>(k)]);
-    }
-    std::array<double, 2> g_prev{0.0, 0.0};
-    std::array<bool, 2> ok{true, true};
-    const std::size_t len = std::max(m[0], m[1]);
-    for (std::size_t j = 0; j < len; ++j)
-      for (std::size_t k = 0; k < 2; ++k) {
-        if (j >= m[k]) continue;
-        Pending& q = pending[k];
-        const double d = 2.0 - (j > 0 ? q.lower[j] * g_prev[k] : 0.0);
-        ok[k] = ok[k] && std::isfinite(d) && d != 0.0;
-        q.inv_d[j] = 1.0 / d;
-        g_prev[k] = j + 1 < m[k] ? q.upper[j] * q.inv_d[j] : 0.0;
-      }
-    for (int k = 0; k < npending; ++k) {
-      Pending& q = pending[static_cast<std::size_t>(k)];
-      if (!ok[static_cast<std::size_t>(k)]) throw singular(q.first);
-      finish(q.p, q.lower, q.p0w, q.inv_d);
-    }
-    npending = 0;
-  };
-  // Emits one piece: the unknown vertices seq[0..m) of line l in order, with Dirichlet ends
-  // (mesh vertex ids; kNone for a periodic piece).
   auto emit = [&](const std::vector<std::uint32_t>& seq, int family, std::uint32_t left,
                   std::uint32_t right) {
     const std::size_t m = seq.size();
     const bool periodic = left == kNone;
-    if (periodic) flush();  // (pieces in emission order)
-    Pending& q = pending[static_cast<std::size_t>(periodic ? 0 : npending)];
-    Piece& p = q.p;
-    p = Piece{};
+    Piece p{};
     p.begin = out.rows;
     p.end = p.begin + static_cast<std::uint32_t>(m);
     p.periodic = periodic;
-    q.first = seq[0];
-    std::vector<double>& lw = periodic ? lower : q.lower;
-    std::vector<double>& up = periodic ? upper : q.upper;
-    std::vector<double>& pw = periodic ? p0w : q.p0w;
-    lw.assign(m, 0.0);
-    up.assign(m, 0.0);
-    pw.assign(m, 0.0);
+    lower.assign(m, 0.0);
+    diag.assign(m, 2.0);
+    upper.assign(m, 0.0);
+    inv_d.assign(m, 0.0);
+    g.assign(m, 0.0);
+    p0w.assign(m, 0.0);
     for (std::size_t j = 0; j < m; ++j) {
       if (j + kSetupAhead < m) {
         // The row's inputs are scattered by vertex and unknown: fetch a few rows ahead.
@@ -507,30 +448,34 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
       const std::size_t other = 1 - slot;
       const auto& w = sys.weights[r];
       const auto& nb = sys.neighbours[r];
-      lw[j] = -w[2 * slot];
-      up[j] = -(1.0 - w[2 * slot]);  // w+ = 1 - w- (see Row)
+      lower[j] = -w[2 * slot];
+      upper[j] = -(1.0 - w[2 * slot]);  // w+ = 1 - w- (see Row)
       put_row(out.rows++, r, state_index(nb[2 * other]), state_index(nb[2 * other + 1]));
-      pw[j] = w[2 * other];  // divided by the pivot below
+      p0w[j] = w[2 * other];  // divided by the pivot below
       if (j == 0 && !periodic) p.wl = w[2 * slot];
       if (j + 1 == m && !periodic) p.wr = 1.0 - w[2 * slot];
     }
-    if (!periodic) {
+    bool ok;
+    if (periodic) {
+      zz.assign(m, 0.0);
+      ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
+      p.z = static_cast<std::uint32_t>(out.z.size());  // within the phase, until concatenated
+      out.z.insert(out.z.end(), zz.begin(), zz.end());
+      p.left = p.right = self_of(p.begin);
+      ++out.periodic;
+    } else {
+      ok = detail::factor_tridiagonal(lower, diag, upper, inv_d, g);
       p.left = state_index(left);
       p.right = state_index(right);
-      if (++npending == 2) flush();
-      return;
     }
-    diag.assign(m, 2.0);
-    inv_d.assign(m, 0.0);
-    g.assign(m, 0.0);
-    zz.assign(m, 0.0);
-    const bool ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
-    p.z = static_cast<std::uint32_t>(out.z.size());  // within the phase, until concatenated
-    out.z.insert(out.z.end(), zz.begin(), zz.end());
-    p.left = p.right = self_of(p.begin);
-    ++out.periodic;
-    if (!ok) throw singular(seq[0]);
-    finish(p, lower, p0w, inv_d);
+    if (!ok)
+      throw InvalidInput("line sweep: the tridiagonal system of a line through vertex " +
+                         std::to_string(seq[0]) + " is singular (non-finite weights?)");
+    for (std::size_t j = 0; j < m; ++j)
+      set_factors(p.begin + j, lower[j] * inv_d[j], p0w[j] * inv_d[j], inv_d[j]);
+    p.wl *= inv_d[0];
+    p.wr *= inv_d[m - 1];
+    out.pieces.push_back(p);
   };
 
   std::vector<std::uint32_t> seq;
@@ -590,7 +535,6 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
         throw InvalidInput("line sweep: open line " + std::to_string(l) +
                            " ends at an interior vertex (Theorem 2 violated)");
     }
-    flush();
     }
   };
   tbb::parallel_for(0, 6, [&](int phase) {
