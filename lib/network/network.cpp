@@ -290,10 +290,15 @@ FourStarNetwork build_network(const IsoSurface& surface, const ProgressHook& hoo
     return (adj[v][2 * s] != kNone ? 1 : 0) + (adj[v][2 * s + 1] != kNone ? 1 : 0);
   };
   std::array<std::vector<LineRec>, 3> family_recs;
-  std::array<std::vector<std::uint32_t>, 3> family_verts;
+  // Mapped blocks of their own (2.4 and 3.0 MB on the 1e6 Example 1), unmapped when freed:
+  // from malloc, a worker thread's two went to its arena, whose top glibc keeps resident
+  // (below its trim threshold, which grows with the big blocks freed before), 5 B per
+  // vertex of flatten's peak at the solve long after the network is gone.
+  using Verts = std::vector<std::uint32_t, detail::LargeAllocator<std::uint32_t>>;
+  std::array<Verts, 3> family_verts;
   tbb::parallel_for(0, 3, [&](int family) {
     std::vector<LineRec>& recs = family_recs[static_cast<std::size_t>(family)];
-    std::vector<std::uint32_t>& verts = family_verts[static_cast<std::size_t>(family)];
+    Verts& verts = family_verts[static_cast<std::size_t>(family)];
     verts.reserve(on_axis[0] + on_axis[1] + on_axis[2] - on_axis[static_cast<std::size_t>(family)]);
     auto walk = [&](std::uint32_t start, int start_slot, bool closed) {
       LineRec r{static_cast<std::uint8_t>(family), tag_index(tags[start], family),

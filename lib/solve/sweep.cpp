@@ -361,7 +361,8 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     std::size_t base = 0;    // the phase's first row in s.rows
     std::uint32_t rows = 0;  // rows written so far
     std::vector<Piece> pieces;
-    std::vector<double> z;  // its periodic pieces' Sherman-Morrison vectors
+    std::size_t z_base = 0;  // its periodic pieces' first value in s.z / s.z_f
+    std::size_t z_rows = 0;  // values written so far
     std::size_t periodic = 0;
     std::exception_ptr error;
   };
@@ -371,23 +372,36 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   // others (the first phase's error is the one reported, whatever the timing).
   constexpr std::uint32_t kHookRows = 1u << 14;
   std::atomic<bool> hook_threw{false};
-  // Rows per phase (one per unknown on each of its lines), so every phase writes its rows
-  // in place: no regrowth, no concatenation copy.
+  // Rows per phase (one per unknown on each of its lines), and the Sherman-Morrison values
+  // of its periodic pieces (one per row of a closed line with no fixed vertex), so every
+  // phase writes its rows and values in place: no regrowth, no concatenation copy. (The
+  // values grew in per-phase vectors, then were copied: on the 1e6 Example 1, whose closed
+  // curves make 39 % of the rows periodic, 7.4 MB of doubling growth per phase, freed into
+  // a worker thread's malloc arena whose top glibc keeps resident: ~9 B per vertex of
+  // flatten's peak at the solve.)
   {
-    std::size_t base = 0;
+    std::size_t base = 0, z_base = 0;
     for (int phase = 0; phase < 6; ++phase) {
       work();
       outs[static_cast<std::size_t>(phase)].base = base;
+      outs[static_cast<std::size_t>(phase)].z_base = z_base;
       for (std::uint32_t l : phase_lines[static_cast<std::size_t>(phase)]) {
         const std::uint32_t* lv = net.line_begin(l);
-        for (std::uint32_t k = 0; k < net.line_size(l); ++k) base += sys.vertex_unknown[lv[k]] != kNone;
+        const std::uint32_t m = net.line_size(l);
+        std::uint32_t unknown = 0;
+        for (std::uint32_t k = 0; k < m; ++k) unknown += sys.vertex_unknown[lv[k]] != kNone;
+        base += unknown;
+        if (unknown == m && net.line_closed[l]) z_base += m;
       }
     }
     // Uninitialized: every row is written by its phase.
-    if (s.single)
+    if (s.single) {
       s.rows_f.resize(base);
-    else
+      s.z_f.resize(z_base);
+    } else {
       s.rows.resize(base);
+      s.z.resize(z_base);
+    }
   }
   auto build_phase = [&](int phase, PhaseOut& out) {
   std::vector<double> lower, diag, upper, inv_d, g, zz, p0w;
@@ -459,8 +473,13 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
     if (periodic) {
       zz.assign(m, 0.0);
       ok = detail::factor_periodic(lower, diag, upper, inv_d, g, zz, p.sm, p.v_last);
-      p.z = static_cast<std::uint32_t>(out.z.size());  // within the phase, until concatenated
-      out.z.insert(out.z.end(), zz.begin(), zz.end());
+      const std::size_t at = out.z_base + out.z_rows;  // counted above: in range
+      p.z = static_cast<std::uint32_t>(at);
+      if (s.single)
+        for (std::size_t j = 0; j < m; ++j) s.z_f[at + j] = static_cast<float>(zz[j]);
+      else
+        std::copy(zz.begin(), zz.end(), s.z.begin() + static_cast<std::ptrdiff_t>(at));
+      out.z_rows += m;
       p.left = p.right = self_of(p.begin);
       ++out.periodic;
     } else {
@@ -547,30 +566,17 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
   });
   for (const PhaseOut& out : outs)
     if (out.error) std::rethrow_exception(out.error);
-  std::size_t total_pieces = 0, total_z = 0;
-  for (const PhaseOut& out : outs) {
-    total_pieces += out.pieces.size();
-    total_z += out.z.size();
-  }
+  std::size_t total_pieces = 0;
+  for (const PhaseOut& out : outs) total_pieces += out.pieces.size();
   s.pieces.reserve(total_pieces);
-  if (s.single)
-    s.z_f.reserve(total_z);
-  else
-    s.z.reserve(total_z);
   for (int phase = 0; phase < 6; ++phase) {
     work();
     PhaseOut& out = outs[static_cast<std::size_t>(phase)];
     const auto row0 = static_cast<std::uint32_t>(out.base);
     const std::size_t first_piece = s.pieces.size();
-    const auto z0 = static_cast<std::uint32_t>(s.single ? s.z_f.size() : s.z.size());
-    if (s.single)
-      for (const double v : out.z) s.z_f.push_back(static_cast<float>(v));
-    else
-      s.z.insert(s.z.end(), out.z.begin(), out.z.end());
     for (Piece p : out.pieces) {
       p.begin += row0;
       p.end += row0;
-      if (p.periodic) p.z += z0;
       s.pieces.push_back(p);
     }
     s.periodic += out.periodic;
