@@ -504,6 +504,23 @@ void run_format(benchmark::State& st, const std::string& what, bool ours) {
         for (int a = 0; a < 3; ++a) put(v[a]);
       for (const auto& t : c.r.uv)
         for (int a = 0; a < 2; ++a) put(t[a]);
+    } else if (what == "doubles8") {  // the same doubles in runs of 64 (DoubleRun), as the writers
+      isoparam::detail::DoubleRun run;
+      for (const auto& [x, count] : {std::pair{mesh.positions.data()->data(), 3 * mesh.positions.size()},
+                                     std::pair{c.r.uv.data()->data(), 2 * c.r.uv.size()}})
+        for (std::size_t i = 0; i < count; i += isoparam::detail::DoubleRun::kMax) {
+          const std::size_t m = std::min(isoparam::detail::DoubleRun::kMax, count - i);
+          run.fill(x + i, m);
+          if (p > limit - 32 * m) {
+            bytes += static_cast<std::size_t>(p - buf.data());
+            p = buf.data();
+          }
+          for (std::size_t j = 0; j < m; ++j) {
+            p = run.put(p, x[i + j]);
+            *p++ = ' ';
+          }
+          numbers += m;
+        }
     } else {
       for (const auto& t : mesh.triangles)
         for (int a = 0; a < 3; ++a) put(static_cast<std::uint32_t>(t[a] + 1));
@@ -679,8 +696,9 @@ int main(int argc, char** argv) {
           ->Iterations(1)
           ->Repetitions(reps)
           ->UseManualTime();
-  for (const char* what : {"doubles", "indices"})
+  for (const char* what : {"doubles", "doubles8", "indices"})
     for (const bool ours : {false, true})
+      if (ours || std::strcmp(what, "doubles8") != 0)
       benchmark::RegisterBenchmark(
           ("format/" + std::string(what) + "/" + (ours ? "put" : "to_chars") + "/relief_1e6").c_str(),
           [what = std::string(what), ours](benchmark::State& st) { run_format(st, what, ours); })

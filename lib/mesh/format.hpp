@@ -78,7 +78,16 @@ class MeshOutputFile {
   /// cache (~27 ms for 157 MB here) stays in the serial stage: two threads' pwrite of one
   /// file are serialized by its inode lock, and a shared mapping was 10x slower on this VM.
   template <class F>
-  void write_items(std::size_t n, std::size_t max_item, F&& format);
+  void write_items(std::size_t n, std::size_t max_item, F&& format) {
+    write_ranges(n, max_item, [&](std::size_t i0, std::size_t i1, char* p) {
+      for (std::size_t i = i0; i < i1; ++i) p = format(i, p);
+      return p;
+    });
+  }
+  /// write_items with `format(i0, i1, p)` formatting items [i0, i1) from p (at most
+  /// max_item bytes each; returning the end): for formats that take several items at once.
+  template <class F>
+  void write_ranges(std::size_t n, std::size_t max_item, F&& format);
 
   /// Flushes and closes; throws IoError (and removes the file) on failure.
   void finish();
@@ -102,11 +111,15 @@ class MeshOutputFile {
 };
 
 template <class F>
-void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format) {
+void MeshOutputFile::write_ranges(std::size_t n, std::size_t max_item, F&& format) {
   constexpr std::size_t kChunk = 8192;  // items per parallel piece (~0.5 MB of text)
   const std::size_t nchunks = (n + kChunk - 1) / kChunk;
   if (nchunks <= 2 || max_item > capacity_ / kChunk) {
-    for (std::size_t i = 0; i < n; ++i) advance(format(i, reserve(max_item)));
+    const std::size_t step = std::max<std::size_t>(1, capacity_ / std::max<std::size_t>(1, max_item));
+    for (std::size_t i = 0, i1 = 0; i < n; i = i1) {
+      i1 = i + std::min(step, n - i);
+      advance(format(i, i1, reserve((i1 - i) * max_item)));
+    }
     return;
   }
   flush();
@@ -137,9 +150,7 @@ void MeshOutputFile::write_items(std::size_t n, std::size_t max_item, F&& format
                                                  char* p = bufs + c % tokens * piece_bytes;
                                                  const std::size_t i1 =
                                                      std::min(n, (c + 1) * kChunk);
-                                                 for (std::size_t i = c * kChunk; i < i1; ++i)
-                                                   p = format(i, p);
-                                                 return Piece{c, p};
+                                                 return Piece{c, format(c * kChunk, i1, p)};
                                                }) &
           tbb::make_filter<Piece, void>(tbb::filter_mode::serial_in_order, [&](const Piece& pc) {
             const char* b = bufs + pc.chunk % tokens * piece_bytes;

@@ -15,6 +15,12 @@
 // the layout is a chain of dependent multiplies. Integers: put_uint is no faster than
 // libstdc++'s (26-28 against 28-31 ms for the 6e6 face indices); the OBJ writer gains by
 // storing one word twice for "a/a" and converting two indices at once (ascii16).
+// The writers take runs of doubles (DoubleRun): with AVX-512 (a runtime check, the build
+// stays portable) Dragonbox's common path and the 17 digits run in 8 lanes, the small
+// integers packed out first. `format/doubles8` (the same 5e6 doubles): 62-64 -> 37-38 ms
+// one thread's CPU; write/ one thread's user CPU: OBJ 88-89 -> 66 ms, ASCII PLY 89-92 ->
+// 55-59 ms (load 4.5, old and new binaries alternated). Results byte for byte those of
+// put_double (tests: the same millions of doubles both ways, and the written files).
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -152,11 +158,10 @@ inline char* put_small_uint(char* p, std::uint32_t n) noexcept {
 /// put_double for doubles that are not integers of magnitude below 10^5.
 char* put_double_general(char* p, double x) noexcept;
 
-/// Writes x (finite, or not: then as std::to_chars too) as std::to_chars(p, p + 32, x)
-/// does; returns the end.
-inline char* put_double(char* p, double x) noexcept {
-  // An integer below 10^5 in magnitude: its digits are the shortest text (fixed notation
-  // is at most 5 characters, scientific at least 5), and -0 keeps its sign.
+/// put_double's text of an integer x below 10^5 in magnitude (its digits are the shortest
+/// text: fixed notation is at most 5 characters, scientific at least 5; -0 keeps its
+/// sign), or nullptr (nothing written) for any other x.
+inline char* put_small_integer(char* p, double x) noexcept {
   if (x > -1e5 && x < 1e5) {
     const auto i = static_cast<std::int32_t>(x);
     if (static_cast<double>(i) == x) {
@@ -166,7 +171,100 @@ inline char* put_double(char* p, double x) noexcept {
       return a < 10000 ? put_small_uint(p, a) : put_uint(p, a);
     }
   }
+  return nullptr;
+}
+
+/// Writes x (finite, or not: then as std::to_chars too) as std::to_chars(p, p + 32, x)
+/// does; returns the end.
+inline char* put_double(char* p, double x) noexcept {
+  if (char* e = put_small_integer(p, x)) return e;
   return put_double_general(p, x);
+}
+
+/// The shortest digits of |x| = d0.d1..d16 * 10^k (n of them, zeros after) laid out as
+/// std::to_chars does from s (p: where x's text starts, s = p or p + 1 after a '-'); w1 =
+/// d1..d8 and w2 = d9..d16 as store_word's words. For put_double_general and the batches.
+inline char* put_digits(char* p, char* s, double x, char d0, std::uint64_t w1, std::uint64_t w2,
+                        int n, int k) noexcept;
+
+/// The shortest digits of 8 doubles at once (DoubleDigits8::of), for put_double(p, x, g,
+/// lane). With AVX-512 (a runtime check) Dragonbox's common path runs in 8 lanes:
+/// normal doubles whose shortest digits come from its first divisor without trailing zeros,
+/// or from its second without a tie; every other lane (zeros, subnormals, powers of two,
+/// inf, nan, the rare ties) is marked for put_double_general. Without AVX-512 every lane is.
+struct DoubleDigits8 {
+  std::uint64_t w1[8], w2[8];
+  std::uint64_t meta[8];  // d0 | n << 8 | (k + 1024) << 16; 0: put_double_general
+  /// Fills g[b] for x[8 b .. 8 b + 7], b < groups (several at once: they overlap).
+  static void of(const double* x, DoubleDigits8* g, std::size_t groups) noexcept;
+  /// Whether `of` runs in 8 lanes on this CPU (else every lane is left to the scalar code).
+  static bool vectorized() noexcept;
+};
+
+/// put_double(p, x), x being lane `lane` of the doubles g was filled for.
+inline char* put_double(char* p, double x, const DoubleDigits8& g, int lane) noexcept {
+  if (char* e = put_small_integer(p, x)) return e;
+  const std::uint64_t m = g.meta[lane];
+  if (m == 0) return put_double_general(p, x);
+  char* s = p;
+  *s = '-';
+  s += std::bit_cast<std::uint64_t>(x) >> 63;
+  return put_digits(p, s, x, static_cast<char>(m & 0xff), g.w1[lane], g.w2[lane],
+                    static_cast<int>((m >> 8) & 0xff), static_cast<int>((m >> 16) & 0xffff) - 1024);
+}
+
+/// The digits of a run of at most kMax doubles (fill), then their text in order (put): the
+/// small integers among them (put_small_integer's) take no lane, the others' digits are
+/// found 8 at a time, packed (a mesh's lattice coordinates are 2 in 3 of its positions).
+class DoubleRun {
+ public:
+  static constexpr std::size_t kMax = 64;
+  /// x[0..count), count <= kMax; put then takes them in this order.
+  void fill(const double* x, std::size_t count) noexcept;
+  /// put_double(p, x), x the run's next double.
+  char* put(char* p, double x) noexcept {
+    if (char* e = put_small_integer(p, x)) return e;
+    const std::size_t i = next_++;
+    return put_double(p, x, group_[i / 8], static_cast<int>(i % 8));
+  }
+
+ private:
+  DoubleDigits8 group_[kMax / 8];
+  double packed_[kMax + 8];
+  std::size_t next_ = 0;
+};
+
+/// The rare layouts of put_digits, out of line.
+char* put_long_fixed(char* s, char d0, std::uint64_t w1, std::uint64_t w2, int n, int k) noexcept;
+char* put_exact_or_scientific(char* p, char* s, double x, char d0, std::uint64_t w1,
+                              std::uint64_t w2, int n, int k) noexcept;
+
+inline char* put_digits(char* p, char* s, double x, char d0, std::uint64_t w1, std::uint64_t w2,
+                        int n, int k) noexcept {
+  // std::to_chars's choice: fixed if it is not longer than scientific (d[.ddd]e+XX, n +
+  // (n > 1) + 4 characters for |k| < 100). The two layouts of a mesh's coordinates first,
+  // without the lengths: ddd.ddd (fixed is n + 1) and 0.000ddd (n + 1 - k: fixed while
+  // k >= -3 - (n > 1)).
+  if (k >= 0 && k < n - 1) {  // ddd.ddd
+    if (k < 8) [[likely]] {
+      s[0] = d0;
+      store_word(s + 1, w1);
+      store_word(s + k + 2, w1 >> (8 * k));  // d(k+1).. one byte on
+      store_word(s + 10, w2);
+      s[k + 1] = '.';
+      return s + n + 1;
+    }
+    return put_long_fixed(s, d0, w1, w2, n, k);
+  }
+  if (k < 0 && k >= -3 - (n > 1)) {  // 0.000ddd
+    store_word(s, 0x3030303030302e30ull);  // "0.000000"
+    char* d = s + 1 - k;
+    d[0] = d0;
+    store_word(d + 1, w1);
+    store_word(d + 9, w2);
+    return s + n + 1 - k;
+  }
+  return put_exact_or_scientific(p, s, x, d0, w1, w2, n, k);
 }
 
 }  // namespace isoparam::detail

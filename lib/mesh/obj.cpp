@@ -1,5 +1,6 @@
 // Wavefront OBJ: writer and reader.
 #include <charconv>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -22,29 +23,44 @@ void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
   out.write_uint(mesh.num_triangles());
   out.write(" triangles\n");
   using detail::kPutDoubleBytes;
-  out.write_items(mesh.num_vertices(), 4 + 3 * kPutDoubleBytes, [&](std::size_t v, char* s) {
-    const Vec3& p = mesh.positions[v];
-    s[0] = 'v';
-    s[1] = ' ';
-    s = detail::put_double(s + 2, p[0]);
-    *s++ = ' ';
-    s = detail::put_double(s, p[1]);
-    *s++ = ' ';
-    s = detail::put_double(s, p[2]);
-    *s++ = '\n';
+  // The numbers' digits found a run of lines at a time (DoubleRun): the v lines'
+  // coordinates and the vt lines' uv are consecutive doubles. `lines(s, v0, v1, x, d)` writes the lines of
+  // x[d v0 ..] (d numbers a line after `key`).
+  static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Vec2) == 2 * sizeof(double));
+  const auto lines = [](char* s, std::size_t v0, std::size_t v1, const double* x, auto d,
+                        const char (&key)[4], int key_len) {
+    constexpr int kD = decltype(d)::value;
+    const auto line = [&](char* q, const auto& num) {
+      std::memcpy(q, key, 4);  // "v " or "vt ", then a byte written over
+      q += key_len;
+      for (int a = 0; a < kD; ++a) {
+        if (a > 0) *q++ = ' ';
+        q = num(q, a);
+      }
+      *q++ = '\n';
+      return q;
+    };
+    constexpr std::size_t kRun = detail::DoubleRun::kMax / kD;  // lines
+    detail::DoubleRun run;
+    for (std::size_t v = v0; v < v1; v += kRun) {
+      const std::size_t count = std::min(kRun, v1 - v);
+      const double* y = x + kD * v;
+      run.fill(y, kD * count);
+      for (std::size_t j = 0; j < count; ++j)
+        s = line(s, [&](char* q, int a) { return run.put(q, y[kD * j + a]); });
+    }
     return s;
-  });
-  out.write_items(opt.uv.size(), 4 + 2 * kPutDoubleBytes, [&](std::size_t v, char* s) {
-    const Vec2& t = opt.uv[v];
-    s[0] = 'v';
-    s[1] = 't';
-    s[2] = ' ';
-    s = detail::put_double(s + 3, t[0]);
-    *s++ = ' ';
-    s = detail::put_double(s, t[1]);
-    *s++ = '\n';
-    return s;
-  });
+  };
+  out.write_ranges(mesh.num_vertices(), 4 + 3 * kPutDoubleBytes,
+                   [&](std::size_t v0, std::size_t v1, char* s) {
+                     return lines(s, v0, v1, mesh.positions.data()->data(),
+                                  std::integral_constant<int, 3>{}, "v  ", 2);
+                   });
+  out.write_ranges(opt.uv.size(), 4 + 2 * kPutDoubleBytes,
+                   [&](std::size_t v0, std::size_t v1, char* s) {
+                     return lines(s, v0, v1, opt.uv.data()->data(),
+                                  std::integral_constant<int, 2>{}, "vt ", 3);
+                   });
   // "f a b c" or "f a/a b/b c/c", each index's text converted once (IndexText).
   const bool with_uv = !opt.uv.empty();
   const detail::IndexText index(mesh.num_vertices(), 1);

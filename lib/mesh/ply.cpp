@@ -78,13 +78,13 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
     using detail::kPutDoubleBytes;
     using detail::kPutIntBytes;
     constexpr std::size_t kLine = 5 * kPutDoubleBytes + 4 * kPutIntBytes + 8;
-    out.write_items(nv, kLine, [&](std::size_t v, char* s) {
-      const Vec3& p = mesh.positions[v];
-      s = detail::put_double(s, p[0]);
+    // One vertex's line; num(s, a) writes its number a (0-2 the position, 3-4 the uv).
+    const auto line = [&](char* s, std::size_t v, const auto& num) {
+      s = num(s, 0);
       *s++ = ' ';
-      s = detail::put_double(s, p[1]);
+      s = num(s, 1);
       *s++ = ' ';
-      s = detail::put_double(s, p[2]);
+      s = num(s, 2);
       if (tags) {
         static_assert(kMaxTagIndex < 100000000);
         // i, j, k in [0, kMaxTagIndex] (< 10^8: one word each, i and j from one ascii16),
@@ -111,12 +111,30 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
         s += 2;
       }
       if (uv) {
-        for (int a = 0; a < 2; ++a) {
-          *s++ = ' ';
-          s = detail::put_double(s, opt.uv[v][a]);
-        }
+        *s++ = ' ';
+        s = num(s, 3);
+        *s++ = ' ';
+        s = num(s, 4);
       }
       *s++ = '\n';
+      return s;
+    };
+    static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Vec2) == 2 * sizeof(double));
+    out.write_ranges(nv, kLine, [&](std::size_t v0, std::size_t v1, char* s) {
+      // The numbers' digits found a run of lines at a time (DoubleRun): the lines'
+      // positions and their uv are consecutive doubles.
+      constexpr std::size_t kRun = detail::DoubleRun::kMax / 3;
+      detail::DoubleRun xyz, uvs;
+      for (std::size_t v = v0; v < v1; v += kRun) {
+        const std::size_t lines = std::min(kRun, v1 - v);
+        const double* p = mesh.positions[v].data();
+        xyz.fill(p, 3 * lines);
+        if (uv) uvs.fill(opt.uv[v].data(), 2 * lines);
+        for (std::size_t j = 0; j < lines; ++j)
+          s = line(s, v + j, [&](char* q, int a) {
+            return a < 3 ? xyz.put(q, p[3 * j + a]) : uvs.put(q, opt.uv[v + j][a - 3]);
+          });
+      }
       return s;
     });
     const detail::IndexText index(nv, 0);  // each index's text converted once

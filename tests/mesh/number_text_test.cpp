@@ -24,36 +24,83 @@ namespace {
 using detail::kPutDoubleBytes;
 using detail::kPutIntBytes;
 
-// Compares put_double(x) with std::to_chars(x); also that it wrote nothing past
-// kPutDoubleBytes. Returns false (after a message) at the first difference.
+// Compares put_double(x) with std::to_chars(x), and so the batch form (DoubleDigits8: each
+// 24 doubles as three groups and their last 8 alone, the AVX-512 lanes where the CPU has
+// them, and as a DoubleRun); also that neither wrote
+// past kPutDoubleBytes. Returns false (after a message) at the first difference. The last
+// batch is checked by the destructor.
 class DoubleCheck {
  public:
+  ~DoubleCheck() {
+    if (pending_ > 0) {
+      for (int j = pending_; j < 24; ++j) batch_[j] = 0.5;
+      check_batch();
+    }
+  }
   bool operator()(double x) {
+    ++count_;
+    std::memset(got_, 0x7f, sizeof got_);
+    if (!same(x, detail::put_double(got_, x), "put_double")) return false;
+    batch_[pending_++] = x;
+    return pending_ < 24 || check_batch();
+  }
+  std::size_t count() const { return count_; }
+  std::size_t lanes() const { return lanes_; }  // by the 8-lane path (not left to the scalar)
+
+ private:
+  bool check_batch() {
+    pending_ = 0;
+    // Three groups at once (the writers' v lines), one group (the tail of a batch).
+    detail::DoubleDigits8 g[3];
+    detail::DoubleDigits8::of(batch_, g, 3);
+    detail::DoubleDigits8::of(batch_ + 16, &single_, 1);
+    for (int j = 0; j < 24; ++j) {
+      lanes_ += g[j / 8].meta[j % 8] != 0;
+      std::memset(got_, 0x7f, sizeof got_);
+      if (!same(batch_[j], detail::put_double(got_, batch_[j], g[j / 8], j % 8), "put_double (8 lanes)"))
+        return false;
+    }
+    for (int j = 0; j < 8; ++j) {
+      std::memset(got_, 0x7f, sizeof got_);
+      if (!same(batch_[16 + j], detail::put_double(got_, batch_[16 + j], single_, j),
+                "put_double (8 lanes, one group)"))
+        return false;
+    }
+    // As a run (the small integers packed out), whole and its first 13.
+    for (const std::size_t count : {std::size_t{24}, std::size_t{13}}) {
+      run_.fill(batch_, count);
+      for (std::size_t j = 0; j < count; ++j) {
+        std::memset(got_, 0x7f, sizeof got_);
+        if (!same(batch_[j], run_.put(got_, batch_[j]), "DoubleRun::put")) return false;
+      }
+    }
+    return true;
+  }
+  bool same(double x, const char* got_end, const char* what) {
     char want[64];
     const char* want_end = std::to_chars(want, want + sizeof want, x).ptr;
-    std::memset(got_, 0x7f, sizeof got_);
-    const char* got_end = detail::put_double(got_, x);
-    ++count_;
     const std::string_view w(want, static_cast<std::size_t>(want_end - want));
     const std::string_view g(got_, static_cast<std::size_t>(got_end - got_));
     if (w != g) {
-      ADD_FAILURE() << "put_double(" << std::bit_cast<std::uint64_t>(x) << " bits) wrote '" << g
+      ADD_FAILURE() << what << "(" << std::bit_cast<std::uint64_t>(x) << " bits) wrote '" << g
                     << "', std::to_chars '" << w << "'";
       return false;
     }
     for (std::size_t i = kPutDoubleBytes; i < sizeof got_; ++i)
       if (got_[i] != 0x7f) {
-        ADD_FAILURE() << "put_double('" << w << "') wrote byte " << i << " past its "
+        ADD_FAILURE() << what << "('" << w << "') wrote byte " << i << " past its "
                       << kPutDoubleBytes;
         return false;
       }
     return true;
   }
-  std::size_t count() const { return count_; }
 
- private:
   char got_[kPutDoubleBytes + 16];
-  std::size_t count_ = 0;
+  double batch_[24] = {};
+  detail::DoubleDigits8 single_{};
+  detail::DoubleRun run_;
+  int pending_ = 0;
+  std::size_t count_ = 0, lanes_ = 0;
 };
 
 class UintCheck {
@@ -130,6 +177,10 @@ TEST(NumberText, DoublesOfMeshesAsToChars) {
     const double u = 2.0 * unit(rng) - 1.0;
     return check(i % 10 == 0 ? u * 1e-6 : u);
   });
+  // Most lanes of these by the 8-lane path where the CPU has it.
+  if (detail::DoubleDigits8::vectorized()) {
+    EXPECT_GT(check.lanes(), check.count() * 9 / 10);
+  }
   // Integers: every one below 10^5 in magnitude, then larger ones up to 2^53.
   for (int x = -100000; x <= 100000; ++x)
     if (!check(x)) break;
