@@ -5,11 +5,16 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <filesystem>
 #include <system_error>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -132,6 +137,107 @@ IndexText::IndexText(std::size_t n, std::uint32_t base, std::uint32_t limit) : b
                     });
   words_ = words;
   len_ = len;
+}
+
+namespace {
+
+// One face line as View::put writes its indices.
+template <bool kTwice>
+char* face_line(char* s, const IndexText::View& text, const Triangle& tri, char key) noexcept {
+  *s++ = key;
+  for (int c = 0; c < 3; ++c) {
+    *s = ' ';
+    s = text.put(s + 1, tri[c]);
+    if constexpr (kTwice) {
+      *s = '/';
+      s = text.put(s + 1, tri[c]);
+    }
+  }
+  *s++ = '\n';
+  return s;
+}
+
+template <bool kTwice>
+char* faces_scalar(char* s, const IndexText::View& text, const Triangle* t, std::size_t n,
+                   char key) noexcept {
+  for (std::size_t f = 0; f < n; ++f) s = face_line<kTwice>(s, text, t[f], key);
+  return s;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#define ISOPARAM_VBMI __attribute__((target("avx512f,avx512bw,avx512vbmi")))
+
+// For every three lengths (1-8 digits each): the line's bytes as indices into a 64-byte
+// source holding the three words at 0, 8, 16 and the key, ' ', '/', '\n' at 24-27.
+struct FaceShuffles {
+  alignas(64) std::uint8_t index[2][512][64];
+  std::uint8_t length[2][512];
+  FaceShuffles() {
+    for (int twice = 0; twice < 2; ++twice)
+      for (int code = 0; code < 512; ++code) {
+        std::uint8_t* x = index[twice][code];
+        int o = 0;
+        x[o++] = 24;
+        for (int c = 0; c < 3; ++c) {
+          const int len = (code >> (3 * (2 - c)) & 7) + 1;
+          for (int r = 0; r < 1 + twice; ++r) {
+            x[o++] = r == 0 ? 25 : 26;
+            for (int d = 0; d < len; ++d) x[o++] = static_cast<std::uint8_t>(8 * c + d);
+          }
+        }
+        x[o++] = 27;
+        length[twice][code] = static_cast<std::uint8_t>(o);
+        while (o < 64) x[o++] = 27;
+      }
+  }
+};
+
+template <bool kTwice>
+ISOPARAM_VBMI char* faces_vbmi(char* s, const IndexText::View& text, const Triangle* t, std::size_t n,
+                               char key) noexcept {
+  static const FaceShuffles table;
+  const auto& index = table.index[kTwice];
+  const std::uint8_t* length = table.length[kTwice];
+  const std::uint64_t tail = static_cast<std::uint8_t>(key) | std::uint64_t{' '} << 8 |
+                             std::uint64_t{'/'} << 16 | std::uint64_t{'\n'} << 24;
+  for (std::size_t f = 0; f < n; ++f) {
+    const Triangle tri = t[f];
+    if (std::max({tri[0], tri[1], tri[2]}) >= text.size) [[unlikely]] {
+      s = face_line<kTwice>(s, text, tri, key);
+      continue;
+    }
+    const unsigned code = (text.len[tri[0]] - 1u) << 6 | (text.len[tri[1]] - 1u) << 3 | (text.len[tri[2]] - 1u);
+    const __m512i src = _mm512_set_epi64(0, 0, 0, 0, static_cast<std::int64_t>(tail),
+                                         static_cast<std::int64_t>(text.words[tri[2]]),
+                                         static_cast<std::int64_t>(text.words[tri[1]]),
+                                         static_cast<std::int64_t>(text.words[tri[0]]));
+    _mm512_storeu_si512(s, _mm512_permutexvar_epi8(_mm512_load_si512(index[code]), src));
+    s += length[code];
+  }
+  return s;
+}
+#pragma GCC diagnostic pop
+
+bool has_vbmi() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vbmi");
+}
+const bool kVbmi = has_vbmi();
+#endif
+
+}  // namespace
+
+char* IndexText::put_faces(char* s, const Triangle* t, std::size_t n, char key, bool twice) const noexcept {
+  const View text = view();
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (kVbmi && std::endian::native == std::endian::little)
+    return twice ? faces_vbmi<true>(s, text, t, n, key) : faces_vbmi<false>(s, text, t, n, key);
+#endif
+  return twice ? faces_scalar<true>(s, text, t, n, key) : faces_scalar<false>(s, text, t, n, key);
 }
 
 MeshInputFile::MeshInputFile(const std::string& path) {

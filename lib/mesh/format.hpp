@@ -185,6 +185,13 @@ class IndexText {
   };
   View view() const noexcept { return {words_, len_, size_, base_}; }
 
+  /// The face lines of t[0..n): "<key> a b c\n", or with `twice` "<key> a/a b/b c/c\n"
+  /// (key one character), each index as View::put writes it; returns the end. Needs
+  /// 8 + 6 * kPutIntBytes bytes a line from s. With AVX-512 VBMI (a runtime check) a line
+  /// whose indices are all below the table's limit is one byte shuffle of its three words
+  /// and one store.
+  char* put_faces(char* s, const Triangle* t, std::size_t n, char key, bool twice) const noexcept;
+
  private:
   std::uint32_t base_, size_;
   LargeBlock block_;  // the words, then the lengths

@@ -62,29 +62,11 @@ void write_obj(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
                                   std::integral_constant<int, 2>{}, "vt ", 3);
                    });
   // "f a b c" or "f a/a b/b c/c", each index's text converted once (IndexText).
-  const bool with_uv = !opt.uv.empty();
   const detail::IndexText index(mesh.num_vertices(), 1);
-  const auto write_faces = [&](auto uv_form) {
-    out.write_items(mesh.num_triangles(), 8 + 6 * detail::kPutIntBytes, [&](std::size_t f, char* s) {
-      const detail::IndexText::View text = index.view();
-      const Triangle tri = mesh.triangles[f];
-      *s++ = 'f';
-      for (int c = 0; c < 3; ++c) {
-        *s = ' ';
-        s = text.put(s + 1, tri[c]);
-        if constexpr (decltype(uv_form)::value) {
-          *s = '/';
-          s = text.put(s + 1, tri[c]);
-        }
-      }
-      *s++ = '\n';
-      return s;
-    });
-  };
-  if (with_uv)
-    write_faces(std::true_type{});
-  else
-    write_faces(std::false_type{});
+  out.write_ranges(mesh.num_triangles(), 8 + 6 * detail::kPutIntBytes,
+                   [&](std::size_t f0, std::size_t f1, char* s) {
+                     return index.put_faces(s, mesh.triangles.data() + f0, f1 - f0, 'f', !opt.uv.empty());
+                   });
   out.finish();
 }
 

@@ -138,17 +138,10 @@ void write_ply(const TriMesh& mesh, const std::string& path, const MeshWriteOpti
       return s;
     });
     const detail::IndexText index(nv, 0);  // each index's text converted once
-    out.write_items(mesh.num_triangles(), 4 + 3 * kPutIntBytes, [&](std::size_t f, char* s) {
-      const detail::IndexText::View text = index.view();
-      const Triangle tri = mesh.triangles[f];
-      *s++ = '3';
-      for (int c = 0; c < 3; ++c) {
-        *s = ' ';
-        s = text.put(s + 1, tri[c]);
-      }
-      *s++ = '\n';
-      return s;
-    });
+    out.write_ranges(mesh.num_triangles(), 8 + 6 * kPutIntBytes,
+                     [&](std::size_t f0, std::size_t f1, char* s) {
+                       return index.put_faces(s, mesh.triangles.data() + f0, f1 - f0, '3', false);
+                     });
   }
   out.finish();
 }

@@ -5,9 +5,11 @@
 #include <tbb/task_arena.h>
 
 #include "mesh/format.hpp"
+#include "isoparam/mesh.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -17,6 +19,7 @@
 #include <random>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace isoparam {
 namespace {
@@ -273,6 +276,57 @@ TEST(NumberText, IndexTextAsToChars) {
         }
       });
     }
+}
+
+// Face lines (IndexText::put_faces: one shuffle a line where the CPU has AVX-512 VBMI)
+// against lines built with std::to_chars, both forms, every length of index from 1 to 10
+// digits (those from the table's limit on take put_uint), in one call and one line a call.
+TEST(NumberText, FaceLinesAsToChars) {
+  struct Case {
+    std::size_t n;
+    std::uint32_t base, limit;
+  };
+  std::mt19937_64 rng(5);
+  for (const Case c : {Case{2'000'000, 1, detail::IndexText::kLimit}, Case{2'000'000, 0, 1000},
+                       Case{1000, 99'999'500, detail::IndexText::kLimit}}) {
+    const detail::IndexText table(c.n, c.base, c.limit);
+    // Indices of every digit count (below n mostly; some beyond: v + base past 10^8, 2^32 - 2).
+    std::vector<Triangle> tris(200'000);
+    for (Triangle& t : tris)
+      for (std::uint32_t& v : t) {
+        const std::uint64_t r = rng();
+        const int digits = static_cast<int>(r % 10) + 1;
+        std::uint64_t x = (r >> 8) % static_cast<std::uint64_t>(std::pow(10.0, digits));
+        if (r % 97 == 0) x = 0xfffffffdu - c.base;
+        v = static_cast<std::uint32_t>(std::min<std::uint64_t>(x, 0xfffffffdu - c.base));
+      }
+    for (const bool twice : {false, true}) {
+      std::string want;
+      for (const Triangle& t : tris) {
+        want += twice ? 'f' : '3';
+        for (const std::uint32_t v : t) {
+          char b[32];
+          const std::string_view d(b, static_cast<std::size_t>(
+                                          std::to_chars(b, b + sizeof b, std::uint64_t{v} + c.base).ptr - b));
+          want += ' ';
+          want += d;
+          if (twice) (want += '/') += d;
+        }
+        want += '\n';
+      }
+      std::vector<char> got(tris.size() * (8 + 6 * kPutIntBytes) + 64);
+      const char* end = table.put_faces(got.data(), tris.data(), tris.size(), twice ? 'f' : '3', twice);
+      ASSERT_EQ(std::string_view(got.data(), static_cast<std::size_t>(end - got.data())), want)
+          << "base " << c.base << ", limit " << c.limit << (twice ? ", a/a" : ", a");
+      // One line a call: each within its room.
+      std::string lines;
+      for (const Triangle& t : tris) {
+        char line[8 + 6 * kPutIntBytes];
+        lines.append(line, table.put_faces(line, &t, 1, twice ? 'f' : '3', twice));
+      }
+      ASSERT_EQ(lines, want);
+    }
+  }
 }
 
 }  // namespace
