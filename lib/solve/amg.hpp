@@ -237,9 +237,9 @@ class Amg {
 void spmv_pairs(const SparseRowMatrix& a, const double* x, double* y);
 /// r = b - A x.
 void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, double* r);
-/// Sums of squares of the u and v columns, over fixed blocks in order; with w (per
-/// unknown, may be null) of (w_i x_i)^2.
-std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* w = nullptr);
+/// Sums of squares of the u and v columns, over fixed blocks in order; with d (per
+/// unknown, may be null) of (w_i x_i)^2, w_i = 1.0 / d_i formed where it is read.
+std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* d = nullptr);
 
 /// The aggregation of one level (Amg's, exposed for diagnostics): rows coupled by
 /// |a_ij a_ji| >= theta^2 |a_ii a_jj| grouped around roots; agg gets each row's aggregate,
@@ -297,9 +297,10 @@ struct ScaledPairs {
   }
 };
 
-/// `measure` (may be null: 1): per-unknown weights of the stopping measure,
-/// ||W (B - AX)||_F / ||W B||_F; a row-scaled system passes the inverse scale, so it stops
-/// on the unscaled system's relative residual.
+/// `measure` (may be null: 1): per-unknown divisors d of the stopping measure,
+/// ||W (B - AX)||_F / ||W B||_F with W = diag(1 / d) (each 1.0 / d_i formed where it is
+/// read: no array of its own); a row-scaled system passes its scale, so it stops on the
+/// unscaled system's relative residual.
 KrylovReport bicgstab_pairs(const SparseRowMatrix& a, const double* b, double* x, double tol,
                             std::int64_t max_iterations, double max_seconds, const Amg* precond,
                             const std::function<bool(std::int64_t, double)>& progress = {},

@@ -82,10 +82,11 @@ void residual_pairs(const SparseRowMatrix& a, const double* b, const double* x, 
   residual_rows(a, b, x, r);
 }
 
-std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* w) {
-  if (!w) return dots_pairs(x, x, n);
+std::array<double, 2> norms2_pairs(const double* x, std::int64_t n, const double* d) {
+  if (!d) return dots_pairs(x, x, n);
   return block_sums(n, [&](std::int64_t i) {
-    const double u = w[i] * x[2 * i], v = w[i] * x[2 * i + 1];
+    const double w = 1.0 / d[i];
+    const double u = w * x[2 * i], v = w * x[2 * i + 1];
     return std::array<double, 2>{u * u, v * v};
   });
 }

@@ -23,16 +23,17 @@ using namespace amg_kernels;
 // Shared by the Krylov methods and the stationary iteration.
 namespace {
 
-// ||W b||^2 of both columns: norms2_pairs's sums, of an array or of a ScaledPairs (the
-// same products, so the same bits as on the array of its values).
+// ||W b||^2 of both columns (W = diag(1 / d)): norms2_pairs's sums, of an array or of a
+// ScaledPairs (the same products, so the same bits as on the array of its values).
 template <class B>
-std::array<double, 2> norms2_of(const B& b, std::int64_t n, const double* w) {
+std::array<double, 2> norms2_of(const B& b, std::int64_t n, const double* d) {
   if constexpr (std::is_pointer_v<B>) {
-    return norms2_pairs(b, n, w);
+    return norms2_pairs(b, n, d);
   } else {
     return block_sums(n, [&](std::int64_t i) {
-      const double u = w ? w[i] * b[2 * i] : b[2 * i];
-      const double v = w ? w[i] * b[2 * i + 1] : b[2 * i + 1];
+      const double w = d ? 1.0 / d[i] : 1.0;
+      const double u = d ? w * b[2 * i] : b[2 * i];
+      const double v = d ? w * b[2 * i + 1] : b[2 * i + 1];
       return std::array<double, 2>{u * u, v * v};
     });
   }
@@ -78,14 +79,6 @@ bool should_stop(KrylovReport& rep, Clock::time_point t0, std::int64_t max_itera
   return false;
 }
 
-// (w_i x_2i)^2 and (w_i x_2i+1)^2 (w null: 1): a term of ||W x||^2 for fused_block_sums,
-// the sums norms2_pairs makes on its own pass.
-std::array<double, 2> measured_squares(const double* w, const double* x, std::int64_t i) {
-  const double s = w ? w[i] : 1.0;
-  const double u = s * x[2 * i], v = s * x[2 * i + 1];
-  return {u * u, v * v};
-}
-
 // A block of fused_block_sums's rows (kSumBlock pairs, 256 KiB: in cache), one per thread:
 // where BiCGSTAB's t = A z lives while its block is summed and used.
 double* block_scratch() {
@@ -94,6 +87,34 @@ double* block_scratch() {
     buf.resize(static_cast<std::size_t>(2 * kSumBlock));
   return buf.data();
 }
+
+// (w_i x_2i)^2 and (w_i x_2i+1)^2 with w_i = 1.0 / d_i (d null: 1), terms of ||W x||^2 for
+// fused_block_sums, the sums norms2_pairs makes on its own pass: the weights of one block
+// made by its `pre` step in this thread's buffer (a pass of divisions the compiler
+// vectorizes), read by its terms: the bits of an array of 1 / d, without it (the
+// multigrid's 8 B per unknown). A division in each term measured about +1 % of cpu_solve_s
+// at 1.1e5 (example1_240, one thread, noisy); this way the solve's CPU was within noise of
+// the array's at 1.1e5 and 1.1e6 (2026-12-24, docs/benchmarks.md).
+struct BlockWeights {
+  const double* w = nullptr;  // null: no measure
+  std::int64_t i0 = 0;
+  void make(const double* d, std::int64_t b, std::int64_t e) {
+    w = nullptr;
+    if (!d) return;
+    thread_local std::vector<double> buf;
+    if (buf.size() != static_cast<std::size_t>(kSumBlock))
+      buf.resize(static_cast<std::size_t>(kSumBlock));
+    double* out = buf.data();
+    for (std::int64_t i = b; i < e; ++i) out[i - b] = 1.0 / d[i];
+    w = out;
+    i0 = b;
+  }
+  std::array<double, 2> squares(const double* x, std::int64_t i) const {
+    const double s = w ? w[i - i0] : 1.0;
+    const double u = s * x[2 * i], v = s * x[2 * i + 1];
+    return {u * u, v * v};
+  }
+};
 
 }  // namespace
 
@@ -241,6 +262,7 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
     // below the tolerance, x is the solution and the iteration stops half way (the second
     // cycle, the two SpMVs of t and the last pass saved; without the check BiCGSTAB's count
     // moves in steps of two cycles).
+    thread_local BlockWeights bw;  // this thread's block (see BlockWeights)
     const auto sn = fused_block_sums<2>(
         n,
         [&](std::int64_t r0, std::int64_t r1) {
@@ -250,8 +272,9 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
             x[2 * i] += alpha[0] * yp[2 * i];
             x[2 * i + 1] += alpha[1] * yp[2 * i + 1];
           }
+          bw.make(measure, r0, r1);
         },
-        [&](std::int64_t i) { return measured_squares(measure, sp, i); });
+        [&](std::int64_t i) { return bw.squares(sp, i); });
     if (const double srel = std::sqrt(sn[0] + sn[1]) / bnorm; srel <= tol) {
       ++rep.iterations;
       rep.history.push_back(srel);
@@ -290,9 +313,10 @@ KrylovReport bicgstab_on(const SparseRowMatrix& a, const B& b, double* x, double
               x[k] += omega[c] * zp[k];
               rp[k] = sp[k] - omega[c] * tq[2 * (i - i0) + c];  // rp == sp: in place
             }
+          bw.make(measure, i0, i1);
         },
         [&](std::int64_t i) {
-          const auto q = measured_squares(measure, rp, i);
+          const auto q = bw.squares(rp, i);
           return std::array<double, 4>{q[0], q[1], shadow(2 * i) * rp[2 * i],
                                        shadow(2 * i + 1) * rp[2 * i + 1]};
         });
@@ -422,6 +446,7 @@ KrylovReport gcr_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
       rep.status = "breakdown";
       break;
     }
+    thread_local BlockWeights bw;  // this thread's block (see BlockWeights)
     const auto rr = fused_block_sums<2>(
         n,
         [&](std::int64_t i0, std::int64_t i1) {
@@ -429,8 +454,9 @@ KrylovReport gcr_on(const SparseRowMatrix& a, const B& b, double* x, double tol,
             x[e] += al[e & 1] * z[e];
             r[e] -= al[e & 1] * w[e];
           }
+          bw.make(measure, i0, i1);
         },
-        [&](std::int64_t i) { return measured_squares(measure, r, i); });
+        [&](std::int64_t i) { return bw.squares(r, i); });
     ++k;
     ++rep.iterations;
     rel = std::sqrt(rr[0] + rr[1]) / bnorm;

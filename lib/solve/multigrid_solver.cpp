@@ -30,10 +30,13 @@ using detail::seconds_since;
 // cycle's iterate (no rescaling or copy pass).
 class LineSweepSmoother final : public detail::PairSmoother {
  public:
+  // scale: S, whose 1 / S the sweep forms where it reads it.
   LineSweepSmoother(const ConvexSystem& sys, const FourStarNetwork& net,
-                    std::span<const double> inv_scale, const std::function<void()>& on_work,
+                    std::span<const double> scale, const std::function<void()>& on_work,
                     bool single)
-      : sweep_(sys, net, inv_scale, on_work, single), n_(sys.unknowns()), on_work_(on_work) {}
+      : sweep_(sys, net, scale, on_work, single, /*smoother_scale_divides=*/true),
+        n_(sys.unknowns()),
+        on_work_(on_work) {}
   void pre(const double* b, double* x) const override { run(b, x, false); }
   void post(const double* b, double* x) const override { run(b, x, true); }
   std::string name() const override { return "line-sweep"; }
@@ -89,8 +92,10 @@ struct MultigridSolver::Impl {
   // (read as (v f1) f2 until 2026-12-24): the system's array may go with the sweeps' inputs
   // (after_fine_smoother), 8 B per unknown less at the solve's peak.
   detail::SparseRowMatrix a;
-  detail::RawPairs scale_;     // f1 f2 per row (huge pages, filled row-parallel)
-  detail::RawPairs inv_scale;  // 1 / scale_: the stopping measure's weights
+  // f1 f2 per row (huge pages, filled row-parallel). The stopping measure's weights and the
+  // line sweeps' right-side scale are its 1.0 / s, formed where they are read (an array of
+  // them was 8 B per unknown at the solve, flatten's peak: docs/benchmarks.md).
+  detail::RawPairs scale_;
   // The right side as pairs, S b (written by solve()), for the nested start only: GCR and
   // BiCGSTAB read (6)'s rhs times the rows' scale where they read b (detail::ScaledPairs,
   // the same bits; 16 B per unknown).
@@ -176,8 +181,6 @@ struct MultigridSolver::Impl {
       const std::vector<double> balance = detail::column_balance(a, options.on_work);
       rows_parallel(n, [&](std::size_t r) { scale_[r] *= balance[r]; });
     }
-    inv_scale.resize(n);
-    rows_parallel(n, [&](std::size_t r) { inv_scale[r] = 1.0 / scale_[r]; });
     phase("balance");
     // The line sweeps first, then the hook that frees what only they read (the network, the
     // system's neighbours, weights and vertex maps), then the hierarchy: its finest Galerkin
@@ -186,7 +189,7 @@ struct MultigridSolver::Impl {
     // against a solve's 504.
     std::shared_ptr<const detail::PairSmoother> fine;
     if (options.smoother == MultigridOptions::Smoother::LineSweep) {
-      auto s = std::make_shared<LineSweepSmoother>(system, *net, inv_scale, options.on_work,
+      auto s = std::make_shared<LineSweepSmoother>(system, *net, scale_, options.on_work,
                                                    options.single_precision_sweeps);
       // Rows (24 B each in single precision, 40 in double; two per unknown), the periodic
       // pieces' Sherman-Morrison vectors, the pieces (no state array: the smoother works
@@ -292,7 +295,7 @@ double MultigridSolver::bytes_per_unknown() const {
   if (!impl_->amg || n == 0) return 0.0;
   // Hierarchy + the view of (6) (its row starts; the values are the system's) and its
   // factors + smoother + the Krylov method's vectors.
-  const double mat = static_cast<double>(impl_->a.bytes()) + n * 8.0 * 2.0;  // + scale, inverse
+  const double mat = static_cast<double>(impl_->a.bytes()) + n * 8.0;  // + the row scale
   // BiCGSTAB's four pair vectors (its shadow residual is b, t = A z is made in blocks of
   // cache; a fifth after a restart), or GCR's kept directions and their images and r (the
   // nested start borrows one of them for S b).
@@ -361,11 +364,11 @@ SolveReport MultigridSolver::solve(std::span<Vec2> x, const SolveControl& contro
     return im.uses_gcr()
                ? detail::gcr_pairs(impl_->a, rhs, xp, control.tolerance, control.max_iterations,
                                    control.max_seconds, *impl_->amg, im.gcr_keep(),
-                                   control.progress, impl_->inv_scale.data(), &impl_->gcr)
+                                   control.progress, impl_->scale_.data(), &impl_->gcr)
                : detail::bicgstab_pairs(impl_->a, rhs, xp, control.tolerance,
                                         control.max_iterations, control.max_seconds,
                                         impl_->amg.get(), control.progress,
-                                        impl_->inv_scale.data(), &impl_->krylov);
+                                        impl_->scale_.data(), &impl_->krylov);
   };
   const detail::KrylovReport k = krylov(scaled_rhs);
   rep.iterations = k.iterations;

@@ -115,8 +115,15 @@ struct LineSweepSolver::Impl {
   // The smoother scale d (the caller's array, which outlives the solver), or null. A row's
   // right-side factor c_j = 2 q_j d_self is formed where it is used, from d gathered at the
   // row's vertex beside b's value there (it was a stream of its own, one double per row:
-  // 16 B per unknown; the same operations, so the same bits).
+  // 16 B per unknown; the same operations, so the same bits). divide: the array holds
+  // 1 / d (the multigrid's row scale S), and d_self = 1.0 / S_self is formed there too:
+  // the same bits as an array of 1 / S, without it (8 B per unknown). Its cost, one
+  // division per row off the recurrence's critical path (callgrind: 2 % more of the sweep's
+  // instructions on example1_240), was not measurable in time (multigrid_bench
+  // example1_760/multigrid/1, cpu_solve_s 1.25-1.34 s against 1.26-1.31 s, three
+  // alternations).
   const double* scale = nullptr;
+  bool divide = false;
   // The rows in double, or (single_precision_rows) in float: one of the two is empty.
   std::vector<Row, DefaultInitAllocator<Row>> rows;
   std::vector<RowF, DefaultInitAllocator<RowF>> rows_f;
@@ -146,7 +153,7 @@ struct LineSweepSolver::Impl {
   // bit. kRhs: the smoother form, rows = (other plane) + 2 b_j (scaled: c b_j), on x of the
   // unknowns only (boundary values are zero in A x = b: fixed neighbours and the ends are
   // skipped); otherwise b is unused and x is the whole state, fixed boundary uv included.
-  template <bool kRhs, int L, class R>
+  template <bool kRhs, bool kDivide, int L, class R>
   void solve_pieces(const R* all_rows, const Piece* const* p, Vec2* x, const Vec2* b) const {
     const std::uint32_t n = unknowns;
     const double* const sc = scale;
@@ -186,7 +193,9 @@ struct LineSweepSolver::Impl {
           const std::uint32_t i1 = f1 ? q.self : q.o1;
           const double w0 = f0 ? 0.0 : p0;
           const double w1 = f1 ? 0.0 : p1;
-          const double c = sc ? 2.0 * qq * sc[q.self] : 2.0 * qq;
+          const double c = !sc      ? 2.0 * qq
+                           : kDivide ? 2.0 * qq * (1.0 / sc[q.self])
+                                     : 2.0 * qq * sc[q.self];
           tu = w0 * x[i0][0] + w1 * x[i1][0] + c * b[q.self][0];
           tv = w0 * x[i0][1] + w1 * x[i1][1] + c * b[q.self][1];
         } else {
@@ -243,15 +252,23 @@ struct LineSweepSolver::Impl {
 
   // Six phases in order (reverse: Z-odd first). The pieces of a chunk are solved two at a
   // time, in order (the last alone when their count is odd).
+  // (divide: a kernel of its own, not a branch in each row: 4 % more of the sweep's
+  // instructions, callgrind on example1_240.)
   template <bool kRhs>
   void sweep_on(Vec2* x, const Vec2* b, bool reverse,
                 const std::function<void()>& between_phases = {}) const {
-    if (single)
-      sweep_rows<kRhs>(rows_f.data(), x, b, reverse, between_phases);
-    else
-      sweep_rows<kRhs>(rows.data(), x, b, reverse, between_phases);
+    if (kRhs && divide) {
+      if (single)
+        sweep_rows<kRhs, true>(rows_f.data(), x, b, reverse, between_phases);
+      else
+        sweep_rows<kRhs, true>(rows.data(), x, b, reverse, between_phases);
+    } else if (single) {
+      sweep_rows<kRhs, false>(rows_f.data(), x, b, reverse, between_phases);
+    } else {
+      sweep_rows<kRhs, false>(rows.data(), x, b, reverse, between_phases);
+    }
   }
-  template <bool kRhs, class R>
+  template <bool kRhs, bool kDivide, class R>
   void sweep_rows(const R* all_rows, Vec2* x, const Vec2* b, bool reverse,
                   const std::function<void()>& between_phases) const {
     for (int k = 0; k < 6; ++k) {
@@ -268,11 +285,11 @@ struct LineSweepSolver::Impl {
               const std::uint32_t e = chunk_begin[c + 1];
               for (; p + 2 <= e; p += 2) {
                 const Piece* two[2] = {&pieces[p], &pieces[p + 1]};
-                solve_pieces<kRhs, 2>(all_rows, two, x, b);
+                solve_pieces<kRhs, kDivide, 2>(all_rows, two, x, b);
               }
               if (p < e) {
                 const Piece* one[1] = {&pieces[p]};
-                solve_pieces<kRhs, 1>(all_rows, one, x, b);
+                solve_pieces<kRhs, kDivide, 1>(all_rows, one, x, b);
               }
             }
           },
@@ -308,7 +325,7 @@ struct LineSweepSolver::Impl {
 LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork& net,
                                  std::span<const double> smoother_scale,
                                  const std::function<void()>& on_work,
-                                 bool single_precision_rows)
+                                 bool single_precision_rows, bool smoother_scale_divides)
     : impl_(std::make_unique<Impl>()) {
   const auto t0 = Clock::now();
   Impl& s = *impl_;
@@ -330,6 +347,7 @@ LineSweepSolver::LineSweepSolver(const ConvexSystem& sys, const FourStarNetwork&
         throw InvalidInput("line sweep: smoother right-side scale " + std::to_string(i) +
                            " is not a positive finite number");
     s.scale = smoother_scale.data();
+    s.divide = smoother_scale_divides;
   }
   // The hook also runs between the serial steps before the phases (on the finest level of
   // 1.1e6 unknowns they were 80 ms of wall time without a call, on the loaded 2-core VM).

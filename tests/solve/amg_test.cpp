@@ -72,11 +72,11 @@ TEST(Amg, MatchesTheDirectSolveForSeveralAlphas) {
 TEST(Amg, BicgstabOnAScaledRightSideIsTheSameBits) {
   const auto s = testing::grid_system(60, 0.5, 3);
   const std::size_t n = s.b.size() / 2;
-  std::vector<double> f1(n), f2(n), v(s.b.size()), w(n);
+  std::vector<double> f1(n), f2(n), v(s.b.size()), d(n);
   for (std::size_t i = 0; i < n; ++i) {
     f1[i] = 1.0 + 0.5 * std::sin(0.3 * static_cast<double>(i));
     f2[i] = 0.75 + 0.25 * std::cos(0.7 * static_cast<double>(i));
-    w[i] = 1.0 / (f1[i] * f2[i]);
+    d[i] = f1[i] * f2[i];  // the measure's divisors: the rows' scale
     v[2 * i] = s.b[2 * i] / f1[i];
     v[2 * i + 1] = s.b[2 * i + 1] / f1[i];
   }
@@ -84,7 +84,7 @@ TEST(Amg, BicgstabOnAScaledRightSideIsTheSameBits) {
   o.coarse_size = 200;
   Amg amg(s.a, o, nullptr);
   for (const bool two : {false, true})
-    for (const double* measure : {static_cast<const double*>(nullptr), static_cast<const double*>(w.data())}) {
+    for (const double* measure : {static_cast<const double*>(nullptr), static_cast<const double*>(d.data())}) {
       SCOPED_TRACE(std::to_string(two) + (measure ? " measure" : ""));
       const ScaledPairs sb{v.data(), f1.data(), two ? f2.data() : nullptr};
       std::vector<double> b(s.b.size());

@@ -437,6 +437,28 @@ TEST(Solvers, SmootherSolvesTheScaledSystemInPlace) {
     return y;
   };
   EXPECT_TRUE(run(1) == run(2));
+  // A scale given as its divisors (smoother_scale_divides: 1.0 / s formed where it is read)
+  // sweeps with the bits of the array of those quotients, both directions.
+  {
+    std::vector<double> s(n), inv(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      s[i] = 0.3 + 0.2 * std::cos(0.21 * static_cast<double>(i));
+      inv[i] = 1.0 / s[i];
+    }
+    const LineSweepSolver by_array(p.sys, p.net, inv);
+    const LineSweepSolver by_division(p.sys, p.net, s, {}, false, true);
+    std::vector<Vec2> y1 = start(p.sys), y2 = start(p.sys);
+    for (int k = 0; k < 6; ++k) {
+      by_array.smooth(b, y1, k % 2 == 1);
+      by_division.smooth(b, y2, k % 2 == 1);
+    }
+    EXPECT_TRUE(y1 == y2);
+    // Not the bits of the scale itself taken as the factors.
+    const LineSweepSolver by_factor(p.sys, p.net, s);
+    std::vector<Vec2> y3 = start(p.sys);
+    for (int k = 0; k < 6; ++k) by_factor.smooth(b, y3, k % 2 == 1);
+    EXPECT_FALSE(y1 == y3);
+  }
   // Bad scales and sizes.
   std::vector<double> bad = d;
   bad[n / 2] = 0.0;

@@ -83,11 +83,13 @@ class LineSweepSolver {
   /// stop at their next call and the constructor rethrows it. single_precision_rows: the
   /// lines' factors held in float (24 bytes a row instead of 40), for smooth() as a
   /// multigrid's smoother (a fixed linear map on rounded factors, arithmetic in double);
-  /// solve() and sweep() then throw InvalidInput.
+  /// solve() and sweep() then throw InvalidInput. smoother_scale_divides: smoother_scale
+  /// holds S and d = 1.0 / S is formed where it is read (the same bits as passing an array
+  /// of 1.0 / S, without the array: the multigrid's 8 B per unknown).
   LineSweepSolver(const ConvexSystem& system, const FourStarNetwork& network,
                   std::span<const double> smoother_scale = {},
                   const std::function<void()>& on_work = {},
-                  bool single_precision_rows = false);
+                  bool single_precision_rows = false, bool smoother_scale_divides = false);
   ~LineSweepSolver();
   LineSweepSolver(LineSweepSolver&&) noexcept;
   LineSweepSolver& operator=(LineSweepSolver&&) noexcept;
