@@ -234,7 +234,7 @@ const bool kVbmi = has_vbmi();
 char* IndexText::put_faces(char* s, const Triangle* t, std::size_t n, char key, bool twice) const noexcept {
   const View text = view();
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (kVbmi && std::endian::native == std::endian::little)
+  if (kVbmi && std::endian::native == std::endian::little && !portable_text_paths())
     return twice ? faces_vbmi<true>(s, text, t, n, key) : faces_vbmi<false>(s, text, t, n, key);
 #endif
   return twice ? faces_scalar<true>(s, text, t, n, key) : faces_scalar<false>(s, text, t, n, key);

@@ -320,8 +320,10 @@ ISOPARAM_AVX512 void groups_avx512(const double* x, DoubleDigits8* g, std::size_
 }
 // DoubleRun::fill: the doubles that are not small integers packed (put_small_integer's
 // test: |x| < 10^5 and whole), then their digits.
-ISOPARAM_AVX512 std::size_t pack_avx512(const double* x, std::size_t count, double* packed) noexcept {
+ISOPARAM_AVX512 std::size_t pack_avx512(const double* x, std::size_t count, double* packed,
+                                        std::uint64_t& small_bits) noexcept {
   std::size_t m = 0, i = 0;
+  small_bits = 0;
   const __m512d limit = _mm512_set1_pd(1e5);
   for (; i < count; i += 8) {
     const __mmask8 in = i + 8 <= count ? __mmask8{0xff} : static_cast<__mmask8>((1u << (count - i)) - 1);
@@ -330,6 +332,7 @@ ISOPARAM_AVX512 std::size_t pack_avx512(const double* x, std::size_t count, doub
         _mm512_cmp_pd_mask(_mm512_abs_pd(v), limit, _CMP_LT_OQ) &
         _mm512_cmp_pd_mask(_mm512_roundscale_pd(v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC), v, _CMP_EQ_OQ));
     const __mmask8 keep = static_cast<__mmask8>(in & ~small);
+    small_bits |= std::uint64_t{static_cast<__mmask8>(in & small)} << i;
     // Compressed in a register, stored whole (a compressing store is slow on AMD's cores).
     _mm512_storeu_pd(packed + m, _mm512_maskz_compress_pd(keep, v));
     m += static_cast<std::size_t>(__builtin_popcount(keep));
@@ -355,8 +358,9 @@ using Digits8Fn = void (*)(const double*, DoubleDigits8*, std::size_t) noexcept;
 Digits8Fn choose_digits8() { return digits8_scalar; }
 #endif
 
-const Digits8Fn digits8 = choose_digits8();
-const bool packs = digits8 != digits8_scalar;
+const Digits8Fn kDigits8 = choose_digits8();
+bool portable = false;  // use_portable_text_paths
+Digits8Fn digits8 = kDigits8;
 
 }  // namespace
 
@@ -365,16 +369,27 @@ void DoubleDigits8::of(const double* x, DoubleDigits8* g, std::size_t groups) no
 }
 bool DoubleDigits8::vectorized() noexcept { return digits8 != digits8_scalar; }
 
+void use_portable_text_paths(bool p) noexcept {
+  portable = p;
+  digits8 = p ? digits8_scalar : kDigits8;
+}
+bool portable_text_paths() noexcept { return portable; }
+
 void DoubleRun::fill(const double* x, std::size_t count) noexcept {
   next_ = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (packs) {
-    const std::size_t m = pack_avx512(x, count, packed_);
+  if (digits8 != digits8_scalar) {
+    const std::size_t m = pack_avx512(x, count, packed_, small_);
     digits8(packed_, group_, (m + 7) / 8);
     return;
   }
 #endif
-  (void)x;
+  small_ = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double v = x[i];
+    const bool small = v > -1e5 && v < 1e5 && static_cast<double>(static_cast<std::int32_t>(v)) == v;
+    small_ |= std::uint64_t{small} << i;
+  }
   digits8_scalar(nullptr, group_, (count + 7) / 8);
 }
 

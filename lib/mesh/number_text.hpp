@@ -158,18 +158,21 @@ inline char* put_small_uint(char* p, std::uint32_t n) noexcept {
 /// put_double for doubles that are not integers of magnitude below 10^5.
 char* put_double_general(char* p, double x) noexcept;
 
+/// put_small_integer's text of x = i.
+inline char* put_small_integer_text(char* p, double x, std::int32_t i) noexcept {
+  *p = '-';
+  p += std::bit_cast<std::uint64_t>(x) >> 63;
+  const auto a = static_cast<std::uint32_t>(i < 0 ? -i : i);
+  return a < 10000 ? put_small_uint(p, a) : put_uint(p, a);
+}
+
 /// put_double's text of an integer x below 10^5 in magnitude (its digits are the shortest
 /// text: fixed notation is at most 5 characters, scientific at least 5; -0 keeps its
 /// sign), or nullptr (nothing written) for any other x.
 inline char* put_small_integer(char* p, double x) noexcept {
   if (x > -1e5 && x < 1e5) {
     const auto i = static_cast<std::int32_t>(x);
-    if (static_cast<double>(i) == x) {
-      *p = '-';
-      p += std::bit_cast<std::uint64_t>(x) >> 63;
-      const auto a = static_cast<std::uint32_t>(i < 0 ? -i : i);
-      return a < 10000 ? put_small_uint(p, a) : put_uint(p, a);
-    }
+    if (static_cast<double>(i) == x) return put_small_integer_text(p, x, i);
   }
   return nullptr;
 }
@@ -201,9 +204,16 @@ struct DoubleDigits8 {
   static bool vectorized() noexcept;
 };
 
+inline char* put_lane(char* p, double x, const DoubleDigits8& g, int lane) noexcept;
+
 /// put_double(p, x), x being lane `lane` of the doubles g was filled for.
 inline char* put_double(char* p, double x, const DoubleDigits8& g, int lane) noexcept {
   if (char* e = put_small_integer(p, x)) return e;
+  return put_lane(p, x, g, lane);
+}
+
+/// put_double(p, x, g, lane) for an x that is not a small integer.
+inline char* put_lane(char* p, double x, const DoubleDigits8& g, int lane) noexcept {
   const std::uint64_t m = g.meta[lane];
   if (m == 0) return put_double_general(p, x);
   char* s = p;
@@ -223,16 +233,25 @@ class DoubleRun {
   void fill(const double* x, std::size_t count) noexcept;
   /// put_double(p, x), x the run's next double.
   char* put(char* p, double x) noexcept {
-    if (char* e = put_small_integer(p, x)) return e;
+    // put_small_integer's test made by fill (`format/doubles8` 37-38 -> 34-35 ms).
+    const bool small = small_ & 1;
+    small_ >>= 1;
+    if (small) return put_small_integer_text(p, x, static_cast<std::int32_t>(x));
     const std::size_t i = next_++;
-    return put_double(p, x, group_[i / 8], static_cast<int>(i % 8));
+    return put_lane(p, x, group_[i / 8], static_cast<int>(i % 8));
   }
 
  private:
   DoubleDigits8 group_[kMax / 8];
   double packed_[kMax + 8];
+  std::uint64_t small_ = 0;  // bit j: the run's double j is a small integer
   std::size_t next_ = 0;
 };
+
+/// For the tests: true has DoubleDigits8, DoubleRun and IndexText::put_faces take their
+/// portable paths, as on a CPU without AVX-512; false, the CPU's again.
+void use_portable_text_paths(bool portable) noexcept;
+bool portable_text_paths() noexcept;
 
 /// The rare layouts of put_digits, out of line.
 char* put_long_fixed(char* s, char d0, std::uint64_t w1, std::uint64_t w2, int n, int k) noexcept;

@@ -281,7 +281,7 @@ TEST(NumberText, IndexTextAsToChars) {
 // Face lines (IndexText::put_faces: one shuffle a line where the CPU has AVX-512 VBMI)
 // against lines built with std::to_chars, both forms, every length of index from 1 to 10
 // digits (those from the table's limit on take put_uint), in one call and one line a call.
-TEST(NumberText, FaceLinesAsToChars) {
+void check_face_lines() {
   struct Case {
     std::size_t n;
     std::uint32_t base, limit;
@@ -327,6 +327,25 @@ TEST(NumberText, FaceLinesAsToChars) {
       ASSERT_EQ(lines, want);
     }
   }
+}
+TEST(NumberText, FaceLinesAsToChars) { check_face_lines(); }
+
+// The portable paths (a CPU without AVX-512): DoubleDigits8 leaves every lane to the scalar
+// code, DoubleRun and the face lines take theirs.
+TEST(NumberText, PortablePathsAsToChars) {
+  detail::use_portable_text_paths(true);
+  EXPECT_FALSE(detail::DoubleDigits8::vectorized());
+  {
+    DoubleCheck check;
+    std::mt19937_64 rng(6);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    each(1'000'000, [&](std::size_t i) {
+      return check(i % 2 ? std::bit_cast<double>(rng()) : static_cast<double>(rng() % 4097) + unit(rng));
+    });
+    EXPECT_EQ(check.lanes(), 0u);
+  }
+  check_face_lines();
+  detail::use_portable_text_paths(false);
 }
 
 }  // namespace
