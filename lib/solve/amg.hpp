@@ -176,7 +176,13 @@ struct AmgOptions {
   /// when the first left more than kcycle_threshold of the residual).
   int cycle = 0;
   double kcycle_threshold = 0.25;
-  std::int64_t smoother_block = 2048;  ///< rows per Gauss-Seidel block (fixed: determinism)
+  /// Rows per Gauss-Seidel block (fixed: determinism). Larger blocks are a stronger smoother
+  /// (fewer couplings read from before the sweep) at less parallelism on the small levels
+  /// (one of 8,192 rows or fewer is swept by one thread): 2048 -> 8192 took the ch2better
+  /// disk's 7th iteration from 1.18e-10 to 4.3e-11 (7.5 -> 7 iterations; setup + solve CPU
+  /// 0.92 on one thread, 0.91 on two, loaded VM) and left the six other multigrid_bench
+  /// cases' counts as they were, their CPU within 0.96-1.03 (docs/design.md).
+  std::int64_t smoother_block = 8192;
   /// Called after each setup phase of each level and at each level of a cycle (the
   /// caller's progress hook: it may throw Cancelled).
   std::function<void()> on_work{};
