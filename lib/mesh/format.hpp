@@ -189,7 +189,8 @@ class IndexText {
   /// (key one character), each index as View::put writes it; returns the end. Needs
   /// 8 + 6 * kPutIntBytes bytes a line from s. With AVX-512 VBMI (a runtime check) a line
   /// whose indices are all below the table's limit is one byte shuffle of its three words
-  /// and one store.
+  /// and one store (perf had put the lines' time on their 13 stores a line; the OBJ's user
+  /// CPU, one thread, 66 -> 52-55 ms with it).
   char* put_faces(char* s, const Triangle* t, std::size_t n, char key, bool twice) const noexcept;
 
  private:

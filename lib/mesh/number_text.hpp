@@ -17,10 +17,10 @@
 // storing one word twice for "a/a" and converting two indices at once (ascii16).
 // The writers take runs of doubles (DoubleRun): with AVX-512 (a runtime check, the build
 // stays portable) Dragonbox's common path and the 17 digits run in 8 lanes, the small
-// integers packed out first. `format/doubles8` (the same 5e6 doubles): 62-64 -> 37-38 ms
-// one thread's CPU; write/ one thread's user CPU: OBJ 88-89 -> 66 ms, ASCII PLY 89-92 ->
-// 55-59 ms (load 4.5, old and new binaries alternated). Results byte for byte those of
-// put_double (tests: the same millions of doubles both ways, and the written files).
+// integers packed out first. `format/doubles8` (the same 5e6 doubles as runs): 62-64 ->
+// 34-35 ms one thread's CPU; the OBJ's user CPU 88 -> 66 ms with it (load 4.5, old and new
+// binaries alternated). Results byte for byte those of put_double (tests: the same
+// millions of doubles both ways and on the portable paths, and the written files).
 #include <bit>
 #include <cstddef>
 #include <cstdint>
