@@ -358,29 +358,28 @@ using Digits8Fn = void (*)(const double*, DoubleDigits8*, std::size_t) noexcept;
 Digits8Fn choose_digits8() { return digits8_scalar; }
 #endif
 
-const Digits8Fn kDigits8 = choose_digits8();
-bool portable = false;  // use_portable_text_paths
-Digits8Fn digits8 = kDigits8;
+const Digits8Fn kDigits8 = choose_digits8();  // the CPU's, fixed at load
+// use_portable_text_paths: the calling thread's override, no state shared between threads
+// (a process-wide switch would be a data race with any writer running beside a test).
+thread_local bool portable = false;
+Digits8Fn digits8() noexcept { return portable ? digits8_scalar : kDigits8; }
 
 }  // namespace
 
 void DoubleDigits8::of(const double* x, DoubleDigits8* g, std::size_t groups) noexcept {
-  digits8(x, g, groups);
+  digits8()(x, g, groups);
 }
-bool DoubleDigits8::vectorized() noexcept { return digits8 != digits8_scalar; }
+bool DoubleDigits8::vectorized() noexcept { return digits8() != digits8_scalar; }
 
-void use_portable_text_paths(bool p) noexcept {
-  portable = p;
-  digits8 = p ? digits8_scalar : kDigits8;
-}
+void use_portable_text_paths(bool p) noexcept { portable = p; }
 bool portable_text_paths() noexcept { return portable; }
 
 void DoubleRun::fill(const double* x, std::size_t count) noexcept {
   next_ = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (digits8 != digits8_scalar) {
+  if (const Digits8Fn f = digits8(); f != digits8_scalar) {
     const std::size_t m = pack_avx512(x, count, packed_, small_);
-    digits8(packed_, group_, (m + 7) / 8);
+    f(packed_, group_, (m + 7) / 8);
     return;
   }
 #endif

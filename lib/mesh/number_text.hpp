@@ -249,7 +249,8 @@ class DoubleRun {
 };
 
 /// For the tests: true has DoubleDigits8, DoubleRun and IndexText::put_faces take their
-/// portable paths, as on a CPU without AVX-512; false, the CPU's again.
+/// portable paths, as on a CPU without AVX-512, on the calling thread only (a thread's own
+/// switch: other threads, a writer's workers included, keep the CPU's); false, the CPU's again.
 void use_portable_text_paths(bool portable) noexcept;
 bool portable_text_paths() noexcept;
 
