@@ -77,6 +77,8 @@ class MeshOutputFile {
   /// and written in order, so the bytes are those of a serial loop. The copy into the page
   /// cache (~27 ms for 157 MB here) stays in the serial stage: two threads' pwrite of one
   /// file are serialized by its inode lock, and a shared mapping was 10x slower on this VM.
+  /// So on two threads the OBJ's f lines (89 of its 157 MB, ~9 ms to format) wait on that
+  /// copy: 21 of the write's 54 ms on tmpfs, 18 of 49 on ext4 (docs/benchmarks.md).
   template <class F>
   void write_items(std::size_t n, std::size_t max_item, F&& format) {
     write_ranges(n, max_item, [&](std::size_t i0, std::size_t i1, char* p) {
