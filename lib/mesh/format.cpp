@@ -221,12 +221,15 @@ ISOPARAM_VBMI char* faces_vbmi(char* s, const IndexText::View& text, const Trian
 }
 #pragma GCC diagnostic pop
 
+// Chosen at first use (a function-local static, safe from static initialization order).
 bool has_vbmi() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-         __builtin_cpu_supports("avx512vbmi");
+  static const bool vbmi = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512vbmi");
+  }();
+  return vbmi;
 }
-const bool kVbmi = has_vbmi();
 #endif
 
 }  // namespace
@@ -234,7 +237,7 @@ const bool kVbmi = has_vbmi();
 char* IndexText::put_faces(char* s, const Triangle* t, std::size_t n, char key, bool twice) const noexcept {
   const View text = view();
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (kVbmi && std::endian::native == std::endian::little && !portable_text_paths())
+  if (has_vbmi() && std::endian::native == std::endian::little && !portable_text_paths())
     return twice ? faces_vbmi<true>(s, text, t, n, key) : faces_vbmi<false>(s, text, t, n, key);
 #endif
   return twice ? faces_scalar<true>(s, text, t, n, key) : faces_scalar<false>(s, text, t, n, key);

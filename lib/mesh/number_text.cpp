@@ -358,11 +358,16 @@ using Digits8Fn = void (*)(const double*, DoubleDigits8*, std::size_t) noexcept;
 Digits8Fn choose_digits8() { return digits8_scalar; }
 #endif
 
-const Digits8Fn kDigits8 = choose_digits8();  // the CPU's, fixed at load
+// The CPU's, chosen at first use (a function-local static: a namespace-scope one would be
+// null for a writer called from another unit's static initializer before this one's ran).
+Digits8Fn cpu_digits8() noexcept {
+  static const Digits8Fn f = choose_digits8();
+  return f;
+}
 // use_portable_text_paths: the calling thread's override, no state shared between threads
 // (a process-wide switch would be a data race with any writer running beside a test).
 thread_local bool portable = false;
-Digits8Fn digits8() noexcept { return portable ? digits8_scalar : kDigits8; }
+Digits8Fn digits8() noexcept { return portable ? digits8_scalar : cpu_digits8(); }
 
 }  // namespace
 
